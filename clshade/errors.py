@@ -1,0 +1,15 @@
+"""SceneError: a scene that cannot be rendered as written (SPEC section 6)."""
+
+
+class SceneError(Exception):
+    """Names the file, the prim and the attribute, so the CLI can print one clear line."""
+
+    def __init__(self, file: str, prim: str, attribute: str, message: str):
+        self.file, self.prim, self.attribute, self.message = file, prim, attribute, message
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        where = ":".join(x for x in (self.file, self.prim) if x)
+        if self.attribute:
+            where += f".{self.attribute}" if self.prim else f":{self.attribute}"
+        return f"{where}: {self.message}"

@@ -1,0 +1,190 @@
+"""What a scene needs, and the -D defines that build the kernels for exactly that.
+
+``features_of(scene)`` looks at the flattened scene and returns a FeatureSet; ``defines(fs)``
+turns it into the kernels' defines. In a specialised build every define is a literal, so a
+term the scene does not use is folded away at compile time and light loops have compile-time
+trip counts. ``features_of(scene, specialize=False)`` gives the generic build: every term
+compiled in, counts and modes read at run time from the kernel argument ``rt``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scene import (FogEvaluation, FogMode, LightModel, LightType, Projection, SceneBuffers,
+                    ShadingMode)
+
+TILE = 16  # rasterizer tile edge in pixels (work-group of TILE x TILE)
+
+# The runtime fields of `rt` (kernels/common.h RT_*), in order.
+RT_FIELDS = ("num_directional", "num_point", "num_spot", "light_model", "fog_mode",
+             "fog_distance", "fog_evaluation", "fog_table", "projection")
+
+
+@dataclass(frozen=True)
+class FeatureSet:
+    num_directional: int
+    num_point: int
+    num_spot: int
+    attenuation: bool
+    light_ambient: bool
+    specular: bool
+    emission: bool
+    global_ambient: bool
+    vertex_color: bool
+    two_sided: bool
+    shading_modes: frozenset
+    light_model: LightModel
+    fog_mode: FogMode
+    fog_distance: int
+    fog_evaluation: int
+    fog_table: bool
+    projection: Projection
+    double: bool
+    specialized: bool = True
+
+    # --- which stages and buffers the frame needs --------------------------------------------
+    @property
+    def needs_vertex_lighting(self) -> bool:
+        return ShadingMode.GOURAUD in self.shading_modes
+
+    @property
+    def needs_face_lighting(self) -> bool:
+        return ShadingMode.FLAT in self.shading_modes
+
+    @property
+    def needs_normals(self) -> bool:
+        return bool(self.shading_modes & {ShadingMode.GOURAUD, ShadingMode.PHONG})
+
+    @property
+    def needs_vertex_fog(self) -> bool:
+        return self.fog_mode != FogMode.NONE and self.fog_evaluation == FogEvaluation.VERTEX
+
+    @property
+    def needs_fog_table(self) -> bool:
+        return self.fog_mode != FogMode.NONE and self.fog_table
+
+    @property
+    def mixed_shading(self) -> bool:
+        return len(self.shading_modes) > 1
+
+    def describe(self) -> dict:
+        """Features compiled in and left out, for `clshade info` and the timings JSON."""
+        flags = {"attenuation": self.attenuation, "light_ambient": self.light_ambient,
+                 "specular": self.specular, "emission": self.emission,
+                 "global_ambient": self.global_ambient, "vertex_color": self.vertex_color,
+                 "two_sided": self.two_sided, "fog_table": self.needs_fog_table,
+                 "vertex_fog": self.needs_vertex_fog, "fog": self.fog_mode != FogMode.NONE}
+        for m in ShadingMode:
+            flags[f"shading_{m.name.lower()}"] = m in self.shading_modes
+        for t, n in (("directional", self.num_directional), ("point", self.num_point),
+                     ("spot", self.num_spot)):
+            flags[f"{t}_lights"] = n > 0
+        return {
+            "specialized": self.specialized,
+            "precision": "double" if self.double else "single",
+            "lights": {"directional": self.num_directional, "point": self.num_point,
+                       "spot": self.num_spot},
+            "light_model": self.light_model.name.lower(),
+            "fog": {"mode": self.fog_mode.name.lower(),
+                    "distance": ["depth", "radial"][int(self.fog_distance)],
+                    "evaluation": ["pixel", "vertex"][int(self.fog_evaluation)],
+                    "table": self.fog_table},
+            "compiled_in": sorted(k for k, v in flags.items() if v or not self.specialized),
+            "left_out": sorted(k for k, v in flags.items() if not v and self.specialized),
+        }
+
+
+def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool = True) -> FeatureSet:
+    s = scene.settings
+    counts = scene.light_counts()
+    positional = scene.light_type != LightType.DIRECTIONAL
+    atten = scene.light_attenuation[positional]
+    used = np.unique(scene.tri_material) if scene.num_triangles else np.zeros(0, np.int64)
+
+    def any_nonzero(a) -> bool:
+        return bool(len(a) and np.any(a != 0))
+
+    vertex_color = bool(np.any(scene.mat_vertex_color[used])) and len(scene.colors) > 0
+    mat_ambient = any_nonzero(scene.mat_ambient[used]) or vertex_color
+    fog = s.fog
+    return FeatureSet(
+        num_directional=counts["directional"], num_point=counts["point"], num_spot=counts["spot"],
+        attenuation=bool(len(atten) and np.any(atten != np.array([1, 0, 0], np.float32))),
+        light_ambient=any_nonzero(scene.light_ambient) and mat_ambient,
+        specular=any_nonzero(scene.mat_specular[used]) and any_nonzero(scene.light_specular),
+        emission=any_nonzero(scene.mat_emissive[used]),
+        global_ambient=any(c != 0 for c in s.global_ambient) and mat_ambient,
+        vertex_color=vertex_color,
+        two_sided=bool(np.any(scene.tri_double_sided)),
+        shading_modes=frozenset(ShadingMode(int(m)) for m in np.unique(scene.tri_shading)),
+        light_model=LightModel(s.light_model),
+        fog_mode=FogMode(fog.mode), fog_distance=int(fog.distance),
+        fog_evaluation=int(fog.evaluation), fog_table=fog.table_size >= 2,
+        projection=Projection(scene.camera.projection),
+        double=precision == "double", specialized=specialize,
+    )
+
+
+def runtime_vector(fs: FeatureSet) -> np.ndarray:
+    """The int16 kernel argument `rt`: counts and modes, read by the generic build only."""
+    rt = np.zeros(16, np.int32)
+    values = [fs.num_directional, fs.num_point, fs.num_spot, int(fs.light_model), int(fs.fog_mode),
+              fs.fog_distance, fs.fog_evaluation, int(fs.fog_table), int(fs.projection)]
+    rt[:len(values)] = values
+    return rt
+
+
+def defines(fs: FeatureSet) -> dict:
+    """All -D defines of the shading stages (light, fog, shade, resolve)."""
+    b = lambda x: "1" if x else "0"  # noqa: E731
+    d = {"TILE": str(TILE)}
+    if fs.double:
+        d["CLS_DOUBLE"] = "1"
+    if fs.specialized:
+        d.update({
+            "NUM_DIRECTIONAL": str(fs.num_directional), "NUM_POINT": str(fs.num_point),
+            "NUM_SPOT": str(fs.num_spot),
+            "HAS_ATTENUATION": b(fs.attenuation), "HAS_LIGHT_AMBIENT": b(fs.light_ambient),
+            "HAS_SPECULAR": b(fs.specular), "HAS_EMISSION": b(fs.emission),
+            "HAS_GLOBAL_AMBIENT": b(fs.global_ambient), "VERTEX_COLOR": b(fs.vertex_color),
+            "TWO_SIDED": b(fs.two_sided),
+            "HAS_FLAT": b(ShadingMode.FLAT in fs.shading_modes),
+            "HAS_GOURAUD": b(ShadingMode.GOURAUD in fs.shading_modes),
+            "HAS_PHONG": b(ShadingMode.PHONG in fs.shading_modes),
+            "LIGHT_MODEL": str(int(fs.light_model)), "FOG_MODE": str(int(fs.fog_mode)),
+            "FOG_DISTANCE": str(fs.fog_distance), "FOG_EVALUATION": str(fs.fog_evaluation),
+            "FOG_TABLE": b(fs.fog_table), "PROJECTION": str(int(fs.projection)),
+        })
+    else:
+        d.update({k: "1" for k in ("HAS_ATTENUATION", "HAS_LIGHT_AMBIENT", "HAS_SPECULAR",
+                                   "HAS_EMISSION", "HAS_GLOBAL_AMBIENT", "VERTEX_COLOR",
+                                   "TWO_SIDED", "HAS_FLAT", "HAS_GOURAUD", "HAS_PHONG")})
+        d.update({"NUM_DIRECTIONAL": "rt.RT_NUM_DIRECTIONAL", "NUM_POINT": "rt.RT_NUM_POINT",
+                  "NUM_SPOT": "rt.RT_NUM_SPOT", "LIGHT_MODEL": "rt.RT_LIGHT_MODEL",
+                  "FOG_MODE": "rt.RT_FOG_MODE", "FOG_DISTANCE": "rt.RT_FOG_DISTANCE",
+                  "FOG_EVALUATION": "rt.RT_FOG_EVALUATION", "FOG_TABLE": "rt.RT_FOG_TABLE",
+                  "PROJECTION": "rt.RT_PROJECTION"})
+    return d
+
+
+# Which defines each stage reads: a stage is rebuilt only when one of its own changes.
+GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED")
+STAGE_DEFINES = {
+    "transform": ("CLS_DOUBLE",),
+    "setup": GEOMETRY_DEFINES,
+    "bin": ("TILE",),
+    "raster": ("TILE", "CLS_DOUBLE"),
+    "resolve": ("CLS_DOUBLE",),
+}
+
+
+def stage_options(fs: FeatureSet, stage: str) -> tuple:
+    """Compiler options for one stage, sorted, as a hashable cache key part."""
+    d = defines(fs)
+    keep = STAGE_DEFINES.get(stage)
+    if keep is not None:
+        d = {k: v for k, v in d.items() if k in keep}
+    return tuple(f"-D{k}={v}" for k, v in sorted(d.items()))

@@ -1,0 +1,319 @@
+"""One function per pipeline stage, over explicit device buffers.
+
+Each function enqueues one stage's kernel(s) with an explicit local size (so PoCL builds one
+work-group function per kernel, not one per image size) and returns what the next stage
+needs. ``render.py`` chains them. Buffers are described in each kernel's header comment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pyopencl as cl
+import pyopencl.cltypes as cltypes
+
+from . import fog as fogmod
+from .features import TILE, FeatureSet, runtime_vector, stage_options
+from .kernels import Kernels
+from .scene import FogMode, SceneBuffers
+
+LOCAL_1D = 64
+MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
+MF = cl.mem_flags
+
+
+def _round_up(n: int, m: int) -> int:
+    return max(m, (n + m - 1) // m * m)
+
+
+def _buf(ctx, array: np.ndarray) -> cl.Buffer:
+    a = np.ascontiguousarray(array)
+    if a.nbytes == 0:
+        a = np.zeros(4, np.uint8)
+    return cl.Buffer(ctx, MF.READ_ONLY | MF.COPY_HOST_PTR, hostbuf=a)
+
+
+# ------------------------------------------------------------------------------------------------
+# Upload: SceneBuffers -> device buffers, only those the features need
+# ------------------------------------------------------------------------------------------------
+
+@dataclass
+class DeviceScene:
+    fs: FeatureSet
+    nv: int
+    nt: int
+    width: int
+    height: int
+    buffers: dict                  # name -> cl.Buffer (absent: not uploaded)
+    rt: np.ndarray                 # int16 runtime vector
+    view_proj: np.ndarray          # (16,) float32 row-major: eye-relative world -> clip
+    key_min: float                 # depth keys below it lie beyond the far plane
+    fog_n: int                     # fog table size (0 = exact)
+    uploaded_bytes: int = 0
+    dummy: cl.Buffer = None
+
+    def get(self, name: str) -> cl.Buffer:
+        return self.buffers.get(name, self.dummy)
+
+
+def pack_materials(scene: SceneBuffers, real) -> np.ndarray:
+    m = np.zeros((len(scene.mat_diffuse), 16), np.float64)
+    m[:, 0:3], m[:, 3:6] = scene.mat_ambient, scene.mat_diffuse
+    m[:, 6:9], m[:, 9:12] = scene.mat_specular, scene.mat_emissive
+    m[:, 12], m[:, 13] = scene.mat_shininess, scene.mat_vertex_color
+    return m.astype(real)
+
+
+def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
+    """Lights in kernels/common.h layout, positions relative to the eye (float64 before the cast)."""
+    L = np.zeros((max(scene.num_lights, 1), 20), np.float64)
+    n = scene.num_lights
+    if n:
+        L[:n, 0:3] = scene.light_position - scene.camera.eye
+        L[:n, 3:6] = scene.light_direction
+        L[:n, 6:9], L[:n, 9:12] = scene.light_ambient, scene.light_diffuse
+        L[:n, 12:15], L[:n, 15:18] = scene.light_specular, scene.light_attenuation
+        half = np.radians(scene.light_spot_cutoff.astype(np.float64)) / 2
+        L[:n, 18] = 2 * np.sin(half) ** 2          # 1 - cos(cutoff), without cancellation
+        L[:n, 19] = scene.light_spot_exponent
+    return L.astype(real)
+
+
+def fog_params(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
+    """(fog parameter record, table size). The table size follows --fog-tolerance if set."""
+    fog = scene.settings.fog
+    z0, z1 = fogmod.table_range(scene.camera, fog)
+    n = fog.table_size
+    if fog.tolerance > 0 and fog.mode != FogMode.NONE:
+        n = fogmod.table_size(fog, z0, z1, fog.tolerance)
+    p = np.array([*fog.color, fog.start, fog.end, fog.density, z0, z1], np.float64)
+    return p.astype(real), (n if n >= 2 else 0)
+
+
+def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: FeatureSet) -> DeviceScene:
+    real = np.float64 if fs.double else np.float32
+    cam = scene.camera
+    s = scene.settings
+    b = {}
+
+    def put(name, array):
+        b[name] = _buf(ctx, array)
+
+    # positions relative to the eye, subtracted in float64: far from the origin, float32
+    # then keeps the scene's own precision instead of the offset's
+    put("pos", (scene.positions - cam.eye).astype(real))
+    put("tris", scene.triangles)
+    if fs.needs_normals or not fs.specialized:
+        put("nrm", scene.normals.astype(real))
+    if fs.vertex_color or not fs.specialized:
+        put("colors", scene.colors.astype(real) if len(scene.colors) else np.zeros((scene.num_vertices, 3), real))
+    if fs.needs_vertex_lighting:
+        put("vertex_material", scene.vertex_material)
+    put("tri_material", scene.tri_material)
+    if fs.mixed_shading or not fs.specialized:
+        put("tri_shading", scene.tri_shading)
+    if fs.two_sided or not fs.specialized:
+        put("tri_double_sided", scene.tri_double_sided)
+    put("materials", pack_materials(scene, real))
+    put("lights", pack_lights(scene, real))
+    put("params", np.array([*s.global_ambient, *cam.forward, *s.background], np.float64).astype(real))
+    fog_rec, fog_n = fog_params(scene, real)
+    if fs.fog_mode != FogMode.NONE:
+        put("fog", fog_rec)
+    fs_n = fog_n if fs.fog_mode != FogMode.NONE else 0
+
+    m = cam.projection_matrix @ np.block([[cam.rotation, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
+    key_min = 1.0 / cam.far if int(cam.projection) == 0 else 0.0
+    uploaded = sum(x.size for x in b.values())
+    return DeviceScene(fs=fs, nv=scene.num_vertices, nt=scene.num_triangles, width=s.width,
+                       height=s.height, buffers=b, rt=runtime_vector(fs),
+                       view_proj=m.astype(np.float32).ravel(), key_min=key_min, fog_n=fs_n,
+                       uploaded_bytes=uploaded, dummy=_buf(ctx, np.zeros(16, np.float64)))
+
+
+# ------------------------------------------------------------------------------------------------
+# Frame buffers, reused between frames of the same size
+# ------------------------------------------------------------------------------------------------
+
+@dataclass
+class FrameBuffers:
+    ctx: cl.Context
+    sizes: dict = field(default_factory=dict)
+    bufs: dict = field(default_factory=dict)
+
+    def get(self, name: str, nbytes: int) -> cl.Buffer:
+        nbytes = max(int(nbytes), 16)
+        if self.sizes.get(name, 0) < nbytes:
+            self.bufs[name] = cl.Buffer(self.ctx, MF.READ_WRITE, nbytes)
+            self.sizes[name] = nbytes
+        return self.bufs[name]
+
+
+def _rt(ds: DeviceScene):
+    return cltypes.make_int16(*[int(x) for x in ds.rt])
+
+
+def _real_size(fs: FeatureSet) -> int:
+    return 8 if fs.double else 4
+
+
+# ------------------------------------------------------------------------------------------------
+# Stages
+# ------------------------------------------------------------------------------------------------
+
+def transform(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+    clip = fb.get("clip", 16 * ds.nv)
+    kern = k.kernel("transform", "transform", stage_options(ds.fs, "transform"))
+    kern(q, (_round_up(ds.nv, LOCAL_1D),), (LOCAL_1D,), ds.get("pos"), clip,
+         cltypes.make_float16(*[float(x) for x in ds.view_proj]), np.int32(ds.nv))
+    return clip
+
+
+def setup_size(k: Kernels, q, fs: FeatureSet) -> int:
+    out = np.zeros(1, np.int32)
+    buf = cl.Buffer(k.context, MF.WRITE_ONLY, 4)
+    k.kernel("setup", "setup_size", stage_options(fs, "setup"))(q, (1,), (1,), buf)
+    cl.enqueue_copy(q, out, buf)
+    return int(out[0])
+
+
+def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.Buffer,
+                    record_size: int) -> tuple[cl.Buffer, int]:
+    """Clip, cull and set up every triangle; returns (setup buffer, number of records)."""
+    kern = k.kernel("setup", "setup_triangles", stage_options(ds.fs, "setup"))
+    cap = max(1024, ds.nt // 8)
+    count = np.zeros(1, np.int32)
+    while True:
+        setup = fb.get("setup", record_size * (ds.nt + cap))
+        overflow = fb.get("overflow", 4)
+        cl.enqueue_fill_buffer(q, overflow, np.int32(0), 0, 4)
+        kern(q, (_round_up(ds.nt, LOCAL_1D),), (LOCAL_1D,), ds.get("tris"), clip,
+             ds.get("tri_double_sided"), setup, overflow, np.int32(cap), np.int32(ds.nt),
+             np.int32(ds.width), np.int32(ds.height), _rt(ds))
+        cl.enqueue_copy(q, count, overflow)
+        if count[0] <= cap:
+            return setup, ds.nt + int(count[0])
+        cap = int(count[0]) * 2
+
+
+def clear_visibility(q, ds: DeviceScene, fb: FrameBuffers):
+    npix = ds.width * ds.height
+    vis_tri = fb.get("vis_tri", 4 * npix)
+    vis_key = fb.get("vis_key", 4 * npix)
+    vis_bary = fb.get("vis_bary", 2 * _real_size(ds.fs) * npix)
+    cl.enqueue_fill_buffer(q, vis_tri, np.int32(-1), 0, 4 * npix)
+    cl.enqueue_fill_buffer(q, vis_key, np.float32(-np.inf), 0, 4 * npix)
+    return vis_tri, vis_key, vis_bary
+
+
+def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: cl.Buffer,
+                      n_setup: int, vis) -> dict:
+    """Bin set-up triangles into tiles and rasterize them into the visibility buffer.
+
+    When the tile-triangle pairs would exceed MAX_PAIRS, the triangles are split into chunks
+    rasterized one after the other into the same visibility buffer (memory stays bounded).
+    Returns statistics (pairs, chunks).
+    """
+    tiles_x, tiles_y = -(-ds.width // TILE), -(-ds.height // TILE)
+    n_tiles = tiles_x * tiles_y
+    opts_bin, opts_raster = stage_options(ds.fs, "bin"), stage_options(ds.fs, "raster")
+    count_k = k.kernel("bin", "bin_count", opts_bin)
+    fill_k = k.kernel("bin", "bin_fill", opts_bin)
+    raster_k = k.kernel("raster", "rasterize", opts_raster)
+    tile_count = fb.get("tile_count", 4 * n_tiles)
+    tile_start = fb.get("tile_start", 4 * (n_tiles + 1))
+    counts = np.empty(n_tiles, np.int32)
+
+    def count(first, n):
+        cl.enqueue_fill_buffer(q, tile_count, np.int32(0), 0, 4 * n_tiles)
+        if n:
+            count_k(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), setup, tile_count,
+                    np.int32(first), np.int32(n), np.int32(tiles_x))
+        cl.enqueue_copy(q, counts, tile_count)
+        return int(counts.sum(dtype=np.int64))
+
+    chunks = [(0, n_setup)]
+    stats = {"pairs": 0, "chunks": 0}
+    while chunks:
+        first, n = chunks.pop(0)
+        total = count(first, n)
+        if total > MAX_PAIRS and n > 1:
+            half = n // 2
+            chunks[:0] = [(first, half), (first + half, n - half)]
+            continue
+        start = np.zeros(n_tiles + 1, np.int32)
+        np.cumsum(counts, out=start[1:])
+        cl.enqueue_copy(q, tile_start, start)
+        tile_fill = fb.get("tile_fill", 4 * n_tiles)
+        tile_list = fb.get("tile_list", 4 * max(total, 1))
+        cl.enqueue_fill_buffer(q, tile_fill, np.int32(0), 0, 4 * n_tiles)
+        if n and total:
+            fill_k(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), setup, tile_start, tile_fill,
+                   tile_list, np.int32(first), np.int32(n), np.int32(tiles_x))
+            raster_k(q, (tiles_x * TILE, tiles_y * TILE), (TILE, TILE), setup, tile_start,
+                     tile_list, *vis, np.int32(ds.width), np.int32(ds.height),
+                     np.int32(tiles_x), np.float32(ds.key_min))
+        stats["pairs"] += total
+        stats["chunks"] += 1
+    return stats
+
+
+def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+    sides = 2 if ds.fs.two_sided or not ds.fs.specialized else 1
+    vcolor = fb.get("vcolor", 3 * sides * _real_size(ds.fs) * ds.nv)
+    kern = k.kernel("light", "light_vertices", stage_options(ds.fs, "light"))
+    kern(q, (_round_up(ds.nv, LOCAL_1D),), (LOCAL_1D,), ds.get("pos"), ds.get("nrm"),
+         ds.get("colors"), ds.get("vertex_material"), ds.get("materials"), ds.get("lights"),
+         ds.get("params"), vcolor, np.int32(ds.nv), _rt(ds))
+    return vcolor
+
+
+def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+    fcolor = fb.get("fcolor", 3 * _real_size(ds.fs) * ds.nt)
+    kern = k.kernel("light", "light_faces", stage_options(ds.fs, "light"))
+    kern(q, (_round_up(ds.nt, LOCAL_1D),), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
+         ds.get("colors"), ds.get("tri_material"), ds.get("materials"), ds.get("lights"),
+         ds.get("params"), fcolor, np.int32(ds.nt), _rt(ds))
+    return fcolor
+
+
+def fog_table(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+    table = fb.get("fog_table", _real_size(ds.fs) * max(ds.fog_n, 2))
+    kern = k.kernel("fog", "fog_table", stage_options(ds.fs, "fog"))
+    kern(q, (_round_up(ds.fog_n, LOCAL_1D),), (LOCAL_1D,), table, np.int32(ds.fog_n),
+         ds.get("fog"), _rt(ds))
+    return table
+
+
+def vertex_fog(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, table) -> cl.Buffer:
+    vfog = fb.get("vfog", _real_size(ds.fs) * ds.nv)
+    kern = k.kernel("fog", "vertex_fog", stage_options(ds.fs, "fog"))
+    kern(q, (_round_up(ds.nv, LOCAL_1D),), (LOCAL_1D,), ds.get("pos"), ds.get("params"),
+         ds.get("fog"), table if table is not None else ds.dummy, np.int32(ds.fog_n), vfog,
+         np.int32(ds.nv), _rt(ds))
+    return vfog
+
+
+def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor, table, vfog) -> cl.Buffer:
+    npix = ds.width * ds.height
+    color = fb.get("color", 4 * _real_size(ds.fs) * npix)
+    d = ds.dummy
+    kern = k.kernel("shade", "shade", stage_options(ds.fs, "shade"))
+    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), vis[0], vis[2], ds.get("tris"),
+         ds.get("pos"), ds.get("nrm"), ds.get("colors"), ds.get("tri_material"),
+         ds.get("tri_shading"), ds.get("materials"), ds.get("lights"), ds.get("params"),
+         *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
+         table if table is not None else d, np.int32(ds.fog_n), vfog if vfog is not None else d,
+         color, np.int32(npix), _rt(ds))
+    return color
+
+
+def resolve(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, color: cl.Buffer) -> np.ndarray:
+    npix = ds.width * ds.height
+    rgba = fb.get("rgba", 4 * npix)
+    kern = k.kernel("resolve", "resolve", stage_options(ds.fs, "resolve"))
+    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), color, rgba, np.int32(npix))
+    out = np.empty((ds.height, ds.width, 4), np.uint8)
+    cl.enqueue_copy(q, out, rgba)
+    return out

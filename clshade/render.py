@@ -1,0 +1,164 @@
+"""The driver: upload a scene, run the stages, time them.
+
+    renderer = Renderer()                       # picks the OpenCL device
+    frame = renderer.render(scene, repeat=3)    # SceneBuffers -> Frame
+    frame.image                                 # (H, W, 4) uint8 RGBA
+
+Frame time covers every stage from scene buffers on the device to the finished 8-bit image
+in host memory; upload and compile time are reported apart.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pyopencl as cl
+
+from . import ops
+from .devices import DeviceInfo, choose_device
+from .features import FeatureSet, features_of
+from .kernels import Kernels
+from .scene import SceneBuffers
+
+
+@dataclass
+class Frame:
+    image: np.ndarray                       # (H, W, 4) uint8
+    frame_s: float                          # best of the repeated frames
+    frame_median_s: float
+    frame_times: list
+    compile_s: float
+    upload_s: float
+    stages: dict                            # stage -> seconds (of the best frame)
+    features: FeatureSet
+    stats: dict = field(default_factory=dict)
+    color: np.ndarray | None = None         # (H, W, 4) float colours before quantisation
+    vis_tri: np.ndarray | None = None       # (H, W) int32, -1 = background
+    vis_bary: np.ndarray | None = None      # (H, W, 2) barycentrics (b1, b2)
+
+
+class Renderer:
+    """An OpenCL context and queue with its program cache and reusable frame buffers."""
+
+    def __init__(self, device: str | None = None):
+        self.device_info, self.device = choose_device(device)
+        self.context = cl.Context([self.device])
+        self.queue = cl.CommandQueue(self.context)
+        self.kernels = Kernels(self.context, self.device)
+        self.frame_buffers = ops.FrameBuffers(self.context)
+        self._setup_size: dict = {}
+
+    @property
+    def fp64(self) -> bool:
+        return self.device_info.fp64
+
+    def render(self, scene: SceneBuffers, *, precision: str = "single", specialize: bool = True,
+               repeat: int = 1, read_back: bool = False, visibility=None) -> Frame:
+        """Render ``scene``. ``visibility`` = (vis_tri, vis_bary) from an earlier frame replaces
+        rasterization (the report's exact image uses the visibility of the image it measures)."""
+        if precision == "double" and not self.fp64:
+            raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
+        fs = features_of(scene, precision, specialize)
+        compile0 = self.kernels.compile_s
+        t0 = time.perf_counter()
+        ds = ops.upload(self.context, self.queue, scene, fs)
+        self.queue.finish()
+        upload_s = time.perf_counter() - t0
+        self._warm(fs, ds, visibility)           # build every program before timing
+        compile_s = self.kernels.compile_s - compile0
+
+        times, best = [], None
+        for _ in range(max(1, repeat)):
+            image, stages, stats = self._frame(ds, visibility)
+            total = sum(stages.values())
+            times.append(total)
+            if best is None or total < best[0]:
+                best = (total, stages, stats, image)
+        frame = Frame(image=best[3], frame_s=best[0], frame_median_s=statistics.median(times),
+                      frame_times=times, compile_s=compile_s, upload_s=upload_s,
+                      stages=best[1], features=fs, stats=best[2])
+        frame.stats["uploaded_bytes"] = ds.uploaded_bytes
+        frame.stats["fog_table_size"] = ds.fog_n
+        if read_back:
+            self._read_back(frame, ds, fs)
+        return frame
+
+    # --------------------------------------------------------------------------------------
+    def _warm(self, fs: FeatureSet, ds, visibility):
+        key = fs.double
+        if key not in self._setup_size:
+            self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs)
+        before = self.kernels.compile_s
+        self._frame(ds, visibility)              # first frame compiles what it needs
+        del before
+
+    def _frame(self, ds, visibility):
+        k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
+        stages = {}
+        stats = {}
+
+        def timed(name, fn, *args):
+            t = time.perf_counter()
+            out = fn(*args)
+            q.finish()
+            stages[name] = stages.get(name, 0.0) + time.perf_counter() - t
+            return out
+
+        if visibility is None:
+            clip = timed("transform", ops.transform, k, q, ds, fb)
+            setup, n_setup = timed("setup", ops.setup_triangles, k, q, ds, fb, clip,
+                                   self._setup_size[fs.double])
+            vis = timed("clear", ops.clear_visibility, q, ds, fb)
+            stats = timed("raster", ops.bin_and_rasterize, k, q, ds, fb, setup, n_setup, vis)
+            stats["setup_triangles"] = n_setup
+        else:
+            vis = timed("clear", self._upload_visibility, ds, visibility)
+        table = timed("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None
+        vfog = timed("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
+        vcolor = timed("light_vertices", ops.light_vertices, k, q, ds, fb) if fs.needs_vertex_lighting else None
+        fcolor = timed("light_faces", ops.light_faces, k, q, ds, fb) if fs.needs_face_lighting else None
+        color = timed("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog)
+        image = timed("resolve", ops.resolve, k, q, ds, fb, color)
+        self._last = (vis, color)
+        return image, stages, stats
+
+    def _upload_visibility(self, ds, visibility):
+        vis_tri, vis_bary = visibility
+        real = np.float64 if ds.fs.double else np.float32
+        fb = self.frame_buffers
+        npix = ds.width * ds.height
+        t = fb.get("vis_tri", 4 * npix)
+        key = fb.get("vis_key", 4 * npix)
+        b = fb.get("vis_bary", 2 * np.dtype(real).itemsize * npix)
+        cl.enqueue_copy(self.queue, t, np.ascontiguousarray(vis_tri, np.int32))
+        cl.enqueue_copy(self.queue, b, np.ascontiguousarray(vis_bary, real))
+        return t, key, b
+
+    def _read_back(self, frame: Frame, ds, fs: FeatureSet):
+        vis, color = self._last
+        h, w = ds.height, ds.width
+        real = np.float64 if fs.double else np.float32
+        frame.color = np.empty((h, w, 4), real)
+        frame.vis_tri = np.empty((h, w), np.int32)
+        frame.vis_bary = np.empty((h, w, 2), real)
+        cl.enqueue_copy(self.queue, frame.color, color)
+        cl.enqueue_copy(self.queue, frame.vis_tri, vis[0])
+        cl.enqueue_copy(self.queue, frame.vis_bary, vis[2])
+
+
+_DEFAULT: dict = {}
+
+
+def default_renderer(device: str | None = None) -> Renderer:
+    """A Renderer per device spec, shared within the process (its program cache too)."""
+    if device not in _DEFAULT:
+        _DEFAULT[device] = Renderer(device)
+    return _DEFAULT[device]
+
+
+def render(scene: SceneBuffers, **kw) -> Frame:
+    device = kw.pop("device", None)
+    return default_renderer(device).render(scene, **kw)

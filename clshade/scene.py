@@ -1,0 +1,323 @@
+"""SceneBuffers: the one boundary between USD and OpenCL.
+
+Everything the renderer needs is a flat numpy array (or a plain scalar) in the frozen
+dataclasses below; no ``pxr`` object ever crosses this boundary, so tests can build scenes
+by hand (see ``make_scene``).
+
+The integer enums mirror the ``#define`` values in ``kernels/common.h``; ``tests/test_scene.py``
+checks that they agree.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class LightType(enum.IntEnum):
+    DIRECTIONAL = 0
+    POINT = 1
+    SPOT = 2
+
+
+class ShadingMode(enum.IntEnum):
+    FLAT = 0
+    GOURAUD = 1
+    PHONG = 2
+
+
+class LightModel(enum.IntEnum):
+    LECTURE = 0
+    OPENGL = 1
+
+
+class FogMode(enum.IntEnum):
+    NONE = 0
+    LINEAR = 1
+    EXP = 2
+    EXP2 = 3
+
+
+class FogDistance(enum.IntEnum):
+    DEPTH = 0
+    RADIAL = 1
+
+
+class FogEvaluation(enum.IntEnum):
+    PIXEL = 0
+    VERTEX = 1
+
+
+class Projection(enum.IntEnum):
+    PERSPECTIVE = 0
+    ORTHOGRAPHIC = 1
+
+
+def enum_from_name(kind: type[enum.IntEnum], name: str) -> enum.IntEnum:
+    """``enum_from_name(FogMode, "exp2") -> FogMode.EXP2``; raises ValueError on a bad name."""
+    try:
+        return kind[name.upper()]
+    except KeyError:
+        choices = ", ".join(m.name.lower() for m in kind)
+        raise ValueError(f"{name!r} is not one of {choices}") from None
+
+
+def _f64(a, cols=None) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if cols is not None:
+        a = a.reshape(-1, cols)
+    return a
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A pinhole (or orthographic) camera in world space.
+
+    ``rotation`` maps world directions to eye space (rows: right, up, backward; the camera looks
+    along -Z of eye space, as in OpenGL). ``projection_matrix`` maps eye space to clip space
+    (column-vector convention, OpenGL's clip volume -w <= x, y, z <= w).
+    """
+
+    eye: np.ndarray                      # (3,) float64, world position of the eye
+    rotation: np.ndarray                 # (3, 3) float64, world -> eye rotation
+    projection_matrix: np.ndarray        # (4, 4) float64, eye -> clip
+    near: float
+    far: float
+    projection: Projection = Projection.PERSPECTIVE
+    path: str = "<default camera>"
+
+    @property
+    def forward(self) -> np.ndarray:
+        """World-space viewing direction (unit)."""
+        return -self.rotation[2]
+
+    def max_visible_distance(self, radial: bool) -> float:
+        """Largest eye distance inside the frustum: the far plane, or (radial) its farthest corner."""
+        if not radial:
+            return float(self.far)
+        inv = np.linalg.inv(self.projection_matrix)
+        corners = [inv @ np.array([x, y, 1.0, 1.0]) for x in (-1, 1) for y in (-1, 1)]
+        return float(max(np.linalg.norm(c[:3] / c[3]) for c in corners))
+
+
+@dataclass(frozen=True)
+class Fog:
+    mode: FogMode = FogMode.NONE
+    color: tuple = (0.5, 0.5, 0.5)
+    start: float = 0.0
+    end: float = 1.0
+    density: float = 1.0
+    distance: FogDistance = FogDistance.RADIAL
+    evaluation: FogEvaluation = FogEvaluation.PIXEL
+    table_size: int = 0          # 0 = exact evaluation; N >= 2 = table of N samples
+    tolerance: float = 0.0       # > 0: pick the smallest table meeting it (see fog.py)
+
+
+@dataclass(frozen=True)
+class Settings:
+    width: int = 640
+    height: int = 480
+    global_ambient: tuple = (0.2, 0.2, 0.2)
+    light_model: LightModel = LightModel.LECTURE
+    shading: ShadingMode = ShadingMode.PHONG
+    background: tuple = (0.0, 0.0, 0.0)
+    fog: Fog = field(default_factory=Fog)
+
+
+@dataclass(frozen=True)
+class SceneBuffers:
+    """A flattened scene: indexed triangles, materials, lights, camera and settings.
+
+    Vertices are split wherever a normal, colour or material differs, so every per-vertex
+    quantity below is single-valued.
+    """
+
+    # --- geometry (V vertices, T triangles) -------------------------------------------------
+    positions: np.ndarray        # (V, 3) float64, world space
+    normals: np.ndarray          # (V, 3) float32, world space, not necessarily unit (zero allowed)
+    colors: np.ndarray           # (V, 3) float32 per-vertex displayColor, or (0, 3) when unused
+    vertex_material: np.ndarray  # (V,) int32, material of the vertex (for Gouraud lighting)
+    triangles: np.ndarray        # (T, 3) int32, counter-clockwise = front
+    tri_material: np.ndarray     # (T,) int32
+    tri_shading: np.ndarray      # (T,) uint8, ShadingMode
+    tri_double_sided: np.ndarray  # (T,) uint8, 1 = drawn from both sides
+    # --- materials (M) ------------------------------------------------------------------------
+    mat_ambient: np.ndarray      # (M, 3) float32
+    mat_diffuse: np.ndarray      # (M, 3) float32
+    mat_specular: np.ndarray     # (M, 3) float32
+    mat_emissive: np.ndarray     # (M, 3) float32
+    mat_shininess: np.ndarray    # (M,) float32
+    mat_vertex_color: np.ndarray  # (M,) uint8, 1 = ambient and diffuse come from ``colors``
+    # --- lights (L), ordered directional, point, spot -----------------------------------------
+    light_type: np.ndarray       # (L,) uint8, LightType
+    light_position: np.ndarray   # (L, 3) float64, world
+    light_direction: np.ndarray  # (L, 3) float64, world, unit: where the light shines
+    light_ambient: np.ndarray    # (L, 3) float32
+    light_diffuse: np.ndarray    # (L, 3) float32
+    light_specular: np.ndarray   # (L, 3) float32
+    light_attenuation: np.ndarray  # (L, 3) float32: constant, linear, quadratic
+    light_spot_cutoff: np.ndarray  # (L,) float32, degrees
+    light_spot_exponent: np.ndarray  # (L,) float32
+    # --- view and settings --------------------------------------------------------------------
+    camera: Camera
+    settings: Settings = field(default_factory=Settings)
+    # --- names, for messages and `clshade info` -------------------------------------------------
+    source: str = "<memory>"
+    mesh_paths: tuple = ()
+    light_paths: tuple = ()
+    material_names: tuple = ()
+
+    @property
+    def num_vertices(self) -> int:
+        return len(self.positions)
+
+    @property
+    def num_triangles(self) -> int:
+        return len(self.triangles)
+
+    @property
+    def num_lights(self) -> int:
+        return len(self.light_type)
+
+    def light_counts(self) -> dict:
+        return {t.name.lower(): int(np.sum(self.light_type == t)) for t in LightType}
+
+    def with_settings(self, **changes) -> "SceneBuffers":
+        return dataclasses.replace(self, settings=dataclasses.replace(self.settings, **changes))
+
+    def with_fog(self, **changes) -> "SceneBuffers":
+        return self.with_settings(fog=dataclasses.replace(self.settings.fog, **changes))
+
+
+# ------------------------------------------------------------------------------------------------
+# Building scenes by hand (tests, generators)
+# ------------------------------------------------------------------------------------------------
+
+def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
+    """World -> eye rotation for a camera at ``eye`` looking at ``target``."""
+    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
+    back = eye - target
+    back /= np.linalg.norm(back)
+    right = np.cross(up, back)
+    if np.linalg.norm(right) < 1e-12:  # looking along up: pick another up
+        right = np.cross(np.array([0.0, 0.0, 1.0]) if abs(back[2]) < 0.9 else np.array([1.0, 0, 0]), back)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(back, right)
+    return np.stack([right, true_up, back])
+
+
+def perspective_matrix(fovy_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
+    """OpenGL's gluPerspective."""
+    f = 1.0 / np.tan(np.radians(fovy_deg) / 2.0)
+    return np.array([
+        [f / aspect, 0, 0, 0],
+        [0, f, 0, 0],
+        [0, 0, (far + near) / (near - far), 2 * far * near / (near - far)],
+        [0, 0, -1, 0],
+    ], dtype=np.float64)
+
+
+def orthographic_matrix(half_w, half_h, near, far) -> np.ndarray:
+    return np.array([
+        [1 / half_w, 0, 0, 0],
+        [0, 1 / half_h, 0, 0],
+        [0, 0, -2 / (far - near), -(far + near) / (far - near)],
+        [0, 0, 0, 1],
+    ], dtype=np.float64)
+
+
+def make_camera(eye, target, up=(0, 1, 0), fovy=45.0, aspect=4 / 3, near=0.1, far=100.0) -> Camera:
+    return Camera(eye=np.asarray(eye, dtype=np.float64), rotation=look_at(eye, target, up),
+                  projection_matrix=perspective_matrix(fovy, aspect, near, far), near=near, far=far)
+
+
+@dataclass
+class Light:
+    """One light, for building scenes by hand (``make_scene``)."""
+    type: LightType
+    position: tuple = (0.0, 0.0, 0.0)
+    direction: tuple = (0.0, 0.0, -1.0)
+    ambient: tuple = (0.0, 0.0, 0.0)
+    diffuse: tuple = (1.0, 1.0, 1.0)
+    specular: tuple = (1.0, 1.0, 1.0)
+    attenuation: tuple = (1.0, 0.0, 0.0)
+    spot_cutoff: float = 180.0
+    spot_exponent: float = 0.0
+
+
+@dataclass
+class Material:
+    """One material, for building scenes by hand; defaults are OpenGL's."""
+    ambient: tuple = (0.2, 0.2, 0.2)
+    diffuse: tuple = (0.8, 0.8, 0.8)
+    specular: tuple = (0.0, 0.0, 0.0)
+    emissive: tuple = (0.0, 0.0, 0.0)
+    shininess: float = 0.0
+    vertex_color: bool = False
+
+
+def make_scene(positions, triangles, normals=None, *, camera: Camera, lights=(), materials=None,
+               tri_material=None, shading=ShadingMode.PHONG, double_sided=False, colors=None,
+               settings: Settings | None = None, source="<memory>") -> SceneBuffers:
+    """Build SceneBuffers from plain lists (one mesh). Lights are sorted by type."""
+    positions = _f64(positions, 3)
+    triangles = np.ascontiguousarray(triangles, dtype=np.int32).reshape(-1, 3)
+    if normals is None:
+        normals = vertex_normals(positions, triangles)
+    normals = np.ascontiguousarray(normals, dtype=np.float32).reshape(-1, 3)
+    materials = list(materials) if materials else [Material()]
+    t = len(triangles)
+    tri_material = np.zeros(t, np.int32) if tri_material is None else np.asarray(tri_material, np.int32)
+    vertex_material = np.zeros(len(positions), np.int32)
+    vertex_material[triangles.ravel()] = np.repeat(tri_material, 3)
+    lights = sorted(lights, key=lambda l: int(l.type))
+    if settings is None:
+        settings = Settings()
+    L = len(lights)
+
+    def lights_col(attr, dtype, cols=3):
+        if L == 0:
+            return np.zeros((0, cols) if cols else (0,), dtype)
+        return np.array([getattr(l, attr) for l in lights], dtype)
+
+    ldir = lights_col("direction", np.float64)
+    if L:
+        ldir = ldir / np.linalg.norm(ldir, axis=1, keepdims=True)
+    return SceneBuffers(
+        positions=positions, normals=normals,
+        colors=np.zeros((0, 3), np.float32) if colors is None else np.ascontiguousarray(colors, np.float32).reshape(-1, 3),
+        vertex_material=vertex_material, triangles=triangles, tri_material=tri_material,
+        tri_shading=np.full(t, int(shading), np.uint8),
+        tri_double_sided=np.full(t, int(bool(double_sided)), np.uint8),
+        mat_ambient=np.array([m.ambient for m in materials], np.float32).reshape(-1, 3),
+        mat_diffuse=np.array([m.diffuse for m in materials], np.float32).reshape(-1, 3),
+        mat_specular=np.array([m.specular for m in materials], np.float32).reshape(-1, 3),
+        mat_emissive=np.array([m.emissive for m in materials], np.float32).reshape(-1, 3),
+        mat_shininess=np.array([m.shininess for m in materials], np.float32),
+        mat_vertex_color=np.array([m.vertex_color for m in materials], np.uint8),
+        light_type=np.array([int(l.type) for l in lights], np.uint8),
+        light_position=lights_col("position", np.float64), light_direction=ldir,
+        light_ambient=lights_col("ambient", np.float32), light_diffuse=lights_col("diffuse", np.float32),
+        light_specular=lights_col("specular", np.float32),
+        light_attenuation=lights_col("attenuation", np.float32),
+        light_spot_cutoff=lights_col("spot_cutoff", np.float32, None),
+        light_spot_exponent=lights_col("spot_exponent", np.float32, None),
+        camera=camera, settings=settings, source=source, mesh_paths=("/mesh",),
+        light_paths=tuple(f"/light{i}" for i in range(L)),
+        material_names=tuple(f"material{i}" for i in range(len(materials))),
+    )
+
+
+def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals (unnormalised cross products summed, then normalised)."""
+    p = np.asarray(positions, np.float64)
+    tri = np.asarray(triangles).reshape(-1, 3)
+    face = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
+    n = np.zeros_like(p)
+    for k in range(3):
+        np.add.at(n, tri[:, k], face)
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return np.where(length > 0, n / np.where(length > 0, length, 1), 0.0)

@@ -1,0 +1,167 @@
+/* setup.cl: near-plane and guard-band clipping, culling and triangle setup.
+ *
+ * kernel setup_size
+ *   out   (1)  int  out  sizeof(SetupTri), so the host can size its buffers
+ *
+ * kernel setup_triangles (one work-item per input triangle)
+ *   tris          (T*3)      int       in   vertex indices, counter-clockwise = front
+ *   clip          (V)        float4    in   clip-space vertex positions
+ *   double_sided  (T)        uchar     in   1 = keep back faces (read only with TWO_SIDED)
+ *   setup         (T + cap)  SetupTri  out  slot t: the first piece of triangle t;
+ *                                           slots T.. : further pieces of clipped triangles
+ *   overflow      (1)        int       in/out  count of further pieces (may exceed cap: the
+ *                                           host then grows the buffer and runs again)
+ *   cap, nt, width, height   int       in
+ *   rt            int16                in   runtime modes of the generic build (PROJECTION)
+ *
+ * A triangle is clipped (not dropped) against the near plane z >= -w and against the guard
+ * band |x|, |y| <= GUARD w; the polygon left is fanned into at most 6 triangles, each of
+ * which carries the barycentrics of its corners in the original triangle.
+ */
+#include "common.h"
+
+#ifndef PROJECTION
+#define PROJECTION PROJECTION_PERSPECTIVE
+#endif
+#ifndef TWO_SIDED
+#define TWO_SIDED 1
+#endif
+
+kernel void setup_size(global int *out) { out[0] = (int)sizeof(SetupTri); }
+
+inline long floor_div(long a, long b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+/* Signed distance of clip-space point q to clipping plane k (inside >= 0). */
+inline float plane_distance(int k, float4 q)
+{
+    switch (k) {
+    case 0: return q.z + q.w;                 /* near */
+    case 1: return GUARD * q.w - q.x;
+    case 2: return GUARD * q.w + q.x;
+    case 3: return GUARD * q.w - q.y;
+    default: return GUARD * q.w + q.y;
+    }
+}
+
+/* Project one triangle and fill *t; returns 0 (and leaves *t alone) if it covers no pixel. */
+inline int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2,
+                     float2 b0, float2 b1, float2 b2, int two_sided, int width, int height,
+                     const int projection)
+{
+    float4 q[3] = {q0, q1, q2};
+    float2 bc[3] = {b0, b1, b2};
+    long X[3], Y[3];
+    float key[3], iw[3];
+    for (int i = 0; i < 3; ++i) {
+        float w = projection == PROJECTION_PERSPECTIVE ? q[i].w : 1.0f;
+        iw[i] = 1.0f / w;
+        float sx = (q[i].x * iw[i] * 0.5f + 0.5f) * (float)width;       /* y down, pixel */
+        float sy = (0.5f - q[i].y * iw[i] * 0.5f) * (float)height;      /* centres at .5 */
+        X[i] = (long)convert_int_rte(sx * (float)SUBPIXEL);
+        Y[i] = (long)convert_int_rte(sy * (float)SUBPIXEL);
+        key[i] = projection == PROJECTION_PERSPECTIVE ? iw[i] : 0.5f * (1.0f - q[i].z * iw[i]);
+    }
+    long area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
+    if (area2 == 0) return 0;                       /* degenerate in window space */
+    if (area2 > 0 && !two_sided) return 0;          /* back face (clockwise in NDC): culled */
+    int o[3] = {0, 1, 2};
+    if (area2 < 0) { o[1] = 2; o[2] = 1; area2 = -area2; }   /* make the interior positive */
+
+    long minx = min(X[0], min(X[1], X[2])), maxx = max(X[0], max(X[1], X[2]));
+    long miny = min(Y[0], min(Y[1], Y[2])), maxy = max(Y[0], max(Y[1], Y[2]));
+    long x0 = max(-floor_div(-(minx - SUBPIXEL / 2), SUBPIXEL), 0L);
+    long x1 = min(floor_div(maxx - SUBPIXEL / 2, SUBPIXEL), (long)width - 1);
+    long y0 = max(-floor_div(-(miny - SUBPIXEL / 2), SUBPIXEL), 0L);
+    long y1 = min(floor_div(maxy - SUBPIXEL / 2, SUBPIXEL), (long)height - 1);
+    if (x0 > x1 || y0 > y1) return 0;               /* no pixel centre inside the bounds */
+
+    for (int e = 0; e < 3; ++e) {
+        /* edge e is opposite vertex e: from o[e+1] to o[e+2] */
+        int ia = o[(e + 1) % 3], ib = o[(e + 2) % 3];
+        long A = Y[ia] - Y[ib], B = X[ib] - X[ia];
+        long dx = X[ib] - X[ia], dy = Y[ib] - Y[ia];
+        int top_left = dy < 0 || (dy == 0 && dx > 0);
+        t->a[e] = (int)A;
+        t->b[e] = (int)B;
+        t->c[e] = -(A * X[ia] + B * Y[ia]) - (top_left ? 0 : 1);
+        t->key[e] = key[o[e]];
+        t->iw[e] = iw[o[e]];
+        t->u[e] = bc[o[e]].x;
+        t->v[e] = bc[o[e]].y;
+    }
+    t->tri = tri;
+    t->x0 = (int)x0; t->x1 = (int)x1; t->y0 = (int)y0; t->y1 = (int)y1;
+    t->inv_area = 1.0f / (float)area2;
+    return 1;
+}
+
+kernel void setup_triangles(global const int *tris, global const float4 *clip,
+                            global const uchar *double_sided, global SetupTri *setup,
+                            global int *overflow, const int cap, const int nt,
+                            const int width, const int height, const int16 rt)
+{
+    int tri = get_global_id(0);
+    if (tri >= nt) return;
+    float4 q0 = clip[tris[3 * tri]], q1 = clip[tris[3 * tri + 1]], q2 = clip[tris[3 * tri + 2]];
+    int two_sided = TWO_SIDED ? double_sided[tri] : 0;
+    setup[tri].tri = -1;
+
+    /* Outcodes: trivially rejected when all three are outside one frustum plane. */
+    int out_all = 0x3f, out_any = 0;
+    float4 q[3] = {q0, q1, q2};
+    for (int i = 0; i < 3; ++i) {
+        int code = (q[i].x > q[i].w) | (q[i].x < -q[i].w) << 1 | (q[i].y > q[i].w) << 2
+                 | (q[i].y < -q[i].w) << 3 | (q[i].z > q[i].w) << 4 | (q[i].z < -q[i].w) << 5;
+        out_all &= code;
+        int clip_code = 0;
+        for (int k = 0; k < 5; ++k) clip_code |= (plane_distance(k, q[i]) < 0) << k;
+        out_any |= clip_code;
+    }
+    if (out_all) return;
+    for (int i = 0; i < 3; ++i)                 /* NaN or Inf coordinates: nothing to draw */
+        if (!isfinite(q[i].x + q[i].y + q[i].z + q[i].w)) return;
+
+    SetupTri piece;
+    if (!out_any) {                             /* the common case: nothing to clip */
+        if (setup_one(&piece, tri, q0, q1, q2, (float2)(0, 0), (float2)(1, 0), (float2)(0, 1),
+                      two_sided, width, height, PROJECTION))
+            setup[tri] = piece;
+        return;
+    }
+
+    /* Sutherland-Hodgman against the planes the triangle crosses. */
+    float4 pq[9], nq[9];
+    float2 pb[9], nb[9];
+    pq[0] = q0; pq[1] = q1; pq[2] = q2;
+    pb[0] = (float2)(0, 0); pb[1] = (float2)(1, 0); pb[2] = (float2)(0, 1);
+    int n = 3;
+    for (int k = 0; k < 5 && n > 0; ++k) {
+        if (!(out_any & (1 << k))) continue;
+        int m = 0;
+        for (int i = 0; i < n; ++i) {
+            int j = (i + 1) % n;
+            float di = plane_distance(k, pq[i]), dj = plane_distance(k, pq[j]);
+            if (di >= 0) { nq[m] = pq[i]; nb[m] = pb[i]; ++m; }
+            if ((di >= 0) != (dj >= 0)) {
+                float s = di / (di - dj);
+                nq[m] = pq[i] + s * (pq[j] - pq[i]);
+                nb[m] = pb[i] + s * (pb[j] - pb[i]);
+                ++m;
+            }
+        }
+        n = m;
+        for (int i = 0; i < n; ++i) { pq[i] = nq[i]; pb[i] = nb[i]; }
+    }
+    int emitted = 0;
+    for (int i = 1; i + 1 < n; ++i) {           /* fan the clipped polygon */
+        if (!setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], pb[0], pb[i], pb[i + 1],
+                       two_sided, width, height, PROJECTION))
+            continue;
+        if (emitted++ == 0) {
+            setup[tri] = piece;
+        } else {
+            int slot = atomic_inc(overflow);
+            if (slot < cap) setup[nt + slot] = piece;
+        }
+    }
+}
