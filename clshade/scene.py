@@ -169,6 +169,7 @@ class SceneBuffers:
     mesh_paths: tuple = ()
     light_paths: tuple = ()
     material_names: tuple = ()
+    warnings: tuple = ()         # what the loader skipped or approximated, one line each
 
     @property
     def num_vertices(self) -> int:

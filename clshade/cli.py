@@ -1,0 +1,285 @@
+"""clshade's command line: argument parsing and exit codes only.
+
+    clshade render SCENE -o OUT.png [options]
+    clshade info SCENE
+    clshade devices
+    clshade fog-plot SCENE -o OUT.png
+
+Exit status: 0 done, 2 bad input (one line naming file, prim and attribute), 1 other failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SceneError
+from .scene import (FogDistance, FogEvaluation, FogMode, LightModel, SceneBuffers, ShadingMode,
+                    enum_from_name)
+
+
+def _resolution(text: str):
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+        if w <= 0 or h <= 0 or w > 16384 or h > 16384:
+            raise ValueError
+        return w, h
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH with 1..16384, e.g. 1280x720, got {text!r}") from None
+
+
+def _enum(kind):
+    def parse(text):
+        try:
+            return enum_from_name(kind, text)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+    parse.__name__ = kind.__name__
+    return parse
+
+
+def _non_negative(text):
+    v = float(text)
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return v
+
+
+def _table_size(text):
+    n = int(text)
+    if n == 1 or n < 0:
+        raise argparse.ArgumentTypeError("0 (exact) or at least 2")
+    return n
+
+
+def add_scene_options(p: argparse.ArgumentParser):
+    """Options that change the scene as loaded (shared by render, info, report, preview)."""
+    p.add_argument("scene", help="USD scene (.usda, .usdc, .usdz)")
+    p.add_argument("--resolution", type=_resolution, help="image size WxH (default: the scene's, else 640x480)")
+    p.add_argument("--camera", help="camera prim path (default: the render settings', else the first)")
+    p.add_argument("--time", type=float, help="time code (default: the stage's start, else default time)")
+    p.add_argument("--shading", type=_enum(ShadingMode), help="flat | gouraud | phong, for every mesh")
+    p.add_argument("--light-model", type=_enum(LightModel), help="lecture | opengl")
+    p.add_argument("--no-headlight", action="store_true", help="no headlight for a scene without lights")
+    p.add_argument("--fog", type=_enum(FogMode), help="none | linear | exp | exp2")
+    p.add_argument("--fog-distance", type=_enum(FogDistance), help="depth | radial")
+    p.add_argument("--fog-evaluation", type=_enum(FogEvaluation), help="pixel | vertex")
+    p.add_argument("--fog-table", type=_table_size, help="fog table size N (0 = exact)")
+    p.add_argument("--fog-tolerance", type=_non_negative,
+                   help="pick the smallest fog table whose interpolation error is within this")
+    p.add_argument("--fog-density", type=_non_negative, help="fog density")
+    p.add_argument("--fog-start", type=float, help="linear fog start")
+    p.add_argument("--fog-end", type=float, help="linear fog end")
+
+
+def load_scene(args) -> SceneBuffers:
+    from . import usd
+    scene = usd.load(args.scene, time=args.time, camera_path=args.camera, resolution=args.resolution,
+                     headlight=not args.no_headlight)
+    return apply_overrides(scene, args)
+
+
+def apply_overrides(scene: SceneBuffers, args) -> SceneBuffers:
+    if getattr(args, "shading", None) is not None:
+        scene = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, int(args.shading), np.uint8))
+        scene = scene.with_settings(shading=args.shading)
+    if getattr(args, "light_model", None) is not None:
+        scene = scene.with_settings(light_model=args.light_model)
+    fog = {}
+    for opt, field in (("fog", "mode"), ("fog_distance", "distance"), ("fog_evaluation", "evaluation"),
+                       ("fog_table", "table_size"), ("fog_tolerance", "tolerance"),
+                       ("fog_density", "density"), ("fog_start", "start"), ("fog_end", "end")):
+        v = getattr(args, opt, None)
+        if v is not None:
+            fog[field] = v
+    if fog:
+        scene = scene.with_fog(**fog)
+    return scene
+
+
+def write_atomic(path: str, write):
+    """Write through a temporary file in the same folder, then rename: whole or not at all."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_image(path: str, image: np.ndarray):
+    from PIL import Image
+    write_atomic(path, lambda tmp: Image.fromarray(image).save(tmp, format=_format(path)))
+
+
+def _format(path):
+    ext = Path(path).suffix.lower()
+    return {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".ppm": "PPM", ".bmp": "BMP", ".tif": "TIFF",
+            ".tiff": "TIFF"}.get(ext, "PNG")
+
+
+def timings_dict(scene: SceneBuffers, frame, renderer) -> dict:
+    s = scene.settings
+    return {
+        "scene": scene.source,
+        "device": str(renderer.device_info),
+        "frame_s": frame.frame_s, "frame_median_s": frame.frame_median_s,
+        "frame_times_s": frame.frame_times, "compile_s": frame.compile_s,
+        "load_s": getattr(scene, "_load_s", None), "upload_s": frame.upload_s,
+        "stages": frame.stages, "triangles": scene.num_triangles, "vertices": scene.num_vertices,
+        "pixels": s.width * s.height, "resolution": [s.width, s.height], "lights": scene.num_lights,
+        "features": frame.features.describe(), "stats": frame.stats,
+    }
+
+
+# ------------------------------------------------------------------------------------------------
+# Commands
+# ------------------------------------------------------------------------------------------------
+
+def cmd_render(args) -> int:
+    import time
+    from .render import Renderer
+    t0 = time.perf_counter()
+    scene = load_scene(args)
+    load_s = time.perf_counter() - t0
+    for w in scene.warnings:
+        print(f"clshade: warning: {w}", file=sys.stderr)
+    renderer = Renderer(args.device)
+    frame = renderer.render(scene, precision=args.precision, specialize=not args.no_specialize,
+                            repeat=args.repeat)
+    save_image(args.output, frame.image)
+    info = timings_dict(scene, frame, renderer)
+    info["load_s"] = load_s
+    if args.timings:
+        write_atomic(args.timings, lambda tmp: Path(tmp).write_text(json.dumps(info, indent=2)))
+    if not args.quiet:
+        print(f"{args.output}: {scene.settings.width}x{scene.settings.height}, {scene.num_triangles} triangles, "
+              f"{scene.num_lights} lights; frame {frame.frame_s * 1e3:.1f} ms (median {frame.frame_median_s * 1e3:.1f}), "
+              f"compile {frame.compile_s:.2f} s, load {load_s:.2f} s on {renderer.device_info.platform} / "
+              f"{renderer.device_info.name}")
+    return 0
+
+
+def describe_scene(scene: SceneBuffers) -> str:
+    from . import fog as fogmod
+    from .features import features_of
+    s, cam, fog = scene.settings, scene.camera, scene.settings.fog
+    fs = features_of(scene)
+    d = fs.describe()
+    counts = scene.light_counts()
+    modes = {m.name.lower(): int(np.sum(scene.tri_shading == m)) for m in ShadingMode}
+    lines = [
+        f"scene      {scene.source}",
+        f"meshes     {len(scene.mesh_paths)}: {', '.join(scene.mesh_paths[:6])}{' ...' if len(scene.mesh_paths) > 6 else ''}",
+        f"triangles  {scene.num_triangles} ({scene.num_vertices} vertices); shading "
+        + ", ".join(f"{k} {v}" for k, v in modes.items() if v)
+        + f"; two-sided {int(scene.tri_double_sided.sum())}",
+        f"lights     {scene.num_lights}: " + ", ".join(f"{v} {k}" for k, v in counts.items())
+        + (f" ({', '.join(scene.light_paths)})" if scene.num_lights <= 8 else ""),
+        f"materials  {len(scene.mat_diffuse)}: {', '.join(scene.material_names[:6])}{' ...' if len(scene.material_names) > 6 else ''}",
+        f"camera     {cam.path}: eye {np.round(cam.eye, 4).tolist()}, looking {np.round(cam.forward, 4).tolist()}, "
+        f"{cam.projection.name.lower()}, clipping [{cam.near:g}, {cam.far:g}]",
+        f"image      {s.width}x{s.height}, background {s.background}",
+        f"lighting   model {s.light_model.name.lower()}, global ambient {tuple(round(x, 4) for x in s.global_ambient)}",
+    ]
+    if fog.mode == FogMode.NONE:
+        lines.append("fog        none")
+    else:
+        z0, z1 = fogmod.table_range(cam, fog)
+        n = fog.table_size
+        if fog.tolerance > 0:
+            n = fogmod.table_size(fog, z0, z1, fog.tolerance)
+        table = (f"table of {n} over [{z0:g}, {z1:g}], error bound {fogmod.error_bound(fog, z0, z1, n):.3g}"
+                 if n >= 2 else "exact")
+        lines.append(f"fog        {fog.mode.name.lower()}, color {fog.color}, start {fog.start:g}, end {fog.end:g}, "
+                     f"density {fog.density:g}, {fog.distance.name.lower()} distance, per {fog.evaluation.name.lower()}, "
+                     f"{table}" + (f" (tolerance {fog.tolerance:g})" if fog.tolerance > 0 else ""))
+    lines.append(f"features   in: {', '.join(d['compiled_in'])}")
+    lines.append(f"           left out: {', '.join(d['left_out']) or '-'}")
+    for w in scene.warnings:
+        lines.append(f"warning    {w}")
+    return "\n".join(lines)
+
+
+def cmd_info(args) -> int:
+    print(describe_scene(load_scene(args)))
+    return 0
+
+
+def cmd_devices(args) -> int:
+    from .devices import all_devices, choose_device
+    devices = all_devices()
+    if not devices:
+        print("no OpenCL device found", file=sys.stderr)
+        return 1
+    default = choose_device(None)[0].index
+    for info, _ in devices:
+        print(("* " if info.index == default else "  ") + str(info))
+    return 0
+
+
+def cmd_fog_plot(args) -> int:
+    from .plots import fog_curves
+    scene = load_scene(args)
+    write_atomic(args.output, lambda tmp: fog_curves(scene, tmp))
+    print(args.output)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="clshade", description="The classic lighting model, exactly and fast, on OpenCL.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("render", help="render a scene to an image")
+    add_scene_options(r)
+    r.add_argument("-o", "--output", required=True, help="output image (.png)")
+    r.add_argument("--precision", choices=("single", "double"), default="single")
+    r.add_argument("--device", help="OpenCL device: P:D index or name substring (see 'clshade devices')")
+    r.add_argument("--repeat", type=int, default=1, help="render N frames, report the best and median")
+    r.add_argument("--timings", help="write timings and features as JSON")
+    r.add_argument("--no-specialize", action="store_true", help="one generic kernel with runtime parameters")
+    r.add_argument("-q", "--quiet", action="store_true")
+    r.set_defaults(func=cmd_render)
+
+    i = sub.add_parser("info", help="what a scene holds and which features it needs")
+    add_scene_options(i)
+    i.set_defaults(func=cmd_info)
+
+    d = sub.add_parser("devices", help="list OpenCL devices (* = default)")
+    d.set_defaults(func=cmd_devices)
+
+    f = sub.add_parser("fog-plot", help="plot the fog curves f(z) of a scene's fog settings")
+    add_scene_options(f)
+    f.add_argument("-o", "--output", required=True)
+    f.set_defaults(func=cmd_fog_plot)
+
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except SceneError as e:
+        print(f"clshade: {e}", file=sys.stderr)
+        return 2
+    except (RuntimeError, OSError) as e:
+        print(f"clshade: {e}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,229 @@
+"""Writes the demo scenes of scenes_usd/ (run from the project root: python scenes_usd/make_demos.py).
+
+Each scene shows one idea of the lecture; the .usda files are committed, this script is how
+they were made (and how to change them).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from clshade.generate import grid, uv_sphere  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+
+
+def new_stage(path, resolution=(640, 480), **settings):
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    rs = stage.DefinePrim("/Render/Settings", "RenderSettings")
+    rs.CreateAttribute("resolution", Sdf.ValueTypeNames.Int2).Set(Gf.Vec2i(*resolution))
+    stage.SetMetadata("renderSettingsPrimPath", "/Render/Settings")
+    for name, (typ, value) in settings.items():
+        rs.CreateAttribute(f"clshade:{name}", typ).Set(value)
+    return stage, rs
+
+
+def camera(stage, rs, eye, target, focal=35.0, clipping=(0.1, 100.0)):
+    cam = UsdGeom.Camera.Define(stage, "/Camera")
+    m = Gf.Matrix4d().SetLookAt(Gf.Vec3d(*eye), Gf.Vec3d(*target), Gf.Vec3d(0, 1, 0)).GetInverse()
+    cam.AddTransformOp().Set(m)
+    cam.GetFocalLengthAttr().Set(focal)
+    cam.GetHorizontalApertureAttr().Set(36.0)
+    cam.GetVerticalApertureAttr().Set(24.0)
+    cam.GetClippingRangeAttr().Set(Gf.Vec2f(*clipping))
+    rs.CreateRelationship("camera").SetTargets([cam.GetPath()])
+    return cam
+
+
+def material(stage, path, diffuse, specular=(0.0, 0.0, 0.0), roughness=0.5, emissive=(0, 0, 0), shininess=None):
+    mat = UsdShade.Material.Define(stage, path)
+    sh = UsdShade.Shader.Define(stage, f"{path}/Surface")
+    sh.CreateIdAttr("UsdPreviewSurface")
+    sh.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*diffuse))
+    sh.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(1)
+    sh.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*specular))
+    sh.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(roughness)
+    sh.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*emissive))
+    mat.CreateSurfaceOutput().ConnectToSource(sh.ConnectableAPI(), "surface")
+    if shininess is not None:
+        mat.GetPrim().CreateAttribute("clshade:shininess", Sdf.ValueTypeNames.Float).Set(shininess)
+    return mat
+
+
+def mesh(stage, path, positions, triangles, normals=None, mat=None, shading=None, double_sided=False,
+         translate=None, subdivision="none"):
+    m = UsdGeom.Mesh.Define(stage, path)
+    m.GetPointsAttr().Set(Vt.Vec3fArray.FromNumpy(np.asarray(positions, np.float32)))
+    m.GetFaceVertexCountsAttr().Set(Vt.IntArray([3] * len(triangles)))
+    m.GetFaceVertexIndicesAttr().Set(Vt.IntArray(np.asarray(triangles).ravel().tolist()))
+    m.GetSubdivisionSchemeAttr().Set(subdivision)
+    if normals is not None:
+        m.GetNormalsAttr().Set(Vt.Vec3fArray.FromNumpy(np.asarray(normals, np.float32)))
+        m.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+    m.GetDoubleSidedAttr().Set(double_sided)
+    if translate is not None:
+        m.AddTranslateOp().Set(Gf.Vec3d(*translate))
+    if mat is not None:
+        UsdShade.MaterialBindingAPI.Apply(m.GetPrim()).Bind(mat)
+    if shading is not None:
+        m.GetPrim().CreateAttribute("clshade:shading", Sdf.ValueTypeNames.Token).Set(shading)
+    return m
+
+
+def prototype(stage, name, positions, triangles, normals):
+    """A mesh under a class prim: not drawn itself, referenced by `instance`."""
+    stage.CreateClassPrim("/Prototypes")
+    return mesh(stage, f"/Prototypes/{name}", positions, triangles, normals, subdivision="catmullClark")
+
+
+def instance(stage, path, proto, mat=None, shading=None, translate=(0, 0, 0), scale=1.0):
+    prim = stage.DefinePrim(path)
+    prim.GetReferences().AddInternalReference(proto.GetPath())
+    x = UsdGeom.Xformable(prim)
+    x.AddTranslateOp().Set(Gf.Vec3d(*translate))
+    if scale != 1.0:
+        x.AddScaleOp().Set(Gf.Vec3f(scale, scale, scale))
+    if mat is not None:
+        UsdShade.MaterialBindingAPI.Apply(prim).Bind(mat)
+    if shading is not None:
+        prim.CreateAttribute("clshade:shading", Sdf.ValueTypeNames.Token).Set(shading)
+    return prim
+
+
+def place(xform_api, translate=None, look_dir=None):
+    """Translate a light and turn its -Z axis towards look_dir."""
+    if look_dir is not None:
+        d = Gf.Vec3d(*look_dir).GetNormalized()
+        rot = Gf.Rotation(Gf.Vec3d(0, 0, -1), d)
+        m = Gf.Matrix4d().SetRotate(rot)
+        if translate is not None:
+            m.SetTranslateOnly(Gf.Vec3d(*translate))
+        xform_api.AddTransformOp().Set(m)
+    elif translate is not None:
+        xform_api.AddTranslateOp().Set(Gf.Vec3d(*translate))
+
+
+def sphere_light(stage, path, pos, color, intensity=1.0, attenuation=None, ambient=None, radius=0.05):
+    l = UsdLux.SphereLight.Define(stage, path)
+    l.CreateColorAttr(Gf.Vec3f(*color))
+    l.CreateIntensityAttr(intensity)
+    l.CreateRadiusAttr(radius)
+    l.CreateNormalizeAttr(True)
+    place(l, translate=pos)
+    if attenuation is not None:
+        l.GetPrim().CreateAttribute("clshade:attenuation", Sdf.ValueTypeNames.Float3).Set(Gf.Vec3f(*attenuation))
+    if ambient is not None:
+        l.GetPrim().CreateAttribute("clshade:ambient", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*ambient))
+    return l
+
+
+def spot_light(stage, path, pos, target, color, cone, focus, intensity=1.0, attenuation=None):
+    l = sphere_light(stage, path, None, color, intensity, attenuation)
+    place(l, translate=pos, look_dir=np.subtract(target, pos))
+    sh = UsdLux.ShapingAPI.Apply(l.GetPrim())
+    sh.CreateShapingConeAngleAttr(cone)
+    sh.CreateShapingFocusAttr(focus)
+    return l
+
+
+def distant_light(stage, path, direction, color, intensity=1.0, ambient=None):
+    l = UsdLux.DistantLight.Define(stage, path)
+    l.CreateColorAttr(Gf.Vec3f(*color))
+    l.CreateIntensityAttr(intensity)
+    l.CreateNormalizeAttr(True)
+    place(l, look_dir=direction)
+    if ambient is not None:
+        l.GetPrim().CreateAttribute("clshade:ambient", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*ambient))
+    return l
+
+
+def three_shadings():
+    stage, rs = new_stage(HERE / "three_shadings.usda", (900, 340),
+                          globalAmbient=(Sdf.ValueTypeNames.Color3f, Gf.Vec3f(0.1, 0.1, 0.1)))
+    camera(stage, rs, (0, 0.3, 7.0), (0, 0, 0), focal=45)
+    mat = material(stage, "/Materials/Red", (0.7, 0.15, 0.1), specular=(0.8, 0.8, 0.8), shininess=60)
+    ball = prototype(stage, "Ball", *uv_sphere(rings=10, segments=20))
+    for x, mode in ((-2.3, "flat"), (0.0, "gouraud"), (2.3, "phong")):
+        instance(stage, f"/World/{mode.capitalize()}", ball, mat, shading=mode, translate=(x, 0, 0))
+    sphere_light(stage, "/Lights/Key", (3, 4, 5), (1, 1, 1), intensity=40)
+    distant_light(stage, "/Lights/Fill", (1, -0.3, -1), (0.25, 0.25, 0.35))
+    stage.GetRootLayer().Save()
+
+
+def spotlight():
+    stage, rs = new_stage(HERE / "spotlight.usda", (800, 400),
+                          globalAmbient=(Sdf.ValueTypeNames.Color3f, Gf.Vec3f(0.05, 0.05, 0.05)))
+    camera(stage, rs, (0, 3.2, 3.4), (0, 0, -0.2), focal=30)
+    mat = material(stage, "/Materials/Floor", (0.8, 0.8, 0.8), specular=(0.2, 0.2, 0.2), shininess=20)
+    pos, tri, nrm = grid(size=(2.4, 2.4), cells=(4, 4), axis="y")
+    for x, mode in ((-1.3, "gouraud"), (1.3, "phong")):
+        mesh(stage, f"/World/Floor{mode.capitalize()}", pos, tri, nrm, mat, shading=mode, translate=(x, 0, 0))
+        # aimed between the floor's vertices: Gouraud only sees the spot where it reaches one
+        spot_light(stage, f"/Lights/Spot{mode.capitalize()}", (x + 0.15, 2.0, 0.15), (x + 0.15, 0, 0.15),
+                   (1.0, 0.95, 0.8), cone=12, focus=5, attenuation=(1, 0, 0))
+    stage.GetRootLayer().Save()
+
+
+def multi_light():
+    stage, rs = new_stage(HERE / "multi_light.usda", (800, 600),
+                          globalAmbient=(Sdf.ValueTypeNames.Color3f, Gf.Vec3f(0.08, 0.08, 0.1)))
+    camera(stage, rs, (0, 2.5, 6.5), (0, 0.4, 0), focal=32)
+    white = material(stage, "/Materials/White", (0.8, 0.8, 0.8), specular=(0.6, 0.6, 0.6), shininess=80)
+    glow = material(stage, "/Materials/Glow", (0.2, 0.2, 0.2), emissive=(0.6, 0.3, 0.0))
+    floor_m = material(stage, "/Materials/Floor", (0.6, 0.6, 0.6), specular=(0.1, 0.1, 0.1), shininess=10)
+    ball = prototype(stage, "Ball", *uv_sphere(rings=24, segments=48))
+    instance(stage, "/World/SphereA", ball, white, translate=(-1.2, 1, 0))
+    instance(stage, "/World/SphereB", ball, white, translate=(1.2, 0.6, 0.5), scale=0.6)
+    instance(stage, "/World/Lamp", ball, glow, translate=(0.1, 0.25, 1.6), scale=0.25)
+    fp, ft, fn = grid(size=(8, 8), cells=(16, 16), axis="y")
+    mesh(stage, "/World/Floor", fp, ft, fn, floor_m)
+    sphere_light(stage, "/Lights/RedPoint", (-3, 2, 2), (1.0, 0.2, 0.2), attenuation=(1, 0.1, 0.05),
+                 ambient=(0.05, 0.0, 0.0))
+    sphere_light(stage, "/Lights/BluePoint", (3, 1.5, 1), (0.2, 0.4, 1.0), attenuation=(0.5, 0.2, 0.1))
+    spot_light(stage, "/Lights/GreenSpot", (0, 4, 0), (1.2, 0.6, 0.5), (0.3, 1.0, 0.3), cone=25, focus=8,
+               attenuation=(1, 0, 0.02))
+    spot_light(stage, "/Lights/WarmSpot", (-2, 3.5, 3), (-1.2, 0, 0), (1.0, 0.8, 0.5), cone=18, focus=20,
+               attenuation=(1, 0.05, 0))
+    distant_light(stage, "/Lights/Moon", (-0.3, -1, -0.5), (0.15, 0.15, 0.2), ambient=(0.03, 0.03, 0.04))
+    stage.GetRootLayer().Save()
+
+
+def fog_corridor():
+    stage, rs = new_stage(
+        HERE / "fog_corridor.usda", (960, 540),
+        **{"fog:mode": (Sdf.ValueTypeNames.Token, "exp2"),
+           "fog:color": (Sdf.ValueTypeNames.Color3f, Gf.Vec3f(0.6, 0.65, 0.7)),
+           "fog:density": (Sdf.ValueTypeNames.Float, 0.07),
+           "fog:start": (Sdf.ValueTypeNames.Float, 2.0),
+           "fog:end": (Sdf.ValueTypeNames.Float, 30.0),
+           "fog:distance": (Sdf.ValueTypeNames.Token, "radial"),
+           "background": (Sdf.ValueTypeNames.Color3f, Gf.Vec3f(0.6, 0.65, 0.7)),
+           "globalAmbient": (Sdf.ValueTypeNames.Color3f, Gf.Vec3f(0.15, 0.15, 0.15))})
+    camera(stage, rs, (0, 1.2, 2.0), (0, 1.0, -10), focal=18, clipping=(0.1, 60))   # 90 degrees wide
+    stone = material(stage, "/Materials/Stone", (0.75, 0.55, 0.4), specular=(0.3, 0.3, 0.3), shininess=30)
+    floor_m = material(stage, "/Materials/Floor", (0.5, 0.5, 0.55))
+    ball = prototype(stage, "Ball", *uv_sphere(rings=12, segments=24))
+    for i in range(12):
+        for side in (-1, 1):
+            instance(stage, f"/World/Row{i:02d}_{'L' if side < 0 else 'R'}", ball, stone,
+                     translate=(side * 2.2, 0.5, -2.5 * i), scale=0.5)
+    fp, ft, fn = grid(size=(8, 40), cells=(8, 40), axis="y", center=(0, 0, -16))
+    mesh(stage, "/World/Floor", fp, ft, fn, floor_m)
+    distant_light(stage, "/Lights/Sun", (-0.4, -1, -0.6), (1.0, 0.95, 0.9))
+    sphere_light(stage, "/Lights/Lamp", (0, 2.5, 0), (0.6, 0.6, 0.5), attenuation=(1, 0.1, 0.02))
+    stage.GetRootLayer().Save()
+
+
+if __name__ == "__main__":
+    three_shadings()
+    spotlight()
+    multi_light()
+    fog_corridor()
+    print("wrote", ", ".join(p.name for p in sorted(HERE.glob("*.usda"))))
