@@ -400,9 +400,12 @@ def _flatten_mesh(rd: _Reader, prim, mats: _Materials, default_shading, out: _Me
             np.add.at(per_face, face_of_tri, face_n)
             n_vals, n_idx = per_face, face_of_corner.astype(np.int64)
         else:
+            # each face's area-weighted normal (its triangles' cross products summed) added to
+            # every point of the face, so the result does not depend on the triangulation
+            per_face = np.zeros((n_faces, 3))
+            np.add.at(per_face, face_of_tri, face_n)
             per_point = np.zeros((len(P), 3))
-            for c in range(3):
-                np.add.at(per_point, indices[corner_tri[:, c]], face_n)
+            np.add.at(per_point, indices, per_face[face_of_corner])
             n_vals, n_idx = per_point, indices
     length = np.linalg.norm(n_vals, axis=1, keepdims=True)
     n_vals = np.where(length > 0, n_vals / np.where(length > 0, length, 1), 0.0)

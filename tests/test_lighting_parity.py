@@ -1,0 +1,143 @@
+"""Kernel against the float64 reference, term by term, on PoCL: within 1e-5 before quantisation."""
+import numpy as np
+import pytest
+
+from clshade.scene import Light, LightModel, LightType, Material, ShadingMode, Settings
+
+from conftest import kernel_vs_reference, sphere_scene
+
+TOL = 1e-5
+BLACK = (0.0, 0.0, 0.0)
+
+
+def only(**kw):
+    base = dict(ambient=BLACK, diffuse=BLACK, specular=BLACK, emissive=BLACK, shininess=0.0)
+    base.update(kw)
+    return Material(**base)
+
+
+def no_ambient(size=(96, 72)):
+    return Settings(width=size[0], height=size[1], global_ambient=BLACK)
+
+
+def check(renderer, scene, tol=TOL, precision="single", **kw):
+    k, r, frame = kernel_vs_reference(renderer, scene, precision, **kw)
+    assert len(k) > 500, "the scene should cover pixels"
+    assert np.all(np.isfinite(k))
+    err = np.abs(k - r).max()
+    assert err <= tol, f"max error {err:g}"
+    return k, r
+
+
+DIR = Light(LightType.DIRECTIONAL, direction=(-0.4, -0.6, -1), diffuse=(0.9, 0.7, 0.5), specular=(1, 1, 1))
+POINT = Light(LightType.POINT, position=(1.5, 1.5, 2), diffuse=(0.8, 0.9, 0.6), specular=(0.7, 0.7, 0.7),
+              attenuation=(0.3, 0.2, 0.1))
+SPOT = Light(LightType.SPOT, position=(0, 2.5, 1.5), direction=(0, -1, -0.5), diffuse=(1, 1, 1),
+             specular=(1, 1, 1), spot_cutoff=25, spot_exponent=8, attenuation=(1, 0, 0.05))
+
+
+def test_global_ambient(renderer):
+    s = sphere_scene([DIR], only(ambient=(0.5, 0.3, 0.2)), settings=Settings(96, 72, global_ambient=(0.4, 0.6, 0.8)))
+    k, r = check(renderer, s)
+    assert np.allclose(r, [0.2, 0.18, 0.16])        # a_glob * m_amb, everywhere
+
+
+def test_emission(renderer):
+    k, r = check(renderer, sphere_scene([DIR], only(emissive=(0.1, 0.6, 0.3)), settings=no_ambient()))
+    assert np.allclose(r, [0.1, 0.6, 0.3])
+
+
+def test_per_light_ambient(renderer):
+    light = Light(LightType.DIRECTIONAL, direction=(0, 0, -1), ambient=(0.3, 0.2, 0.1), diffuse=BLACK, specular=BLACK)
+    k, r = check(renderer, sphere_scene([light], only(ambient=(1, 1, 1)), settings=no_ambient()))
+    assert np.allclose(r, [0.3, 0.2, 0.1])
+
+
+def test_diffuse(renderer):
+    check(renderer, sphere_scene([DIR], only(diffuse=(0.8, 0.6, 0.4)), settings=no_ambient()))
+
+
+@pytest.mark.parametrize("shininess", [0.0, 1.0, 10.0, 128.0])
+def test_specular(renderer, shininess):
+    check(renderer, sphere_scene([DIR], only(specular=(1, 1, 1), shininess=shininess), settings=no_ambient()))
+
+
+def test_attenuation(renderer):
+    check(renderer, sphere_scene([POINT], only(diffuse=(1, 1, 1)), settings=no_ambient()))
+
+
+@pytest.mark.parametrize("where", ["inside", "outside", "edge"])
+def test_spot(renderer, where):
+    cutoff = {"inside": 60.0, "outside": 2.0, "edge": 20.0}[where]
+    spot = Light(LightType.SPOT, position=(0, 0, 3), direction=(0, 0, -1), diffuse=(1, 1, 1), specular=BLACK,
+                 spot_cutoff=cutoff, spot_exponent=4)
+    s = sphere_scene([spot], only(diffuse=(1, 1, 1)), settings=no_ambient())
+    k, r, frame = kernel_vs_reference(renderer, s)
+    err = np.abs(k - r).max(axis=1)
+    if where == "edge":
+        # pixels whose cone test rounds differently sit exactly on the edge: at most a handful
+        assert np.mean(err > TOL) < 0.01
+        assert np.any(r.max(axis=1) == 0) and np.any(r.max(axis=1) > 0)
+    else:
+        assert err.max() <= TOL
+        lit = r.max(axis=1) > 0
+        assert lit.mean() > 0.9 if where == "inside" else lit.mean() < 0.1
+
+
+@pytest.mark.parametrize("kind", [LightType.DIRECTIONAL, LightType.POINT, LightType.SPOT])
+def test_light_types(renderer, kind):
+    check(renderer, sphere_scene([{LightType.DIRECTIONAL: DIR, LightType.POINT: POINT, LightType.SPOT: SPOT}[kind]]))
+
+
+@pytest.mark.parametrize("n", [1, 2, 5, 16])
+def test_many_lights(renderer, n):
+    rng = np.random.default_rng(n)
+    lights = []
+    for i in range(n):
+        kind = LightType(i % 3)
+        lights.append(Light(kind, position=tuple(rng.uniform(-3, 3, 3) + (0, 0, 3)),
+                            direction=tuple(rng.normal(size=3) - (0, 0, 1)),
+                            ambient=tuple(rng.uniform(0, 0.05, 3)), diffuse=tuple(rng.uniform(0, 0.3, 3)),
+                            specular=tuple(rng.uniform(0, 0.3, 3)), attenuation=(1, 0.1, 0.05),
+                            spot_cutoff=float(rng.uniform(10, 80)), spot_exponent=float(rng.uniform(0, 20))))
+    check(renderer, sphere_scene(lights))
+
+
+@pytest.mark.parametrize("mode", list(ShadingMode))
+@pytest.mark.parametrize("model", list(LightModel))
+def test_shading_modes_and_light_models(renderer, mode, model):
+    s = sphere_scene([DIR, POINT, SPOT], shading=mode, settings=Settings(96, 72, light_model=model))
+    check(renderer, s)
+
+
+@pytest.mark.parametrize("mode", list(ShadingMode))
+def test_double_precision(renderer, mode):
+    if not renderer.fp64:
+        pytest.skip("device without fp64")
+    check(renderer, sphere_scene([DIR, POINT, SPOT], shading=mode), tol=1e-12, precision="double")
+
+
+def test_generic_kernel_matches_specialised(renderer):
+    s = sphere_scene([DIR, POINT, SPOT])
+    a = renderer.render(s, read_back=True)
+    b = renderer.render(s, read_back=True, specialize=False)
+    assert np.abs(a.color - b.color).max() <= 1e-6
+    assert a.features.describe()["left_out"] and not b.features.describe()["left_out"]
+
+
+def test_opengl_model_differs_where_spec_says():
+    """opengl attenuates the per-light ambient and drops specular on faces away from the light."""
+    from clshade import reference
+    from clshade.scene import make_camera, make_scene
+    p = np.array([[0.0, 0.0, 0.0]])
+    n = np.array([[0.0, 0.0, 1.0]])
+    v = np.array([[0.0, 0.0, 1.0]])
+    light = Light(LightType.POINT, position=(0, 0, -1), ambient=(0.5, 0.5, 0.5), diffuse=(1, 1, 1),
+                  specular=(1, 1, 1), attenuation=(2, 0, 0))
+    sc = make_scene([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)], camera=make_camera((0, 0, 3), (0, 0, 0)),
+                    lights=[light], settings=Settings(global_ambient=BLACK))
+    mats = [np.array([[1.0, 1, 1]])] * 3 + [np.zeros((1, 3)), np.array([0.0])]
+    lec = reference.lighting(p, n, v, *mats, sc, LightModel.LECTURE)
+    gl = reference.lighting(p, n, v, *mats, sc, LightModel.OPENGL)
+    assert np.allclose(lec, 0.5)                  # ambient unattenuated; l + v = 0: no highlight
+    assert np.allclose(gl, 0.25)                  # ambient attenuated, no specular from behind

@@ -1,0 +1,129 @@
+"""The rasterizer against the reference rasterizer: coverage, depth order, clipping, shared edges."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from clshade import ops, reference
+from clshade.scene import Light, LightType, Material, Settings, make_camera, make_scene
+
+W, H = 80, 60
+LIGHT = [Light(LightType.DIRECTIONAL, direction=(0, 0, -1))]
+
+
+def scene_of(pos, tris, eye=(0, 0, 4), target=(0, 0, 0), double_sided=False, size=(W, H), near=0.1):
+    cam = make_camera(eye, target, fovy=50, aspect=size[0] / size[1], near=near, far=50)
+    return make_scene(pos, tris, normals=np.tile([0, 0, 1.0], (len(pos), 1)), camera=cam, lights=LIGHT,
+                      double_sided=double_sided, settings=Settings(width=size[0], height=size[1]))
+
+
+def vis(renderer, scene):
+    f = renderer.render(scene, read_back=True)
+    return f.vis_tri, f.vis_bary
+
+
+def random_triangles(seed, n=12):
+    rng = np.random.default_rng(seed)
+    centers = rng.uniform(-1.5, 1.5, (n, 3)) * (1, 1, 0.5)
+    pos = np.concatenate([c + rng.normal(scale=0.6, size=(3, 3)) * (1, 1, 0.3) for c in centers])
+    tris = np.arange(3 * n).reshape(n, 3)
+    return pos, tris
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_coverage_and_depth_match_reference(renderer, seed):
+    pos, tris = random_triangles(seed)
+    s = scene_of(pos, tris, double_sided=True)
+    k_tri, k_bary = vis(renderer, s)
+    r_tri, r_bary = reference.rasterize(s)
+    mismatch = np.mean(k_tri != r_tri)
+    assert mismatch < 0.01, f"{mismatch:.2%} of pixels differ"
+    same = (k_tri == r_tri) & (k_tri >= 0)
+    d = np.abs(k_bary[same] - r_bary[same])
+    # vertices snap to 1/256 pixel: barycentrics move by that over the triangle's size in pixels
+    assert np.median(d) < 2e-4 and d.max() < 1e-2
+
+
+def test_depth_order_independent_of_submission(renderer):
+    quad = lambda z, s: [(-s, -s, z), (s, -s, z), (s, s, z), (-s, s, z)]  # noqa: E731
+    pos = quad(0.5, 0.8) + quad(-0.5, 1.5)
+    a = scene_of(pos, [(0, 1, 2), (0, 2, 3), (4, 5, 6), (4, 6, 7)])
+    b = scene_of(pos, [(4, 5, 6), (4, 6, 7), (0, 1, 2), (0, 2, 3)])
+    ta, _ = vis(renderer, a)
+    tb, _ = vis(renderer, b)
+    near_a = np.isin(ta, [0, 1])
+    near_b = np.isin(tb, [2, 3])
+    assert near_a.sum() > 100 and np.array_equal(near_a, near_b)       # the nearer quad wins
+    r_tri, _ = reference.rasterize(a)
+    assert np.mean(ta != r_tri) < 0.01
+
+
+def test_near_plane_clipping_keeps_triangles(renderer):
+    """A floor reaching behind the camera is clipped, not dropped."""
+    pos = [(-20, -1, 20), (20, -1, 20), (20, -1, -20), (-20, -1, -20)]
+    s = scene_of(pos, [(0, 1, 2), (0, 2, 3)], eye=(0, 0, 0), target=(0, 0, -1))
+    k_tri, _ = vis(renderer, s)
+    r_tri, _ = reference.rasterize(s)
+    assert (k_tri >= 0).sum() > W * H * 0.3
+    assert np.all(k_tri[-1] >= 0)                   # the bottom row, right under the camera
+    assert np.mean((k_tri >= 0) != (r_tri >= 0)) < 0.01
+
+
+def test_shared_edges_neither_gaps_nor_double_hits(renderer):
+    """Every pixel inside a jittered grid is hit by exactly one of its triangles."""
+    rng = np.random.default_rng(7)
+    n = 6
+    xs, ys = np.meshgrid(np.linspace(-2, 2, n + 1), np.linspace(-1.5, 1.5, n + 1), indexing="ij")
+    jitter = rng.uniform(-0.2, 0.2, (n + 1, n + 1, 2))
+    jitter[[0, -1], :, :] = 0
+    jitter[:, [0, -1], :] = 0
+    pos = np.stack([xs + jitter[..., 0], ys + jitter[..., 1], np.zeros_like(xs)], -1).reshape(-1, 3)
+    idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
+    tris = []
+    for i in range(n):
+        for j in range(n):
+            a, b, c, d = idx[i, j], idx[i + 1, j], idx[i + 1, j + 1], idx[i, j + 1]
+            tris += [(a, b, c), (a, c, d)]
+    hits = np.zeros((H, W), int)
+    for t in tris:
+        k_tri, _ = vis(renderer, scene_of(pos, [t]))
+        hits += k_tri >= 0
+    full, _ = vis(renderer, scene_of(pos, tris))
+    assert hits.max() == 1, "a pixel was hit by two triangles"
+    assert np.array_equal(hits == 1, full >= 0), "a pixel inside the mesh was missed"
+    assert (full >= 0).sum() > W * H * 0.5
+
+
+def test_back_faces_culled_unless_double_sided(renderer):
+    pos = [(-1, -1, 0), (1, -1, 0), (1, 1, 0)]
+    front = vis(renderer, scene_of(pos, [(0, 1, 2)]))[0]
+    back = vis(renderer, scene_of(pos, [(0, 2, 1)]))[0]
+    both = vis(renderer, scene_of(pos, [(0, 2, 1)], double_sided=True))[0]
+    assert (front >= 0).sum() > 100
+    assert (back >= 0).sum() == 0
+    assert np.array_equal(front >= 0, both >= 0)
+
+
+def test_deterministic_across_runs_and_chunks(renderer, monkeypatch):
+    pos, tris = random_triangles(3, n=40)
+    s = scene_of(pos, tris, double_sided=True)
+    a = renderer.render(s, read_back=True)
+    b = renderer.render(s, read_back=True)
+    monkeypatch.setattr(ops, "MAX_PAIRS", 16)       # force many small chunks
+    c = renderer.render(s, read_back=True)
+    assert c.stats["chunks"] > 1
+    for x in (b, c):
+        assert np.array_equal(a.vis_tri, x.vis_tri) and np.array_equal(a.image, x.image)
+
+
+def test_triangles_crossing_the_guard_band(renderer):
+    """Huge triangles far outside the image are clipped to the guard band and still cover it."""
+    pos = [(-1e4, -1e4, 0), (1e4, -1e4, 0), (0, 1e4, 0)]
+    k_tri, _ = vis(renderer, scene_of(pos, [(0, 1, 2)]))
+    assert np.all(k_tri == 0)
+
+
+def test_degenerate_triangles_draw_nothing(renderer):
+    pos = [(-1, -1, 0), (1, 1, 0), (0, 0, 0), (2, 2, 0)]
+    k_tri, _ = vis(renderer, scene_of(pos, [(0, 1, 2), (0, 0, 3), (1, 1, 1)]))
+    assert np.all(k_tri < 0)
