@@ -165,9 +165,9 @@ def spotlight():
     pos, tri, nrm = grid(size=(2.4, 2.4), cells=(4, 4), axis="y")
     for x, mode in ((-1.3, "gouraud"), (1.3, "phong")):
         mesh(stage, f"/World/Floor{mode.capitalize()}", pos, tri, nrm, mat, shading=mode, translate=(x, 0, 0))
-        # aimed between the floor's vertices: Gouraud only sees the spot where it reaches one
-        spot_light(stage, f"/Lights/Spot{mode.capitalize()}", (x + 0.15, 2.0, 0.15), (x + 0.15, 0, 0.15),
-                   (1.0, 0.95, 0.8), cone=12, focus=5, attenuation=(1, 0, 0))
+        # aimed at the middle of a cell, its cone reaching no vertex: Gouraud cannot see it
+        spot_light(stage, f"/Lights/Spot{mode.capitalize()}", (x + 0.3, 2.0, 0.3), (x + 0.3, 0, 0.3),
+                   (1.0, 0.95, 0.8), cone=10, focus=5, attenuation=(1, 0, 0))
     stage.GetRootLayer().Save()
 
 
