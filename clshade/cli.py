@@ -198,9 +198,7 @@ def describe_scene(scene: SceneBuffers) -> str:
         lines.append("fog        none")
     else:
         z0, z1 = fogmod.table_range(cam, fog)
-        n = fog.table_size
-        if fog.tolerance > 0:
-            n = fogmod.table_size(fog, z0, z1, fog.tolerance)
+        n = fogmod.resolved_table_size(cam, fog)
         table = (f"table of {n} over [{z0:g}, {z1:g}], error bound {fogmod.error_bound(fog, z0, z1, n):.3g}"
                  if n >= 2 else "exact")
         lines.append(f"fog        {fog.mode.name.lower()}, color {fog.color}, start {fog.start:g}, end {fog.end:g}, "

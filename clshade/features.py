@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .fog import resolved_table_size
 from .scene import (FogEvaluation, FogMode, LightModel, LightType, Projection, SceneBuffers,
                     ShadingMode)
 
@@ -122,7 +123,8 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         shading_modes=frozenset(ShadingMode(int(m)) for m in np.unique(scene.tri_shading)),
         light_model=LightModel(s.light_model),
         fog_mode=FogMode(fog.mode), fog_distance=int(fog.distance),
-        fog_evaluation=int(fog.evaluation), fog_table=fog.table_size >= 2,
+        fog_evaluation=int(fog.evaluation),
+        fog_table=resolved_table_size(scene.camera, fog) >= 2,
         projection=Projection(scene.camera.projection),
         double=precision == "double", specialized=specialize,
     )

@@ -83,3 +83,14 @@ def table_size(fog: Fog, z0: float, z1: float, tolerance: float) -> int:
     while error_bound(fog, z0, z1, n) > tolerance:
         n += 1
     return n if n <= MAX_TABLE else 0
+
+
+def resolved_table_size(camera: Camera, fog: Fog) -> int:
+    """The table size a frame uses: --fog-tolerance's choice if set, else table_size; 0 = exact."""
+    if fog.mode == FogMode.NONE:
+        return 0
+    n = fog.table_size
+    if fog.tolerance > 0:
+        z0, z1 = table_range(camera, fog)
+        n = table_size(fog, z0, z1, fog.tolerance)
+    return n if n >= 2 else 0

@@ -81,14 +81,11 @@ def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
 
 
 def fog_params(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
-    """(fog parameter record, table size). The table size follows --fog-tolerance if set."""
+    """(fog parameter record, table size; 0 = exact)."""
     fog = scene.settings.fog
     z0, z1 = fogmod.table_range(scene.camera, fog)
-    n = fog.table_size
-    if fog.tolerance > 0 and fog.mode != FogMode.NONE:
-        n = fogmod.table_size(fog, z0, z1, fog.tolerance)
     p = np.array([*fog.color, fog.start, fog.end, fog.density, z0, z1], np.float64)
-    return p.astype(real), (n if n >= 2 else 0)
+    return p.astype(real), fogmod.resolved_table_size(scene.camera, fog)
 
 
 def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: FeatureSet) -> DeviceScene:

@@ -91,9 +91,7 @@ class Renderer:
         key = fs.double
         if key not in self._setup_size:
             self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs)
-        before = self.kernels.compile_s
-        self._frame(ds, visibility)              # first frame compiles what it needs
-        del before
+        self._frame(ds, visibility)              # the first frame compiles what it needs
 
     def _frame(self, ds, visibility):
         k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs

@@ -1,0 +1,56 @@
+"""Frame times and peak memory of the benchmark scene (prints figures; asserts nothing).
+
+    python benchmarks/bench_frame.py [--resolution 1920x1080] [--repeat 5]
+
+Builds benchmarks/out/benchmark.usdc first if it is missing (about 2 million triangles).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from clshade import usd  # noqa: E402
+from clshade.render import Renderer  # noqa: E402
+from clshade.scene import ShadingMode  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--scene", default=str(HERE / "out" / "benchmark.usdc"))
+    p.add_argument("--resolution", default="1920x1080")
+    p.add_argument("--repeat", type=int, default=5)
+    a = p.parse_args()
+    if not Path(a.scene).exists():
+        from make_benchmark_scene import build
+        build(Path(a.scene))
+    w, h = (int(x) for x in a.resolution.split("x"))
+    t = time.perf_counter()
+    scene = usd.load(a.scene, resolution=(w, h))
+    print(f"scene {a.scene}: {scene.num_triangles} triangles, {scene.num_vertices} vertices, "
+          f"{scene.num_lights} lights {scene.light_counts()}, load {time.perf_counter() - t:.2f} s")
+    r = Renderer()
+    print(f"device {r.device_info}")
+    for mode in (ShadingMode.PHONG, ShadingMode.GOURAUD, ShadingMode.FLAT):
+        s = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, int(mode), np.uint8))
+        for specialize in (True, False):
+            f = r.render(s, repeat=a.repeat, specialize=specialize)
+            stages = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in f.stages.items())
+            print(f"{mode.name.lower():8s} {'specialised' if specialize else 'generic    '} {w}x{h}: "
+                  f"frame {f.frame_s * 1e3:7.1f} ms (median {f.frame_median_s * 1e3:7.1f}), "
+                  f"compile {f.compile_s:.2f} s; stages ms: {stages}; pairs {f.stats.get('pairs')}")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak resident memory {peak:.0f} MiB")
+
+
+if __name__ == "__main__":
+    main()
