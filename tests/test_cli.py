@@ -172,3 +172,14 @@ def test_real_assets_framed_and_lit(tmp_path, name):
     assert 0.05 < lit.mean() < 0.95                       # framed: something, and not everything
     assert not lit[0].all() and not lit[-1].all()
     assert img[lit].std() > 5                             # lit with shading, not one flat colour
+
+
+def test_fog_plot_and_fog_options(tmp_path):
+    scene = ROOT / "scenes_usd" / "fog_corridor.usda"
+    out = tmp_path / "curves.png"
+    assert main(["fog-plot", str(scene), "-o", str(out)]) == 0
+    assert Image.open(out).size[0] > 400
+    plain = render(tmp_path, scene, "--resolution", "96x54", "--fog", "none")
+    foggy = render(tmp_path, scene, "--resolution", "96x54", "--fog", "linear", "--fog-start", "0",
+                   "--fog-end", "5", "--fog-tolerance", "0.002")
+    assert np.abs(plain.astype(int) - foggy.astype(int)).max() > 50
