@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import time
-from importlib import resources
 from pathlib import Path
 
 import pyopencl as cl
@@ -20,10 +19,11 @@ STAGES = ("transform", "setup", "bin", "raster", "light", "fog", "shade", "resol
 
 def kernel_dir() -> Path:
     """kernels/ of a source checkout, else the copy inside the installed wheel."""
-    here = Path(__file__).resolve().parent.parent / "kernels"
-    if (here / "common.h").is_file():
-        return here
-    return Path(str(resources.files("clshade.kernels")))
+    here = Path(__file__).resolve().parent
+    checkout = here.parent / "kernels"
+    if (checkout / "common.h").is_file():
+        return checkout
+    return here / "cl"            # the wheel ships kernels/ as clshade/cl/
 
 
 _SOURCES: dict = {}
