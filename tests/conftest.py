@@ -19,7 +19,7 @@ def sphere_scene(lights, material=None, shading=None, size=(96, 72), **kw):
                                shininess=40)
     settings = kw.pop("settings", Settings(width=size[0], height=size[1]))
     return make_scene(pos, tri, nrm, camera=cam, lights=lights, materials=[mat],
-                      shading=shading or ShadingMode.PHONG, settings=settings, **kw)
+                      shading=ShadingMode.PHONG if shading is None else shading, settings=settings, **kw)
 
 
 def quad_scene(lights, material=None, size=(64, 48), z=0.0, eye_z=3.0, **kw):
