@@ -130,14 +130,14 @@ def _format(path):
             ".tiff": "TIFF"}.get(ext, "PNG")
 
 
-def timings_dict(scene: SceneBuffers, frame, renderer) -> dict:
+def timings_dict(scene: SceneBuffers, frame, renderer, load_s: float) -> dict:
     s = scene.settings
     return {
         "scene": scene.source,
         "device": str(renderer.device_info),
         "frame_s": frame.frame_s, "frame_median_s": frame.frame_median_s,
         "frame_times_s": frame.frame_times, "compile_s": frame.compile_s,
-        "load_s": getattr(scene, "_load_s", None), "upload_s": frame.upload_s,
+        "load_s": load_s, "upload_s": frame.upload_s,
         "stages": frame.stages, "triangles": scene.num_triangles, "vertices": scene.num_vertices,
         "pixels": s.width * s.height, "resolution": [s.width, s.height], "lights": scene.num_lights,
         "features": frame.features.describe(), "stats": frame.stats,
@@ -160,8 +160,7 @@ def cmd_render(args) -> int:
     frame = renderer.render(scene, precision=args.precision, specialize=not args.no_specialize,
                             repeat=args.repeat)
     save_image(args.output, frame.image)
-    info = timings_dict(scene, frame, renderer)
-    info["load_s"] = load_s
+    info = timings_dict(scene, frame, renderer, load_s)
     if args.timings:
         write_atomic(args.timings, lambda tmp: Path(tmp).write_text(json.dumps(info, indent=2)))
     if not args.quiet:

@@ -16,7 +16,7 @@ import pyopencl.cltypes as cltypes
 from . import fog as fogmod
 from .features import TILE, FeatureSet, runtime_vector, stage_options
 from .kernels import Kernels
-from .scene import FogMode, SceneBuffers
+from .scene import FogMode, Projection, SceneBuffers
 
 LOCAL_1D = 64
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
@@ -118,14 +118,13 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
     fog_rec, fog_n = fog_params(scene, real)
     if fs.fog_mode != FogMode.NONE:
         put("fog", fog_rec)
-    fs_n = fog_n if fs.fog_mode != FogMode.NONE else 0
 
     m = cam.projection_matrix @ np.block([[cam.rotation, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
-    key_min = 1.0 / cam.far if int(cam.projection) == 0 else 0.0
+    key_min = 1.0 / cam.far if cam.projection == Projection.PERSPECTIVE else 0.0
     uploaded = sum(x.size for x in b.values())
     return DeviceScene(fs=fs, nv=scene.num_vertices, nt=scene.num_triangles, width=s.width,
                        height=s.height, buffers=b, rt=runtime_vector(fs),
-                       view_proj=m.astype(np.float32).ravel(), key_min=key_min, fog_n=fs_n,
+                       view_proj=m.astype(np.float32).ravel(), key_min=key_min, fog_n=fog_n,
                        uploaded_bytes=uploaded, dummy=_buf(ctx, np.zeros(16, np.float64)))
 
 

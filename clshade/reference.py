@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .fog import table_range
 from .scene import (FogDistance, FogEvaluation, FogMode, LightModel, LightType, Projection,
                     SceneBuffers, ShadingMode)
 
@@ -247,7 +248,6 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
 
     fog = scene.settings.fog
     if fog.mode != FogMode.NONE:
-        from .fog import table_range
         z_range = table_range(scene.camera, fog)
         if fog.evaluation == FogEvaluation.VERTEX:
             f_v = np.stack([_fog_at(scene, fog_distance(scene, P[corners[:, k]]), fog_table_n, z_range)

@@ -23,9 +23,6 @@
 #ifndef PROJECTION
 #define PROJECTION PROJECTION_PERSPECTIVE
 #endif
-#ifndef TWO_SIDED
-#define TWO_SIDED 1
-#endif
 
 kernel void setup_size(global int *out) { out[0] = (int)sizeof(SetupTri); }
 
