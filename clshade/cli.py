@@ -13,14 +13,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .errors import SceneError
+from .output import save_image, write_atomic
 from .scene import (FogDistance, FogEvaluation, FogMode, LightModel, SceneBuffers, ShadingMode,
                     enum_from_name)
 
@@ -102,32 +101,6 @@ def apply_overrides(scene: SceneBuffers, args) -> SceneBuffers:
     if fog:
         scene = scene.with_fog(**fog)
     return scene
-
-
-def write_atomic(path: str, write):
-    """Write through a temporary file in the same folder, then rename: whole or not at all."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def save_image(path: str, image: np.ndarray):
-    from PIL import Image
-    write_atomic(path, lambda tmp: Image.fromarray(image).save(tmp, format=_format(path)))
-
-
-def _format(path):
-    ext = Path(path).suffix.lower()
-    return {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".ppm": "PPM", ".bmp": "BMP", ".tif": "TIFF",
-            ".tiff": "TIFF"}.get(ext, "PNG")
 
 
 def timings_dict(scene: SceneBuffers, frame, renderer, load_s: float) -> dict:
@@ -235,6 +208,27 @@ def cmd_fog_plot(args) -> int:
     return 0
 
 
+def cmd_preview(args) -> int:
+    from .preview import Preview
+    from .render import Renderer
+    scene = load_scene(args)
+    for w in scene.warnings:
+        print(f"clshade: warning: {w}", file=sys.stderr)
+    headless = args.screenshot is not None
+    preview = Preview(scene, Renderer(args.device), off_screen=headless, window_size=args.window_size,
+                      camera_out=args.camera_from_preview, overview=args.overview)
+    if headless:
+        preview.screenshot(args.screenshot)
+        print(args.screenshot)
+        if args.camera_from_preview:
+            preview.save_camera()
+        return 0
+    from .preview import HELP
+    print("clshade preview keys:\n" + HELP)
+    preview.show()
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clshade", description="The classic lighting model, exactly and fast, on OpenCL.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -261,6 +255,19 @@ def build_parser() -> argparse.ArgumentParser:
     add_scene_options(f)
     f.add_argument("-o", "--output", required=True)
     f.set_defaults(func=cmd_fog_plot)
+
+    from .preview import HELP
+    v = sub.add_parser("preview", help="look at a scene, its lights and clshade's shading in a pyvista window",
+                       epilog="keys:\n" + HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_scene_options(v)
+    v.add_argument("--screenshot", metavar="OUT.png", help="render the preview off-screen to OUT.png and exit")
+    v.add_argument("--camera-from-preview", metavar="OUT.usda",
+                   help="write the view (on exit, or key x) as a layer over the scene that 'clshade render' renders")
+    v.add_argument("--overview", action="store_true",
+                   help="start from above and behind the scene camera (key o) rather than at it (key c)")
+    v.add_argument("--window-size", type=_resolution, help="window WxH (default: two panes of the scene's aspect)")
+    v.add_argument("--device", help="OpenCL device: P:D index or name substring")
+    v.set_defaults(func=cmd_preview)
 
     return p
 

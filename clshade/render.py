@@ -10,6 +10,7 @@ in host memory; upload and compile time are reported apart.
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import time
 from dataclasses import dataclass, field
@@ -18,10 +19,10 @@ import numpy as np
 import pyopencl as cl
 
 from . import ops
-from .devices import DeviceInfo, choose_device
+from .devices import choose_device
 from .features import FeatureSet, features_of
 from .kernels import Kernels
-from .scene import SceneBuffers
+from .scene import SceneBuffers, ShadingMode
 
 
 @dataclass
@@ -85,6 +86,22 @@ class Renderer:
         if read_back:
             self._read_back(frame, ds, fs)
         return frame
+
+    def light_colors(self, scene: SceneBuffers, where: str = "vertices") -> np.ndarray:
+        """Lit colours from the lighting kernels, (V, 3) per vertex (as Gouraud shading computes
+        them, front side) or (T, 3) per face (as flat shading does), float in [0, 1]. The
+        preview colours its meshes with these."""
+        mode = ShadingMode.GOURAUD if where == "vertices" else ShadingMode.FLAT
+        count = scene.num_vertices if where == "vertices" else scene.num_triangles
+        if count == 0 or scene.num_triangles == 0:
+            return np.zeros((count, 3), np.float32)
+        scene = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, mode, np.uint8))
+        fs = features_of(scene)
+        ds = ops.upload(self.context, self.queue, scene, fs)
+        stage = ops.light_vertices if where == "vertices" else ops.light_faces
+        out = np.empty((count, 2 if where == "vertices" and fs.two_sided else 1, 3), np.float32)
+        cl.enqueue_copy(self.queue, out, stage(self.kernels, self.queue, ds, self.frame_buffers))
+        return out[:, 0]
 
     # --------------------------------------------------------------------------------------
     def _warm(self, fs: FeatureSet, ds, visibility):

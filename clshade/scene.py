@@ -127,6 +127,9 @@ class Settings:
     fog: Fog = field(default_factory=Fog)
 
 
+HEADLIGHT = "<headlight>"          # light_paths entry of the headlight a scene without lights gets
+
+
 @dataclass(frozen=True)
 class SceneBuffers:
     """A flattened scene: indexed triangles, materials, lights, camera and settings.
@@ -191,6 +194,19 @@ class SceneBuffers:
 
     def with_fog(self, **changes) -> "SceneBuffers":
         return self.with_settings(fog=dataclasses.replace(self.settings.fog, **changes))
+
+    def with_camera(self, camera: Camera, width: int | None = None, height: int | None = None) -> "SceneBuffers":
+        """The scene seen from ``camera`` (at another image size if given). The headlight, which
+        sits at the eye (SPEC section 5), moves with the camera."""
+        scene = dataclasses.replace(self, camera=camera)
+        if width is not None:
+            scene = scene.with_settings(width=int(width), height=int(height))
+        if HEADLIGHT in self.light_paths:
+            k = self.light_paths.index(HEADLIGHT)
+            pos, direction = self.light_position.copy(), self.light_direction.copy()
+            pos[k], direction[k] = camera.eye, camera.forward
+            scene = dataclasses.replace(scene, light_position=pos, light_direction=direction)
+        return scene
 
 
 # ------------------------------------------------------------------------------------------------

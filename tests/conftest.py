@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from clshade.render import Renderer
-from clshade.scene import Light, LightType, Material, Settings, make_camera, make_scene
+from clshade.scene import Material, Settings, make_camera, make_scene
 from clshade import generate
 
 

@@ -1,9 +1,8 @@
 """What a scene does not need is not compiled, uploaded or run; programs are cached."""
-import numpy as np
 
 from clshade import ops
 from clshade.features import defines, features_of, stage_options
-from clshade.scene import Fog, FogMode, Light, LightType, Material, ShadingMode
+from clshade.scene import FogMode, Light, LightType, Material, ShadingMode
 
 from conftest import sphere_scene
 

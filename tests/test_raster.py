@@ -1,11 +1,10 @@
 """The rasterizer against the reference rasterizer: coverage, depth order, clipping, shared edges."""
-import dataclasses
 
 import numpy as np
 import pytest
 
 from clshade import ops, reference
-from clshade.scene import Light, LightType, Material, Settings, make_camera, make_scene
+from clshade.scene import Light, LightType, Settings, make_camera, make_scene
 
 W, H = 80, 60
 LIGHT = [Light(LightType.DIRECTIONAL, direction=(0, 0, -1))]

@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from clshade.scene import Light, LightType, Material, Settings, make_camera, make_scene
+from clshade.scene import Light, LightType, Material, Settings
 
 from conftest import kernel_vs_reference, quad_scene, sphere_scene
 
