@@ -4,6 +4,9 @@
     clshade info SCENE
     clshade devices
     clshade fog-plot SCENE -o OUT.png
+    clshade preview SCENE [--screenshot OUT.png] [--camera-from-preview OUT.usda]
+    clshade check [-k NAME] [-o TABLE.md] [--json FILE]
+    clshade report SCENE -o DIR
 
 Exit status: 0 done, 2 bad input (one line naming file, prim and attribute), 1 other failure.
 """
@@ -229,6 +232,27 @@ def cmd_preview(args) -> int:
     return 0
 
 
+def cmd_check(args) -> int:
+    from tqdm import tqdm
+    from . import check
+    from .render import Renderer
+    renderer = Renderer(args.device)
+    cases = [c for c in check.cases() if not args.select or any(s in c.name for s in args.select)]
+    rows = []
+    for case in tqdm(cases, desc="clshade check", unit="case", disable=args.quiet, file=sys.stderr):
+        rows.append(check.run_case(renderer, case))
+    text = (f"clshade check on {renderer.device_info.platform} / {renderer.device_info.name}: single precision "
+            f"against the float64 reference, error in 8-bit steps before quantisation\n\n{check.table(rows)}\n")
+    print(text)
+    failed = [r["case"] for r in rows if not r["pass"]]
+    print(f"{len(rows) - len(failed)} of {len(rows)} cases pass" + (f"; failed: {', '.join(failed)}" if failed else ""))
+    if args.output:
+        write_atomic(args.output, lambda tmp: Path(tmp).write_text(text))
+    if args.json:
+        write_atomic(args.json, lambda tmp: Path(tmp).write_text(json.dumps(rows, indent=2)))
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clshade", description="The classic lighting model, exactly and fast, on OpenCL.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -255,6 +279,14 @@ def build_parser() -> argparse.ArgumentParser:
     add_scene_options(f)
     f.add_argument("-o", "--output", required=True)
     f.set_defaults(func=cmd_fog_plot)
+
+    k = sub.add_parser("check", help="stiff and extreme scenes against the float64 reference, beside the naive formulation")
+    k.add_argument("-k", "--select", action="append", help="only cases whose name contains this (repeatable)")
+    k.add_argument("-o", "--output", help="also write the table as Markdown")
+    k.add_argument("--json", help="write the results as JSON")
+    k.add_argument("--device", help="OpenCL device: P:D index or name substring")
+    k.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    k.set_defaults(func=cmd_check)
 
     from .preview import HELP
     v = sub.add_parser("preview", help="look at a scene, its lights and clshade's shading in a pyvista window",

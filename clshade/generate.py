@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .scene import Material, Settings, ShadingMode, make_camera, make_scene
+
 
 def uv_sphere(center=(0.0, 0.0, 0.0), radius=1.0, rings=16, segments=32):
     """(positions (V, 3), triangles (T, 3), normals (V, 3)) of a UV sphere, CCW outward."""
@@ -42,3 +44,27 @@ def grid(size=(2.0, 2.0), cells=(1, 1), center=(0.0, 0.0, 0.0), axis="y"):
     c, d = idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
     tris = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int32)
     return pos, tris, np.tile(np.asarray(normal), (len(pos), 1))
+
+
+# ------------------------------------------------------------------------------------------------
+# Small test scenes (tests, `clshade check`)
+# ------------------------------------------------------------------------------------------------
+
+def sphere_scene(lights, material=None, shading=None, size=(96, 72), rings=16, **kw):
+    """A unit sphere at the origin seen from (0, 0.4, 3.5), one material."""
+    pos, tri, nrm = uv_sphere(rings=rings, segments=2 * rings)
+    cam = make_camera((0, 0.4, 3.5), (0, 0, 0), fovy=45, aspect=size[0] / size[1], near=0.1, far=20)
+    mat = material or Material(ambient=(0.3, 0.2, 0.1), diffuse=(0.7, 0.5, 0.3), specular=(0.8, 0.8, 0.8),
+                               shininess=40)
+    settings = kw.pop("settings", Settings(width=size[0], height=size[1]))
+    return make_scene(pos, tri, nrm, camera=cam, lights=lights, materials=[mat],
+                      shading=ShadingMode.PHONG if shading is None else shading, settings=settings, **kw)
+
+
+def quad_scene(lights, material=None, size=(64, 48), z=0.0, eye_z=3.0, **kw):
+    """A 2 x 2 quad in the plane z facing +z, seen head-on from eye_z."""
+    cam = make_camera((0, 0, eye_z), (0, 0, z), fovy=45, aspect=size[0] / size[1], near=0.1, far=100)
+    pos = [(-1, -1, z), (1, -1, z), (1, 1, z), (-1, 1, z)]
+    settings = kw.pop("settings", Settings(width=size[0], height=size[1]))
+    return make_scene(pos, [(0, 1, 2), (0, 2, 3)], normals=[(0, 0, 1)] * 4, camera=cam, lights=lights,
+                      materials=[material or Material()], settings=settings, **kw)

@@ -84,7 +84,10 @@ def fog_params(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
     """(fog parameter record, table size; 0 = exact)."""
     fog = scene.settings.fog
     z0, z1 = fogmod.table_range(scene.camera, fog)
-    p = np.array([*fog.color, fog.start, fog.end, fog.density, z0, z1], np.float64)
+    big = float(np.finfo(real).max)
+    span = float(fog.end) - float(fog.start)
+    scale = 0.0 if span == 0 else float(np.clip(1.0 / span, -big, big))
+    p = np.array([*fog.color, fog.start, fog.end, fog.density, z0, z1, scale], np.float64)
     return p.astype(real), fogmod.resolved_table_size(scene.camera, fog)
 
 

@@ -162,6 +162,7 @@ class Renderer:
         cl.enqueue_copy(self.queue, frame.color, color)
         cl.enqueue_copy(self.queue, frame.vis_tri, vis[0])
         cl.enqueue_copy(self.queue, frame.vis_bary, vis[2])
+        frame.vis_bary[frame.vis_tri < 0] = 0          # background: no barycentrics were written
 
 
 _DEFAULT: dict = {}

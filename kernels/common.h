@@ -42,8 +42,11 @@
 #define LIGHT_STRIDE 20
 /* material m: ambient(3) diffuse(3) specular(3) emissive(3) shininess vertex_color pad pad */
 #define MATERIAL_STRIDE 16
-/* fog parameters: color(3) start end density table_z0 table_z1 */
-#define FOG_PARAMS 8
+/* fog parameters: color(3) start end density table_z0 table_z1 linear_scale, where
+ * linear_scale = 1 / (end - start) from float64 on the host, clamped to +-REAL_MAX, and 0 for
+ * the step start = end (so start and end that differ only below float32's range still give
+ * the right side of the ramp) */
+#define FOG_PARAMS 9
 /* frame parameters: global_ambient(3) forward(3) background(3) */
 #define PARAM_GLOBAL_AMBIENT 0
 #define PARAM_FORWARD 1
@@ -262,14 +265,14 @@ inline real fog_distance(const int distance, real3 p, real3 forward)
     return distance == FOG_DEPTH ? fabs(dot(p, forward)) : length(p);
 }
 
-/* fog_factor f(z), clamped to [0, 1]. params: color(3) start end density z0 z1 */
+/* fog_factor f(z), clamped to [0, 1]. fog: the FOG_PARAMS record */
 inline real fog_factor(const int mode, real z, global const real *fog)
 {
-    real start = fog[3], end = fog[4], density = fog[5];
+    real start = fog[3], end = fog[4], density = fog[5], scale = fog[8];
     real f = 1;
     if (mode == FOG_LINEAR) {
-        if (end == start) f = z <= start ? 1 : 0;          /* a step */
-        else f = (end - z) / (end - start);
+        if (scale == 0) f = z <= start ? 1 : 0;            /* start = end: a step */
+        else f = (end - z) * scale;                        /* (end - z) / (end - start) */
     } else if (mode == FOG_EXP) {
         f = exp(-density * z);
     } else if (mode == FOG_EXP2) {

@@ -94,5 +94,6 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
         f = clamp(f, (real)0, (real)1);
         c = f * c + (1 - f) * vload3(0, fog);          /* c_p = f c_s + (1 - f) c_f */
     }
-    color[pix] = (real4)(c, 1);
+    /* every colour above is a convex mix of values in [0, 1]; the clamp removes rounding only */
+    color[pix] = (real4)(clamp(c, (real3)(0), (real3)(1)), 1);
 }

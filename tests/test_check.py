@@ -1,0 +1,56 @@
+"""`clshade check`: every stiff case passes SPEC section 1's precision clause with finite pixels,
+and the naive formulation fails where it should (so the check can tell the two apart)."""
+import json
+
+import numpy as np
+import pytest
+
+from clshade import check
+from clshade.cli import main
+
+CASES = check.cases()
+
+
+def test_the_issue_s_cases_are_all_there():
+    names = " | ".join(c.name for c in CASES)
+    for s in ("shininess 0", "shininess 1 ", "shininess 128", "shininess 10000", "shininess 1e+06"):
+        assert s.strip() in names
+    for e in ("spot exponent 0", "spot exponent 1000", "spot exponent 1e+06"):
+        assert e in names
+    for c in (0, 0.001, 45, 89.999, 90, 179.9, 180):
+        assert f"spot cutoff {c:g} deg" in names
+    for s in ("light on the surface", "1e-6 above", "1e7 away", "(1e-30, 0, 0)", "(0, 0, 1e+30)",
+              "front inside one pixel", "start = end", "at 1e+06", "at 1e+08", "near 1e-4, far 1e7",
+              "slivers", "zero normals", "non-unit normals", "grazing", "intensity 1e30"):
+        assert s in names, s
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: c.name)
+def test_case_passes(renderer, case):
+    row = check.run_case(renderer, case)
+    assert row["pixels"] > 0, "the case must cover pixels to test anything"
+    assert row["nonfinite"] == 0
+    assert row["pass"], row
+
+
+@pytest.mark.parametrize("name", ["shininess 1e+06", "spot exponent 1e+06", "at 1e+08", "zero normals",
+                                  "attenuation (0, 0, 0)", "light on the surface"])
+def test_naive_formulation_fails_where_the_stable_one_is_needed(renderer, name):
+    row = check.run_case(renderer, next(c for c in CASES if name in c.name))
+    assert row["pass"] and not row["naive_pass"]
+
+
+def test_sensitivity_is_zero_where_the_image_is_flat(renderer):
+    case = next(c for c in CASES if c.name.startswith("attenuation (1e-30"))   # saturated: constant
+    frame = renderer.render(case.scene, read_back=True)
+    from clshade import reference
+    exact = reference.shade_visibility(case.scene, frame.vis_tri, frame.vis_bary)
+    assert check.sensitivity(case.scene, frame.vis_tri, frame.vis_bary, exact).max() == 0
+
+
+def test_cli_check_writes_its_table(tmp_path, capsys):
+    assert main(["check", "-k", "shininess", "-q", "-o", str(tmp_path / "c.md"), "--json", str(tmp_path / "c.json")]) == 0
+    rows = json.loads((tmp_path / "c.json").read_text())
+    assert len(rows) == 5 and all(r["pass"] for r in rows)
+    assert "| shininess 128 |" in (tmp_path / "c.md").read_text()
+    assert "5 of 5 cases pass" in capsys.readouterr().out
