@@ -253,6 +253,30 @@ def cmd_check(args) -> int:
     return 1 if failed else 0
 
 
+def cmd_report(args) -> int:
+    from tqdm import tqdm
+    from . import report
+    from .render import Renderer
+    scene = load_scene(args)
+    for w in scene.warnings:
+        print(f"clshade: warning: {w}", file=sys.stderr)
+    renderer = Renderer(args.device)
+    rings = report.SWEEP_RINGS if not args.quick else report.SWEEP_RINGS[:4]
+    sweep = not args.no_sweep
+    configs = report.configurations(scene, renderer.fp64)
+    total = len(configs) + (2 * len(rings) if sweep else 0)
+    with tqdm(total=total, desc="clshade report", unit="config", disable=args.quiet, file=sys.stderr) as bar:
+        result = report.run(scene, renderer, configs=configs, sweep=sweep, sweep_rings=rings,
+                            timing=report.QUICK if args.quick else report.Timing(), progress=lambda: bar.update(1))
+    written = report.write(result, scene, args.output, renderer)
+    front = report.pareto(result["rows"])
+    if not args.quiet:
+        print(f"{args.output}: {len(result['rows'])} configurations in {result['seconds']:.0f} s; Pareto front: "
+              + "; ".join(f"{r['config']} ({r['frame_median_ms']:.1f} ms, RMS {r['error_rms']:.2f})" for r in front))
+        print("wrote " + ", ".join(Path(p).name for p in written))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clshade", description="The classic lighting model, exactly and fast, on OpenCL.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -287,6 +311,15 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--device", help="OpenCL device: P:D index or name substring")
     k.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     k.set_defaults(func=cmd_check)
+
+    e = sub.add_parser("report", help="error against run time of every approximation, on one scene")
+    add_scene_options(e)
+    e.add_argument("-o", "--output", required=True, help="output folder (report.md, report.json, PNGs)")
+    e.add_argument("--no-sweep", action="store_true", help="leave out the tessellation sweep")
+    e.add_argument("--quick", action="store_true", help="fewer frames per configuration and a shorter sweep")
+    e.add_argument("--device", help="OpenCL device: P:D index or name substring")
+    e.add_argument("-q", "--quiet", action="store_true")
+    e.set_defaults(func=cmd_report)
 
     from .preview import HELP
     v = sub.add_parser("preview", help="look at a scene, its lights and clshade's shading in a pyvista window",
