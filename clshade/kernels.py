@@ -39,6 +39,13 @@ def source(stage: str) -> tuple[str, str]:
     return _SOURCES[stage]
 
 
+def device_options(device: cl.Device) -> tuple:
+    """Options that follow from the device, not the scene: CLS_BUILTINS on PoCL, whose
+    OpenCL builtins are calls that cost 10-40x their arithmetic (see kernels/common.h)."""
+    pocl = "Portable Computing Language" in device.platform.name
+    return ("-DCLS_BUILTINS=1",) if pocl else ()
+
+
 class Kernels:
     """Built programs for one context, cached on (stage digest, options, device)."""
 
@@ -51,6 +58,7 @@ class Kernels:
 
     def program(self, stage: str, options: tuple) -> cl.Program:
         text, digest = source(stage)
+        options = tuple(options) + device_options(self.device)
         key = (digest, options, self.device.int_ptr, self.context.int_ptr)
         prog = Kernels._programs.get(key)
         if prog is None:

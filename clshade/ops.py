@@ -20,7 +20,17 @@ from .scene import FogMode, Projection, SceneBuffers
 
 LOCAL_1D = 64
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
+SMALL_AREA = 32              # triangles with at most this many pixels in their box skip the tiles
 MF = cl.mem_flags
+
+
+def small_area(device: cl.Device) -> int:
+    """SMALL_AREA where the device has 64-bit atomic max (raster_small needs it), else 0:
+    every triangle goes through the tiles. CLSHADE_SMALL_AREA overrides (0 = tiles only)."""
+    import os
+    if "CLSHADE_SMALL_AREA" in os.environ:
+        return int(os.environ["CLSHADE_SMALL_AREA"])
+    return SMALL_AREA if "cl_khr_int64_extended_atomics" in device.extensions else 0
 
 
 def _round_up(n: int, m: int) -> int:
@@ -196,33 +206,54 @@ def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.B
         cap = int(count[0]) * 2
 
 
-def clear_visibility(q, ds: DeviceScene, fb: FrameBuffers):
+def clear_visibility(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+    """The packed visibility words (depth key over ~triangle id), all 0 = background."""
+    npix = ds.width * ds.height
+    vis = fb.get("vis_packed", 8 * npix)
+    cl.enqueue_fill_buffer(q, vis, np.uint64(0), 0, 8 * npix)
+    return vis
+
+
+def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: cl.Buffer,
+                       vis: cl.Buffer):
+    """Packed words -> (vis_tri, vis_bary): the triangle id and its barycentrics per pixel."""
     npix = ds.width * ds.height
     vis_tri = fb.get("vis_tri", 4 * npix)
-    vis_key = fb.get("vis_key", 4 * npix)
     vis_bary = fb.get("vis_bary", 2 * _real_size(ds.fs) * npix)
-    cl.enqueue_fill_buffer(q, vis_tri, np.int32(-1), 0, 4 * npix)
-    cl.enqueue_fill_buffer(q, vis_key, np.float32(-np.inf), 0, 4 * npix)
-    return vis_tri, vis_key, vis_bary
+    kern = k.kernel("raster", "resolve_visibility", _raster_options(ds, q))
+    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), setup, vis, vis_tri, vis_bary,
+         np.int32(ds.width), np.int32(npix))
+    return vis_tri, vis_bary
+
+
+def _raster_options(ds: DeviceScene, q) -> tuple:
+    return stage_options(ds.fs, "raster") + (f"-DSMALL_AREA={small_area(q.device)}",)
 
 
 def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: cl.Buffer,
-                      n_setup: int, vis) -> dict:
-    """Bin set-up triangles into tiles and rasterize them into the visibility buffer.
+                      n_setup: int, vis: cl.Buffer) -> dict:
+    """Rasterize set-up triangles into the packed visibility words: small triangles one
+    work-item each (raster_small), the others binned into tiles and rasterized per pixel.
 
     When the tile-triangle pairs would exceed MAX_PAIRS, the triangles are split into chunks
-    rasterized one after the other into the same visibility buffer (memory stays bounded).
-    Returns statistics (pairs, chunks).
+    rasterized one after the other into the same words (memory stays bounded).
+    Returns statistics (pairs, chunks, small_area).
     """
     tiles_x, tiles_y = -(-ds.width // TILE), -(-ds.height // TILE)
     n_tiles = tiles_x * tiles_y
-    opts_bin, opts_raster = stage_options(ds.fs, "bin"), stage_options(ds.fs, "raster")
+    small = small_area(q.device)
+    opts_bin = stage_options(ds.fs, "bin") + (f"-DSMALL_AREA={small}",)
+    opts_raster = _raster_options(ds, q)
     count_k = k.kernel("bin", "bin_count", opts_bin)
     fill_k = k.kernel("bin", "bin_fill", opts_bin)
-    raster_k = k.kernel("raster", "rasterize", opts_raster)
+    tiles_k = k.kernel("raster", "raster_tiles", opts_raster)
     tile_count = fb.get("tile_count", 4 * n_tiles)
     tile_start = fb.get("tile_start", 4 * (n_tiles + 1))
     counts = np.empty(n_tiles, np.int32)
+    if small and n_setup:
+        k.kernel("raster", "raster_small", opts_raster)(
+            q, (_round_up(n_setup, LOCAL_1D),), (LOCAL_1D,), setup, vis, np.int32(0),
+            np.int32(n_setup), np.int32(ds.width), np.float32(ds.key_min))
 
     def count(first, n):
         cl.enqueue_fill_buffer(q, tile_count, np.int32(0), 0, 4 * n_tiles)
@@ -233,7 +264,7 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
         return int(counts.sum(dtype=np.int64))
 
     chunks = [(0, n_setup)]
-    stats = {"pairs": 0, "chunks": 0}
+    stats = {"pairs": 0, "chunks": 0, "small_area": small}
     while chunks:
         first, n = chunks.pop(0)
         total = count(first, n)
@@ -250,9 +281,9 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
         if n and total:
             fill_k(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), setup, tile_start, tile_fill,
                    tile_list, np.int32(first), np.int32(n), np.int32(tiles_x))
-            raster_k(q, (tiles_x * TILE, tiles_y * TILE), (TILE, TILE), setup, tile_start,
-                     tile_list, *vis, np.int32(ds.width), np.int32(ds.height),
-                     np.int32(tiles_x), np.float32(ds.key_min))
+            tiles_k(q, (tiles_x * TILE, tiles_y * TILE), (TILE, TILE), setup, tile_start,
+                    tile_list, vis, np.int32(ds.width), np.int32(ds.height),
+                    np.int32(tiles_x), np.float32(ds.key_min))
         stats["pairs"] += total
         stats["chunks"] += 1
     return stats
@@ -299,7 +330,7 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor,
     color = fb.get("color", 4 * _real_size(ds.fs) * npix)
     d = ds.dummy
     kern = k.kernel("shade", "shade", stage_options(ds.fs, "shade"))
-    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), vis[0], vis[2], ds.get("tris"),
+    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), vis[0], vis[1], ds.get("tris"),
          ds.get("pos"), ds.get("nrm"), ds.get("colors"), ds.get("tri_material"),
          ds.get("tri_shading"), ds.get("materials"), ds.get("lights"), ds.get("params"),
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),

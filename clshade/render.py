@@ -126,8 +126,9 @@ class Renderer:
             clip = timed("transform", ops.transform, k, q, ds, fb)
             setup, n_setup = timed("setup", ops.setup_triangles, k, q, ds, fb, clip,
                                    self._setup_size[fs.double])
-            vis = timed("clear", ops.clear_visibility, q, ds, fb)
-            stats = timed("raster", ops.bin_and_rasterize, k, q, ds, fb, setup, n_setup, vis)
+            packed = timed("clear", ops.clear_visibility, q, ds, fb)
+            stats = timed("raster", ops.bin_and_rasterize, k, q, ds, fb, setup, n_setup, packed)
+            vis = timed("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, setup, packed)
             stats["setup_triangles"] = n_setup
         else:
             vis = timed("clear", self._upload_visibility, ds, visibility)
@@ -146,11 +147,10 @@ class Renderer:
         fb = self.frame_buffers
         npix = ds.width * ds.height
         t = fb.get("vis_tri", 4 * npix)
-        key = fb.get("vis_key", 4 * npix)
         b = fb.get("vis_bary", 2 * np.dtype(real).itemsize * npix)
         cl.enqueue_copy(self.queue, t, np.ascontiguousarray(vis_tri, np.int32))
         cl.enqueue_copy(self.queue, b, np.ascontiguousarray(vis_bary, real))
-        return t, key, b
+        return t, b
 
     def _read_back(self, frame: Frame, ds, fs: FeatureSet):
         vis, color = self._last
@@ -161,7 +161,7 @@ class Renderer:
         frame.vis_bary = np.empty((h, w, 2), real)
         cl.enqueue_copy(self.queue, frame.color, color)
         cl.enqueue_copy(self.queue, frame.vis_tri, vis[0])
-        cl.enqueue_copy(self.queue, frame.vis_bary, vis[2])
+        cl.enqueue_copy(self.queue, frame.vis_bary, vis[1])
         frame.vis_bary[frame.vis_tri < 0] = 0          # background: no barycentrics were written
 
 

@@ -1,4 +1,4 @@
-/* bin.cl: sort set-up triangles into screen tiles of TILE x TILE pixels.
+/* bin.cl: sort the larger set-up triangles (not IS_SMALL) into screen tiles of TILE x TILE pixels.
  *
  * kernel bin_count (one work-item per set-up triangle in [first, first + n))
  *   setup       (S)      SetupTri  in
@@ -22,7 +22,7 @@ kernel void bin_count(global const SetupTri *setup, global int *tile_count,
     int i = get_global_id(0);
     if (i >= n) return;
     global const SetupTri *t = setup + first + i;
-    if (t->tri < 0) return;
+    if (t->tri < 0 || IS_SMALL(t)) return;
     for (int ty = t->y0 / TILE; ty <= t->y1 / TILE; ++ty)
         for (int tx = t->x0 / TILE; tx <= t->x1 / TILE; ++tx)
             atomic_inc(tile_count + ty * tiles_x + tx);
@@ -35,7 +35,7 @@ kernel void bin_fill(global const SetupTri *setup, global const int *tile_start,
     int i = get_global_id(0);
     if (i >= n) return;
     global const SetupTri *t = setup + first + i;
-    if (t->tri < 0) return;
+    if (t->tri < 0 || IS_SMALL(t)) return;
     for (int ty = t->y0 / TILE; ty <= t->y1 / TILE; ++ty)
         for (int tx = t->x0 / TILE; tx <= t->x1 / TILE; ++tx) {
             int tile = ty * tiles_x + tx;

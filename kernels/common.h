@@ -60,6 +60,7 @@ typedef double2 real2;
 typedef double3 real3;
 typedef double4 real4;
 #define REAL_MAX DBL_MAX
+#define REAL_SAFE_MIN 1e-290         /* squares above it keep full precision */
 #define convert_real3 convert_double3
 #define convert_real convert_double
 #else
@@ -68,9 +69,80 @@ typedef float2 real2;
 typedef float3 real3;
 typedef float4 real4;
 #define REAL_MAX FLT_MAX
+#define REAL_SAFE_MIN 1e-30f
 #define convert_real3 convert_float3
 #define convert_real convert_float
 #endif
+
+/* ---- math without library calls ----------------------------------------------------------
+ * PoCL 3.0 as pip installs it compiles each OpenCL builtin (sqrt, fmax, exp, dot, vload3 ...)
+ * to a call into its library that is never inlined, and a call costs 10-40x its arithmetic
+ * (measured: a loop of fmax 290 ms against 12 ms with clang's __builtin_fmaxf; exp 1.5 s
+ * against 37 ms; the call also stops PoCL's work-group vectoriser). With CLS_BUILTINS, which
+ * the host sets for PoCL, the helpers below use clang's __builtin_ forms, which become LLVM
+ * intrinsics: the same IEEE results (sqrt, fmin, fmax, fabs, floor, rint exact; exp and log
+ * within 1 ulp, measured), inline. On other devices they are the OpenCL builtins. */
+#define INLINE inline __attribute__((always_inline))
+#if CLS_BUILTINS
+#ifdef CLS_DOUBLE
+#define R_(name) __builtin_##name
+#else
+#define R_(name) __builtin_##name##f
+#endif
+#define r_sqrt(x) R_(sqrt)(x)
+#define r_exp(x) R_(exp)(x)
+#define r_log(x) R_(log)(x)
+#define r_fmin(a, b) R_(fmin)(a, b)
+#define r_fmax(a, b) R_(fmax)(a, b)
+#define r_fabs(x) R_(fabs)(x)
+#define r_rint(x) R_(rint)(x)
+#define f_rint(x) __builtin_rintf(x)
+#define r_isfinite(x) __builtin_isfinite(x)
+#else
+#define r_sqrt(x) sqrt(x)
+#define r_exp(x) exp(x)
+#define r_log(x) log(x)
+#define r_fmin(a, b) fmin(a, b)
+#define r_fmax(a, b) fmax(a, b)
+#define r_fabs(x) fabs(x)
+#define r_rint(x) rint(x)
+#define f_rint(x) rint(x)
+#define r_isfinite(x) isfinite(x)
+#endif
+#define MIN_(a, b) ((a) < (b) ? (a) : (b))
+#define MAX_(a, b) ((a) > (b) ? (a) : (b))
+
+/* 3-vectors from and to arrays of reals (as vload3 / vstore3) */
+#define LOAD3(i, p) ((real3)((p)[3 * (i)], (p)[3 * (i) + 1], (p)[3 * (i) + 2]))
+#define STORE3(v, i, p) do { real3 v_ = (v); (p)[3 * (i)] = v_.x; (p)[3 * (i) + 1] = v_.y; \
+                             (p)[3 * (i) + 2] = v_.z; } while (0)
+
+INLINE real dot3(real3 a, real3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+/* |a| without overflow or underflow in the squares (as OpenCL's length): where the sum of
+ * squares leaves the safe range, a is scaled by its largest component first. */
+INLINE real length3(real3 a)
+{
+    real s = dot3(a, a);
+    if (s >= REAL_SAFE_MIN && s <= REAL_MAX) return r_sqrt(s);     /* the common case */
+    real m = r_fmax(r_fabs(a.x), r_fmax(r_fabs(a.y), r_fabs(a.z)));
+    real3 u = a * (1 / m);
+    return m > 0 ? m * r_sqrt(dot3(u, u)) : (real)0;
+}
+INLINE real3 cross3(real3 a, real3 b)
+{
+    return (real3)(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+INLINE real3 fmin3(real3 a, real b) { return (real3)(r_fmin(a.x, b), r_fmin(a.y, b), r_fmin(a.z, b)); }
+INLINE real clamp01(real x) { return r_fmin(r_fmax(x, (real)0), (real)1); }
+INLINE real3 clamp01_3(real3 c) { return (real3)(clamp01(c.x), clamp01(c.y), clamp01(c.z)); }
+
+/* log(1 + x) from log alone: log(u) x / (u - 1) with u = fl(1 + x) cancels u's rounding
+ * (Goldberg), so it stays accurate for tiny x. */
+INLINE real r_log1p(real x)
+{
+    real u = 1 + x;
+    return u == 1 ? x : r_log(u) * (x / (u - 1));
+}
 
 /* ---- defaults for builds that leave a define out (a stage that does not use it) ---------- */
 #ifndef HAS_ATTENUATION
@@ -113,14 +185,14 @@ typedef struct {
 } Material;
 
 /* Load material m; with per-vertex colours the vertex colour replaces ambient and diffuse. */
-inline Material load_material(global const real *materials, int m, real3 vertex_color)
+INLINE Material load_material(global const real *materials, int m, real3 vertex_color)
 {
     global const real *r = materials + m * MATERIAL_STRIDE;
     Material mat;
-    mat.ambient = vload3(0, r);
-    mat.diffuse = vload3(1, r);
-    mat.specular = vload3(2, r);
-    mat.emissive = vload3(3, r);
+    mat.ambient = LOAD3(0, r);
+    mat.diffuse = LOAD3(1, r);
+    mat.specular = LOAD3(2, r);
+    mat.emissive = LOAD3(3, r);
     mat.shininess = r[12];
 #if VERTEX_COLOR
     if (r[13] != 0) {
@@ -134,9 +206,9 @@ inline Material load_material(global const real *materials, int m, real3 vertex_
 /* ---- stable helpers ---------------------------------------------------------------------- */
 
 /* n / |n|, or `fallback` for a zero, denormal-length or non-finite vector. */
-inline real3 safe_normalize(real3 n, real3 fallback)
+INLINE real3 safe_normalize(real3 n, real3 fallback)
 {
-    real len = length(n);
+    real len = length3(n);
     return (len > 0 && len <= REAL_MAX) ? n / len : fallback;
 }
 
@@ -144,16 +216,16 @@ inline real3 safe_normalize(real3 n, real3 fallback)
  * The caller passes t = 1 - cos directly (as |a - b|^2 / 2), so large exponents see the
  * small quantity t itself instead of the rounding left after subtracting from 1; log1p keeps
  * log(1 - t) accurate for tiny t. */
-inline real pow_one_minus(real t, real e)
+INLINE real pow_one_minus(real t, real e)
 {
     if (e == 0) return 1;       /* 0^0 := 1, and x^0 = 1 */
     if (t >= 1) return 0;       /* base (1 - t) <= 0 */
-    return exp(e * log1p(-t));
+    return r_exp(e * r_log1p(-t));
 }
 
 /* d = 1 / (s_c + s_l r + s_q r^2); a zero or underflowing denominator gives the largest
  * finite d, so the clamped result saturates instead of turning into Inf or NaN. */
-inline real attenuation(real3 k, real r)
+INLINE real attenuation(real3 k, real r)
 {
     real denom = k.x + (k.y + k.z * r) * r;
     real d = 1 / denom;
@@ -166,24 +238,24 @@ inline real attenuation(real3 k, real r)
  * view vector v. `type` is a literal at every call site, so each loop gets its own code.
  * Every term is non-negative and the sum is clamped to [0, 1] afterwards, so clamping a
  * light's contribution at 2 changes nothing, and keeps d = REAL_MAX from producing Inf. */
-inline real3 one_light(const int type, const int model, global const real *L,
+INLINE real3 one_light(const int type, const int model, global const real *L,
                        real3 p, real3 n, real3 v, Material m)
 {
     real3 l;
     real r = 0;
     if (type == LIGHT_DIRECTIONAL) {
-        l = -vload3(1, L);
+        l = -LOAD3(1, L);
     } else {
-        real3 to_light = vload3(0, L) - p;
-        r = length(to_light);
+        real3 to_light = LOAD3(0, L) - p;
+        r = length3(to_light);
         l = r > 0 ? to_light / r : n;          /* light on the surface: l = n */
     }
 
     /* spot: c_spot = ((-l . s_dir)⁺)^s_exp inside the cone, with 1 - (-l . s_dir) = |l + s_dir|^2 / 2 */
     real c_spot = 1;
     if (type == LIGHT_SPOT) {
-        real3 a = l + vload3(1, L);
-        real t = (real)0.5 * dot(a, a);
+        real3 a = l + LOAD3(1, L);
+        real t = (real)0.5 * dot3(a, a);
         if (t > L[18]) return (real3)(0);      /* outside the cone: -l . s_dir < cos(s_cut) */
         c_spot = pow_one_minus(t, L[19]);
         if (c_spot == 0) return (real3)(0);
@@ -191,40 +263,40 @@ inline real3 one_light(const int type, const int model, global const real *L,
 
     real d = 1;
 #if HAS_ATTENUATION
-    if (type != LIGHT_DIRECTIONAL) d = attenuation(vload3(5, L), r);
+    if (type != LIGHT_DIRECTIONAL) d = attenuation(LOAD3(5, L), r);
 #endif
 
-    real n_dot_l = dot(n, l);
-    real3 diffuse = fmax(n_dot_l, (real)0) * m.diffuse * vload3(3, L);       /* Lambert */
+    real n_dot_l = dot3(n, l);
+    real3 diffuse = r_fmax(n_dot_l, (real)0) * m.diffuse * LOAD3(3, L);       /* Lambert */
 
     real3 specular = (real3)(0);
 #if HAS_SPECULAR
     real3 l_plus_v = l + v;
-    real len_lv = length(l_plus_v);
+    real len_lv = length3(l_plus_v);
     if (len_lv > 0 && (model == LIGHT_MODEL_LECTURE || n_dot_l > 0)) {       /* l + v = 0: no highlight */
         real3 h = l_plus_v / len_lv;                                         /* Blinn half vector */
         real3 n_minus_h = n - h;
-        real t = (real)0.5 * dot(n_minus_h, n_minus_h);                      /* 1 - n . h */
-        specular = pow_one_minus(t, m.shininess) * m.specular * vload3(4, L);
+        real t = (real)0.5 * dot3(n_minus_h, n_minus_h);                      /* 1 - n . h */
+        specular = pow_one_minus(t, m.shininess) * m.specular * LOAD3(4, L);
     }
 #endif
 
     real3 ambient = (real3)(0);
 #if HAS_LIGHT_AMBIENT
-    ambient = m.ambient * vload3(2, L);
+    ambient = m.ambient * LOAD3(2, L);
 #endif
 
     real3 c;
     if (model == LIGHT_MODEL_LECTURE)
-        c = ambient + fmin(d * (diffuse + specular), (real3)(2));
+        c = ambient + fmin3(d * (diffuse + specular), (real)2);
     else
-        c = fmin(d * (ambient + diffuse + specular), (real3)(2));
+        c = fmin3(d * (ambient + diffuse + specular), (real)2);
     return c_spot * c;
 }
 
 /* i_tot = a_glob m_amb + m_emi + sum over lights, clamped to [0, 1]. Lights are stored
  * directional first, then point, then spot. */
-inline real3 lighting(real3 p, real3 n, real3 v, Material m, global const real *lights,
+INLINE real3 lighting(real3 p, real3 n, real3 v, Material m, global const real *lights,
                       real3 global_ambient, const int n_dir, const int n_point, const int n_spot,
                       const int model)
 {
@@ -241,32 +313,32 @@ inline real3 lighting(real3 p, real3 n, real3 v, Material m, global const real *
         c += one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m);
     for (int k = 0; k < n_spot; ++k)
         c += one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m);
-    return clamp(c, (real)0, (real)1);
+    return clamp01_3(c);
 }
 
 /* View vector from p (eye-relative) to the eye at the origin. */
-inline real3 view_vector(real3 p, real3 forward)
+INLINE real3 view_vector(real3 p, real3 forward)
 {
     return safe_normalize(-p, -forward);
 }
 
 /* +1 when the triangle with corner p0 and geometric normal g faces the eye, else -1. */
-inline real facing(real3 g, real3 p0, real3 forward, const int projection)
+INLINE real facing(real3 g, real3 p0, real3 forward, const int projection)
 {
-    real s = projection == PROJECTION_PERSPECTIVE ? dot(g, -p0) : dot(g, -forward);
+    real s = projection == PROJECTION_PERSPECTIVE ? dot3(g, -p0) : dot3(g, -forward);
     return s < 0 ? (real)-1 : (real)1;
 }
 
 /* ---- fog (SPEC section 4) ------------------------------------------------------------------- */
 
 /* Fog distance z_p of eye-relative point p: |z| in eye space, or Euclidean distance. */
-inline real fog_distance(const int distance, real3 p, real3 forward)
+INLINE real fog_distance(const int distance, real3 p, real3 forward)
 {
-    return distance == FOG_DEPTH ? fabs(dot(p, forward)) : length(p);
+    return distance == FOG_DEPTH ? r_fabs(dot3(p, forward)) : length3(p);
 }
 
 /* fog_factor f(z), clamped to [0, 1]. fog: the FOG_PARAMS record */
-inline real fog_factor(const int mode, real z, global const real *fog)
+INLINE real fog_factor(const int mode, real z, global const real *fog)
 {
     real start = fog[3], end = fog[4], density = fog[5], scale = fog[8];
     real f = 1;
@@ -274,29 +346,29 @@ inline real fog_factor(const int mode, real z, global const real *fog)
         if (scale == 0) f = z <= start ? 1 : 0;            /* start = end: a step */
         else f = (end - z) * scale;                        /* (end - z) / (end - start) */
     } else if (mode == FOG_EXP) {
-        f = exp(-density * z);
+        f = r_exp(-density * z);
     } else if (mode == FOG_EXP2) {
         real u = density * z;
-        f = exp(-(u * u));
+        f = r_exp(-(u * u));
     }
-    return clamp(f, (real)0, (real)1);
+    return clamp01(f);
 }
 
 /* f from a table of n samples evenly spaced over [z0, z1], linearly interpolated; the end
  * values outside. */
-inline real fog_lookup(global const real *table, int n, real z, global const real *fog)
+INLINE real fog_lookup(global const real *table, int n, real z, global const real *fog)
 {
     real z0 = fog[6], z1 = fog[7];
     real s = (z - z0) / (z1 - z0) * (real)(n - 1);
     if (!(s > 0)) return table[0];
     if (s >= (real)(n - 1)) return table[n - 1];
-    int i = min((int)s, n - 2);
+    int i = MIN_((int)s, n - 2);
     real w = s - (real)i;
     return table[i] + w * (table[i + 1] - table[i]);
 }
 
 /* The fog factor as the build asks for it: exact, or from the table. */
-inline real fog_at(const int mode, const int use_table, real z, global const real *fog,
+INLINE real fog_at(const int mode, const int use_table, real z, global const real *fog,
                    global const real *table, int table_n)
 {
     if (use_table) return fog_lookup(table, table_n, z, fog);
@@ -310,6 +382,13 @@ inline real fog_at(const int mode, const int use_table, real z, global const rea
 /* Guard band: triangles are clipped to |x|, |y| <= GUARD w in clip space, which keeps the
  * fixed-point edge functions inside 64-bit integers for images up to 16384 pixels. */
 #define GUARD 4.0f
+
+/* Triangles whose pixel bounding box holds at most SMALL_AREA pixels are rasterized one
+ * work-item per triangle (raster_small); larger ones are binned into tiles. 0: tiles only. */
+#ifndef SMALL_AREA
+#define SMALL_AREA 0
+#endif
+#define IS_SMALL(t) (SMALL_AREA > 0 && ((t)->x1 - (t)->x0 + 1) * ((t)->y1 - (t)->y0 + 1) <= SMALL_AREA)
 
 /* A screen-space triangle ready for rasterization (one per clipped piece of a triangle).
  * Edge function i is E_i(x, y) = a[i] x + b[i] y + c[i] in fixed point at pixel centres; a

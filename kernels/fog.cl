@@ -30,6 +30,6 @@ kernel void vertex_fog(global const real *pos, global const real *params, global
 {
     int i = get_global_id(0);
     if (i >= nv) return;
-    real z = fog_distance(FOG_DISTANCE, vload3(i, pos), vload3(PARAM_FORWARD, params));
+    real z = fog_distance(FOG_DISTANCE, LOAD3(i, pos), LOAD3(PARAM_FORWARD, params));
     vfog[i] = fog_at(FOG_MODE, FOG_TABLE, z, fog, table, table_n);
 }

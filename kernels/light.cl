@@ -28,21 +28,21 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
 {
     int i = get_global_id(0);
     if (i >= nv) return;
-    real3 forward = vload3(PARAM_FORWARD, params), ga = vload3(PARAM_GLOBAL_AMBIENT, params);
-    real3 p = vload3(i, pos);
+    real3 forward = LOAD3(PARAM_FORWARD, params), ga = LOAD3(PARAM_GLOBAL_AMBIENT, params);
+    real3 p = LOAD3(i, pos);
     real3 v = view_vector(p, forward);
-    real3 n_raw = vload3(i, nrm);
-    real3 col = VERTEX_COLOR ? vload3(i, colors) : (real3)(0);
+    real3 n_raw = LOAD3(i, nrm);
+    real3 col = VERTEX_COLOR ? LOAD3(i, colors) : (real3)(0);
     Material m = load_material(materials, vertex_material[i], col);
     real3 n = safe_normalize(n_raw, v);
     real3 c = lighting(p, n, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
 #if TWO_SIDED
-    vstore3(c, 2 * i, vcolor);
+    STORE3(c, 2 * i, vcolor);
     real3 n_back = safe_normalize(-n_raw, v);        /* the back face sees the flipped normal */
-    vstore3(lighting(p, n_back, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
+    STORE3(lighting(p, n_back, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
             2 * i + 1, vcolor);
 #else
-    vstore3(c, i, vcolor);
+    STORE3(c, i, vcolor);
 #endif
 }
 
@@ -53,18 +53,18 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
 {
     int t = get_global_id(0);
     if (t >= nt) return;
-    real3 forward = vload3(PARAM_FORWARD, params), ga = vload3(PARAM_GLOBAL_AMBIENT, params);
+    real3 forward = LOAD3(PARAM_FORWARD, params), ga = LOAD3(PARAM_GLOBAL_AMBIENT, params);
     int i0 = tris[3 * t], i1 = tris[3 * t + 1], i2 = tris[3 * t + 2];
-    real3 p0 = vload3(i0, pos), p1 = vload3(i1, pos), p2 = vload3(i2, pos);
+    real3 p0 = LOAD3(i0, pos), p1 = LOAD3(i1, pos), p2 = LOAD3(i2, pos);
     real3 centroid = (p0 + p1 + p2) / (real)3;
-    real3 g = cross(p1 - p0, p2 - p0);                  /* geometric face normal */
+    real3 g = cross3(p1 - p0, p2 - p0);                  /* geometric face normal */
     real3 v = view_vector(centroid, forward);
     real3 n = safe_normalize(g * facing(g, p0, forward, PROJECTION), v);
     real3 col = (real3)(0);
 #if VERTEX_COLOR
-    col = (vload3(i0, colors) + vload3(i1, colors) + vload3(i2, colors)) / (real)3;
+    col = (LOAD3(i0, colors) + LOAD3(i1, colors) + LOAD3(i2, colors)) / (real)3;
 #endif
     Material m = load_material(materials, tri_material[t], col);
-    vstore3(lighting(centroid, n, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
+    STORE3(lighting(centroid, n, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
             t, fcolor);
 }

@@ -11,5 +11,7 @@ kernel void resolve(global const real4 *color, global uchar4 *rgba, const int np
 {
     int i = get_global_id(0);
     if (i >= npix) return;
-    rgba[i] = convert_uchar4_sat_rte(color[i] * (real)255);
+    real4 c = color[i];          /* in [0, 1]: round to nearest (even), no saturation needed */
+    rgba[i] = (uchar4)((uchar)r_rint(c.x * 255), (uchar)r_rint(c.y * 255), (uchar)r_rint(c.z * 255),
+                       (uchar)r_rint(c.w * 255));
 }

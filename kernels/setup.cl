@@ -26,10 +26,10 @@
 
 kernel void setup_size(global int *out) { out[0] = (int)sizeof(SetupTri); }
 
-inline long floor_div(long a, long b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+INLINE long floor_div(long a, long b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
 /* Signed distance of clip-space point q to clipping plane k (inside >= 0). */
-inline float plane_distance(int k, float4 q)
+INLINE float plane_distance(int k, float4 q)
 {
     switch (k) {
     case 0: return q.z + q.w;                 /* near */
@@ -41,7 +41,7 @@ inline float plane_distance(int k, float4 q)
 }
 
 /* Project one triangle and fill *t; returns 0 (and leaves *t alone) if it covers no pixel. */
-inline int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2,
+INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2,
                      float2 b0, float2 b1, float2 b2, int two_sided, int width, int height,
                      const int projection)
 {
@@ -54,8 +54,8 @@ inline int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2,
         iw[i] = 1.0f / w;
         float sx = (q[i].x * iw[i] * 0.5f + 0.5f) * (float)width;       /* y down, pixel */
         float sy = (0.5f - q[i].y * iw[i] * 0.5f) * (float)height;      /* centres at .5 */
-        X[i] = (long)convert_int_rte(sx * (float)SUBPIXEL);
-        Y[i] = (long)convert_int_rte(sy * (float)SUBPIXEL);
+        X[i] = (long)f_rint(sx * (float)SUBPIXEL);
+        Y[i] = (long)f_rint(sy * (float)SUBPIXEL);
         key[i] = projection == PROJECTION_PERSPECTIVE ? iw[i] : 0.5f * (1.0f - q[i].z * iw[i]);
     }
     long area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
@@ -64,12 +64,12 @@ inline int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2,
     int o[3] = {0, 1, 2};
     if (area2 < 0) { o[1] = 2; o[2] = 1; area2 = -area2; }   /* make the interior positive */
 
-    long minx = min(X[0], min(X[1], X[2])), maxx = max(X[0], max(X[1], X[2]));
-    long miny = min(Y[0], min(Y[1], Y[2])), maxy = max(Y[0], max(Y[1], Y[2]));
-    long x0 = max(-floor_div(-(minx - SUBPIXEL / 2), SUBPIXEL), 0L);
-    long x1 = min(floor_div(maxx - SUBPIXEL / 2, SUBPIXEL), (long)width - 1);
-    long y0 = max(-floor_div(-(miny - SUBPIXEL / 2), SUBPIXEL), 0L);
-    long y1 = min(floor_div(maxy - SUBPIXEL / 2, SUBPIXEL), (long)height - 1);
+    long minx = MIN_(X[0], MIN_(X[1], X[2])), maxx = MAX_(X[0], MAX_(X[1], X[2]));
+    long miny = MIN_(Y[0], MIN_(Y[1], Y[2])), maxy = MAX_(Y[0], MAX_(Y[1], Y[2]));
+    long x0 = MAX_(-floor_div(-(minx - SUBPIXEL / 2), SUBPIXEL), 0L);
+    long x1 = MIN_(floor_div(maxx - SUBPIXEL / 2, SUBPIXEL), (long)width - 1);
+    long y0 = MAX_(-floor_div(-(miny - SUBPIXEL / 2), SUBPIXEL), 0L);
+    long y1 = MIN_(floor_div(maxy - SUBPIXEL / 2, SUBPIXEL), (long)height - 1);
     if (x0 > x1 || y0 > y1) return 0;               /* no pixel centre inside the bounds */
 
     for (int e = 0; e < 3; ++e) {
@@ -116,7 +116,7 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
     }
     if (out_all) return;
     for (int i = 0; i < 3; ++i)                 /* NaN or Inf coordinates: nothing to draw */
-        if (!isfinite(q[i].x + q[i].y + q[i].z + q[i].w)) return;
+        if (!r_isfinite(q[i].x + q[i].y + q[i].z + q[i].w)) return;
 
     SetupTri piece;
     if (!out_any) {                             /* the common case: nothing to clip */

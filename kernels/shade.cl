@@ -36,18 +36,18 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
     if (pix >= npix) return;
     int t = vis_tri[pix];
     if (t < 0) {
-        color[pix] = (real4)(vload3(PARAM_BACKGROUND, params), 1);
+        color[pix] = (real4)(LOAD3(PARAM_BACKGROUND, params), 1);
         return;
     }
-    real3 forward = vload3(PARAM_FORWARD, params);
+    real3 forward = LOAD3(PARAM_FORWARD, params);
     real2 b12 = vis_bary[pix];
     real b0 = 1 - b12.x - b12.y, b1 = b12.x, b2 = b12.y;
     int i0 = tris[3 * t], i1 = tris[3 * t + 1], i2 = tris[3 * t + 2];
-    real3 p0 = vload3(i0, pos), p1 = vload3(i1, pos), p2 = vload3(i2, pos);
+    real3 p0 = LOAD3(i0, pos), p1 = LOAD3(i1, pos), p2 = LOAD3(i2, pos);
     real3 p = b0 * p0 + b1 * p1 + b2 * p2;               /* interpolated eye-relative position */
     real side = 1;                                       /* -1 on the back of a two-sided face */
 #if TWO_SIDED
-    side = facing(cross(p1 - p0, p2 - p0), p0, forward, PROJECTION);
+    side = facing(cross3(p1 - p0, p2 - p0), p0, forward, PROJECTION);
 #endif
 
 #if N_MODES == 1
@@ -59,14 +59,14 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
 #if HAS_PHONG
     if (mode == SHADING_PHONG) {
         real3 v = view_vector(p, forward);
-        real3 n_interp = b0 * vload3(i0, nrm) + b1 * vload3(i1, nrm) + b2 * vload3(i2, nrm);
+        real3 n_interp = b0 * LOAD3(i0, nrm) + b1 * LOAD3(i1, nrm) + b2 * LOAD3(i2, nrm);
         real3 n = safe_normalize(side * n_interp, v);   /* renormalised, turned to the viewer */
         real3 col = (real3)(0);
 #if VERTEX_COLOR
-        col = b0 * vload3(i0, colors) + b1 * vload3(i1, colors) + b2 * vload3(i2, colors);
+        col = b0 * LOAD3(i0, colors) + b1 * LOAD3(i1, colors) + b2 * LOAD3(i2, colors);
 #endif
         Material m = load_material(materials, tri_material[t], col);
-        c = lighting(p, n, v, m, lights, vload3(PARAM_GLOBAL_AMBIENT, params),
+        c = lighting(p, n, v, m, lights, LOAD3(PARAM_GLOBAL_AMBIENT, params),
                      NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
     }
 #endif
@@ -74,15 +74,15 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
     if (mode == SHADING_GOURAUD) {
 #if TWO_SIDED
         int back = side < 0;
-        c = b0 * vload3(2 * i0 + back, vcolor) + b1 * vload3(2 * i1 + back, vcolor)
-          + b2 * vload3(2 * i2 + back, vcolor);
+        c = b0 * LOAD3(2 * i0 + back, vcolor) + b1 * LOAD3(2 * i1 + back, vcolor)
+          + b2 * LOAD3(2 * i2 + back, vcolor);
 #else
-        c = b0 * vload3(i0, vcolor) + b1 * vload3(i1, vcolor) + b2 * vload3(i2, vcolor);
+        c = b0 * LOAD3(i0, vcolor) + b1 * LOAD3(i1, vcolor) + b2 * LOAD3(i2, vcolor);
 #endif
     }
 #endif
 #if HAS_FLAT
-    if (mode == SHADING_FLAT) c = vload3(t, fcolor);
+    if (mode == SHADING_FLAT) c = LOAD3(t, fcolor);
 #endif
 
     if (FOG_MODE != FOG_NONE) {
@@ -91,9 +91,9 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
             f = b0 * vfog[i0] + b1 * vfog[i1] + b2 * vfog[i2];
         else
             f = fog_at(FOG_MODE, FOG_TABLE, fog_distance(FOG_DISTANCE, p, forward), fog, fog_tab, fog_n);
-        f = clamp(f, (real)0, (real)1);
-        c = f * c + (1 - f) * vload3(0, fog);          /* c_p = f c_s + (1 - f) c_f */
+        f = clamp01(f);
+        c = f * c + (1 - f) * LOAD3(0, fog);          /* c_p = f c_s + (1 - f) c_f */
     }
     /* every colour above is a convex mix of values in [0, 1]; the clamp removes rounding only */
-    color[pix] = (real4)(clamp(c, (real3)(0), (real3)(1)), 1);
+    color[pix] = (real4)(clamp01_3(c), 1);
 }

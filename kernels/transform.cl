@@ -12,9 +12,9 @@ kernel void transform(global const real *pos, global float4 *clip, const float16
 {
     int i = get_global_id(0);
     if (i >= nv) return;
-    float3 p = convert_float3(vload3(i, pos));
-    clip[i] = (float4)(dot(m.s012, p) + m.s3,
-                       dot(m.s456, p) + m.s7,
-                       dot(m.s89a, p) + m.sb,
-                       dot(m.scde, p) + m.sf);
+    float x = (float)pos[3 * i], y = (float)pos[3 * i + 1], z = (float)pos[3 * i + 2];
+    clip[i] = (float4)(m.s0 * x + m.s1 * y + m.s2 * z + m.s3,
+                       m.s4 * x + m.s5 * y + m.s6 * z + m.s7,
+                       m.s8 * x + m.s9 * y + m.sa * z + m.sb,
+                       m.sc * x + m.sd * y + m.se * z + m.sf);
 }
