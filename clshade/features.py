@@ -178,7 +178,7 @@ STAGE_DEFINES = {
     "transform": ("CLS_DOUBLE",),
     "setup": GEOMETRY_DEFINES,
     "bin": ("TILE",),
-    "raster": ("TILE", "CLS_DOUBLE"),
+    "raster": ("TILE", "CLS_DOUBLE", "PROJECTION"),
     "resolve": ("CLS_DOUBLE",),
 }
 

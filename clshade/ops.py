@@ -188,22 +188,27 @@ def setup_size(k: Kernels, q, fs: FeatureSet) -> int:
 
 
 def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.Buffer,
-                    record_size: int) -> tuple[cl.Buffer, int]:
-    """Clip, cull and set up every triangle; returns (setup buffer, number of records)."""
-    kern = k.kernel("setup", "setup_triangles", stage_options(ds.fs, "setup"))
-    cap = max(1024, ds.nt // 8)
+                    record_size: int, vis: cl.Buffer) -> tuple[cl.Buffer, int]:
+    """Clip, cull and set up every triangle; the small ones are rasterized into ``vis`` at
+    once. Returns (buffer of the larger pieces, their number) for the tiles."""
+    kern = k.kernel("setup", "setup_triangles", _setup_options(ds, q))
+    cap = max(1024, ds.nt // 64) if small_area(q.device) else ds.nt + 1024
     count = np.zeros(1, np.int32)
     while True:
-        setup = fb.get("setup", record_size * (ds.nt + cap))
-        overflow = fb.get("overflow", 4)
-        cl.enqueue_fill_buffer(q, overflow, np.int32(0), 0, 4)
+        large = fb.get("large", record_size * cap)
+        n_large = fb.get("n_large", 4)
+        cl.enqueue_fill_buffer(q, n_large, np.int32(0), 0, 4)
         kern(q, (_round_up(ds.nt, LOCAL_1D),), (LOCAL_1D,), ds.get("tris"), clip,
-             ds.get("tri_double_sided"), setup, overflow, np.int32(cap), np.int32(ds.nt),
-             np.int32(ds.width), np.int32(ds.height), _rt(ds))
-        cl.enqueue_copy(q, count, overflow)
+             ds.get("tri_double_sided"), large, n_large, vis, np.int32(cap), np.int32(ds.nt),
+             np.int32(ds.width), np.int32(ds.height), np.float32(ds.key_min), _rt(ds))
+        cl.enqueue_copy(q, count, n_large)
         if count[0] <= cap:
-            return setup, ds.nt + int(count[0])
-        cap = int(count[0]) * 2
+            return large, int(count[0])
+        cap = int(count[0]) * 2          # run again: the small triangles' max is idempotent
+
+
+def _setup_options(ds: DeviceScene, q) -> tuple:
+    return stage_options(ds.fs, "setup") + (f"-DSMALL_AREA={small_area(q.device)}",)
 
 
 def clear_visibility(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
@@ -214,26 +219,26 @@ def clear_visibility(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     return vis
 
 
-def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: cl.Buffer,
+def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.Buffer,
                        vis: cl.Buffer):
     """Packed words -> (vis_tri, vis_bary): the triangle id and its barycentrics per pixel."""
     npix = ds.width * ds.height
     vis_tri = fb.get("vis_tri", 4 * npix)
     vis_bary = fb.get("vis_bary", 2 * _real_size(ds.fs) * npix)
     kern = k.kernel("raster", "resolve_visibility", _raster_options(ds, q))
-    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), setup, vis, vis_tri, vis_bary,
-         np.int32(ds.width), np.int32(npix))
+    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), vis, ds.get("tris"), clip, vis_tri, vis_bary,
+         np.int32(ds.width), np.int32(ds.height), np.int32(npix), _rt(ds))
     return vis_tri, vis_bary
 
 
 def _raster_options(ds: DeviceScene, q) -> tuple:
-    return stage_options(ds.fs, "raster") + (f"-DSMALL_AREA={small_area(q.device)}",)
+    return stage_options(ds.fs, "raster")
 
 
 def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: cl.Buffer,
                       n_setup: int, vis: cl.Buffer) -> dict:
-    """Rasterize set-up triangles into the packed visibility words: small triangles one
-    work-item each (raster_small), the others binned into tiles and rasterized per pixel.
+    """Bin the larger set-up pieces into tiles and rasterize them per pixel into the packed
+    visibility words (the small triangles are in them already, from setup_triangles).
 
     When the tile-triangle pairs would exceed MAX_PAIRS, the triangles are split into chunks
     rasterized one after the other into the same words (memory stays bounded).
@@ -241,8 +246,7 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
     """
     tiles_x, tiles_y = -(-ds.width // TILE), -(-ds.height // TILE)
     n_tiles = tiles_x * tiles_y
-    small = small_area(q.device)
-    opts_bin = stage_options(ds.fs, "bin") + (f"-DSMALL_AREA={small}",)
+    opts_bin = stage_options(ds.fs, "bin")
     opts_raster = _raster_options(ds, q)
     count_k = k.kernel("bin", "bin_count", opts_bin)
     fill_k = k.kernel("bin", "bin_fill", opts_bin)
@@ -250,10 +254,6 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
     tile_count = fb.get("tile_count", 4 * n_tiles)
     tile_start = fb.get("tile_start", 4 * (n_tiles + 1))
     counts = np.empty(n_tiles, np.int32)
-    if small and n_setup:
-        k.kernel("raster", "raster_small", opts_raster)(
-            q, (_round_up(n_setup, LOCAL_1D),), (LOCAL_1D,), setup, vis, np.int32(0),
-            np.int32(n_setup), np.int32(ds.width), np.float32(ds.key_min))
 
     def count(first, n):
         cl.enqueue_fill_buffer(q, tile_count, np.int32(0), 0, 4 * n_tiles)
@@ -264,7 +264,7 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
         return int(counts.sum(dtype=np.int64))
 
     chunks = [(0, n_setup)]
-    stats = {"pairs": 0, "chunks": 0, "small_area": small}
+    stats = {"pairs": 0, "chunks": 0, "small_area": small_area(q.device), "large_pieces": n_setup}
     while chunks:
         first, n = chunks.pop(0)
         total = count(first, n)

@@ -124,12 +124,12 @@ class Renderer:
 
         if visibility is None:
             clip = timed("transform", ops.transform, k, q, ds, fb)
-            setup, n_setup = timed("setup", ops.setup_triangles, k, q, ds, fb, clip,
-                                   self._setup_size[fs.double])
             packed = timed("clear", ops.clear_visibility, q, ds, fb)
-            stats = timed("raster", ops.bin_and_rasterize, k, q, ds, fb, setup, n_setup, packed)
-            vis = timed("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, setup, packed)
-            stats["setup_triangles"] = n_setup
+            # setup rasterizes the small triangles too; the tiles take the larger pieces
+            large, n_large = timed("setup", ops.setup_triangles, k, q, ds, fb, clip,
+                                   self._setup_size[fs.double], packed)
+            stats = timed("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, packed)
+            vis = timed("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, clip, packed)
         else:
             vis = timed("clear", self._upload_visibility, ds, visibility)
         table = timed("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None

@@ -1,15 +1,15 @@
-/* bin.cl: sort the larger set-up triangles (not IS_SMALL) into screen tiles of TILE x TILE pixels.
+/* bin.cl: sort the larger set-up pieces (setup.cl's `large`) into screen tiles of TILE x TILE pixels.
  *
  * kernel bin_count (one work-item per set-up triangle in [first, first + n))
- *   setup       (S)      SetupTri  in
+ *   large       (S)      SetupTri  in
  *   tile_count  (tiles)  int       in/out  += number of triangles touching the tile
  *   first, n, tiles_x    int       in
  *
  * kernel bin_fill (same range)
- *   setup       (S)        SetupTri  in
+ *   large       (S)        SetupTri  in
  *   tile_start  (tiles+1)  int       in      exclusive scan of tile_count
  *   tile_fill   (tiles)    int       in/out  zeroed before; slots used so far
- *   tile_list   (pairs)    int       out     set-up triangle indices, grouped by tile
+ *   tile_list   (pairs)    int       out     indices into large, grouped by tile
  *
  * The order inside a tile's list depends on the atomics; the rasterizer's depth test
  * breaks ties by triangle id, so the image does not.
@@ -22,7 +22,6 @@ kernel void bin_count(global const SetupTri *setup, global int *tile_count,
     int i = get_global_id(0);
     if (i >= n) return;
     global const SetupTri *t = setup + first + i;
-    if (t->tri < 0 || IS_SMALL(t)) return;
     for (int ty = t->y0 / TILE; ty <= t->y1 / TILE; ++ty)
         for (int tx = t->x0 / TILE; tx <= t->x1 / TILE; ++tx)
             atomic_inc(tile_count + ty * tiles_x + tx);
@@ -35,7 +34,6 @@ kernel void bin_fill(global const SetupTri *setup, global const int *tile_start,
     int i = get_global_id(0);
     if (i >= n) return;
     global const SetupTri *t = setup + first + i;
-    if (t->tri < 0 || IS_SMALL(t)) return;
     for (int ty = t->y0 / TILE; ty <= t->y1 / TILE; ++ty)
         for (int tx = t->x0 / TILE; tx <= t->x1 / TILE; ++tx) {
             int tile = ty * tiles_x + tx;

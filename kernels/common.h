@@ -383,12 +383,12 @@ INLINE real fog_at(const int mode, const int use_table, real z, global const rea
  * fixed-point edge functions inside 64-bit integers for images up to 16384 pixels. */
 #define GUARD 4.0f
 
-/* Triangles whose pixel bounding box holds at most SMALL_AREA pixels are rasterized one
- * work-item per triangle (raster_small); larger ones are binned into tiles. 0: tiles only. */
+/* Triangles whose pixel bounding box holds at most SMALL_AREA pixels are rasterized by the
+ * work-item that sets them up (setup.cl); larger ones are binned into tiles. 0: tiles only. */
 #ifndef SMALL_AREA
 #define SMALL_AREA 0
 #endif
-#define IS_SMALL(t) (SMALL_AREA > 0 && ((t)->x1 - (t)->x0 + 1) * ((t)->y1 - (t)->y0 + 1) <= SMALL_AREA)
+#define IS_SMALL(t) (SMALL_AREA > 0 && ((t).x1 - (t).x0 + 1) * ((t).y1 - (t).y0 + 1) <= SMALL_AREA)
 
 /* A screen-space triangle ready for rasterization (one per clipped piece of a triangle).
  * Edge function i is E_i(x, y) = a[i] x + b[i] y + c[i] in fixed point at pixel centres; a
@@ -400,8 +400,28 @@ typedef struct {
     int x0, y0, x1, y1;      /* covered pixel bounding box, inclusive */
     float inv_area;          /* 1 / (2 * area) in fixed point units */
     float key[3];            /* depth key per vertex (larger = nearer): 1/w, or (1 - z_ndc)/2 */
-    float iw[3];             /* 1/w per vertex, for perspective-correct barycentrics */
-    float u[3], v[3];        /* barycentrics (b1, b2) of each vertex in the original triangle */
 } SetupTri;
+
+/* Visibility words: the depth key's bits (a non-negative float orders as its bits) over the
+ * complement of the triangle id, so the larger word is the nearer triangle and, of equal
+ * keys, the smaller id. 0 = background. */
+INLINE ulong pack_visibility(float key, int tri)
+{
+    return ((ulong)(as_uint(key) & 0x7fffffffu) << 32) | (ulong)(0xffffffffu - (uint)tri);
+}
+
+/* The packed word of set-up triangle t at pixel (x, y), or 0 where it does not cover the
+ * pixel centre (x + 0.5, y + 0.5) or lies beyond the far plane (key < key_min). */
+INLINE ulong cover(const SetupTri t, int x, int y, float key_min)
+{
+    long px = (long)x * SUBPIXEL + SUBPIXEL / 2, py = (long)y * SUBPIXEL + SUBPIXEL / 2;
+    long e0 = t.a[0] * px + t.b[0] * py + t.c[0];
+    long e1 = t.a[1] * px + t.b[1] * py + t.c[1];
+    long e2 = t.a[2] * px + t.b[2] * py + t.c[2];
+    if ((e0 | e1 | e2) < 0) return 0;                  /* outside an edge */
+    float key = ((float)e0 * t.key[0] + (float)e1 * t.key[1] + (float)e2 * t.key[2]) * t.inv_area;
+    if (!(key >= key_min)) return 0;
+    return pack_visibility(key, t.tri);
+}
 
 #endif

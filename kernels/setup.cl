@@ -1,24 +1,35 @@
-/* setup.cl: near-plane and guard-band clipping, culling and triangle setup.
+/* setup.cl: near-plane and guard-band clipping, culling, triangle setup, and rasterization
+ * of the small triangles.
  *
  * kernel setup_size
  *   out   (1)  int  out  sizeof(SetupTri), so the host can size its buffers
  *
  * kernel setup_triangles (one work-item per input triangle)
- *   tris          (T*3)      int       in   vertex indices, counter-clockwise = front
- *   clip          (V)        float4    in   clip-space vertex positions
- *   double_sided  (T)        uchar     in   1 = keep back faces (read only with TWO_SIDED)
- *   setup         (T + cap)  SetupTri  out  slot t: the first piece of triangle t;
- *                                           slots T.. : further pieces of clipped triangles
- *   overflow      (1)        int       in/out  count of further pieces (may exceed cap: the
- *                                           host then grows the buffer and runs again)
- *   cap, nt, width, height   int       in
- *   rt            int16                in   runtime modes of the generic build (PROJECTION)
+ *   tris          (T*3)   int       in      vertex indices, counter-clockwise = front
+ *   clip          (V)     float4    in      clip-space vertex positions
+ *   double_sided  (T)     uchar     in      1 = keep back faces (read only with TWO_SIDED)
+ *   large         (cap)   SetupTri  out     the pieces too large to rasterize here, in any order
+ *   n_large       (1)     int       in/out  how many (may exceed cap: the host then grows the
+ *                                           buffer and runs again; the words below are a max,
+ *                                           so running twice changes nothing)
+ *   vis           (H*W)   ulong     in/out  visibility words (raster.cl): small pieces are
+ *                                           rasterized here with an atomic max
+ *   cap, nt, width, height   int    in
+ *   key_min       float             in      keys below it lie beyond the far plane
+ *   rt            int16             in      runtime modes of the generic build (PROJECTION)
  *
  * A triangle is clipped (not dropped) against the near plane z >= -w and against the guard
- * band |x|, |y| <= GUARD w; the polygon left is fanned into at most 6 triangles, each of
- * which carries the barycentrics of its corners in the original triangle.
+ * band |x|, |y| <= GUARD w; the polygon left is fanned into at most 7 triangles. A piece whose
+ * pixel bounding box holds at most SMALL_AREA pixels (most triangles of a dense mesh) walks
+ * that box at once; this needs cl_khr_int64_extended_atomics, and SMALL_AREA = 0 sends every
+ * piece to the tiles instead.
  */
 #include "common.h"
+
+#if SMALL_AREA > 0
+#pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
+#pragma OPENCL EXTENSION cl_khr_int64_extended_atomics : enable
+#endif
 
 #ifndef PROJECTION
 #define PROJECTION PROJECTION_PERSPECTIVE
@@ -41,22 +52,20 @@ INLINE float plane_distance(int k, float4 q)
 }
 
 /* Project one triangle and fill *t; returns 0 (and leaves *t alone) if it covers no pixel. */
-INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2,
-                     float2 b0, float2 b1, float2 b2, int two_sided, int width, int height,
-                     const int projection)
+INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2, int two_sided,
+                     int width, int height, const int projection)
 {
     float4 q[3] = {q0, q1, q2};
-    float2 bc[3] = {b0, b1, b2};
     long X[3], Y[3];
-    float key[3], iw[3];
+    float key[3];
     for (int i = 0; i < 3; ++i) {
         float w = projection == PROJECTION_PERSPECTIVE ? q[i].w : 1.0f;
-        iw[i] = 1.0f / w;
-        float sx = (q[i].x * iw[i] * 0.5f + 0.5f) * (float)width;       /* y down, pixel */
-        float sy = (0.5f - q[i].y * iw[i] * 0.5f) * (float)height;      /* centres at .5 */
+        float iw = 1.0f / w;
+        float sx = (q[i].x * iw * 0.5f + 0.5f) * (float)width;          /* y down, pixel */
+        float sy = (0.5f - q[i].y * iw * 0.5f) * (float)height;         /* centres at .5 */
         X[i] = (long)f_rint(sx * (float)SUBPIXEL);
         Y[i] = (long)f_rint(sy * (float)SUBPIXEL);
-        key[i] = projection == PROJECTION_PERSPECTIVE ? iw[i] : 0.5f * (1.0f - q[i].z * iw[i]);
+        key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - q[i].z * iw);
     }
     long area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
     if (area2 == 0) return 0;                       /* degenerate in window space */
@@ -82,9 +91,6 @@ INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2,
         t->b[e] = (int)B;
         t->c[e] = -(A * X[ia] + B * Y[ia]) - (top_left ? 0 : 1);
         t->key[e] = key[o[e]];
-        t->iw[e] = iw[o[e]];
-        t->u[e] = bc[o[e]].x;
-        t->v[e] = bc[o[e]].y;
     }
     t->tri = tri;
     t->x0 = (int)x0; t->x1 = (int)x1; t->y0 = (int)y0; t->y1 = (int)y1;
@@ -92,16 +98,34 @@ INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2,
     return 1;
 }
 
+/* Rasterize a small piece now, or hand it to the tiles. */
+INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, const int cap,
+                 volatile global ulong *vis, const int width, const float key_min)
+{
+#if SMALL_AREA > 0
+    if (IS_SMALL(piece)) {
+        for (int y = piece.y0; y <= piece.y1; ++y)
+            for (int x = piece.x0; x <= piece.x1; ++x) {
+                ulong word = cover(piece, x, y, key_min);
+                if (word) atom_max(vis + y * width + x, word);
+            }
+        return;
+    }
+#endif
+    int slot = atomic_inc(n_large);
+    if (slot < cap) large[slot] = piece;
+}
+
 kernel void setup_triangles(global const int *tris, global const float4 *clip,
-                            global const uchar *double_sided, global SetupTri *setup,
-                            global int *overflow, const int cap, const int nt,
-                            const int width, const int height, const int16 rt)
+                            global const uchar *double_sided, global SetupTri *large,
+                            global int *n_large, volatile global ulong *vis, const int cap,
+                            const int nt, const int width, const int height, const float key_min,
+                            const int16 rt)
 {
     int tri = get_global_id(0);
     if (tri >= nt) return;
     float4 q0 = clip[tris[3 * tri]], q1 = clip[tris[3 * tri + 1]], q2 = clip[tris[3 * tri + 2]];
     int two_sided = TWO_SIDED ? double_sided[tri] : 0;
-    setup[tri].tri = -1;
 
     /* Outcodes: trivially rejected when all three are outside one frustum plane. */
     int out_all = 0x3f, out_any = 0;
@@ -120,17 +144,14 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
 
     SetupTri piece;
     if (!out_any) {                             /* the common case: nothing to clip */
-        if (setup_one(&piece, tri, q0, q1, q2, (float2)(0, 0), (float2)(1, 0), (float2)(0, 1),
-                      two_sided, width, height, PROJECTION))
-            setup[tri] = piece;
+        if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, PROJECTION))
+            emit(piece, large, n_large, cap, vis, width, key_min);
         return;
     }
 
     /* Sutherland-Hodgman against the planes the triangle crosses. */
     float4 pq[9], nq[9];
-    float2 pb[9], nb[9];
     pq[0] = q0; pq[1] = q1; pq[2] = q2;
-    pb[0] = (float2)(0, 0); pb[1] = (float2)(1, 0); pb[2] = (float2)(0, 1);
     int n = 3;
     for (int k = 0; k < 5 && n > 0; ++k) {
         if (!(out_any & (1 << k))) continue;
@@ -138,27 +159,13 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
         for (int i = 0; i < n; ++i) {
             int j = (i + 1) % n;
             float di = plane_distance(k, pq[i]), dj = plane_distance(k, pq[j]);
-            if (di >= 0) { nq[m] = pq[i]; nb[m] = pb[i]; ++m; }
-            if ((di >= 0) != (dj >= 0)) {
-                float s = di / (di - dj);
-                nq[m] = pq[i] + s * (pq[j] - pq[i]);
-                nb[m] = pb[i] + s * (pb[j] - pb[i]);
-                ++m;
-            }
+            if (di >= 0) nq[m++] = pq[i];
+            if ((di >= 0) != (dj >= 0)) nq[m++] = pq[i] + (di / (di - dj)) * (pq[j] - pq[i]);
         }
         n = m;
-        for (int i = 0; i < n; ++i) { pq[i] = nq[i]; pb[i] = nb[i]; }
+        for (int i = 0; i < n; ++i) pq[i] = nq[i];
     }
-    int emitted = 0;
-    for (int i = 1; i + 1 < n; ++i) {           /* fan the clipped polygon */
-        if (!setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], pb[0], pb[i], pb[i + 1],
-                       two_sided, width, height, PROJECTION))
-            continue;
-        if (emitted++ == 0) {
-            setup[tri] = piece;
-        } else {
-            int slot = atomic_inc(overflow);
-            if (slot < cap) setup[nt + slot] = piece;
-        }
-    }
+    for (int i = 1; i + 1 < n; ++i)             /* fan the clipped polygon */
+        if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, PROJECTION))
+            emit(piece, large, n_large, cap, vis, width, key_min);
 }
