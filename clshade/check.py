@@ -6,8 +6,8 @@ measured on clshade's colours before quantisation, in 8-bit steps (1 step = 1/25
 
 The bound is SPEC section 1's precision clause: within one step of the exact value *wherever
 the exact value's own sensitivity allows it*. The sensitivity is measured, not guessed: the
-reference is shaded again with each pixel's barycentrics and each light's position moved by
-``EPS`` (relative; about what float32 carries), and the spread of those answers is added to the one-step bound, pixel by
+reference is shaded again with each pixel's barycentrics and each light's position and
+direction moved by ``EPS`` (relative; about what float32 carries), and the spread of those answers is added to the one-step bound, pixel by
 pixel. A pixel on a spot cone's edge or in a fog front narrower than a pixel may change by
 a whole light there, and is allowed to; a well-conditioned pixel gets one step.
 
@@ -158,8 +158,8 @@ def cases() -> list[Case]:
 
 def sensitivity(scene: SceneBuffers, vis_tri, vis_bary, exact, fog_table_n: int = 0) -> np.ndarray:
     """Per pixel, how far the exact value moves when its inputs move by float32's rounding:
-    the shading point (barycentrics +- EPS) and each positional light (+- EPS times its
-    distance from the eye, along each axis). (H, W), in colour units."""
+    the shading point (barycentrics +- EPS), each light's position (+- EPS times its distance
+    from the eye) and direction (+- EPS), along each axis. (H, W), in colour units."""
     spread = np.zeros(vis_tri.shape)
     bary = vis_bary.astype(np.float64)
 
@@ -170,14 +170,18 @@ def sensitivity(scene: SceneBuffers, vis_tri, vis_bary, exact, fog_table_n: int 
 
     for db in ((EPS, 0), (-EPS, 0), (0, EPS), (0, -EPS)):
         widen(scene, bary + np.array(db))
-    if np.any(scene.light_type != LightType.DIRECTIONAL):
+    if scene.num_lights:
         scale = EPS * (np.linalg.norm(scene.light_position - scene.camera.eye, axis=1, keepdims=True) + 1.0)
         for axis in range(3):
             for sign in (1, -1):
                 shift = np.zeros(3)
                 shift[axis] = sign
-                moved = dataclasses.replace(scene, light_position=scene.light_position + scale * shift)
-                widen(moved, bary)
+                if np.any(scene.light_type != LightType.DIRECTIONAL):
+                    widen(dataclasses.replace(scene, light_position=scene.light_position + scale * shift), bary)
+                if np.any(scene.light_type != LightType.POINT):          # directions, turned
+                    d = scene.light_direction + EPS * shift
+                    d /= np.linalg.norm(d, axis=1, keepdims=True)
+                    widen(dataclasses.replace(scene, light_direction=d), bary)
     return spread
 
 

@@ -19,6 +19,7 @@ from .kernels import Kernels
 from .scene import FogMode, Projection, SceneBuffers
 
 LOCAL_1D = 64
+LANES = 16                   # elements per work-item in the shading stages (common.h)
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
 SMALL_AREA = 32              # triangles with at most this many pixels in their box skip the tiles
 MF = cl.mem_flags
@@ -35,6 +36,11 @@ def small_area(device: cl.Device) -> int:
 
 def _round_up(n: int, m: int) -> int:
     return max(m, (n + m - 1) // m * m)
+
+
+def _lanes(n: int) -> tuple:
+    """Global size for a shading stage over n elements, LANES per work-item."""
+    return (_round_up(-(-n // LANES), LOCAL_1D),)
 
 
 def _buf(ctx, array: np.ndarray) -> cl.Buffer:
@@ -293,7 +299,7 @@ def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffe
     sides = 2 if ds.fs.two_sided or not ds.fs.specialized else 1
     vcolor = fb.get("vcolor", 3 * sides * _real_size(ds.fs) * ds.nv)
     kern = k.kernel("light", "light_vertices", stage_options(ds.fs, "light"))
-    kern(q, (_round_up(ds.nv, LOCAL_1D),), (LOCAL_1D,), ds.get("pos"), ds.get("nrm"),
+    kern(q, _lanes(ds.nv), (LOCAL_1D,), ds.get("pos"), ds.get("nrm"),
          ds.get("colors"), ds.get("vertex_material"), ds.get("materials"), ds.get("lights"),
          ds.get("params"), vcolor, np.int32(ds.nv), _rt(ds))
     return vcolor
@@ -302,7 +308,7 @@ def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffe
 def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     fcolor = fb.get("fcolor", 3 * _real_size(ds.fs) * ds.nt)
     kern = k.kernel("light", "light_faces", stage_options(ds.fs, "light"))
-    kern(q, (_round_up(ds.nt, LOCAL_1D),), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
+    kern(q, _lanes(ds.nt), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
          ds.get("colors"), ds.get("tri_material"), ds.get("materials"), ds.get("lights"),
          ds.get("params"), fcolor, np.int32(ds.nt), _rt(ds))
     return fcolor
@@ -311,7 +317,7 @@ def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
 def fog_table(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     table = fb.get("fog_table", _real_size(ds.fs) * max(ds.fog_n, 2))
     kern = k.kernel("fog", "fog_table", stage_options(ds.fs, "fog"))
-    kern(q, (_round_up(ds.fog_n, LOCAL_1D),), (LOCAL_1D,), table, np.int32(ds.fog_n),
+    kern(q, _lanes(ds.fog_n), (LOCAL_1D,), table, np.int32(ds.fog_n),
          ds.get("fog"), _rt(ds))
     return table
 
@@ -319,7 +325,7 @@ def fog_table(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
 def vertex_fog(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, table) -> cl.Buffer:
     vfog = fb.get("vfog", _real_size(ds.fs) * ds.nv)
     kern = k.kernel("fog", "vertex_fog", stage_options(ds.fs, "fog"))
-    kern(q, (_round_up(ds.nv, LOCAL_1D),), (LOCAL_1D,), ds.get("pos"), ds.get("params"),
+    kern(q, _lanes(ds.nv), (LOCAL_1D,), ds.get("pos"), ds.get("params"),
          ds.get("fog"), table if table is not None else ds.dummy, np.int32(ds.fog_n), vfog,
          np.int32(ds.nv), _rt(ds))
     return vfog
@@ -330,7 +336,7 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor,
     color = fb.get("color", 4 * _real_size(ds.fs) * npix)
     d = ds.dummy
     kern = k.kernel("shade", "shade", stage_options(ds.fs, "shade"))
-    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), vis[0], vis[1], ds.get("tris"),
+    kern(q, _lanes(npix), (LOCAL_1D,), vis[0], vis[1], ds.get("tris"),
          ds.get("pos"), ds.get("nrm"), ds.get("colors"), ds.get("tri_material"),
          ds.get("tri_shading"), ds.get("materials"), ds.get("lights"), ds.get("params"),
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),

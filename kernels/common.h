@@ -63,6 +63,8 @@ typedef double4 real4;
 #define REAL_SAFE_MIN 1e-290         /* squares above it keep full precision */
 #define convert_real3 convert_double3
 #define convert_real convert_double
+#define convert_realv convert_double16
+#define convert_maskv convert_long16      /* an intv mask (-1 / 0) as a realv mask */
 #else
 typedef float real;
 typedef float2 real2;
@@ -72,6 +74,8 @@ typedef float4 real4;
 #define REAL_SAFE_MIN 1e-30f
 #define convert_real3 convert_float3
 #define convert_real convert_float
+#define convert_realv convert_float16
+#define convert_maskv(m) (m)
 #endif
 
 /* ---- math without library calls ----------------------------------------------------------
@@ -179,197 +183,310 @@ INLINE real r_log1p(real x)
 #define RT_FOG_TABLE s7
 #define RT_PROJECTION s8
 
-typedef struct {
-    real3 ambient, diffuse, specular, emissive;
-    real shininess;
-} Material;
-
-/* Load material m; with per-vertex colours the vertex colour replaces ambient and diffuse. */
-INLINE Material load_material(global const real *materials, int m, real3 vertex_color)
-{
-    global const real *r = materials + m * MATERIAL_STRIDE;
-    Material mat;
-    mat.ambient = LOAD3(0, r);
-    mat.diffuse = LOAD3(1, r);
-    mat.specular = LOAD3(2, r);
-    mat.emissive = LOAD3(3, r);
-    mat.shininess = r[12];
-#if VERTEX_COLOR
-    if (r[13] != 0) {
-        mat.ambient = vertex_color;
-        mat.diffuse = vertex_color;
-    }
+/* ---- lanes: LANES pixels (vertices, faces) per work-item ----------------------------------
+ * The shading stages give each work-item LANES = 16 consecutive pixels (or vertices, faces)
+ * and compute them as `realv` vectors: PoCL vectorises explicit vector types (float16 is one
+ * AVX-512 register), and its vector exp, log, sqrt, fmin, fmax and select cost one call for
+ * all sixteen (measured: exp and log 0.4 ns a lane against 2.5 ns scalar). 3-vectors of
+ * lanes are `vec3v` (x, y, z as realv): structure of arrays. Branches become selects; a
+ * branch on a condition that holds for all sixteen lanes (all outside a spot cone) still
+ * skips the work. */
+#define LANES 16
+#ifdef CLS_DOUBLE
+typedef double16 realv;
+typedef long16 maskv;            /* what a comparison of realv gives: -1 true, 0 false */
+#else
+typedef float16 realv;
+typedef int16 maskv;
 #endif
-    return mat;
+typedef int16 intv;
+
+typedef struct { realv x, y, z; } vec3v;
+typedef union { realv v; real s[LANES]; } realv_lanes;
+typedef union { intv v; int s[LANES]; } intv_lanes;
+
+INLINE vec3v v3(realv x, realv y, realv z) { vec3v r = {x, y, z}; return r; }
+INLINE vec3v v3_uniform(real3 a) { return v3((realv)(a.x), (realv)(a.y), (realv)(a.z)); }
+INLINE vec3v add3(vec3v a, vec3v b) { return v3(a.x + b.x, a.y + b.y, a.z + b.z); }
+INLINE vec3v sub3(vec3v a, vec3v b) { return v3(a.x - b.x, a.y - b.y, a.z - b.z); }
+INLINE vec3v mul3(vec3v a, vec3v b) { return v3(a.x * b.x, a.y * b.y, a.z * b.z); }
+INLINE vec3v scale3(vec3v a, realv s) { return v3(a.x * s, a.y * s, a.z * s); }
+INLINE vec3v tint3(vec3v a, real3 c) { return v3(a.x * c.x, a.y * c.y, a.z * c.z); }
+INLINE realv dotv(vec3v a, vec3v b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+INLINE vec3v crossv(vec3v a, vec3v b)
+{
+    return v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+/* c ? b : a, lane by lane */
+INLINE vec3v select3(vec3v a, vec3v b, maskv c)
+{
+    return v3(select(a.x, b.x, c), select(a.y, b.y, c), select(a.z, b.z, c));
+}
+INLINE vec3v fmin3v(vec3v a, real b) { return v3(fmin(a.x, b), fmin(a.y, b), fmin(a.z, b)); }
+INLINE vec3v clamp01v(vec3v a) { return v3(clamp(a.x, (real)0, (real)1), clamp(a.y, (real)0, (real)1),
+                                           clamp(a.z, (real)0, (real)1)); }
+
+/* Gathers: lane k reads p[stride * idx_k + offset] (the lanes' triangles or vertices differ). */
+INLINE realv gather(global const real *p, intv idx, int stride, int offset)
+{
+    intv_lanes i = {idx};
+    realv_lanes out;
+    for (int k = 0; k < LANES; ++k) out.s[k] = p[stride * i.s[k] + offset];
+    return out.v;
+}
+INLINE vec3v gather3(global const real *p, intv idx)
+{
+    return v3(gather(p, idx, 3, 0), gather(p, idx, 3, 1), gather(p, idx, 3, 2));
+}
+INLINE intv gather_int(global const int *p, intv idx, int stride, int offset)
+{
+    intv_lanes i = {idx}, out;
+    for (int k = 0; k < LANES; ++k) out.s[k] = p[stride * i.s[k] + offset];
+    return out.v;
+}
+/* Lanes from consecutive elements first..first+LANES-1; lanes past n read element n - 1. */
+INLINE intv lane_index(int first, int n)
+{
+    intv_lanes out;
+    for (int k = 0; k < LANES; ++k) out.s[k] = min(first + k, n - 1);
+    return out.v;
+}
+/* Store lane k's colour to out[stride * (first + k) + offset], for lanes below n. */
+INLINE void scatter3(global real *out, vec3v c, int first, int n, int stride, int offset)
+{
+    realv_lanes x = {c.x}, y = {c.y}, z = {c.z};
+    for (int k = 0; k < LANES && first + k < n; ++k) {
+        global real *o = out + stride * (first + k) + offset;
+        o[0] = x.s[k]; o[1] = y.s[k]; o[2] = z.s[k];
+    }
 }
 
 /* ---- stable helpers ---------------------------------------------------------------------- */
 
-/* n / |n|, or `fallback` for a zero, denormal-length or non-finite vector. */
-INLINE real3 safe_normalize(real3 n, real3 fallback)
+/* |a| without overflow or underflow in the squares (as OpenCL's length): where the sum of
+ * squares leaves the safe range, a is scaled by its largest component first. */
+INLINE realv lengthv(vec3v a)
 {
-    real len = length3(n);
-    return (len > 0 && len <= REAL_MAX) ? n / len : fallback;
+    realv s = dotv(a, a);
+    realv plain = sqrt(s);
+    maskv safe = s >= REAL_SAFE_MIN && s <= REAL_MAX;
+    if (all(safe)) return plain;                              /* the common case */
+    realv m = fmax(fabs(a.x), fmax(fabs(a.y), fabs(a.z)));
+    vec3v u = scale3(a, 1 / m);
+    realv scaled = select((realv)(0), m * sqrt(dotv(u, u)), m > 0);
+    return select(scaled, plain, safe);
+}
+
+/* n / |n|, or `fallback` for a zero, denormal-length or non-finite vector. */
+INLINE vec3v safe_normalize(vec3v n, vec3v fallback)
+{
+    realv len = lengthv(n);
+    return select3(fallback, scale3(n, 1 / len), len > 0 && len <= REAL_MAX);
+}
+
+/* log(1 + x) from log alone: log(u) x / (u - 1) with u = fl(1 + x) cancels u's rounding
+ * (Goldberg), so it stays accurate for tiny x. */
+INLINE realv log1pv(realv x)
+{
+    realv u = 1 + x;
+    return select(log(u) * (x / (u - 1)), x, u == 1);
 }
 
 /* (1 - t)⁺ ^ e for t in [0, 2], with 0^0 := 1.
  * The caller passes t = 1 - cos directly (as |a - b|^2 / 2), so large exponents see the
  * small quantity t itself instead of the rounding left after subtracting from 1; log1p keeps
  * log(1 - t) accurate for tiny t. */
-INLINE real pow_one_minus(real t, real e)
+INLINE realv pow_one_minus(realv t, realv e)
 {
-    if (e == 0) return 1;       /* 0^0 := 1, and x^0 = 1 */
-    if (t >= 1) return 0;       /* base (1 - t) <= 0 */
-    return r_exp(e * r_log1p(-t));
+    realv r = exp(e * log1pv(-t));
+    r = select(r, (realv)(0), t >= 1);       /* base (1 - t) <= 0 */
+    return select(r, (realv)(1), e == 0);    /* 0^0 := 1, and x^0 = 1 */
 }
 
 /* d = 1 / (s_c + s_l r + s_q r^2); a zero or underflowing denominator gives the largest
  * finite d, so the clamped result saturates instead of turning into Inf or NaN. */
-INLINE real attenuation(real3 k, real r)
+INLINE realv attenuation(real3 k, realv r)
 {
-    real denom = k.x + (k.y + k.z * r) * r;
-    real d = 1 / denom;
-    return (denom > 0 && d <= REAL_MAX) ? d : REAL_MAX;
+    realv denom = k.x + (k.y + k.z * r) * r;
+    realv d = 1 / denom;
+    return select((realv)(REAL_MAX), d, denom > 0 && d <= REAL_MAX);
 }
 
 /* ---- the lighting equation (SPEC section 1 and 2) ------------------------------------------ */
 
-/* One light's contribution at point p (eye-relative world space) with unit normal n and unit
- * view vector v. `type` is a literal at every call site, so each loop gets its own code.
+typedef struct {
+    vec3v ambient, diffuse, specular, emissive;
+    realv shininess;
+} Material;
+
+/* The lanes' materials; with per-vertex colours the vertex colour replaces ambient and
+ * diffuse. One load for all lanes where they share a material (the common case). */
+INLINE Material load_material(global const real *materials, intv m, vec3v vertex_color)
+{
+    Material mat;
+    if (all(m == m.s0)) {
+        global const real *r = materials + m.s0 * MATERIAL_STRIDE;
+        mat.ambient = v3_uniform(LOAD3(0, r));
+        mat.diffuse = v3_uniform(LOAD3(1, r));
+        mat.specular = v3_uniform(LOAD3(2, r));
+        mat.emissive = v3_uniform(LOAD3(3, r));
+        mat.shininess = (realv)(r[12]);
+    } else {
+        mat.ambient = v3(gather(materials, m, MATERIAL_STRIDE, 0), gather(materials, m, MATERIAL_STRIDE, 1),
+                         gather(materials, m, MATERIAL_STRIDE, 2));
+        mat.diffuse = v3(gather(materials, m, MATERIAL_STRIDE, 3), gather(materials, m, MATERIAL_STRIDE, 4),
+                         gather(materials, m, MATERIAL_STRIDE, 5));
+        mat.specular = v3(gather(materials, m, MATERIAL_STRIDE, 6), gather(materials, m, MATERIAL_STRIDE, 7),
+                          gather(materials, m, MATERIAL_STRIDE, 8));
+        mat.emissive = v3(gather(materials, m, MATERIAL_STRIDE, 9), gather(materials, m, MATERIAL_STRIDE, 10),
+                          gather(materials, m, MATERIAL_STRIDE, 11));
+        mat.shininess = gather(materials, m, MATERIAL_STRIDE, 12);
+    }
+#if VERTEX_COLOR
+    maskv use = gather(materials, m, MATERIAL_STRIDE, 13) != 0;
+    mat.ambient = select3(mat.ambient, vertex_color, use);
+    mat.diffuse = select3(mat.diffuse, vertex_color, use);
+#endif
+    return mat;
+}
+
+/* One light's contribution at points p (eye-relative world space) with unit normals n and
+ * unit view vectors v. `type` is a literal at every call site, so each loop gets its own code.
  * Every term is non-negative and the sum is clamped to [0, 1] afterwards, so clamping a
  * light's contribution at 2 changes nothing, and keeps d = REAL_MAX from producing Inf. */
-INLINE real3 one_light(const int type, const int model, global const real *L,
-                       real3 p, real3 n, real3 v, Material m)
+INLINE vec3v one_light(const int type, const int model, global const real *L,
+                       vec3v p, vec3v n, vec3v v, Material m)
 {
-    real3 l;
-    real r = 0;
+    vec3v l;
+    realv r = 0;
     if (type == LIGHT_DIRECTIONAL) {
-        l = -LOAD3(1, L);
+        l = v3_uniform(-LOAD3(1, L));
     } else {
-        real3 to_light = LOAD3(0, L) - p;
-        r = length3(to_light);
-        l = r > 0 ? to_light / r : n;          /* light on the surface: l = n */
+        vec3v to_light = sub3(v3_uniform(LOAD3(0, L)), p);
+        r = lengthv(to_light);
+        l = select3(n, scale3(to_light, 1 / r), r > 0);      /* light on the surface: l = n */
     }
 
     /* spot: c_spot = ((-l . s_dir)⁺)^s_exp inside the cone, with 1 - (-l . s_dir) = |l + s_dir|^2 / 2 */
-    real c_spot = 1;
+    realv c_spot = 1;
     if (type == LIGHT_SPOT) {
-        real3 a = l + LOAD3(1, L);
-        real t = (real)0.5 * dot3(a, a);
-        if (t > L[18]) return (real3)(0);      /* outside the cone: -l . s_dir < cos(s_cut) */
-        c_spot = pow_one_minus(t, L[19]);
-        if (c_spot == 0) return (real3)(0);
+        vec3v a = add3(l, v3_uniform(LOAD3(1, L)));
+        realv t = (real)0.5 * dotv(a, a);
+        maskv inside = t <= L[18];                           /* -l . s_dir >= cos(s_cut) */
+        if (!any(inside)) return v3((realv)(0), (realv)(0), (realv)(0));
+        c_spot = select((realv)(0), pow_one_minus(t, (realv)(L[19])), inside);
     }
 
-    real d = 1;
+    realv d = 1;
 #if HAS_ATTENUATION
     if (type != LIGHT_DIRECTIONAL) d = attenuation(LOAD3(5, L), r);
 #endif
 
-    real n_dot_l = dot3(n, l);
-    real3 diffuse = r_fmax(n_dot_l, (real)0) * m.diffuse * LOAD3(3, L);       /* Lambert */
+    realv n_dot_l = dotv(n, l);
+    vec3v diffuse = scale3(tint3(m.diffuse, LOAD3(3, L)), fmax(n_dot_l, (real)0));     /* Lambert */
 
-    real3 specular = (real3)(0);
+    vec3v specular = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_SPECULAR
-    real3 l_plus_v = l + v;
-    real len_lv = length3(l_plus_v);
-    if (len_lv > 0 && (model == LIGHT_MODEL_LECTURE || n_dot_l > 0)) {       /* l + v = 0: no highlight */
-        real3 h = l_plus_v / len_lv;                                         /* Blinn half vector */
-        real3 n_minus_h = n - h;
-        real t = (real)0.5 * dot3(n_minus_h, n_minus_h);                      /* 1 - n . h */
-        specular = pow_one_minus(t, m.shininess) * m.specular * LOAD3(4, L);
-    }
+    vec3v l_plus_v = add3(l, v);
+    realv len_lv = lengthv(l_plus_v);
+    vec3v h = scale3(l_plus_v, 1 / len_lv);                  /* Blinn half vector */
+    vec3v n_minus_h = sub3(n, h);
+    realv t = (real)0.5 * dotv(n_minus_h, n_minus_h);        /* 1 - n . h */
+    maskv lit = len_lv > 0;                                  /* l + v = 0: no highlight */
+    if (model == LIGHT_MODEL_OPENGL) lit = lit && n_dot_l > 0;
+    realv s = select((realv)(0), pow_one_minus(t, m.shininess), lit);
+    specular = scale3(tint3(m.specular, LOAD3(4, L)), s);
 #endif
 
-    real3 ambient = (real3)(0);
+    vec3v ambient = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_LIGHT_AMBIENT
-    ambient = m.ambient * LOAD3(2, L);
+    ambient = tint3(m.ambient, LOAD3(2, L));
 #endif
 
-    real3 c;
+    vec3v c;
     if (model == LIGHT_MODEL_LECTURE)
-        c = ambient + fmin3(d * (diffuse + specular), (real)2);
+        c = add3(ambient, fmin3v(scale3(add3(diffuse, specular), d), 2));
     else
-        c = fmin3(d * (ambient + diffuse + specular), (real)2);
-    return c_spot * c;
+        c = fmin3v(scale3(add3(add3(ambient, diffuse), specular), d), 2);
+    return scale3(c, c_spot);
 }
 
 /* i_tot = a_glob m_amb + m_emi + sum over lights, clamped to [0, 1]. Lights are stored
  * directional first, then point, then spot. */
-INLINE real3 lighting(real3 p, real3 n, real3 v, Material m, global const real *lights,
+INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
                       real3 global_ambient, const int n_dir, const int n_point, const int n_spot,
                       const int model)
 {
-    real3 c = (real3)(0);
+    vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_EMISSION
-    c += m.emissive;                                   /* emission */
+    c = add3(c, m.emissive);                                 /* emission */
 #endif
 #if HAS_GLOBAL_AMBIENT
-    c += global_ambient * m.ambient;                   /* global ambient */
+    c = add3(c, tint3(m.ambient, global_ambient));           /* global ambient */
 #endif
     for (int k = 0; k < n_dir; ++k)
-        c += one_light(LIGHT_DIRECTIONAL, model, lights + k * LIGHT_STRIDE, p, n, v, m);
+        c = add3(c, one_light(LIGHT_DIRECTIONAL, model, lights + k * LIGHT_STRIDE, p, n, v, m));
     for (int k = 0; k < n_point; ++k)
-        c += one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m);
+        c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m));
     for (int k = 0; k < n_spot; ++k)
-        c += one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m);
-    return clamp01_3(c);
+        c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m));
+    return clamp01v(c);
 }
 
-/* View vector from p (eye-relative) to the eye at the origin. */
-INLINE real3 view_vector(real3 p, real3 forward)
+/* View vectors from p (eye-relative) to the eye at the origin. */
+INLINE vec3v view_vector(vec3v p, real3 forward)
 {
-    return safe_normalize(-p, -forward);
+    return safe_normalize(scale3(p, (realv)(-1)), v3_uniform(-forward));
 }
 
-/* +1 when the triangle with corner p0 and geometric normal g faces the eye, else -1. */
-INLINE real facing(real3 g, real3 p0, real3 forward, const int projection)
+/* +1 where the triangle with corner p0 and geometric normal g faces the eye, else -1. */
+INLINE realv facing(vec3v g, vec3v p0, real3 forward, const int projection)
 {
-    real s = projection == PROJECTION_PERSPECTIVE ? dot3(g, -p0) : dot3(g, -forward);
-    return s < 0 ? (real)-1 : (real)1;
+    realv s = projection == PROJECTION_PERSPECTIVE ? -dotv(g, p0) : -dotv(g, v3_uniform(forward));
+    return select((realv)(1), (realv)(-1), s < 0);
 }
 
 /* ---- fog (SPEC section 4) ------------------------------------------------------------------- */
 
-/* Fog distance z_p of eye-relative point p: |z| in eye space, or Euclidean distance. */
-INLINE real fog_distance(const int distance, real3 p, real3 forward)
+/* Fog distance z_p of eye-relative points p: |z| in eye space, or Euclidean distance. */
+INLINE realv fog_distance(const int distance, vec3v p, real3 forward)
 {
-    return distance == FOG_DEPTH ? r_fabs(dot3(p, forward)) : length3(p);
+    return distance == FOG_DEPTH ? fabs(dotv(p, v3_uniform(forward))) : lengthv(p);
 }
 
 /* fog_factor f(z), clamped to [0, 1]. fog: the FOG_PARAMS record */
-INLINE real fog_factor(const int mode, real z, global const real *fog)
+INLINE realv fog_factor(const int mode, realv z, global const real *fog)
 {
     real start = fog[3], end = fog[4], density = fog[5], scale = fog[8];
-    real f = 1;
+    realv f = 1;
     if (mode == FOG_LINEAR) {
-        if (scale == 0) f = z <= start ? 1 : 0;            /* start = end: a step */
-        else f = (end - z) * scale;                        /* (end - z) / (end - start) */
+        if (scale == 0) f = select((realv)(0), (realv)(1), z <= start);   /* start = end: a step */
+        else f = (end - z) * scale;                                        /* (end - z) / (end - start) */
     } else if (mode == FOG_EXP) {
-        f = r_exp(-density * z);
+        f = exp(-density * z);
     } else if (mode == FOG_EXP2) {
-        real u = density * z;
-        f = r_exp(-(u * u));
+        realv u = density * z;
+        f = exp(-(u * u));
     }
-    return clamp01(f);
+    return clamp(f, (real)0, (real)1);
 }
 
 /* f from a table of n samples evenly spaced over [z0, z1], linearly interpolated; the end
  * values outside. */
-INLINE real fog_lookup(global const real *table, int n, real z, global const real *fog)
+INLINE realv fog_lookup(global const real *table, int n, realv z, global const real *fog)
 {
     real z0 = fog[6], z1 = fog[7];
-    real s = (z - z0) / (z1 - z0) * (real)(n - 1);
-    if (!(s > 0)) return table[0];
-    if (s >= (real)(n - 1)) return table[n - 1];
-    int i = MIN_((int)s, n - 2);
-    real w = s - (real)i;
-    return table[i] + w * (table[i + 1] - table[i]);
+    realv s = clamp((z - z0) / (z1 - z0) * (real)(n - 1), (real)0, (real)(n - 1));
+    s = select((realv)(0), s, s == s);                          /* NaN: the first entry */
+    intv i = min(convert_int16(s), n - 2);
+    realv w = s - convert_realv(i);
+    realv f0 = gather(table, i, 1, 0), f1 = gather(table, i, 1, 1);
+    return f0 + w * (f1 - f0);
 }
 
 /* The fog factor as the build asks for it: exact, or from the table. */
-INLINE real fog_at(const int mode, const int use_table, real z, global const real *fog,
-                   global const real *table, int table_n)
+INLINE realv fog_at(const int mode, const int use_table, realv z, global const real *fog,
+                    global const real *table, int table_n)
 {
     if (use_table) return fog_lookup(table, table_n, z, fog);
     return fog_factor(mode, z, fog);
@@ -401,6 +518,17 @@ typedef struct {
     float inv_area;          /* 1 / (2 * area) in fixed point units */
     float key[3];            /* depth key per vertex (larger = nearer): 1/w, or (1 - z_ndc)/2 */
 } SetupTri;
+
+/* Window position of clip-space point q in fixed point (1/SUBPIXEL pixel), y down, pixel
+ * centres at .5: the vertex snapping that coverage is exact for. */
+INLINE void snap(float4 q, int width, int height, const int projection, long *X, long *Y)
+{
+    float iw = 1.0f / (projection == PROJECTION_PERSPECTIVE ? q.w : 1.0f);
+    float sx = (q.x * iw * 0.5f + 0.5f) * (float)width;
+    float sy = (0.5f - q.y * iw * 0.5f) * (float)height;
+    *X = (long)f_rint(sx * (float)SUBPIXEL);
+    *Y = (long)f_rint(sy * (float)SUBPIXEL);
+}
 
 /* Visibility words: the depth key's bits (a non-negative float orders as its bits) over the
  * complement of the triangle id, so the larger word is the nearer triangle and, of equal

@@ -1,6 +1,6 @@
 /* light.cl: the lighting equation at vertices (Gouraud) and at face centroids (flat).
  *
- * kernel light_vertices (one work-item per vertex; launched only when a mesh is Gouraud)
+ * kernel light_vertices (one work-item per LANES vertices; launched only when a mesh is Gouraud)
  *   pos              (V*3)  real   in   eye-relative positions
  *   nrm              (V*3)  real   in   normals (any length; zero allowed)
  *   colors           (V*3)  real   in   per-vertex colours (read only with VERTEX_COLOR)
@@ -12,7 +12,7 @@
  *   nv               int
  *   rt               int16         in   runtime modes of the generic build
  *
- * kernel light_faces (one work-item per triangle; launched only when a mesh is flat)
+ * kernel light_faces (one work-item per LANES triangles; launched only when a mesh is flat)
  *   tris (T*3) int in; pos, colors, materials, lights, params as above
  *   tri_material     (T)    int    in
  *   fcolor           (T*3)  real   out  colour at the centroid with the geometric normal,
@@ -26,23 +26,27 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
                            global const real *params, global real *vcolor, const int nv,
                            const int16 rt)
 {
-    int i = get_global_id(0);
-    if (i >= nv) return;
+    int first = get_global_id(0) * LANES;
+    if (first >= nv) return;
     real3 forward = LOAD3(PARAM_FORWARD, params), ga = LOAD3(PARAM_GLOBAL_AMBIENT, params);
-    real3 p = LOAD3(i, pos);
-    real3 v = view_vector(p, forward);
-    real3 n_raw = LOAD3(i, nrm);
-    real3 col = VERTEX_COLOR ? LOAD3(i, colors) : (real3)(0);
-    Material m = load_material(materials, vertex_material[i], col);
-    real3 n = safe_normalize(n_raw, v);
-    real3 c = lighting(p, n, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
+    intv i = lane_index(first, nv);
+    vec3v p = gather3(pos, i);
+    vec3v v = view_vector(p, forward);
+    vec3v n_raw = gather3(nrm, i);
+    vec3v col = v3((realv)(0), (realv)(0), (realv)(0));
+#if VERTEX_COLOR
+    col = gather3(colors, i);
+#endif
+    Material m = load_material(materials, gather_int(vertex_material, i, 1, 0), col);
+    vec3v n = safe_normalize(n_raw, v);
+    vec3v c = lighting(p, n, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
 #if TWO_SIDED
-    STORE3(c, 2 * i, vcolor);
-    real3 n_back = safe_normalize(-n_raw, v);        /* the back face sees the flipped normal */
-    STORE3(lighting(p, n_back, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
-            2 * i + 1, vcolor);
+    scatter3(vcolor, c, first, nv, 6, 0);
+    vec3v n_back = safe_normalize(scale3(n_raw, (realv)(-1)), v);   /* the back face sees the flipped normal */
+    scatter3(vcolor, lighting(p, n_back, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
+             first, nv, 6, 3);
 #else
-    STORE3(c, i, vcolor);
+    scatter3(vcolor, c, first, nv, 3, 0);
 #endif
 }
 
@@ -51,20 +55,21 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
                         global const real *lights, global const real *params,
                         global real *fcolor, const int nt, const int16 rt)
 {
-    int t = get_global_id(0);
-    if (t >= nt) return;
+    int first = get_global_id(0) * LANES;
+    if (first >= nt) return;
     real3 forward = LOAD3(PARAM_FORWARD, params), ga = LOAD3(PARAM_GLOBAL_AMBIENT, params);
-    int i0 = tris[3 * t], i1 = tris[3 * t + 1], i2 = tris[3 * t + 2];
-    real3 p0 = LOAD3(i0, pos), p1 = LOAD3(i1, pos), p2 = LOAD3(i2, pos);
-    real3 centroid = (p0 + p1 + p2) / (real)3;
-    real3 g = cross3(p1 - p0, p2 - p0);                  /* geometric face normal */
-    real3 v = view_vector(centroid, forward);
-    real3 n = safe_normalize(g * facing(g, p0, forward, PROJECTION), v);
-    real3 col = (real3)(0);
+    intv t = lane_index(first, nt);
+    intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
+    vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);
+    vec3v centroid = scale3(add3(add3(p0, p1), p2), (realv)(1) / 3);
+    vec3v g = crossv(sub3(p1, p0), sub3(p2, p0));                    /* geometric face normal */
+    vec3v v = view_vector(centroid, forward);
+    vec3v n = safe_normalize(scale3(g, facing(g, p0, forward, PROJECTION)), v);
+    vec3v col = v3((realv)(0), (realv)(0), (realv)(0));
 #if VERTEX_COLOR
-    col = (LOAD3(i0, colors) + LOAD3(i1, colors) + LOAD3(i2, colors)) / (real)3;
+    col = scale3(add3(add3(gather3(colors, i0), gather3(colors, i1)), gather3(colors, i2)), (realv)(1) / 3);
 #endif
-    Material m = load_material(materials, tri_material[t], col);
-    STORE3(lighting(centroid, n, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
-            t, fcolor);
+    Material m = load_material(materials, gather_int(tri_material, t, 1, 0), col);
+    scatter3(fcolor, lighting(centroid, n, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
+             first, nt, 3, 0);
 }

@@ -25,10 +25,12 @@
  *   width, npix            int       in
  *   rt          int16                in      runtime modes of the generic build (PROJECTION)
  *
- * The barycentrics come from the original triangle's clip-space corners by 2D homogeneous
- * interpolation (Olano and Greer 1997): with c_i = (x_i, y_i, w_i), the edge functions
- * E_i(P) = (c_j x c_k) . P at P = (x_ndc, y_ndc, 1) are proportional to the perspective-correct
- * barycentrics, whether or not the triangle was clipped, so clipped pieces need carry none.
+ * The barycentrics come from the original triangle: where it needed no clipping, from the
+ * exact fixed-point edge functions of its snapped corners (as setup.cl rasterized it) divided
+ * by each corner's w; where it was clipped, by 2D homogeneous interpolation (Olano and Greer
+ * 1997) over its clip-space corners c_i = (x_i, y_i, w_i): E_i(P) = (c_j x c_k) . P at
+ * P = (x_ndc, y_ndc, 1), which holds whether or not a corner lies behind the eye. Either way
+ * the pieces of a clipped triangle need carry none.
  */
 #include "common.h"
 
@@ -68,16 +70,36 @@ kernel void resolve_visibility(global const ulong *vis, global const int *tris,
         return;
     }
     int tri = (int)(0xffffffffu - (uint)word);
-    real3 c[3];
-    for (int i = 0; i < 3; ++i) {
-        float4 q = clip[tris[3 * tri + i]];
-        c[i] = (real3)(q.x, q.y, PROJECTION == PROJECTION_PERSPECTIVE ? q.w : 1.0f);
-    }
+    float4 q[3];
+    for (int i = 0; i < 3; ++i) q[i] = clip[tris[3 * tri + i]];
     int x = pix % width, y = pix / width;
-    real3 P = (real3)(((real)x + (real)0.5) / (real)width * 2 - 1,
-                      1 - ((real)y + (real)0.5) / (real)height * 2, 1);  /* pixel centre, NDC */
-    real3 e = (real3)(dot3(cross3(c[1], c[2]), P), dot3(cross3(c[2], c[0]), P),
-                      dot3(cross3(c[0], c[1]), P));
+    real3 e;
+    int inside = 1;                             /* in front of the near plane, in the guard band */
+    for (int i = 0; i < 3; ++i)
+        inside &= q[i].z >= -q[i].w && fabs(q[i].x) <= GUARD * q[i].w && fabs(q[i].y) <= GUARD * q[i].w;
+    if (inside) {
+        /* the triangle as set up: exact fixed-point edge functions at the pixel centre */
+        long X[3], Y[3];
+        for (int i = 0; i < 3; ++i) snap(q[i], width, height, PROJECTION, X + i, Y + i);
+        long px = (long)x * SUBPIXEL + SUBPIXEL / 2, py = (long)y * SUBPIXEL + SUBPIXEL / 2;
+        long E[3];
+        for (int i = 0; i < 3; ++i) {
+            int a = (i + 1) % 3, b = (i + 2) % 3;             /* the edge opposite vertex i */
+            E[i] = (X[b] - X[a]) * (py - Y[a]) - (Y[b] - Y[a]) * (px - X[a]);
+        }
+        e = (real3)((real)E[0], (real)E[1], (real)E[2]);
+        if (PROJECTION == PROJECTION_PERSPECTIVE)          /* perspective-correct: l_i / w_i */
+            e *= (real3)(1 / (real)q[0].w, 1 / (real)q[1].w, 1 / (real)q[2].w);
+    } else {
+        /* clipped: 2D homogeneous interpolation over the original corners */
+        real3 c[3];
+        for (int i = 0; i < 3; ++i)
+            c[i] = (real3)(q[i].x, q[i].y, PROJECTION == PROJECTION_PERSPECTIVE ? q[i].w : 1.0f);
+        real3 P = (real3)(((real)x + (real)0.5) / (real)width * 2 - 1,
+                          1 - ((real)y + (real)0.5) / (real)height * 2, 1);  /* pixel centre, NDC */
+        e = (real3)(dot3(cross3(c[1], c[2]), P), dot3(cross3(c[2], c[0]), P),
+                    dot3(cross3(c[0], c[1]), P));
+    }
     e /= (e.x + e.y + e.z);
     vis_tri[pix] = tri;
     vis_bary[pix] = (real2)(e.y, e.z);

@@ -59,12 +59,8 @@ INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2, int 
     long X[3], Y[3];
     float key[3];
     for (int i = 0; i < 3; ++i) {
-        float w = projection == PROJECTION_PERSPECTIVE ? q[i].w : 1.0f;
-        float iw = 1.0f / w;
-        float sx = (q[i].x * iw * 0.5f + 0.5f) * (float)width;          /* y down, pixel */
-        float sy = (0.5f - q[i].y * iw * 0.5f) * (float)height;         /* centres at .5 */
-        X[i] = (long)f_rint(sx * (float)SUBPIXEL);
-        Y[i] = (long)f_rint(sy * (float)SUBPIXEL);
+        snap(q[i], width, height, projection, X + i, Y + i);
+        float iw = 1.0f / (projection == PROJECTION_PERSPECTIVE ? q[i].w : 1.0f);
         key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - q[i].z * iw);
     }
     long area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);

@@ -1,6 +1,6 @@
 /* shade.cl: one colour per pixel from the visibility buffer.
  *
- * kernel shade (one work-item per pixel)
+ * kernel shade (one work-item per LANES consecutive pixels)
  *   vis_tri      (P)      int    in   nearest triangle, -1 = background
  *   vis_bary     (P)      real2  in   barycentrics (b1, b2) in that triangle
  *   tris         (T*3)    int    in
@@ -23,6 +23,19 @@
 
 #define N_MODES (HAS_FLAT + HAS_GOURAUD + HAS_PHONG)
 
+/* Gouraud colours of the lanes' corners: vertex k's front (or, with TWO_SIDED, back) colour. */
+INLINE vec3v vertex_colors(global const real *vcolor, intv i, maskv back)
+{
+#if TWO_SIDED
+    vec3v front = v3(gather(vcolor, i, 6, 0), gather(vcolor, i, 6, 1), gather(vcolor, i, 6, 2));
+    if (!any(back)) return front;
+    vec3v rear = v3(gather(vcolor, i, 6, 3), gather(vcolor, i, 6, 4), gather(vcolor, i, 6, 5));
+    return select3(front, rear, back);
+#else
+    return gather3(vcolor, i);
+#endif
+}
+
 kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
                   global const int *tris, global const real *pos, global const real *nrm,
                   global const real *colors, global const int *tri_material,
@@ -32,68 +45,100 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
                   global const real *fog, global const real *fog_tab, const int fog_n,
                   global const real *vfog, global real4 *color, const int npix, const int16 rt)
 {
-    int pix = get_global_id(0);
-    if (pix >= npix) return;
-    int t = vis_tri[pix];
-    if (t < 0) {
-        color[pix] = (real4)(LOAD3(PARAM_BACKGROUND, params), 1);
+    int first = get_global_id(0) * LANES;
+    if (first >= npix) return;
+    real3 background = LOAD3(PARAM_BACKGROUND, params);
+
+    /* the lanes' triangles and barycentrics; background lanes shade triangle 0, then are
+       replaced by the background colour */
+    intv_lanes tri;
+    realv_lanes B1, B2;
+    for (int k = 0; k < LANES; ++k) {
+        int pix = min(first + k, npix - 1);
+        tri.s[k] = vis_tri[pix];
+        real2 b = vis_bary[pix];
+        B1.s[k] = b.x;
+        B2.s[k] = b.y;
+    }
+    intv covered = tri.v >= 0;
+    if (!any(covered)) {
+        for (int k = 0; k < LANES && first + k < npix; ++k) color[first + k] = (real4)(background, 1);
         return;
     }
+    intv t = select((intv)(0), tri.v, covered);
     real3 forward = LOAD3(PARAM_FORWARD, params);
-    real2 b12 = vis_bary[pix];
-    real b0 = 1 - b12.x - b12.y, b1 = b12.x, b2 = b12.y;
-    int i0 = tris[3 * t], i1 = tris[3 * t + 1], i2 = tris[3 * t + 2];
-    real3 p0 = LOAD3(i0, pos), p1 = LOAD3(i1, pos), p2 = LOAD3(i2, pos);
-    real3 p = b0 * p0 + b1 * p1 + b2 * p2;               /* interpolated eye-relative position */
-    real side = 1;                                       /* -1 on the back of a two-sided face */
+    realv b1 = B1.v, b2 = B2.v, b0 = 1 - b1 - b2;
+    intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
+    vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);
+    vec3v p = add3(add3(scale3(p0, b0), scale3(p1, b1)), scale3(p2, b2));   /* interpolated position */
+    realv side = 1;                                      /* -1 on the back of a two-sided face */
 #if TWO_SIDED
-    side = facing(cross3(p1 - p0, p2 - p0), p0, forward, PROJECTION);
+    side = facing(crossv(sub3(p1, p0), sub3(p2, p0)), p0, forward, PROJECTION);
 #endif
 
-#if N_MODES == 1
-    const int mode = HAS_FLAT ? SHADING_FLAT : HAS_GOURAUD ? SHADING_GOURAUD : SHADING_PHONG;
-#else
-    int mode = tri_shading[t];
+#if N_MODES > 1
+    intv_lanes mode;
+    intv_lanes tl = {t};
+    for (int k = 0; k < LANES; ++k) mode.s[k] = tri_shading[tl.s[k]];
 #endif
-    real3 c = (real3)(0);
+    vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_PHONG
-    if (mode == SHADING_PHONG) {
-        real3 v = view_vector(p, forward);
-        real3 n_interp = b0 * LOAD3(i0, nrm) + b1 * LOAD3(i1, nrm) + b2 * LOAD3(i2, nrm);
-        real3 n = safe_normalize(side * n_interp, v);   /* renormalised, turned to the viewer */
-        real3 col = (real3)(0);
+    {
+        vec3v v = view_vector(p, forward);
+        vec3v n_interp = add3(add3(scale3(gather3(nrm, i0), b0), scale3(gather3(nrm, i1), b1)),
+                              scale3(gather3(nrm, i2), b2));
+        vec3v n = safe_normalize(scale3(n_interp, side), v);   /* renormalised, turned to the viewer */
+        vec3v col = v3((realv)(0), (realv)(0), (realv)(0));
 #if VERTEX_COLOR
-        col = b0 * LOAD3(i0, colors) + b1 * LOAD3(i1, colors) + b2 * LOAD3(i2, colors);
+        col = add3(add3(scale3(gather3(colors, i0), b0), scale3(gather3(colors, i1), b1)),
+                   scale3(gather3(colors, i2), b2));
 #endif
-        Material m = load_material(materials, tri_material[t], col);
-        c = lighting(p, n, v, m, lights, LOAD3(PARAM_GLOBAL_AMBIENT, params),
-                     NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
+        Material m = load_material(materials, gather_int(tri_material, t, 1, 0), col);
+        vec3v phong = lighting(p, n, v, m, lights, LOAD3(PARAM_GLOBAL_AMBIENT, params),
+                               NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
+#if N_MODES > 1
+        c = select3(c, phong, convert_maskv(mode.v == SHADING_PHONG));
+#else
+        c = phong;
+#endif
     }
 #endif
 #if HAS_GOURAUD
-    if (mode == SHADING_GOURAUD) {
-#if TWO_SIDED
-        int back = side < 0;
-        c = b0 * LOAD3(2 * i0 + back, vcolor) + b1 * LOAD3(2 * i1 + back, vcolor)
-          + b2 * LOAD3(2 * i2 + back, vcolor);
+    {
+        maskv back = side < 0;
+        vec3v gouraud = add3(add3(scale3(vertex_colors(vcolor, i0, back), b0),
+                                  scale3(vertex_colors(vcolor, i1, back), b1)),
+                             scale3(vertex_colors(vcolor, i2, back), b2));
+#if N_MODES > 1
+        c = select3(c, gouraud, convert_maskv(mode.v == SHADING_GOURAUD));
 #else
-        c = b0 * LOAD3(i0, vcolor) + b1 * LOAD3(i1, vcolor) + b2 * LOAD3(i2, vcolor);
+        c = gouraud;
 #endif
     }
 #endif
 #if HAS_FLAT
-    if (mode == SHADING_FLAT) c = LOAD3(t, fcolor);
+    {
+        vec3v flat = gather3(fcolor, t);
+#if N_MODES > 1
+        c = select3(c, flat, convert_maskv(mode.v == SHADING_FLAT));
+#else
+        c = flat;
+#endif
+    }
 #endif
 
     if (FOG_MODE != FOG_NONE) {
-        real f;
+        realv f;
         if (FOG_EVALUATION == FOG_VERTEX)
-            f = b0 * vfog[i0] + b1 * vfog[i1] + b2 * vfog[i2];
+            f = b0 * gather(vfog, i0, 1, 0) + b1 * gather(vfog, i1, 1, 0) + b2 * gather(vfog, i2, 1, 0);
         else
             f = fog_at(FOG_MODE, FOG_TABLE, fog_distance(FOG_DISTANCE, p, forward), fog, fog_tab, fog_n);
-        f = clamp01(f);
-        c = f * c + (1 - f) * LOAD3(0, fog);          /* c_p = f c_s + (1 - f) c_f */
+        f = clamp(f, (real)0, (real)1);
+        c = add3(scale3(c, f), scale3(v3_uniform(LOAD3(0, fog)), 1 - f));   /* c_p = f c_s + (1 - f) c_f */
     }
     /* every colour above is a convex mix of values in [0, 1]; the clamp removes rounding only */
-    color[pix] = (real4)(clamp01_3(c), 1);
+    c = clamp01v(c);
+    c = select3(v3_uniform(background), c, convert_maskv(covered));
+    realv_lanes x = {c.x}, y = {c.y}, z = {c.z};
+    for (int k = 0; k < LANES && first + k < npix; ++k) color[first + k] = (real4)(x.s[k], y.s[k], z.s[k], 1);
 }
