@@ -21,7 +21,7 @@ from .scene import FogMode, Projection, SceneBuffers
 LOCAL_1D = 64
 LANES = 16                   # elements per work-item in the shading stages (common.h)
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
-SMALL_AREA = 32              # triangles with at most this many pixels in their box skip the tiles
+SMALL_AREA = 64              # triangles with at most this many pixels in their box skip the tiles
 MF = cl.mem_flags
 
 
@@ -232,7 +232,7 @@ def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: c
     vis_tri = fb.get("vis_tri", 4 * npix)
     vis_bary = fb.get("vis_bary", 2 * _real_size(ds.fs) * npix)
     kern = k.kernel("raster", "resolve_visibility", _raster_options(ds, q))
-    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), vis, ds.get("tris"), clip, vis_tri, vis_bary,
+    kern(q, _lanes(npix), (LOCAL_1D,), vis, ds.get("tris"), clip, vis_tri, vis_bary,
          np.int32(ds.width), np.int32(ds.height), np.int32(npix), _rt(ds))
     return vis_tri, vis_bary
 

@@ -61,46 +61,73 @@ kernel void resolve_visibility(global const ulong *vis, global const int *tris,
                                global real2 *vis_bary, const int width, const int height,
                                const int npix, const int16 rt)
 {
-    int pix = get_global_id(0);
-    if (pix >= npix) return;
-    ulong word = vis[pix];
-    if (word == 0) {
-        vis_tri[pix] = -1;
-        vis_bary[pix] = (real2)(0);
-        return;
+    int first = get_global_id(0) * LANES;        /* LANES consecutive pixels per work-item */
+    if (first >= npix) return;
+    intv_lanes tri, px_lanes, py_lanes;
+    for (int k = 0; k < LANES; ++k) {
+        int pix = min(first + k, npix - 1);
+        ulong word = vis[pix];
+        tri.s[k] = word == 0 ? -1 : (int)(0xffffffffu - (uint)word);
+        px_lanes.s[k] = pix % width;
+        py_lanes.s[k] = pix / width;
     }
-    int tri = (int)(0xffffffffu - (uint)word);
-    float4 q[3];
-    for (int i = 0; i < 3; ++i) q[i] = clip[tris[3 * tri + i]];
-    int x = pix % width, y = pix / width;
-    real3 e;
-    int inside = 1;                             /* in front of the near plane, in the guard band */
-    for (int i = 0; i < 3; ++i)
-        inside &= q[i].z >= -q[i].w && fabs(q[i].x) <= GUARD * q[i].w && fabs(q[i].y) <= GUARD * q[i].w;
-    if (inside) {
-        /* the triangle as set up: exact fixed-point edge functions at the pixel centre */
-        long X[3], Y[3];
-        for (int i = 0; i < 3; ++i) snap(q[i], width, height, PROJECTION, X + i, Y + i);
-        long px = (long)x * SUBPIXEL + SUBPIXEL / 2, py = (long)y * SUBPIXEL + SUBPIXEL / 2;
-        long E[3];
+    intv covered = tri.v >= 0;
+    realv b1 = 0, b2 = 0;
+    if (any(covered)) {
+        intv t = select((intv)(0), tri.v, covered);
+        /* the lanes' corners in clip space */
+        float16 qx[3], qy[3], qz[3], qw[3];
+        for (int i = 0; i < 3; ++i) {
+            intv_lanes v = {gather_int(tris, t, 3, i)};
+            union { float16 v; float s[LANES]; } x, y, z, w;
+            for (int k = 0; k < LANES; ++k) {
+                float4 q = clip[v.s[k]];
+                x.s[k] = q.x; y.s[k] = q.y; z.s[k] = q.z; w.s[k] = q.w;
+            }
+            qx[i] = x.v; qy[i] = y.v; qz[i] = z.v;
+            qw[i] = PROJECTION == PROJECTION_PERSPECTIVE ? w.v : (float16)(1.0f);
+        }
+        int16 inside = (int16)(-1);              /* in front of the near plane, in the guard band */
+        for (int i = 0; i < 3; ++i)
+            inside &= qz[i] >= -qw[i] && fabs(qx[i]) <= GUARD * qw[i] && fabs(qy[i]) <= GUARD * qw[i];
+
+        /* unclipped: the exact fixed-point edge functions of the snapped corners (as setup.cl
+           rasterized them) at the pixel centre, divided by each corner's w */
+        long16 X[3], Y[3];
+        for (int i = 0; i < 3; ++i) {
+            float16 iw = 1.0f / qw[i];
+            X[i] = convert_long16(rint((qx[i] * iw * 0.5f + 0.5f) * (float)width * (float)SUBPIXEL));
+            Y[i] = convert_long16(rint((0.5f - qy[i] * iw * 0.5f) * (float)height * (float)SUBPIXEL));
+        }
+        long16 px = convert_long16(px_lanes.v) * SUBPIXEL + SUBPIXEL / 2;
+        long16 py = convert_long16(py_lanes.v) * SUBPIXEL + SUBPIXEL / 2;
+        realv e[3];
         for (int i = 0; i < 3; ++i) {
             int a = (i + 1) % 3, b = (i + 2) % 3;             /* the edge opposite vertex i */
-            E[i] = (X[b] - X[a]) * (py - Y[a]) - (Y[b] - Y[a]) * (px - X[a]);
+            long16 E = (X[b] - X[a]) * (py - Y[a]) - (Y[b] - Y[a]) * (px - X[a]);
+            e[i] = convert_realv(E) / convert_realv(qw[i]);
         }
-        e = (real3)((real)E[0], (real)E[1], (real)E[2]);
-        if (PROJECTION == PROJECTION_PERSPECTIVE)          /* perspective-correct: l_i / w_i */
-            e *= (real3)(1 / (real)q[0].w, 1 / (real)q[1].w, 1 / (real)q[2].w);
-    } else {
-        /* clipped: 2D homogeneous interpolation over the original corners */
-        real3 c[3];
-        for (int i = 0; i < 3; ++i)
-            c[i] = (real3)(q[i].x, q[i].y, PROJECTION == PROJECTION_PERSPECTIVE ? q[i].w : 1.0f);
-        real3 P = (real3)(((real)x + (real)0.5) / (real)width * 2 - 1,
-                          1 - ((real)y + (real)0.5) / (real)height * 2, 1);  /* pixel centre, NDC */
-        e = (real3)(dot3(cross3(c[1], c[2]), P), dot3(cross3(c[2], c[0]), P),
-                    dot3(cross3(c[0], c[1]), P));
+        if (!all(inside)) {
+            /* clipped: 2D homogeneous interpolation over the original corners */
+            realv xn = (convert_realv(px_lanes.v) + (real)0.5) / (real)width * 2 - 1;
+            realv yn = 1 - (convert_realv(py_lanes.v) + (real)0.5) / (real)height * 2;
+            vec3v P = v3(xn, yn, (realv)(1));
+            vec3v c[3];
+            for (int i = 0; i < 3; ++i) c[i] = v3(convert_realv(qx[i]), convert_realv(qy[i]), convert_realv(qw[i]));
+            maskv clipped = convert_maskv(!inside);
+            for (int i = 0; i < 3; ++i)
+                e[i] = select(e[i], dotv(crossv(c[(i + 1) % 3], c[(i + 2) % 3]), P), clipped);
+        }
+        realv sum = e[0] + e[1] + e[2];
+        b1 = e[1] / sum;
+        b2 = e[2] / sum;
+        maskv cov = convert_maskv(covered);
+        b1 = select((realv)(0), b1, cov);
+        b2 = select((realv)(0), b2, cov);
     }
-    e /= (e.x + e.y + e.z);
-    vis_tri[pix] = tri;
-    vis_bary[pix] = (real2)(e.y, e.z);
+    realv_lanes B1 = {b1}, B2 = {b2};
+    for (int k = 0; k < LANES && first + k < npix; ++k) {
+        vis_tri[first + k] = tri.s[k];
+        vis_bary[first + k] = (real2)(B1.s[k], B2.s[k]);
+    }
 }

@@ -37,7 +37,8 @@
 
 kernel void setup_size(global int *out) { out[0] = (int)sizeof(SetupTri); }
 
-INLINE long floor_div(long a, long b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+/* floor(a / SUBPIXEL): an arithmetic shift (OpenCL's >> on signed integers is arithmetic) */
+INLINE long floor_sub(long a) { return a >> SUBPIXEL_BITS; }
 
 /* Signed distance of clip-space point q to clipping plane k (inside >= 0). */
 INLINE float plane_distance(int k, float4 q)
@@ -71,10 +72,10 @@ INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2, int 
 
     long minx = MIN_(X[0], MIN_(X[1], X[2])), maxx = MAX_(X[0], MAX_(X[1], X[2]));
     long miny = MIN_(Y[0], MIN_(Y[1], Y[2])), maxy = MAX_(Y[0], MAX_(Y[1], Y[2]));
-    long x0 = MAX_(-floor_div(-(minx - SUBPIXEL / 2), SUBPIXEL), 0L);
-    long x1 = MIN_(floor_div(maxx - SUBPIXEL / 2, SUBPIXEL), (long)width - 1);
-    long y0 = MAX_(-floor_div(-(miny - SUBPIXEL / 2), SUBPIXEL), 0L);
-    long y1 = MIN_(floor_div(maxy - SUBPIXEL / 2, SUBPIXEL), (long)height - 1);
+    long x0 = MAX_(-floor_sub(-(minx - SUBPIXEL / 2)), 0L);
+    long x1 = MIN_(floor_sub(maxx - SUBPIXEL / 2), (long)width - 1);
+    long y0 = MAX_(-floor_sub(-(miny - SUBPIXEL / 2)), 0L);
+    long y1 = MIN_(floor_sub(maxy - SUBPIXEL / 2), (long)height - 1);
     if (x0 > x1 || y0 > y1) return 0;               /* no pixel centre inside the bounds */
 
     for (int e = 0; e < 3; ++e) {
@@ -100,11 +101,29 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
 {
 #if SMALL_AREA > 0
     if (IS_SMALL(piece)) {
-        for (int y = piece.y0; y <= piece.y1; ++y)
+        /* walk the box with the edge functions stepped, not multiplied, from pixel to pixel */
+        long step_x[3], row[3];
+        long px = (long)piece.x0 * SUBPIXEL + SUBPIXEL / 2, py = (long)piece.y0 * SUBPIXEL + SUBPIXEL / 2;
+        for (int i = 0; i < 3; ++i) {
+            step_x[i] = (long)piece.a[i] * SUBPIXEL;
+            row[i] = piece.a[i] * px + piece.b[i] * py + piece.c[i];
+        }
+        for (int y = piece.y0; y <= piece.y1; ++y) {
+            long e0 = row[0], e1 = row[1], e2 = row[2];
             for (int x = piece.x0; x <= piece.x1; ++x) {
-                ulong word = cover(piece, x, y, key_min);
-                if (word) atom_max(vis + y * width + x, word);
+                if ((e0 | e1 | e2) >= 0) {                 /* inside all three edges */
+                    float key = ((float)e0 * piece.key[0] + (float)e1 * piece.key[1]
+                                 + (float)e2 * piece.key[2]) * piece.inv_area;
+                    if (key >= key_min) {
+                        ulong word = pack_visibility(key, piece.tri);
+                        volatile global ulong *v = vis + y * width + x;
+                        if (word > *v) atom_max(v, word);   /* a plain read first: most lose */
+                    }
+                }
+                e0 += step_x[0]; e1 += step_x[1]; e2 += step_x[2];
             }
+            for (int i = 0; i < 3; ++i) row[i] += (long)piece.b[i] * SUBPIXEL;
+        }
         return;
     }
 #endif
