@@ -20,6 +20,7 @@ from .scene import FogMode, Projection, SceneBuffers
 
 LOCAL_1D = 64
 LANES = 16                   # elements per work-item in the shading stages (common.h)
+assert TILE == LANES         # raster_tiles gives each work-item one tile row as a vector
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
 SMALL_AREA = 64              # triangles with at most this many pixels in their box skip the tiles
 MF = cl.mem_flags
@@ -287,7 +288,7 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
         if n and total:
             fill_k(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), setup, tile_start, tile_fill,
                    tile_list, np.int32(first), np.int32(n), np.int32(tiles_x))
-            tiles_k(q, (tiles_x * TILE, tiles_y * TILE), (TILE, TILE), setup, tile_start,
+            tiles_k(q, (tiles_x, tiles_y * TILE), (1, TILE), setup, tile_start,
                     tile_list, vis, np.int32(ds.width), np.int32(ds.height),
                     np.int32(tiles_x), np.float32(ds.key_min))
         stats["pairs"] += total

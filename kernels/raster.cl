@@ -6,12 +6,13 @@
  * every run, launch shape and chunking gives the same image. 0 = background. Small triangles
  * were rasterized into it by setup.cl already.
  *
- * kernel raster_tiles (one work-item per pixel; work-groups of TILE x TILE = one tile)
+ * kernel raster_tiles (one work-item per row of a tile, its TILE = LANES pixels as vectors;
+ *                      work-groups of one tile)
  *   large       (S)        SetupTri  in      the larger set-up pieces
  *   tile_start  (tiles+1)  int       in      where each tile's list begins in tile_list
  *   tile_list   (pairs)    int       in      indices into large, grouped by tile
- *   vis         (H*W)      ulong     in/out  max with the tile's pieces (one work-item per
- *                                            pixel: no atomics)
+ *   vis         (H*W)      ulong     in/out  max with the tile's pieces (each pixel has one
+ *                                            work-item: no atomics)
  *   width, height, tiles_x int       in
  *   key_min     float                in      keys below it lie beyond the far plane
  *
@@ -42,18 +43,36 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
                          global const int *tile_list, global ulong *vis, const int width,
                          const int height, const int tiles_x, const float key_min)
 {
-    int x = get_global_id(0), y = get_global_id(1);
-    if (x >= width || y >= height) return;
-    int pix = y * width + x;
-    int tile = (y / TILE) * tiles_x + x / TILE;
-    ulong best = vis[pix], start = best;
+    /* work-item (tx, y): the TILE = LANES pixels of row y in tile column tx, as vectors */
+    int tx = get_global_id(0), y = get_global_id(1);
+    if (y >= height) return;
+    int x0 = tx * TILE;
+    int tile = (y / TILE) * tiles_x + tx;
+    ulong16 best, start;
+    union { ulong16 v; ulong s[LANES]; } lanes;
+    for (int k = 0; k < LANES; ++k) lanes.s[k] = x0 + k < width ? vis[y * width + x0 + k] : 0;
+    best = start = lanes.v;
+    long16 px = ((long16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15) + x0) * SUBPIXEL + SUBPIXEL / 2;
+    long py = (long)y * SUBPIXEL + SUBPIXEL / 2;
     for (int i = tile_start[tile]; i < tile_start[tile + 1]; ++i) {
         global const SetupTri *t = large + tile_list[i];
-        if (x < t->x0 || x > t->x1 || y < t->y0 || y > t->y1) continue;
-        ulong word = cover(*t, x, y, key_min);
-        best = word > best ? word : best;
+        if (y < t->y0 || y > t->y1 || x0 + TILE - 1 < t->x0 || x0 > t->x1) continue;
+        long16 e0 = t->a[0] * px + (t->b[0] * py + t->c[0]);
+        long16 e1 = t->a[1] * px + (t->b[1] * py + t->c[1]);
+        long16 e2 = t->a[2] * px + (t->b[2] * py + t->c[2]);
+        long16 in = (e0 | e1 | e2) >= 0;                   /* inside all three edges */
+        if (!any(in)) continue;
+        float16 key = (convert_float16(e0) * t->key[0] + convert_float16(e1) * t->key[1]
+                       + convert_float16(e2) * t->key[2]) * t->inv_area;
+        ulong16 word = (convert_ulong16(as_uint16(key) & 0x7fffffffu) << 32)
+                     | (ulong16)(0xffffffffu - (uint)t->tri);        /* pack_visibility */
+        long16 wins = in & convert_long16(key >= key_min) & (word > best);
+        best = select(best, word, wins);
     }
-    if (best != start) vis[pix] = best;
+    lanes.v = best;
+    union { ulong16 v; ulong s[LANES]; } before = {start};
+    for (int k = 0; k < LANES && x0 + k < width; ++k)
+        if (lanes.s[k] != before.s[k]) vis[y * width + x0 + k] = lanes.s[k];
 }
 
 kernel void resolve_visibility(global const ulong *vis, global const int *tris,
