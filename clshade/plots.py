@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -66,6 +67,8 @@ def error_vs_time(rows, front_rms, front_max, scene: SceneBuffers, path: str):
         ax.axhline(1.0, color="0.5", ls=":", lw=1)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%g"))   # few decades: label them
+        ax.tick_params(axis="x", which="minor", labelsize=7)
         ax.set_xlabel("median warm frame time (ms)")
         ax.set_ylabel(f"{title} (8-bit steps)")
         ax.set_title(f"{title}; black line: Pareto front, dotted: one step", fontsize=9)
@@ -74,9 +77,9 @@ def error_vs_time(rows, front_rms, front_max, scene: SceneBuffers, path: str):
                if any(r["shading"] == k for r in rows)]
     handles += [plt.Line2D([], [], color="k", marker=m, ls="", label=l)
                 for m, l in (("o", "single, specialised"), ("s", "double"), ("^", "generic kernels"))]
-    axes[0].legend(handles=handles, fontsize=7, loc="lower left")
     key_ax = fig.add_subplot(grid[0, 2])
     key_ax.set_axis_off()
+    key_ax.legend(handles=handles, fontsize=7, loc="lower left")
     text = "\n".join(f"{number[r['config']]:>2}  {r['config']}" + ("  *" if r["config"] in on_front else "") for r in rows)
     key_ax.text(0, 1, text + "\n\n*  on the RMS Pareto front", va="top", ha="left", family="monospace",
                 fontsize=max(5.5, min(8, 190 / max(len(rows), 1))), transform=key_ax.transAxes)
