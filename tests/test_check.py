@@ -2,7 +2,6 @@
 and the naive formulation fails where it should (so the check can tell the two apart)."""
 import json
 
-import numpy as np
 import pytest
 
 from clshade import check

@@ -9,7 +9,7 @@ import pytest
 from clshade import report, usd
 from clshade.cli import main
 from clshade.generate import quad_scene
-from clshade.scene import FogMode, Light, LightType, ShadingMode
+from clshade.scene import FogMode, ShadingMode
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMOS = sorted((ROOT / "scenes_usd").glob("*.usda"))
