@@ -69,6 +69,7 @@ class DeviceScene:
     fog_n: int                     # fog table size (0 = exact)
     uploaded_bytes: int = 0
     dummy: cl.Buffer = None
+    large_cap: int = 0             # records the setup stage's `large` buffer needs (grows)
 
     def get(self, name: str) -> cl.Buffer:
         return self.buffers.get(name, self.dummy)
@@ -199,7 +200,8 @@ def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.B
     """Clip, cull and set up every triangle; the small ones are rasterized into ``vis`` at
     once. Returns (buffer of the larger pieces, their number) for the tiles."""
     kern = k.kernel("setup", "setup_triangles", _setup_options(ds, q))
-    cap = max(1024, ds.nt // 64) if small_area(q.device) else ds.nt + 1024
+    # room for the larger pieces: a guess at first, then what the last frame needed
+    cap = ds.large_cap or (max(1024, ds.nt // 64) if small_area(q.device) else ds.nt + 1024)
     count = np.zeros(1, np.int32)
     while True:
         large = fb.get("large", record_size * cap)
@@ -210,6 +212,7 @@ def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.B
              np.int32(ds.width), np.int32(ds.height), np.float32(ds.key_min), _rt(ds))
         cl.enqueue_copy(q, count, n_large)
         if count[0] <= cap:
+            ds.large_cap = cap
             return large, int(count[0])
         cap = int(count[0]) * 2          # run again: the small triangles' max is idempotent
 
