@@ -5,7 +5,8 @@
     frame.image                                 # (H, W, 4) uint8 RGBA
 
 Frame time covers every stage from scene buffers on the device to the finished 8-bit image
-in host memory; upload and compile time are reported apart.
+in host memory, the stages enqueued back to back; one more frame, waiting after each stage,
+gives the stage breakdown. Upload and compile time are reported apart.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ class Frame:
     frame_times: list
     compile_s: float
     upload_s: float
-    stages: dict                            # stage -> seconds (of the best frame)
+    stages: dict                            # stage -> seconds, from one frame waited on per stage
     features: FeatureSet
     stats: dict = field(default_factory=dict)
     color: np.ndarray | None = None         # (H, W, 4) float colours before quantisation
@@ -71,16 +72,20 @@ class Renderer:
         self._warm(fs, ds, visibility)           # build every program before timing
         compile_s = self.kernels.compile_s - compile0
 
+        # timed frames run the stages back to back (one wait, for the image); one more frame
+        # waits after every stage for the breakdown
         times, best = [], None
         for _ in range(max(1, repeat)):
-            image, stages, stats = self._frame(ds, visibility)
-            total = sum(stages.values())
+            t = time.perf_counter()
+            image, _, stats = self._frame(ds, visibility, profile=False)
+            total = time.perf_counter() - t
             times.append(total)
             if best is None or total < best[0]:
-                best = (total, stages, stats, image)
-        frame = Frame(image=best[3], frame_s=best[0], frame_median_s=statistics.median(times),
+                best = (total, stats, image)
+        _, stages, _ = self._frame(ds, visibility, profile=True)
+        frame = Frame(image=best[2], frame_s=best[0], frame_median_s=statistics.median(times),
                       frame_times=times, compile_s=compile_s, upload_s=upload_s,
-                      stages=best[1], features=fs, stats=best[2])
+                      stages=stages, features=fs, stats=best[1])
         frame.stats["uploaded_bytes"] = ds.uploaded_bytes
         frame.stats["fog_table_size"] = ds.fog_n
         if read_back:
@@ -110,12 +115,15 @@ class Renderer:
             self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs)
         self._frame(ds, visibility)              # the first frame compiles what it needs
 
-    def _frame(self, ds, visibility):
+    def _frame(self, ds, visibility, profile: bool = True):
+        """One frame. With ``profile`` the host waits after every stage and times it."""
         k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
         stages = {}
         stats = {}
 
         def timed(name, fn, *args):
+            if not profile:
+                return fn(*args)
             t = time.perf_counter()
             out = fn(*args)
             q.finish()
