@@ -78,37 +78,24 @@ typedef float4 real4;
 #define convert_maskv(m) (m)
 #endif
 
-/* ---- math without library calls ----------------------------------------------------------
- * PoCL 3.0 as pip installs it compiles each OpenCL builtin (sqrt, fmax, exp, dot, vload3 ...)
- * to a call into its library that is never inlined, and a call costs 10-40x its arithmetic
- * (measured: a loop of fmax 290 ms against 12 ms with clang's __builtin_fmaxf; exp 1.5 s
- * against 37 ms; the call also stops PoCL's work-group vectoriser). With CLS_BUILTINS, which
- * the host sets for PoCL, the helpers below use clang's __builtin_ forms, which become LLVM
- * intrinsics: the same IEEE results (sqrt, fmin, fmax, fabs, floor, rint exact; exp and log
- * within 1 ulp, measured), inline. On other devices they are the OpenCL builtins. */
+/* ---- scalar math without library calls ---------------------------------------------------
+ * PoCL 3.0 as pip installs it compiles each OpenCL builtin (sqrt, fmax, rint, isfinite,
+ * vload3 ...) to a call into its library that is never inlined, and a scalar call costs
+ * 10-40x its arithmetic (measured: a loop of fmax 290 ms against 12 ms with clang's
+ * __builtin_fmaxf; exp 1.5 s against 37 ms). The shading stages work on vectors (the lanes
+ * below), where one call serves sixteen values; the scalar code left (setup, resolve) uses
+ * these, which with CLS_BUILTINS (the host sets it for PoCL) are clang's __builtin_ forms:
+ * LLVM intrinsics with the same IEEE results, inline. Elsewhere they are the builtins. */
 #define INLINE inline __attribute__((always_inline))
 #if CLS_BUILTINS
 #ifdef CLS_DOUBLE
-#define R_(name) __builtin_##name
+#define r_rint(x) __builtin_rint(x)
 #else
-#define R_(name) __builtin_##name##f
+#define r_rint(x) __builtin_rintf(x)
 #endif
-#define r_sqrt(x) R_(sqrt)(x)
-#define r_exp(x) R_(exp)(x)
-#define r_log(x) R_(log)(x)
-#define r_fmin(a, b) R_(fmin)(a, b)
-#define r_fmax(a, b) R_(fmax)(a, b)
-#define r_fabs(x) R_(fabs)(x)
-#define r_rint(x) R_(rint)(x)
 #define f_rint(x) __builtin_rintf(x)
 #define r_isfinite(x) __builtin_isfinite(x)
 #else
-#define r_sqrt(x) sqrt(x)
-#define r_exp(x) exp(x)
-#define r_log(x) log(x)
-#define r_fmin(a, b) fmin(a, b)
-#define r_fmax(a, b) fmax(a, b)
-#define r_fabs(x) fabs(x)
 #define r_rint(x) rint(x)
 #define f_rint(x) rint(x)
 #define r_isfinite(x) isfinite(x)
@@ -116,37 +103,8 @@ typedef float4 real4;
 #define MIN_(a, b) ((a) < (b) ? (a) : (b))
 #define MAX_(a, b) ((a) > (b) ? (a) : (b))
 
-/* 3-vectors from and to arrays of reals (as vload3 / vstore3) */
+/* a 3-vector from an array of reals (as vload3) */
 #define LOAD3(i, p) ((real3)((p)[3 * (i)], (p)[3 * (i) + 1], (p)[3 * (i) + 2]))
-#define STORE3(v, i, p) do { real3 v_ = (v); (p)[3 * (i)] = v_.x; (p)[3 * (i) + 1] = v_.y; \
-                             (p)[3 * (i) + 2] = v_.z; } while (0)
-
-INLINE real dot3(real3 a, real3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-/* |a| without overflow or underflow in the squares (as OpenCL's length): where the sum of
- * squares leaves the safe range, a is scaled by its largest component first. */
-INLINE real length3(real3 a)
-{
-    real s = dot3(a, a);
-    if (s >= REAL_SAFE_MIN && s <= REAL_MAX) return r_sqrt(s);     /* the common case */
-    real m = r_fmax(r_fabs(a.x), r_fmax(r_fabs(a.y), r_fabs(a.z)));
-    real3 u = a * (1 / m);
-    return m > 0 ? m * r_sqrt(dot3(u, u)) : (real)0;
-}
-INLINE real3 cross3(real3 a, real3 b)
-{
-    return (real3)(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
-}
-INLINE real3 fmin3(real3 a, real b) { return (real3)(r_fmin(a.x, b), r_fmin(a.y, b), r_fmin(a.z, b)); }
-INLINE real clamp01(real x) { return r_fmin(r_fmax(x, (real)0), (real)1); }
-INLINE real3 clamp01_3(real3 c) { return (real3)(clamp01(c.x), clamp01(c.y), clamp01(c.z)); }
-
-/* log(1 + x) from log alone: log(u) x / (u - 1) with u = fl(1 + x) cancels u's rounding
- * (Goldberg), so it stays accurate for tiny x. */
-INLINE real r_log1p(real x)
-{
-    real u = 1 + x;
-    return u == 1 ? x : r_log(u) * (x / (u - 1));
-}
 
 /* ---- defaults for builds that leave a define out (a stage that does not use it) ---------- */
 #ifndef HAS_ATTENUATION
@@ -538,18 +496,5 @@ INLINE ulong pack_visibility(float key, int tri)
     return ((ulong)(as_uint(key) & 0x7fffffffu) << 32) | (ulong)(0xffffffffu - (uint)tri);
 }
 
-/* The packed word of set-up triangle t at pixel (x, y), or 0 where it does not cover the
- * pixel centre (x + 0.5, y + 0.5) or lies beyond the far plane (key < key_min). */
-INLINE ulong cover(const SetupTri t, int x, int y, float key_min)
-{
-    long px = (long)x * SUBPIXEL + SUBPIXEL / 2, py = (long)y * SUBPIXEL + SUBPIXEL / 2;
-    long e0 = t.a[0] * px + t.b[0] * py + t.c[0];
-    long e1 = t.a[1] * px + t.b[1] * py + t.c[1];
-    long e2 = t.a[2] * px + t.b[2] * py + t.c[2];
-    if ((e0 | e1 | e2) < 0) return 0;                  /* outside an edge */
-    float key = ((float)e0 * t.key[0] + (float)e1 * t.key[1] + (float)e2 * t.key[2]) * t.inv_area;
-    if (!(key >= key_min)) return 0;
-    return pack_visibility(key, t.tri);
-}
 
 #endif
