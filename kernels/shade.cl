@@ -77,13 +77,17 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
 #endif
 
 #if N_MODES > 1
+    /* mixed shading: each mode present among the lanes is computed, and selected per lane */
     intv_lanes mode;
     intv_lanes tl = {t};
     for (int k = 0; k < LANES; ++k) mode.s[k] = tri_shading[tl.s[k]];
+#define MODE_IS(m) (mode.v == (m))
+#else
+#define MODE_IS(m) ((intv)(-1))
 #endif
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_PHONG
-    {
+    if (N_MODES == 1 || any(MODE_IS(SHADING_PHONG))) {
         vec3v v = view_vector(p, forward);
         vec3v n_interp = add3(add3(scale3(gather3(nrm, i0), b0), scale3(gather3(nrm, i1), b1)),
                               scale3(gather3(nrm, i2), b2));
@@ -104,7 +108,7 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
     }
 #endif
 #if HAS_GOURAUD
-    {
+    if (N_MODES == 1 || any(MODE_IS(SHADING_GOURAUD))) {
         maskv back = side < 0;
         vec3v gouraud = add3(add3(scale3(vertex_colors(vcolor, i0, back), b0),
                                   scale3(vertex_colors(vcolor, i1, back), b1)),
@@ -117,7 +121,7 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
     }
 #endif
 #if HAS_FLAT
-    {
+    if (N_MODES == 1 || any(MODE_IS(SHADING_FLAT))) {
         vec3v flat = gather3(fcolor, t);
 #if N_MODES > 1
         c = select3(c, flat, convert_maskv(mode.v == SHADING_FLAT));

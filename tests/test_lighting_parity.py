@@ -2,6 +2,9 @@
 import numpy as np
 import pytest
 
+from pathlib import Path
+
+from clshade import usd
 from clshade.scene import Light, LightModel, LightType, Material, ShadingMode, Settings
 
 from conftest import kernel_vs_reference, sphere_scene
@@ -141,3 +144,15 @@ def test_opengl_model_differs_where_spec_says():
     gl = reference.lighting(p, n, v, *mats, sc, LightModel.OPENGL)
     assert np.allclose(lec, 0.5)                  # ambient unattenuated; l + v = 0: no highlight
     assert np.allclose(gl, 0.25)                  # ambient attenuated, no specular from behind
+
+
+@pytest.mark.parametrize("specialize", [True, False])
+def test_mixed_shading_modes_in_one_scene(renderer, specialize):
+    """Flat, Gouraud and Phong meshes side by side: each 16-pixel group computes the modes its
+    pixels use and picks per pixel."""
+    scene = usd.load(str(Path(__file__).resolve().parents[1] / "scenes_usd" / "three_shadings.usda"),
+                     resolution=(180, 68))
+    assert len(np.unique(scene.tri_shading)) == 3
+    k, r, frame = kernel_vs_reference(renderer, scene, specialize=specialize)
+    assert len(np.unique(scene.tri_shading[frame.vis_tri[frame.vis_tri >= 0]])) == 3
+    assert np.abs(k - r).max() < TOL
