@@ -12,7 +12,6 @@ of one light's term (see FLOP_PER_PIXEL_LIGHT).
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -75,7 +74,7 @@ def main():
         from make_benchmark_scene import build
         build(path)
     scene = usd.load(str(path), resolution=(1920, 1080))
-    scene = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, ShadingMode.PHONG, np.uint8))
+    scene = scene.with_shading(ShadingMode.PHONG)
     f = r.render(scene, repeat=5, read_back=True)
     covered = int((f.vis_tri >= 0).sum())
     shade_s = f.stages["shade"]                     # of the best of 5 frames

@@ -8,13 +8,11 @@ Builds benchmarks/out/benchmark.usdc first if it is missing (about 2 million tri
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import resource
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from clshade import usd  # noqa: E402
@@ -41,7 +39,7 @@ def main():
     r = Renderer()
     print(f"device {r.device_info}")
     for mode in (ShadingMode.PHONG, ShadingMode.GOURAUD, ShadingMode.FLAT):
-        s = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, int(mode), np.uint8))
+        s = scene.with_shading(mode)
         for specialize in (True, False):
             f = r.render(s, repeat=a.repeat, specialize=specialize)
             stages = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in f.stages.items())

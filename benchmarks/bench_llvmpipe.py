@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import ctypes
-import dataclasses
 import os
 import statistics
 import sys
@@ -253,7 +252,7 @@ def run(scene_path: Path, resolution, repeat: int, targets: dict, save: Path | N
     results = {}
     for mode, per_pixel, peer_name in ((ShadingMode.GOURAUD, False, "fixed-function"),
                                        (ShadingMode.PHONG, True, "GLSL per-pixel")):
-        s = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, int(mode), np.uint8))
+        s = scene.with_shading(mode)
         gl.use_per_pixel_program(per_pixel)
         gl_s, gl_image = timed(gl.frame, repeat)
         gl_cov = gl.covered()

@@ -37,7 +37,7 @@ def base_scene():
         from make_benchmark_scene import build
         build(path)
     s = usd.load(str(path), resolution=(1920, 1080))
-    return dataclasses.replace(s, tri_shading=np.full(s.num_triangles, ShadingMode.PHONG, np.uint8))
+    return s.with_shading(ShadingMode.PHONG)
 
 
 def with_rings(scene, rings: int, spheres: int = 64):

@@ -53,7 +53,7 @@ def main():
     for name, scene in (("one directional light, no fog", one_light(full)), ("benchmark scene, 8 lights, exp2 fog", full)):
         print(f"\n== {name}")
         for mode in (ShadingMode.PHONG, ShadingMode.GOURAUD, ShadingMode.FLAT):
-            s = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, int(mode), np.uint8))
+            s = scene.with_shading(mode)
             spec = r.render(s, repeat=a.repeat)
             gen = r.render(s, repeat=a.repeat, specialize=False)
             ratio = gen.frame_median_s / spec.frame_median_s

@@ -14,7 +14,6 @@ Exit status: 0 done, 2 bad input (one line naming file, prim and attribute), 1 o
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -90,8 +89,7 @@ def load_scene(args) -> SceneBuffers:
 
 def apply_overrides(scene: SceneBuffers, args) -> SceneBuffers:
     if getattr(args, "shading", None) is not None:
-        scene = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, int(args.shading), np.uint8))
-        scene = scene.with_settings(shading=args.shading)
+        scene = scene.with_shading(args.shading)
     if getattr(args, "light_model", None) is not None:
         scene = scene.with_settings(light_model=args.light_model)
     fog = {}

@@ -27,8 +27,9 @@ MF = cl.mem_flags
 
 
 def small_area(device: cl.Device) -> int:
-    """SMALL_AREA where the device has 64-bit atomic max (raster_small needs it), else 0:
-    every triangle goes through the tiles. CLSHADE_SMALL_AREA overrides (0 = tiles only)."""
+    """SMALL_AREA where the device has 64-bit atomic max (setup's rasterization of small
+    triangles needs it), else 0: every triangle goes through the tiles. CLSHADE_SMALL_AREA
+    overrides (0 = tiles only)."""
     import os
     if "CLSHADE_SMALL_AREA" in os.environ:
         return int(os.environ["CLSHADE_SMALL_AREA"])
@@ -235,14 +236,10 @@ def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: c
     npix = ds.width * ds.height
     vis_tri = fb.get("vis_tri", 4 * npix)
     vis_bary = fb.get("vis_bary", 2 * _real_size(ds.fs) * npix)
-    kern = k.kernel("raster", "resolve_visibility", _raster_options(ds, q))
+    kern = k.kernel("raster", "resolve_visibility", stage_options(ds.fs, "raster"))
     kern(q, _lanes(npix), (LOCAL_1D,), vis, ds.get("tris"), clip, vis_tri, vis_bary,
          np.int32(ds.width), np.int32(ds.height), np.int32(npix), _rt(ds))
     return vis_tri, vis_bary
-
-
-def _raster_options(ds: DeviceScene, q) -> tuple:
-    return stage_options(ds.fs, "raster")
 
 
 def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: cl.Buffer,
@@ -257,7 +254,7 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
     tiles_x, tiles_y = -(-ds.width // TILE), -(-ds.height // TILE)
     n_tiles = tiles_x * tiles_y
     opts_bin = stage_options(ds.fs, "bin")
-    opts_raster = _raster_options(ds, q)
+    opts_raster = stage_options(ds.fs, "raster")
     count_k = k.kernel("bin", "bin_count", opts_bin)
     fill_k = k.kernel("bin", "bin_fill", opts_bin)
     tiles_k = k.kernel("raster", "raster_tiles", opts_raster)

@@ -254,7 +254,7 @@ class Preview:
         scene = self.scene.with_camera(usd.view_camera(view), view.width, view.height)
         st = self.state
         if st.shading is not None:
-            scene = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, st.shading, np.uint8))
+            scene = scene.with_shading(st.shading)
         if st.light_model is not None:
             scene = scene.with_settings(light_model=st.light_model)
         if not st.fog:

@@ -11,7 +11,6 @@ gives the stage breakdown. Upload and compile time are reported apart.
 
 from __future__ import annotations
 
-import dataclasses
 import statistics
 import time
 from dataclasses import dataclass, field
@@ -100,7 +99,7 @@ class Renderer:
         count = scene.num_vertices if where == "vertices" else scene.num_triangles
         if count == 0 or scene.num_triangles == 0:
             return np.zeros((count, 3), np.float32)
-        scene = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, mode, np.uint8))
+        scene = scene.with_shading(mode)
         fs = features_of(scene)
         ds = ops.upload(self.context, self.queue, scene, fs)
         stage = ops.light_vertices if where == "vertices" else ops.light_faces

@@ -63,7 +63,7 @@ class Config:
 
     def apply(self, scene: SceneBuffers) -> SceneBuffers:
         if self.shading is not None:
-            scene = dataclasses.replace(scene, tri_shading=np.full(scene.num_triangles, self.shading, np.uint8))
+            scene = scene.with_shading(self.shading)
         if scene.settings.fog.mode != FogMode.NONE:
             evaluation = FogEvaluation.VERTEX if self.fog == "vertex" else FogEvaluation.PIXEL
             scene = scene.with_fog(evaluation=evaluation, table_size=self.table, tolerance=0.0)

@@ -195,6 +195,11 @@ class SceneBuffers:
     def with_fog(self, **changes) -> "SceneBuffers":
         return self.with_settings(fog=dataclasses.replace(self.settings.fog, **changes))
 
+    def with_shading(self, mode: ShadingMode) -> "SceneBuffers":
+        """Every mesh in one shading mode (and the settings' default with it)."""
+        scene = dataclasses.replace(self, tri_shading=np.full(self.num_triangles, int(mode), np.uint8))
+        return scene.with_settings(shading=ShadingMode(mode))
+
     def with_camera(self, camera: Camera, width: int | None = None, height: int | None = None) -> "SceneBuffers":
         """The scene seen from ``camera`` (at another image size if given). The headlight, which
         sits at the eye (SPEC section 5), moves with the camera."""
