@@ -215,15 +215,9 @@ def run_case(renderer, case: Case, specialize: bool = True) -> dict:
     }
 
 
-def run(renderer, selected=None, progress=None) -> list[dict]:
-    rows = []
-    for case in cases():
-        if selected and not any(s in case.name for s in selected):
-            continue
-        rows.append(run_case(renderer, case))
-        if progress:
-            progress(case.name)
-    return rows
+def selected_cases(names=None) -> list[Case]:
+    """The cases whose name contains one of ``names`` (all without)."""
+    return [c for c in cases() if not names or any(s in c.name for s in names)]
 
 
 def table(rows: list[dict]) -> str:

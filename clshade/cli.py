@@ -235,9 +235,9 @@ def cmd_check(args) -> int:
     from . import check
     from .render import Renderer
     renderer = Renderer(args.device)
-    cases = [c for c in check.cases() if not args.select or any(s in c.name for s in args.select)]
     rows = []
-    for case in tqdm(cases, desc="clshade check", unit="case", disable=args.quiet, file=sys.stderr):
+    for case in tqdm(check.selected_cases(args.select), desc="clshade check", unit="case",
+                     disable=args.quiet, file=sys.stderr):
         rows.append(check.run_case(renderer, case))
     text = (f"clshade check on {renderer.device_info.platform} / {renderer.device_info.name}: single precision "
             f"against the float64 reference, error in 8-bit steps before quantisation\n\n{check.table(rows)}\n")

@@ -65,6 +65,12 @@ def _bounds(scene: SceneBuffers):
     return lo, hi
 
 
+def _box_corners(scene: SceneBuffers) -> np.ndarray:
+    """(8, 3): the corners of the scene's bounding box."""
+    lo, hi = _bounds(scene)
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
 def light_glyphs(scene: SceneBuffers) -> list:
     """One (mesh, colour) per light: point lights as spheres, spot lights as cones opening at
     their cutoff (drawn at most 80 degrees wide), directional lights as arrows along the light."""
@@ -98,9 +104,7 @@ def camera_frustum(scene: SceneBuffers) -> "pv.PolyData":
     """The scene camera's frustum as lines; the far plane is drawn no farther than the scene."""
     import pyvista as pv
     cam = scene.camera
-    lo, hi = _bounds(scene)
-    corners_box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    reach = float(np.max((corners_box - cam.eye) @ cam.forward))
+    reach = float(np.max((_box_corners(scene) - cam.eye) @ cam.forward))
     far = min(cam.far, max(reach, cam.near * 2))
     inv = np.linalg.inv(cam.projection_matrix)
     pts = []
@@ -155,8 +159,7 @@ class Preview:
             window_size = (2 * max(64, round(h * s.width / s.height)), h)
         self.plotter = pv.Plotter(shape=(1, 2), window_size=list(window_size), off_screen=off_screen,
                                   border=False, title=f"clshade preview: {scene.source}")
-        lo, hi = _bounds(scene)
-        self.box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        self.box = _box_corners(scene)
 
         p = self.plotter
         p.subplot(0, 0)

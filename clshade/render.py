@@ -68,11 +68,12 @@ class Renderer:
         ds = ops.upload(self.context, self.queue, scene, fs)
         self.queue.finish()
         upload_s = time.perf_counter() - t0
-        self._warm(fs, ds, visibility)           # build every program before timing
+        warm_stages = self._warm(fs, ds, visibility)     # builds every program before timing
         compile_s = self.kernels.compile_s - compile0
 
-        # timed frames run the stages back to back (one wait, for the image); one more frame
-        # waits after every stage for the breakdown
+        # timed frames run the stages back to back (one wait, for the image); the breakdown
+        # comes from a frame that waits after every stage: the warm-up frame where it
+        # compiled nothing, else one more frame
         times, best = [], None
         for _ in range(max(1, repeat)):
             t = time.perf_counter()
@@ -81,7 +82,7 @@ class Renderer:
             times.append(total)
             if best is None or total < best[0]:
                 best = (total, stats, image)
-        _, stages, _ = self._frame(ds, visibility, profile=True)
+        stages = warm_stages if compile_s == 0 else self._frame(ds, visibility, profile=True)[1]
         frame = Frame(image=best[2], frame_s=best[0], frame_median_s=statistics.median(times),
                       frame_times=times, compile_s=compile_s, upload_s=upload_s,
                       stages=stages, features=fs, stats=best[1])
@@ -108,11 +109,12 @@ class Renderer:
         return out[:, 0]
 
     # --------------------------------------------------------------------------------------
-    def _warm(self, fs: FeatureSet, ds, visibility):
+    def _warm(self, fs: FeatureSet, ds, visibility) -> dict:
+        """Build what the frame needs (one frame, waited on per stage); its stage times."""
         key = fs.double
         if key not in self._setup_size:
             self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs)
-        self._frame(ds, visibility)              # the first frame compiles what it needs
+        return self._frame(ds, visibility)[1]    # the first frame compiles what it needs
 
     def _frame(self, ds, visibility, profile: bool = True):
         """One frame. With ``profile`` the host waits after every stage and times it."""
