@@ -112,6 +112,7 @@ def timings_dict(scene: SceneBuffers, frame, renderer, load_s: float) -> dict:
         "frame_s": frame.frame_s, "frame_median_s": frame.frame_median_s,
         "frame_times_s": frame.frame_times, "compile_s": frame.compile_s,
         "load_s": load_s, "upload_s": frame.upload_s,
+        "vector_width": frame.stats.get("vector_width"),
         "stages": frame.stages, "triangles": scene.num_triangles, "vertices": scene.num_vertices,
         "pixels": s.width * s.height, "resolution": [s.width, s.height], "lights": scene.num_lights,
         "features": frame.features.describe(), "stats": frame.stats,
@@ -141,7 +142,7 @@ def cmd_render(args) -> int:
         print(f"{args.output}: {scene.settings.width}x{scene.settings.height}, {scene.num_triangles} triangles, "
               f"{scene.num_lights} lights; frame {frame.frame_s * 1e3:.1f} ms (median {frame.frame_median_s * 1e3:.1f}), "
               f"compile {frame.compile_s:.2f} s, load {load_s:.2f} s on {renderer.device_info.platform} / "
-              f"{renderer.device_info.name}")
+              f"{renderer.device_info.name}, vector width {frame.stats['vector_width']}")
     return 0
 
 
@@ -185,19 +186,41 @@ def describe_scene(scene: SceneBuffers) -> str:
 
 
 def cmd_info(args) -> int:
+    from . import probe
+    from .devices import choose_device
     print(describe_scene(load_scene(args)))
+    info, device = choose_device(args.device)
+    widths = [f"{probe.vector_width(device, info.index, False)} in single precision"]
+    if info.fp64:
+        widths.append(f"{probe.vector_width(device, info.index, True)} in double")
+    print(f"device     {info.index} {info.platform} / {info.name} (target {probe.target(device) or '-'}), "
+          f"vector width {', '.join(widths)}")
     return 0
 
 
 def cmd_devices(args) -> int:
-    from .devices import all_devices, choose_device
+    from . import probe
+    from .devices import all_devices, default_device
+    from .errors import DeviceError
     devices = all_devices()
     if not devices:
-        print("no OpenCL device found", file=sys.stderr)
+        print("clshade: no OpenCL device found (is pocl-binary-distribution installed?)", file=sys.stderr)
         return 1
-    default = choose_device(None)[0].index
-    for info, _ in devices:
-        print(("* " if info.index == default else "  ") + str(info))
+    if not probe.known(devices):
+        print("clshade: probing which vector widths each device runs (once per device) ...", file=sys.stderr)
+    (default, _), why = default_device(devices)
+    for info, d in devices:
+        print(("* " if info.index == default.index else "  ") + str(info))
+        print(f"      target  {probe.target(d) or '-'}")
+        for double in (False, True):
+            if double and not info.fp64:
+                continue
+            try:
+                w = str(probe.vector_width(d, info.index, double))
+            except DeviceError as e:
+                w = f"none ({e})"
+            print(f"      width   {w} in {'double' if double else 'single'} precision")
+    print(f"* default: {why}; --device P:D or CLSHADE_DEVICE picks another")
     return 0
 
 
@@ -292,6 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="what a scene holds and which features it needs")
     add_scene_options(i)
+    i.add_argument("--device", help="OpenCL device: P:D index or name substring")
     i.set_defaults(func=cmd_info)
 
     d = sub.add_parser("devices", help="list OpenCL devices (* = default)")
@@ -332,12 +356,19 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--device", help="OpenCL device: P:D index or name substring")
     v.set_defaults(func=cmd_preview)
 
+    for command in sub.choices.values():
+        command.add_argument("--verbose", action="store_true",
+                             help="show the OpenCL compiler's warnings and build logs")
     return p
 
 
 def main(argv=None) -> int:
+    import os
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.verbose:
+        os.environ["CLSHADE_VERBOSE"] = "1"
+        os.environ["PYOPENCL_COMPILER_OUTPUT"] = "1"
     try:
         return args.func(args)
     except SceneError as e:
@@ -345,6 +376,13 @@ def main(argv=None) -> int:
         return 2
     except (RuntimeError, OSError) as e:
         print(f"clshade: {e}", file=sys.stderr)
+        return 1
+    except Exception as e:                       # noqa: BLE001
+        import pyopencl as cl
+        if not isinstance(e, cl.Error):
+            raise
+        print(f"clshade: OpenCL error: {str(e).strip().splitlines()[0]}; try another --device "
+              "(see 'clshade devices')", file=sys.stderr)
         return 1
 
 

@@ -1,16 +1,25 @@
 """OpenCL platform and device choice.
 
 The default is PoCL (the CPU runtime that pip installs), else the first CPU device, else the
-first device of any kind. ``--device`` (or ``CLSHADE_DEVICE``) takes ``P:D`` indices as listed
-by ``clshade devices``, or a case-insensitive substring of "platform / device".
+first device of any kind. Where several PoCL platforms are present (pip's and the system's,
+say), the default is the one whose probed vector width is widest, then the newer PoCL:
+measured on a Zen 4 with pip's PoCL 3.0 (target znver3, width 8) beside Debian's PoCL 3.1
+(target skylake-avx512, width 16), the second renders 1080p frames 1.5x faster.
+``--device`` (or ``CLSHADE_DEVICE``) takes ``P:D`` indices as listed by ``clshade devices``,
+or a case-insensitive substring of "platform / device".
 """
 
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 
 import pyopencl as cl
+
+from . import probe
+from .errors import DeviceError
+from .kernels import is_pocl
 
 
 @dataclass(frozen=True)
@@ -55,7 +64,7 @@ def choose_device(spec: str | None = None) -> tuple[DeviceInfo, cl.Device]:
     spec = spec or os.environ.get("CLSHADE_DEVICE") or None
     devices = all_devices()
     if not devices:
-        raise RuntimeError("no OpenCL device found (is pocl-binary-distribution installed?)")
+        raise DeviceError("no OpenCL device found (is pocl-binary-distribution installed?)")
     if spec:
         for info, d in devices:
             if spec == info.index:
@@ -63,10 +72,33 @@ def choose_device(spec: str | None = None) -> tuple[DeviceInfo, cl.Device]:
         for info, d in devices:
             if spec.lower() in f"{info.platform} / {info.name}".lower():
                 return info, d
-        raise RuntimeError(f"no OpenCL device matches {spec!r}; see 'clshade devices'")
-    for pred in (lambda i: "portable computing language" in i.platform.lower() or "pocl" in i.platform.lower(),
-                 lambda i: i.kind == "cpu", lambda i: True):
-        for info, d in devices:
-            if pred(info):
-                return info, d
-    raise AssertionError("unreachable")
+        raise DeviceError(f"no OpenCL device matches {spec!r}; see 'clshade devices'")
+    return default_device(devices)[0]
+
+
+def _pocl_version(d: cl.Device) -> tuple:
+    m = re.search(r"PoCL (\d+)\.(\d+)", d.platform.version)
+    return (int(m.group(1)), int(m.group(2))) if m else (0, 0)
+
+
+def default_device(devices) -> tuple[tuple[DeviceInfo, cl.Device], str]:
+    """(the default device, why it was chosen)."""
+    pocl = [(i, d) for i, d in devices if is_pocl(d)]
+    if len(pocl) == 1:
+        return pocl[0], "the only PoCL device"
+    if pocl:
+        def rank(entry):
+            info, d = entry
+            try:
+                width = probe.vector_width(d, info.index, False)
+            except DeviceError:
+                width = 0                        # no width runs: last
+            return (width, _pocl_version(d))
+        ranked = sorted(pocl, key=rank, reverse=True)
+        width, version = rank(ranked[0])
+        return ranked[0], (f"of {len(pocl)} PoCL devices, the widest vector width that runs ({width}), "
+                           f"then the newest PoCL ({version[0]}.{version[1]})")
+    for info, d in devices:
+        if info.kind == "cpu":
+            return (info, d), "no PoCL: the first CPU device"
+    return devices[0], "no PoCL and no CPU device: the first device"

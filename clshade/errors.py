@@ -1,4 +1,5 @@
-"""SceneError: a scene that cannot be rendered as written (SPEC section 6)."""
+"""SceneError: a scene that cannot be rendered as written (SPEC section 6); DeviceError: an
+OpenCL device that cannot run a stage (the CLI prints either as one line)."""
 
 
 class SceneError(Exception):
@@ -13,3 +14,8 @@ class SceneError(Exception):
         if self.attribute:
             where += f".{self.attribute}" if self.prim else f":{self.attribute}"
         return f"{where}: {self.message}"
+
+
+class DeviceError(RuntimeError):
+    """A device, width or build that cannot run: one line naming the device (and the stage),
+    with a hint (another --device, another CLSHADE_VECTOR_WIDTH)."""

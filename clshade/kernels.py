@@ -1,5 +1,8 @@
 """Reading kernels/*.cl, building programs, and caching them.
 
+Builds are quiet: the compiler's warnings (``-w``) and pyopencl's CompilerWarning are shown
+only with CLSHADE_VERBOSE=1 (``clshade --verbose``).
+
 Programs are cached in memory on an explicit key (stage source and header text, options,
 device), so a second frame or render in the same process compiles nothing; pyopencl keeps
 binaries on disk on the same inputs, and PoCL its own cache (POCL_CACHE_DIR), so a new process
@@ -9,13 +12,14 @@ pays only a reload. ``Kernels.compile_s`` adds up the time spent building.
 from __future__ import annotations
 
 import hashlib
+import os
 import time
+import warnings
 from pathlib import Path
 
 import pyopencl as cl
 
-STAGES = ("transform", "setup", "bin", "raster", "light", "fog", "shade", "resolve")
-
+from .errors import DeviceError
 
 def kernel_dir() -> Path:
     """kernels/ of a source checkout, else the copy inside the installed wheel."""
@@ -42,18 +46,36 @@ def source(stage: str) -> tuple[str, str]:
 def device_options(device: cl.Device) -> tuple:
     """Options that follow from the device, not the scene: CLS_BUILTINS on PoCL, whose
     OpenCL builtins are calls that cost 10-40x their arithmetic (see kernels/common.h)."""
-    pocl = "Portable Computing Language" in device.platform.name
-    return ("-DCLS_BUILTINS=1",) if pocl else ()
+    return ("-DCLS_BUILTINS=1",) if is_pocl(device) else ()
+
+
+def is_pocl(device: cl.Device) -> bool:
+    name = device.platform.name.lower()
+    return "portable computing language" in name or "pocl" in name
+
+
+def verbose() -> bool:
+    """CLSHADE_VERBOSE=1 (or --verbose): show the compiler's warnings and build logs."""
+    return os.environ.get("CLSHADE_VERBOSE", "") not in ("", "0")
 
 
 class Kernels:
-    """Built programs for one context, cached on (stage digest, options, device)."""
+    """Built programs for one context, cached on (stage digest, options, device).
+
+    A build is checked by creating its kernels at once: PoCL can report a build as done whose
+    kernels cannot be created (a compiler that broke on the target, or a bad entry left in its
+    disk cache by a crashed build). Such a program is built once more with both caches
+    bypassed (pyopencl's off, and a define that changes PoCL's cache key); a failure that
+    survives that is a DeviceError naming the device and the stage. Only programs whose
+    kernels exist are kept.
+    """
 
     _programs: dict = {}  # shared by every instance: key -> cl.Program
 
     def __init__(self, context: cl.Context, device: cl.Device):
         self.context, self.device = context, device
         self.compile_s = 0.0
+        self.rebuilds = 0
         self._kernels: dict = {}
 
     def program(self, stage: str, options: tuple) -> cl.Program:
@@ -63,10 +85,34 @@ class Kernels:
         prog = Kernels._programs.get(key)
         if prog is None:
             t0 = time.perf_counter()
-            opts = list(options) + [f"-I{kernel_dir()}"]
-            prog = cl.Program(self.context, text).build(options=opts, devices=[self.device])
-            self.compile_s += time.perf_counter() - t0
+            try:
+                prog = self._build(text, options)
+            except cl.Error as first:
+                self.rebuilds += 1
+                try:
+                    prog = self._build(text, options + (f"-DCLS_REBUILD={time.time_ns()}",), cache=False)
+                except cl.Error as second:
+                    raise DeviceError(
+                        f"{self.device.platform.name.strip()} / {self.device.name.strip()} cannot run the "
+                        f"'{stage}' stage ({_first_line(second) or _first_line(first)}); try another --device "
+                        "(see 'clshade devices'), CLSHADE_VECTOR_WIDTH=4, or CLSHADE_VERBOSE=1 for the "
+                        "compiler's output") from None
+            finally:
+                self.compile_s += time.perf_counter() - t0
             Kernels._programs[key] = prog
+        return prog
+
+    def _build(self, text: str, options: tuple, cache: bool = True) -> cl.Program:
+        """Build and create every kernel (raises cl.Error if either fails)."""
+        opts = list(options) + [f"-I{kernel_dir()}"] + ([] if verbose() else ["-w"])
+        with warnings.catch_warnings():
+            if not verbose():
+                warnings.simplefilter("ignore", cl.CompilerWarning)
+            prog = cl.Program(self.context, text).build(options=opts, devices=[self.device],
+                                                         cache_dir=None if cache else False)
+        for name in prog.kernel_names.split(";"):    # each kernel the program lists must exist
+            if name:
+                cl.Kernel(prog, name)
         return prog
 
     def kernel(self, stage: str, name: str, options: tuple) -> cl.Kernel:
@@ -74,6 +120,16 @@ class Kernels:
         key = (stage, name, options)
         k = self._kernels.get(key)
         if k is None:
-            k = getattr(self.program(stage, options), name)
+            prog = self.program(stage, options)
+            try:
+                k = cl.Kernel(prog, name)
+            except cl.Error as e:
+                raise DeviceError(f"{self.device.platform.name.strip()} / {self.device.name.strip()}: kernel "
+                                  f"'{name}' of the '{stage}' stage cannot be created ({_first_line(e)})") from None
             self._kernels[key] = k
         return k
+
+
+def _first_line(e: Exception) -> str:
+    text = str(e).strip()
+    return text.splitlines()[0][:200] if text else type(e).__name__

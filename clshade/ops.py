@@ -19,8 +19,6 @@ from .kernels import Kernels
 from .scene import FogMode, Projection, SceneBuffers
 
 LOCAL_1D = 64
-LANES = 16                   # elements per work-item in the shading stages (common.h)
-assert TILE == LANES         # raster_tiles gives each work-item one tile row as a vector
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
 SMALL_AREA = 64              # triangles with at most this many pixels in their box skip the tiles
 MF = cl.mem_flags
@@ -40,9 +38,21 @@ def _round_up(n: int, m: int) -> int:
     return max(m, (n + m - 1) // m * m)
 
 
-def _lanes(n: int) -> tuple:
-    """Global size for a shading stage over n elements, LANES per work-item."""
-    return (_round_up(-(-n // LANES), LOCAL_1D),)
+def _lanes(n: int, lanes: int) -> tuple:
+    """Global size for a shading stage over n elements, ``lanes`` per work-item."""
+    return (_round_up(-(-n // lanes), LOCAL_1D),)
+
+
+def raster_lanes(lanes: int, double: bool) -> int:
+    """Lanes of the rasterizer's stage (raster.cl), whose edge functions are 64-bit integers:
+    as many as fill the register that ``lanes`` shading lanes fill (half, in single precision)."""
+    return lanes if double else max(1, lanes // 2)
+
+
+def _options(ds: "DeviceScene", stage: str) -> tuple:
+    """A stage's build options: the scene's defines and the device's vector width."""
+    lanes = raster_lanes(ds.lanes, ds.fs.double) if stage == "raster" else ds.lanes
+    return stage_options(ds.fs, stage) + (f"-DLANES={lanes}",)
 
 
 def _buf(ctx, array: np.ndarray) -> cl.Buffer:
@@ -68,6 +78,7 @@ class DeviceScene:
     view_proj: np.ndarray          # (16,) float32 row-major: eye-relative world -> clip
     key_min: float                 # depth keys below it lie beyond the far plane
     fog_n: int                     # fog table size (0 = exact)
+    lanes: int                     # elements per work-item of the vector stages (-DLANES)
     uploaded_bytes: int = 0
     dummy: cl.Buffer = None
     large_cap: int = 0             # records the setup stage's `large` buffer needs (grows)
@@ -110,7 +121,8 @@ def fog_params(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
     return p.astype(real), fogmod.resolved_table_size(scene.camera, fog)
 
 
-def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: FeatureSet) -> DeviceScene:
+def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: FeatureSet,
+           lanes: int) -> DeviceScene:
     real = np.float64 if fs.double else np.float32
     cam = scene.camera
     s = scene.settings
@@ -146,7 +158,7 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
     uploaded = sum(x.size for x in b.values())
     return DeviceScene(fs=fs, nv=scene.num_vertices, nt=scene.num_triangles, width=s.width,
                        height=s.height, buffers=b, rt=runtime_vector(fs),
-                       view_proj=m.astype(np.float32).ravel(), key_min=key_min, fog_n=fog_n,
+                       view_proj=m.astype(np.float32).ravel(), key_min=key_min, fog_n=fog_n, lanes=lanes,
                        uploaded_bytes=uploaded, dummy=_buf(ctx, np.zeros(16, np.float64)))
 
 
@@ -182,16 +194,16 @@ def _real_size(fs: FeatureSet) -> int:
 
 def transform(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     clip = fb.get("clip", 16 * ds.nv)
-    kern = k.kernel("transform", "transform", stage_options(ds.fs, "transform"))
+    kern = k.kernel("transform", "transform", _options(ds, "transform"))
     kern(q, (_round_up(ds.nv, LOCAL_1D),), (LOCAL_1D,), ds.get("pos"), clip,
          cltypes.make_float16(*[float(x) for x in ds.view_proj]), np.int32(ds.nv))
     return clip
 
 
-def setup_size(k: Kernels, q, fs: FeatureSet) -> int:
+def setup_size(k: Kernels, q, fs: FeatureSet, lanes: int) -> int:
     out = np.zeros(1, np.int32)
     buf = cl.Buffer(k.context, MF.WRITE_ONLY, 4)
-    k.kernel("setup", "setup_size", stage_options(fs, "setup"))(q, (1,), (1,), buf)
+    k.kernel("setup", "setup_size", stage_options(fs, "setup") + (f"-DLANES={lanes}",))(q, (1,), (1,), buf)
     cl.enqueue_copy(q, out, buf)
     return int(out[0])
 
@@ -219,7 +231,7 @@ def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.B
 
 
 def _setup_options(ds: DeviceScene, q) -> tuple:
-    return stage_options(ds.fs, "setup") + (f"-DSMALL_AREA={small_area(q.device)}",)
+    return _options(ds, "setup") + (f"-DSMALL_AREA={small_area(q.device)}",)
 
 
 def clear_visibility(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
@@ -236,8 +248,8 @@ def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: c
     npix = ds.width * ds.height
     vis_tri = fb.get("vis_tri", 4 * npix)
     vis_bary = fb.get("vis_bary", 2 * _real_size(ds.fs) * npix)
-    kern = k.kernel("raster", "resolve_visibility", stage_options(ds.fs, "raster"))
-    kern(q, _lanes(npix), (LOCAL_1D,), vis, ds.get("tris"), clip, vis_tri, vis_bary,
+    kern = k.kernel("raster", "resolve_visibility", _options(ds, "raster"))
+    kern(q, _lanes(npix, raster_lanes(ds.lanes, ds.fs.double)), (LOCAL_1D,), vis, ds.get("tris"), clip, vis_tri, vis_bary,
          np.int32(ds.width), np.int32(ds.height), np.int32(npix), _rt(ds))
     return vis_tri, vis_bary
 
@@ -253,11 +265,12 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
     """
     tiles_x, tiles_y = -(-ds.width // TILE), -(-ds.height // TILE)
     n_tiles = tiles_x * tiles_y
-    opts_bin = stage_options(ds.fs, "bin")
-    opts_raster = stage_options(ds.fs, "raster")
+    opts_bin = _options(ds, "bin")
+    opts_raster = _options(ds, "raster")
     count_k = k.kernel("bin", "bin_count", opts_bin)
     fill_k = k.kernel("bin", "bin_fill", opts_bin)
     tiles_k = k.kernel("raster", "raster_tiles", opts_raster)
+    per_row = TILE // raster_lanes(ds.lanes, ds.fs.double)   # work-items per tile row
     tile_count = fb.get("tile_count", 4 * n_tiles)
     tile_start = fb.get("tile_start", 4 * (n_tiles + 1))
     counts = np.empty(n_tiles, np.int32)
@@ -288,7 +301,7 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
         if n and total:
             fill_k(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), setup, tile_start, tile_fill,
                    tile_list, np.int32(first), np.int32(n), np.int32(tiles_x))
-            tiles_k(q, (tiles_x, tiles_y * TILE), (1, TILE), setup, tile_start,
+            tiles_k(q, (tiles_x * per_row, tiles_y * TILE), (per_row, TILE), setup, tile_start,
                     tile_list, vis, np.int32(ds.width), np.int32(ds.height),
                     np.int32(tiles_x), np.float32(ds.key_min))
         stats["pairs"] += total
@@ -299,8 +312,8 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
 def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     sides = 2 if ds.fs.two_sided or not ds.fs.specialized else 1
     vcolor = fb.get("vcolor", 3 * sides * _real_size(ds.fs) * ds.nv)
-    kern = k.kernel("light", "light_vertices", stage_options(ds.fs, "light"))
-    kern(q, _lanes(ds.nv), (LOCAL_1D,), ds.get("pos"), ds.get("nrm"),
+    kern = k.kernel("light", "light_vertices", _options(ds, "light"))
+    kern(q, _lanes(ds.nv, ds.lanes), (LOCAL_1D,), ds.get("pos"), ds.get("nrm"),
          ds.get("colors"), ds.get("vertex_material"), ds.get("materials"), ds.get("lights"),
          ds.get("params"), vcolor, np.int32(ds.nv), _rt(ds))
     return vcolor
@@ -308,8 +321,8 @@ def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffe
 
 def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     fcolor = fb.get("fcolor", 3 * _real_size(ds.fs) * ds.nt)
-    kern = k.kernel("light", "light_faces", stage_options(ds.fs, "light"))
-    kern(q, _lanes(ds.nt), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
+    kern = k.kernel("light", "light_faces", _options(ds, "light"))
+    kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
          ds.get("colors"), ds.get("tri_material"), ds.get("materials"), ds.get("lights"),
          ds.get("params"), fcolor, np.int32(ds.nt), _rt(ds))
     return fcolor
@@ -317,16 +330,16 @@ def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
 
 def fog_table(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     table = fb.get("fog_table", _real_size(ds.fs) * max(ds.fog_n, 2))
-    kern = k.kernel("fog", "fog_table", stage_options(ds.fs, "fog"))
-    kern(q, _lanes(ds.fog_n), (LOCAL_1D,), table, np.int32(ds.fog_n),
+    kern = k.kernel("fog", "fog_table", _options(ds, "fog"))
+    kern(q, _lanes(ds.fog_n, ds.lanes), (LOCAL_1D,), table, np.int32(ds.fog_n),
          ds.get("fog"), _rt(ds))
     return table
 
 
 def vertex_fog(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, table) -> cl.Buffer:
     vfog = fb.get("vfog", _real_size(ds.fs) * ds.nv)
-    kern = k.kernel("fog", "vertex_fog", stage_options(ds.fs, "fog"))
-    kern(q, _lanes(ds.nv), (LOCAL_1D,), ds.get("pos"), ds.get("params"),
+    kern = k.kernel("fog", "vertex_fog", _options(ds, "fog"))
+    kern(q, _lanes(ds.nv, ds.lanes), (LOCAL_1D,), ds.get("pos"), ds.get("params"),
          ds.get("fog"), table if table is not None else ds.dummy, np.int32(ds.fog_n), vfog,
          np.int32(ds.nv), _rt(ds))
     return vfog
@@ -336,8 +349,8 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor,
     npix = ds.width * ds.height
     color = fb.get("color", 4 * _real_size(ds.fs) * npix)
     d = ds.dummy
-    kern = k.kernel("shade", "shade", stage_options(ds.fs, "shade"))
-    kern(q, _lanes(npix), (LOCAL_1D,), vis[0], vis[1], ds.get("tris"),
+    kern = k.kernel("shade", "shade", _options(ds, "shade"))
+    kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), vis[0], vis[1], ds.get("tris"),
          ds.get("pos"), ds.get("nrm"), ds.get("colors"), ds.get("tri_material"),
          ds.get("tri_shading"), ds.get("materials"), ds.get("lights"), ds.get("params"),
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
@@ -349,7 +362,7 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor,
 def resolve(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, color: cl.Buffer) -> np.ndarray:
     npix = ds.width * ds.height
     rgba = fb.get("rgba", 4 * npix)
-    kern = k.kernel("resolve", "resolve", stage_options(ds.fs, "resolve"))
+    kern = k.kernel("resolve", "resolve", _options(ds, "resolve"))
     kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), color, rgba, np.int32(npix))
     out = np.empty((ds.height, ds.width, 4), np.uint8)
     cl.enqueue_copy(q, out, rgba)

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyopencl as cl
 
-from . import ops
+from . import ops, probe
 from .devices import choose_device
 from .features import FeatureSet, features_of
 from .kernels import Kernels
@@ -44,17 +44,27 @@ class Frame:
 class Renderer:
     """An OpenCL context and queue with its program cache and reusable frame buffers."""
 
-    def __init__(self, device: str | None = None):
+    def __init__(self, device: str | None = None, lanes: int | None = None):
+        """``device``: as ``--device`` (None = the default); ``lanes``: the vector width of the
+        shading stages, for both precisions (None = what the probe picks for the device, or
+        CLSHADE_VECTOR_WIDTH; the probe's child sets it to the width it tries)."""
         self.device_info, self.device = choose_device(device)
         self.context = cl.Context([self.device])
         self.queue = cl.CommandQueue(self.context)
         self.kernels = Kernels(self.context, self.device)
         self.frame_buffers = ops.FrameBuffers(self.context)
         self._setup_size: dict = {}
+        self._lanes = lanes
 
     @property
     def fp64(self) -> bool:
         return self.device_info.fp64
+
+    def vector_width(self, double: bool = False) -> int:
+        """Elements per work-item of the shading stages in this precision (clshade/probe.py)."""
+        if self._lanes is not None:
+            return self._lanes
+        return probe.vector_width(self.device, self.device_info.index, double)
 
     def render(self, scene: SceneBuffers, *, precision: str = "single", specialize: bool = True,
                repeat: int = 1, read_back: bool = False, visibility=None) -> Frame:
@@ -63,9 +73,10 @@ class Renderer:
         if precision == "double" and not self.fp64:
             raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
         fs = features_of(scene, precision, specialize)
+        lanes = self.vector_width(fs.double)
         compile0 = self.kernels.compile_s
         t0 = time.perf_counter()
-        ds = ops.upload(self.context, self.queue, scene, fs)
+        ds = ops.upload(self.context, self.queue, scene, fs, lanes)
         self.queue.finish()
         upload_s = time.perf_counter() - t0
         warm_stages = self._warm(fs, ds, visibility)     # builds every program before timing
@@ -88,6 +99,7 @@ class Renderer:
                       stages=stages, features=fs, stats=best[1])
         frame.stats["uploaded_bytes"] = ds.uploaded_bytes
         frame.stats["fog_table_size"] = ds.fog_n
+        frame.stats["vector_width"] = lanes
         if read_back:
             self._read_back(frame, ds, fs)
         return frame
@@ -102,7 +114,7 @@ class Renderer:
             return np.zeros((count, 3), np.float32)
         scene = scene.with_shading(mode)
         fs = features_of(scene)
-        ds = ops.upload(self.context, self.queue, scene, fs)
+        ds = ops.upload(self.context, self.queue, scene, fs, self.vector_width(False))
         stage = ops.light_vertices if where == "vertices" else ops.light_faces
         out = np.empty((count, 2 if where == "vertices" and fs.two_sided else 1, 3), np.float32)
         cl.enqueue_copy(self.queue, out, stage(self.kernels, self.queue, ds, self.frame_buffers))
@@ -113,7 +125,7 @@ class Renderer:
         """Build what the frame needs (one frame, waited on per stage); its stage times."""
         key = fs.double
         if key not in self._setup_size:
-            self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs)
+            self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs, ds.lanes)
         return self._frame(ds, visibility)[1]    # the first frame compiles what it needs
 
     def _frame(self, ds, visibility, profile: bool = True):

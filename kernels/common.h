@@ -52,6 +52,73 @@
 #define PARAM_FORWARD 1
 #define PARAM_BACKGROUND 2
 
+/* ---- lanes: LANES pixels (vertices, faces) per work-item ----------------------------------
+ * The shading stages give each work-item LANES consecutive pixels (or vertices, faces) and
+ * compute them as `realv` vectors: PoCL vectorises explicit vector types, and its vector exp,
+ * log, sqrt, fmin, fmax and select cost one call for all lanes (measured: exp and log 0.4 ns a
+ * lane against 2.5 ns scalar). LANES is a build option that follows the device (clshade/
+ * probe.py): 16 where the compiler targets AVX-512, 8 on AVX2, 4 on SSE or NEON, 1 on GPUs
+ * (one pixel per work-item is their own vector). The host checks each width on each device
+ * in a child process first: on a target without AVX-512, PoCL 3.0 breaks on builtins of
+ * 16-wide floats, and 8- or 16-wide doubles give wrong results or crash the compiler.
+ * 3-vectors of lanes are `vec3v` (x, y, z as realv): structure of arrays. Branches become
+ * selects; a branch on a condition that holds for all lanes (all outside a spot cone) still
+ * skips the work.
+ *
+ * Scalar comparisons give 1 and vector ones -1 for true, and any(), all() and select() read a
+ * vector mask's sign bit, so lane code tests and picks through ANY, ALL and SELECT, which
+ * mean the same at every width. */
+#ifndef LANES
+#define LANES 16
+#endif
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#if LANES == 1
+#define VEC(t) t                             /* the scalar type itself */
+#define ANY(m) ((m) != 0)
+#define ALL(m) ((m) != 0)
+#define SELECT(a, b, c) ((c) ? (b) : (a))
+#define FIRST_LANE(v) (v)
+#define LANE_IOTA (0)
+#else
+#define VEC(t) CAT(t, LANES)                 /* float8, int8, ... */
+#define ANY(m) any(m)
+#define ALL(m) all(m)
+#define SELECT(a, b, c) select(a, b, c)
+#define FIRST_LANE(v) ((v).s0)
+#if LANES == 2
+#define LANE_IOTA (0, 1)
+#define LANES_X2 4
+#elif LANES == 4
+#define LANE_IOTA (0, 1, 2, 3)
+#define LANES_X2 8
+#elif LANES == 8
+#define LANE_IOTA (0, 1, 2, 3, 4, 5, 6, 7)
+#define LANES_X2 16
+#elif LANES == 16
+#define LANE_IOTA (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15)
+#else
+#error "LANES must be 1, 2, 4, 8 or 16"
+#endif
+#endif
+/* convert_float8(x), as_uint8(x), ... at the build's width */
+#define CONVERT(t, x) CAT(convert_, VEC(t))(x)
+#define AS(t, x) CAT(as_, VEC(t))(x)
+/* The low 32 bits of each 64-bit lane, by a shuffle of the little-endian words: PoCL 3.0
+ * (LLVM 14) on znver3 compiles convert_int8(long8) to zeros. */
+#if LANES == 1
+#define LOW_INT(x) ((int)(x))
+#elif LANES == 16
+#define LOW_INT(x) ((int16)(as_int16((x).lo).even, as_int16((x).hi).even))
+#else
+#define LOW_INT(x) (CAT(as_int, LANES_X2)(x).even)
+#endif
+typedef VEC(float) floatv;
+typedef VEC(int) intv;
+typedef VEC(long) longv;
+typedef VEC(ulong) ulongv;
+typedef VEC(uint) uintv;
+
 /* ---- precision ---------------------------------------------------------------------------- */
 #ifdef CLS_DOUBLE
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
@@ -59,22 +126,26 @@ typedef double real;
 typedef double2 real2;
 typedef double3 real3;
 typedef double4 real4;
+typedef VEC(double) realv;
+typedef VEC(long) maskv;         /* what a comparison of realv gives: -1 true, 0 false */
 #define REAL_MAX DBL_MAX
 #define REAL_SAFE_MIN 1e-290         /* squares above it keep full precision */
 #define convert_real3 convert_double3
 #define convert_real convert_double
-#define convert_realv convert_double16
-#define convert_maskv convert_long16      /* an intv mask (-1 / 0) as a realv mask */
+#define convert_realv(x) CONVERT(double, x)
+#define convert_maskv(m) CONVERT(long, m)  /* an intv mask as a realv mask */
 #else
 typedef float real;
 typedef float2 real2;
 typedef float3 real3;
 typedef float4 real4;
+typedef floatv realv;
+typedef intv maskv;
 #define REAL_MAX FLT_MAX
 #define REAL_SAFE_MIN 1e-30f
 #define convert_real3 convert_float3
 #define convert_real convert_float
-#define convert_realv convert_float16
+#define convert_realv(x) CONVERT(float, x)
 #define convert_maskv(m) (m)
 #endif
 
@@ -141,24 +212,6 @@ typedef float4 real4;
 #define RT_FOG_TABLE s7
 #define RT_PROJECTION s8
 
-/* ---- lanes: LANES pixels (vertices, faces) per work-item ----------------------------------
- * The shading stages give each work-item LANES = 16 consecutive pixels (or vertices, faces)
- * and compute them as `realv` vectors: PoCL vectorises explicit vector types (float16 is one
- * AVX-512 register), and its vector exp, log, sqrt, fmin, fmax and select cost one call for
- * all sixteen (measured: exp and log 0.4 ns a lane against 2.5 ns scalar). 3-vectors of
- * lanes are `vec3v` (x, y, z as realv): structure of arrays. Branches become selects; a
- * branch on a condition that holds for all sixteen lanes (all outside a spot cone) still
- * skips the work. */
-#define LANES 16
-#ifdef CLS_DOUBLE
-typedef double16 realv;
-typedef long16 maskv;            /* what a comparison of realv gives: -1 true, 0 false */
-#else
-typedef float16 realv;
-typedef int16 maskv;
-#endif
-typedef int16 intv;
-
 typedef struct { realv x, y, z; } vec3v;
 typedef union { realv v; real s[LANES]; } realv_lanes;
 typedef union { intv v; int s[LANES]; } intv_lanes;
@@ -178,7 +231,7 @@ INLINE vec3v crossv(vec3v a, vec3v b)
 /* c ? b : a, lane by lane */
 INLINE vec3v select3(vec3v a, vec3v b, maskv c)
 {
-    return v3(select(a.x, b.x, c), select(a.y, b.y, c), select(a.z, b.z, c));
+    return v3(SELECT(a.x, b.x, c), SELECT(a.y, b.y, c), SELECT(a.z, b.z, c));
 }
 INLINE vec3v fmin3v(vec3v a, real b) { return v3(fmin(a.x, b), fmin(a.y, b), fmin(a.z, b)); }
 INLINE vec3v clamp01v(vec3v a) { return v3(clamp(a.x, (real)0, (real)1), clamp(a.y, (real)0, (real)1),
@@ -219,6 +272,20 @@ INLINE void scatter3(global real *out, vec3v c, int first, int n, int stride, in
     }
 }
 
+/* 64-bit integer lanes as floats. LLVM 14 cannot select a vector long -> float conversion on
+ * x86 without AVX-512DQ (it aborts: "Cannot select X86ISD::FILD"), so e = hi 2^24 + lo with
+ * 0 <= lo < 2^24 is converted as two ints: hi 2^24 and lo are exact floats, and their sum is
+ * rounded once, so the result is the correctly rounded conversion (equal to convert_float)
+ * wherever |e| < 2^48; the rasterizer's edge functions stay below that up to 8192 pixels. */
+INLINE floatv long_to_floatv(longv e)
+{
+    return CONVERT(float, LOW_INT(e >> 24)) * 16777216.0f + CONVERT(float, LOW_INT(e & 0xffffff));
+}
+INLINE realv long_to_realv(longv e)
+{
+    return convert_realv(LOW_INT(e >> 24)) * (real)16777216 + convert_realv(LOW_INT(e & 0xffffff));
+}
+
 /* ---- stable helpers ---------------------------------------------------------------------- */
 
 /* |a| without overflow or underflow in the squares (as OpenCL's length): where the sum of
@@ -228,11 +295,11 @@ INLINE realv lengthv(vec3v a)
     realv s = dotv(a, a);
     realv plain = sqrt(s);
     maskv safe = s >= REAL_SAFE_MIN && s <= REAL_MAX;
-    if (all(safe)) return plain;                              /* the common case */
+    if (ALL(safe)) return plain;                              /* the common case */
     realv m = fmax(fabs(a.x), fmax(fabs(a.y), fabs(a.z)));
     vec3v u = scale3(a, 1 / m);
-    realv scaled = select((realv)(0), m * sqrt(dotv(u, u)), m > 0);
-    return select(scaled, plain, safe);
+    realv scaled = SELECT((realv)(0), m * sqrt(dotv(u, u)), m > 0);
+    return SELECT(scaled, plain, safe);
 }
 
 /* n / |n|, or `fallback` for a zero, denormal-length or non-finite vector. */
@@ -247,7 +314,7 @@ INLINE vec3v safe_normalize(vec3v n, vec3v fallback)
 INLINE realv log1pv(realv x)
 {
     realv u = 1 + x;
-    return select(log(u) * (x / (u - 1)), x, u == 1);
+    return SELECT(log(u) * (x / (u - 1)), x, u == 1);
 }
 
 /* (1 - t)⁺ ^ e for t in [0, 2], with 0^0 := 1.
@@ -257,8 +324,8 @@ INLINE realv log1pv(realv x)
 INLINE realv pow_one_minus(realv t, realv e)
 {
     realv r = exp(e * log1pv(-t));
-    r = select(r, (realv)(0), t >= 1);       /* base (1 - t) <= 0 */
-    return select(r, (realv)(1), e == 0);    /* 0^0 := 1, and x^0 = 1 */
+    r = SELECT(r, (realv)(0), t >= 1);       /* base (1 - t) <= 0 */
+    return SELECT(r, (realv)(1), e == 0);    /* 0^0 := 1, and x^0 = 1 */
 }
 
 /* d = 1 / (s_c + s_l r + s_q r^2); a zero or underflowing denominator gives the largest
@@ -267,7 +334,7 @@ INLINE realv attenuation(real3 k, realv r)
 {
     realv denom = k.x + (k.y + k.z * r) * r;
     realv d = 1 / denom;
-    return select((realv)(REAL_MAX), d, denom > 0 && d <= REAL_MAX);
+    return SELECT((realv)(REAL_MAX), d, denom > 0 && d <= REAL_MAX);
 }
 
 /* ---- the lighting equation (SPEC section 1 and 2) ------------------------------------------ */
@@ -282,8 +349,8 @@ typedef struct {
 INLINE Material load_material(global const real *materials, intv m, vec3v vertex_color)
 {
     Material mat;
-    if (all(m == m.s0)) {
-        global const real *r = materials + m.s0 * MATERIAL_STRIDE;
+    if (ALL(m == FIRST_LANE(m))) {
+        global const real *r = materials + FIRST_LANE(m) * MATERIAL_STRIDE;
         mat.ambient = v3_uniform(LOAD3(0, r));
         mat.diffuse = v3_uniform(LOAD3(1, r));
         mat.specular = v3_uniform(LOAD3(2, r));
@@ -331,8 +398,8 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
         vec3v a = add3(l, v3_uniform(LOAD3(1, L)));
         realv t = (real)0.5 * dotv(a, a);
         maskv inside = t <= L[18];                           /* -l . s_dir >= cos(s_cut) */
-        if (!any(inside)) return v3((realv)(0), (realv)(0), (realv)(0));
-        c_spot = select((realv)(0), pow_one_minus(t, (realv)(L[19])), inside);
+        if (!ANY(inside)) return v3((realv)(0), (realv)(0), (realv)(0));
+        c_spot = SELECT((realv)(0), pow_one_minus(t, (realv)(L[19])), inside);
     }
 
     realv d = 1;
@@ -352,7 +419,7 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
     realv t = (real)0.5 * dotv(n_minus_h, n_minus_h);        /* 1 - n . h */
     maskv lit = len_lv > 0;                                  /* l + v = 0: no highlight */
     if (model == LIGHT_MODEL_OPENGL) lit = lit && n_dot_l > 0;
-    realv s = select((realv)(0), pow_one_minus(t, m.shininess), lit);
+    realv s = SELECT((realv)(0), pow_one_minus(t, m.shininess), lit);
     specular = scale3(tint3(m.specular, LOAD3(4, L)), s);
 #endif
 
@@ -401,7 +468,7 @@ INLINE vec3v view_vector(vec3v p, real3 forward)
 INLINE realv facing(vec3v g, vec3v p0, real3 forward, const int projection)
 {
     realv s = projection == PROJECTION_PERSPECTIVE ? -dotv(g, p0) : -dotv(g, v3_uniform(forward));
-    return select((realv)(1), (realv)(-1), s < 0);
+    return SELECT((realv)(1), (realv)(-1), s < 0);
 }
 
 /* ---- fog (SPEC section 4) ------------------------------------------------------------------- */
@@ -418,7 +485,7 @@ INLINE realv fog_factor(const int mode, realv z, global const real *fog)
     real start = fog[3], end = fog[4], density = fog[5], scale = fog[8];
     realv f = 1;
     if (mode == FOG_LINEAR) {
-        if (scale == 0) f = select((realv)(0), (realv)(1), z <= start);   /* start = end: a step */
+        if (scale == 0) f = SELECT((realv)(0), (realv)(1), z <= start);   /* start = end: a step */
         else f = (end - z) * scale;                                        /* (end - z) / (end - start) */
     } else if (mode == FOG_EXP) {
         f = exp(-density * z);
@@ -435,8 +502,8 @@ INLINE realv fog_lookup(global const real *table, int n, realv z, global const r
 {
     real z0 = fog[6], z1 = fog[7];
     realv s = clamp((z - z0) / (z1 - z0) * (real)(n - 1), (real)0, (real)(n - 1));
-    s = select((realv)(0), s, s == s);                          /* NaN: the first entry */
-    intv i = min(convert_int16(s), n - 2);
+    s = SELECT((realv)(0), s, s == s);                          /* NaN: the first entry */
+    intv i = min(CONVERT(int, s), n - 2);
     realv w = s - convert_realv(i);
     realv f0 = gather(table, i, 1, 0), f1 = gather(table, i, 1, 1);
     return f0 + w * (f1 - f0);

@@ -27,7 +27,7 @@ kernel void fog_table(global real *table, const int n, global const real *fog, c
     if (first >= n) return;
     real z0 = fog[6], z1 = fog[7];
     realv i = convert_realv(lane_index(first, n));
-    realv z = select(z0 + (z1 - z0) * (i / (real)(n - 1)), (realv)(z1), i == (real)(n - 1));
+    realv z = SELECT(z0 + (z1 - z0) * (i / (real)(n - 1)), (realv)(z1), i == (real)(n - 1));
     store_lanes(table, fog_factor(FOG_MODE, z, fog), first, n);
 }
 

@@ -6,8 +6,13 @@
  * every run, launch shape and chunking gives the same image. 0 = background. Small triangles
  * were rasterized into it by setup.cl already.
  *
- * kernel raster_tiles (one work-item per row of a tile, its TILE = LANES pixels as vectors;
- *                      work-groups of one tile)
+ * Both kernels work on LANES pixels per work-item. Their edge functions are 64-bit integers,
+ * so the host builds this stage with half the shading stages' LANES in single precision
+ * (clshade/ops.py raster_lanes): 64-bit lanes then fill the same register width, which is
+ * what PoCL 3.0's LLVM 14 compiles correctly (long8 on an AVX2 target hangs or crashes it).
+ *
+ * kernel raster_tiles (one work-item per LANES pixels of a tile row, as vectors; work-groups of
+ *                      one tile: TILE / LANES x TILE work-items)
  *   large       (S)        SetupTri  in      the larger set-up pieces
  *   tile_start  (tiles+1)  int       in      where each tile's list begins in tile_list
  *   tile_list   (pairs)    int       in      indices into large, grouped by tile
@@ -43,34 +48,33 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
                          global const int *tile_list, global ulong *vis, const int width,
                          const int height, const int tiles_x, const float key_min)
 {
-    /* work-item (tx, y): the TILE = LANES pixels of row y in tile column tx, as vectors */
-    int tx = get_global_id(0), y = get_global_id(1);
+    /* work-item (gx, y): pixels x0 .. x0 + LANES - 1 of row y, in tile column x0 / TILE */
+    int x0 = get_global_id(0) * LANES, y = get_global_id(1);
     if (y >= height) return;
-    int x0 = tx * TILE;
-    int tile = (y / TILE) * tiles_x + tx;
-    ulong16 best, start;
-    union { ulong16 v; ulong s[LANES]; } lanes;
+    int tile = (y / TILE) * tiles_x + x0 / TILE;
+    ulongv best, start;
+    union { ulongv v; ulong s[LANES]; } lanes;
     for (int k = 0; k < LANES; ++k) lanes.s[k] = x0 + k < width ? vis[y * width + x0 + k] : 0;
     best = start = lanes.v;
-    long16 px = ((long16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15) + x0) * SUBPIXEL + SUBPIXEL / 2;
+    longv px = ((longv)LANE_IOTA + x0) * SUBPIXEL + SUBPIXEL / 2;
     long py = (long)y * SUBPIXEL + SUBPIXEL / 2;
     for (int i = tile_start[tile]; i < tile_start[tile + 1]; ++i) {
         global const SetupTri *t = large + tile_list[i];
-        if (y < t->y0 || y > t->y1 || x0 + TILE - 1 < t->x0 || x0 > t->x1) continue;
-        long16 e0 = t->a[0] * px + (t->b[0] * py + t->c[0]);
-        long16 e1 = t->a[1] * px + (t->b[1] * py + t->c[1]);
-        long16 e2 = t->a[2] * px + (t->b[2] * py + t->c[2]);
-        long16 in = (e0 | e1 | e2) >= 0;                   /* inside all three edges */
-        if (!any(in)) continue;
-        float16 key = (convert_float16(e0) * t->key[0] + convert_float16(e1) * t->key[1]
-                       + convert_float16(e2) * t->key[2]) * t->inv_area;
-        ulong16 word = (convert_ulong16(as_uint16(key) & 0x7fffffffu) << 32)
-                     | (ulong16)(0xffffffffu - (uint)t->tri);        /* pack_visibility */
-        long16 wins = in & convert_long16(key >= key_min) & (word > best);
-        best = select(best, word, wins);
+        if (y < t->y0 || y > t->y1 || x0 + LANES - 1 < t->x0 || x0 > t->x1) continue;
+        longv e0 = t->a[0] * px + (t->b[0] * py + t->c[0]);
+        longv e1 = t->a[1] * px + (t->b[1] * py + t->c[1]);
+        longv e2 = t->a[2] * px + (t->b[2] * py + t->c[2]);
+        longv in = (e0 | e1 | e2) >= 0;                   /* inside all three edges */
+        if (!ANY(in)) continue;
+        floatv key = (long_to_floatv(e0) * t->key[0] + long_to_floatv(e1) * t->key[1]
+                      + long_to_floatv(e2) * t->key[2]) * t->inv_area;
+        ulongv word = (CONVERT(ulong, AS(uint, key) & 0x7fffffffu) << 32)
+                     | (ulongv)(0xffffffffu - (uint)t->tri);        /* pack_visibility */
+        longv wins = in & CONVERT(long, key >= key_min) & (AS(long, word) > AS(long, best));  /* words < 2^63 */
+        best = SELECT(best, word, wins);
     }
     lanes.v = best;
-    union { ulong16 v; ulong s[LANES]; } before = {start};
+    union { ulongv v; ulong s[LANES]; } before = {start};
     for (int k = 0; k < LANES && x0 + k < width; ++k)
         if (lanes.s[k] != before.s[k]) vis[y * width + x0 + k] = lanes.s[k];
 }
@@ -92,41 +96,41 @@ kernel void resolve_visibility(global const ulong *vis, global const int *tris,
     }
     intv covered = tri.v >= 0;
     realv b1 = 0, b2 = 0;
-    if (any(covered)) {
-        intv t = select((intv)(0), tri.v, covered);
+    if (ANY(covered)) {
+        intv t = SELECT((intv)(0), tri.v, covered);
         /* the lanes' corners in clip space */
-        float16 qx[3], qy[3], qz[3], qw[3];
+        floatv qx[3], qy[3], qz[3], qw[3];
         for (int i = 0; i < 3; ++i) {
             intv_lanes v = {gather_int(tris, t, 3, i)};
-            union { float16 v; float s[LANES]; } x, y, z, w;
+            union { floatv v; float s[LANES]; } x, y, z, w;
             for (int k = 0; k < LANES; ++k) {
                 float4 q = clip[v.s[k]];
                 x.s[k] = q.x; y.s[k] = q.y; z.s[k] = q.z; w.s[k] = q.w;
             }
             qx[i] = x.v; qy[i] = y.v; qz[i] = z.v;
-            qw[i] = PROJECTION == PROJECTION_PERSPECTIVE ? w.v : (float16)(1.0f);
+            qw[i] = PROJECTION == PROJECTION_PERSPECTIVE ? w.v : (floatv)(1.0f);
         }
-        int16 inside = (int16)(-1);              /* in front of the near plane, in the guard band */
+        intv inside = (intv)(-1);              /* in front of the near plane, in the guard band */
         for (int i = 0; i < 3; ++i)
             inside &= qz[i] >= -qw[i] && fabs(qx[i]) <= GUARD * qw[i] && fabs(qy[i]) <= GUARD * qw[i];
 
         /* unclipped: the exact fixed-point edge functions of the snapped corners (as setup.cl
            rasterized them) at the pixel centre, divided by each corner's w */
-        long16 X[3], Y[3];
+        longv X[3], Y[3];
         for (int i = 0; i < 3; ++i) {
-            float16 iw = 1.0f / qw[i];
-            X[i] = convert_long16(rint((qx[i] * iw * 0.5f + 0.5f) * (float)width * (float)SUBPIXEL));
-            Y[i] = convert_long16(rint((0.5f - qy[i] * iw * 0.5f) * (float)height * (float)SUBPIXEL));
+            floatv iw = 1.0f / qw[i];
+            X[i] = CONVERT(long, rint((qx[i] * iw * 0.5f + 0.5f) * (float)width * (float)SUBPIXEL));
+            Y[i] = CONVERT(long, rint((0.5f - qy[i] * iw * 0.5f) * (float)height * (float)SUBPIXEL));
         }
-        long16 px = convert_long16(px_lanes.v) * SUBPIXEL + SUBPIXEL / 2;
-        long16 py = convert_long16(py_lanes.v) * SUBPIXEL + SUBPIXEL / 2;
+        longv px = CONVERT(long, px_lanes.v) * SUBPIXEL + SUBPIXEL / 2;
+        longv py = CONVERT(long, py_lanes.v) * SUBPIXEL + SUBPIXEL / 2;
         realv e[3];
         for (int i = 0; i < 3; ++i) {
             int a = (i + 1) % 3, b = (i + 2) % 3;             /* the edge opposite vertex i */
-            long16 E = (X[b] - X[a]) * (py - Y[a]) - (Y[b] - Y[a]) * (px - X[a]);
-            e[i] = convert_realv(E) / convert_realv(qw[i]);
+            longv E = (X[b] - X[a]) * (py - Y[a]) - (Y[b] - Y[a]) * (px - X[a]);
+            e[i] = long_to_realv(E) / convert_realv(qw[i]);
         }
-        if (!all(inside)) {
+        if (!ALL(inside)) {
             /* clipped: 2D homogeneous interpolation over the original corners */
             realv xn = (convert_realv(px_lanes.v) + (real)0.5) / (real)width * 2 - 1;
             realv yn = 1 - (convert_realv(py_lanes.v) + (real)0.5) / (real)height * 2;
@@ -135,14 +139,14 @@ kernel void resolve_visibility(global const ulong *vis, global const int *tris,
             for (int i = 0; i < 3; ++i) c[i] = v3(convert_realv(qx[i]), convert_realv(qy[i]), convert_realv(qw[i]));
             maskv clipped = convert_maskv(!inside);
             for (int i = 0; i < 3; ++i)
-                e[i] = select(e[i], dotv(crossv(c[(i + 1) % 3], c[(i + 2) % 3]), P), clipped);
+                e[i] = SELECT(e[i], dotv(crossv(c[(i + 1) % 3], c[(i + 2) % 3]), P), clipped);
         }
         realv sum = e[0] + e[1] + e[2];
         b1 = e[1] / sum;
         b2 = e[2] / sum;
         maskv cov = convert_maskv(covered);
-        b1 = select((realv)(0), b1, cov);
-        b2 = select((realv)(0), b2, cov);
+        b1 = SELECT((realv)(0), b1, cov);
+        b2 = SELECT((realv)(0), b2, cov);
     }
     realv_lanes B1 = {b1}, B2 = {b2};
     for (int k = 0; k < LANES && first + k < npix; ++k) {

@@ -28,7 +28,7 @@ INLINE vec3v vertex_colors(global const real *vcolor, intv i, maskv back)
 {
 #if TWO_SIDED
     vec3v front = v3(gather(vcolor, i, 6, 0), gather(vcolor, i, 6, 1), gather(vcolor, i, 6, 2));
-    if (!any(back)) return front;
+    if (!ANY(back)) return front;
     vec3v rear = v3(gather(vcolor, i, 6, 3), gather(vcolor, i, 6, 4), gather(vcolor, i, 6, 5));
     return select3(front, rear, back);
 #else
@@ -61,11 +61,11 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
         B2.s[k] = b.y;
     }
     intv covered = tri.v >= 0;
-    if (!any(covered)) {
+    if (!ANY(covered)) {
         for (int k = 0; k < LANES && first + k < npix; ++k) color[first + k] = (real4)(background, 1);
         return;
     }
-    intv t = select((intv)(0), tri.v, covered);
+    intv t = SELECT((intv)(0), tri.v, covered);
     real3 forward = LOAD3(PARAM_FORWARD, params);
     realv b1 = B1.v, b2 = B2.v, b0 = 1 - b1 - b2;
     intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
@@ -87,7 +87,7 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
 #endif
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_PHONG
-    if (N_MODES == 1 || any(MODE_IS(SHADING_PHONG))) {
+    if (N_MODES == 1 || ANY(MODE_IS(SHADING_PHONG))) {
         vec3v v = view_vector(p, forward);
         vec3v n_interp = add3(add3(scale3(gather3(nrm, i0), b0), scale3(gather3(nrm, i1), b1)),
                               scale3(gather3(nrm, i2), b2));
@@ -108,7 +108,7 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
     }
 #endif
 #if HAS_GOURAUD
-    if (N_MODES == 1 || any(MODE_IS(SHADING_GOURAUD))) {
+    if (N_MODES == 1 || ANY(MODE_IS(SHADING_GOURAUD))) {
         maskv back = side < 0;
         vec3v gouraud = add3(add3(scale3(vertex_colors(vcolor, i0, back), b0),
                                   scale3(vertex_colors(vcolor, i1, back), b1)),
@@ -121,7 +121,7 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
     }
 #endif
 #if HAS_FLAT
-    if (N_MODES == 1 || any(MODE_IS(SHADING_FLAT))) {
+    if (N_MODES == 1 || ANY(MODE_IS(SHADING_FLAT))) {
         vec3v flat = gather3(fcolor, t);
 #if N_MODES > 1
         c = select3(c, flat, convert_maskv(mode.v == SHADING_FLAT));

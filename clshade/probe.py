@@ -1,0 +1,329 @@
+"""Which vector width (LANES, kernels/common.h) a device runs correctly, decided in a child.
+
+The shading stages compute LANES pixels per work-item as OpenCL vectors. Whether a width
+works is a property of the device's compiler, not of the scene, and a wrong answer can take
+the process down: on a CPU that PoCL 3.0 targets without AVX-512 (Zen 4 is `znver3` to it, and
+most CPUs have no AVX-512 at all), `exp` on a float16 segfaults or breaks kernel creation,
+`double16` runs and returns wrong numbers, and `double8` takes the compiler 40 s to crash. A
+compiler crash cannot be caught inside the process, so each width is tried in a child process
+(``python -m clshade.probe``) the first time a device is used:
+
+1. build every stage at that width (the generic build, so every term is compiled in),
+2. render a small scene with every light type, every shading mode and fog, twice, and
+3. compare its visibility with the reference rasterizer and its colours with the float64
+   reference (``reference.py``).
+
+A crash, a time-out, a failed build or a wrong pixel rejects the width, and the next narrower
+one is tried. The answers are kept on disk (``cache_dir()``), keyed by the device's platform,
+name, driver, version string (which carries the compiler's target) and the kernels' source
+digest, so a device is probed once per clshade version.
+
+``CLSHADE_VECTOR_WIDTH=16|8|4|2|1`` forces a width (for testing every path on any machine);
+a forced width that the probe rejects on the device is refused with the probe's reason.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pyopencl as cl
+
+from .errors import DeviceError
+from .kernels import kernel_dir
+
+WIDTHS = (16, 8, 4, 2, 1)
+TIMEOUT_S = float(os.environ.get("CLSHADE_PROBE_TIMEOUT", "120"))
+
+# LLVM CPU names (the end of PoCL's "HSTR:" target string) with and without 512-bit vectors.
+# They only order the widths tried first: an unknown name starts at 16 and falls back.
+_AVX512 = ("avx512", "knl", "knm", "cannonlake", "icelake", "tigerlake", "cooperlake",
+           "cascadelake", "sapphirerapids", "rocketlake", "graniterapids", "emeraldrapids",
+           "diamondrapids", "znver4", "znver5", "x86-64-v4")
+_AVX2 = ("haswell", "broadwell", "skylake", "znver", "alderlake", "raptorlake", "meteorlake",
+         "arrowlake", "lunarlake", "gracemont", "sierraforest", "grandridge", "bdver4",
+         "core-avx2", "x86-64-v3", "sandybridge", "ivybridge", "bdver", "btver2")
+_128 = ("aarch64", "arm", "neon", "x86-64-v2", "nehalem", "westmere", "silvermont", "goldmont",
+        "core2", "penryn", "btver1", "riscv", "ppc", "power")
+
+
+@dataclass(frozen=True)
+class ProbeResult:
+    width: int
+    double: bool
+    ok: bool
+    reason: str          # why it failed ("" when ok)
+    seconds: float       # how long the child took
+
+    def describe(self) -> str:
+        return f"width {self.width}: " + ("runs" if self.ok else f"fails ({self.reason})")
+
+
+# ------------------------------------------------------------------------------------------------
+# What the device is
+# ------------------------------------------------------------------------------------------------
+
+def target(device: cl.Device) -> str:
+    """The compiler's target as the device states it: PoCL's version string ends in
+    "HSTR: pthread-x86_64-unknown-linux-gnu-znver3" (the last part is the CPU it compiles for)."""
+    version = device.version
+    return version.split("HSTR:", 1)[1].strip() if "HSTR:" in version else ""
+
+
+def identity(device: cl.Device) -> dict:
+    """What makes two devices the same for the probe: the platform, the device, its driver and
+    target, and the kernels' sources (a new clshade probes again)."""
+    return {"platform": device.platform.name.strip(), "platform_version": device.platform.version.strip(),
+            "device": device.name.strip(), "device_version": device.version.strip(),
+            "driver": device.driver_version.strip(), "kernels": kernel_digest()}
+
+
+def kernel_digest() -> str:
+    h = hashlib.sha256()
+    for p in sorted(kernel_dir().iterdir()):
+        if p.suffix in (".cl", ".h"):
+            h.update(p.name.encode() + p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def vector_bits(device: cl.Device) -> int | None:
+    """Register width the target suggests (512, 256, 128), None where it says nothing."""
+    if not device.type & cl.device_type.CPU:
+        return None
+    t = target(device).lower() or device.name.lower()
+    cpu = t.rsplit("-gnu-", 1)[-1] if "-gnu-" in t else t
+    for names, bits in ((_AVX512, 512), (_AVX2, 256), (_128, 128)):
+        if any(n in cpu for n in names):
+            return bits
+    return None
+
+
+def candidate_widths(device: cl.Device, double: bool) -> tuple:
+    """Widths to try, widest first: the register width over the element size on CPUs (16
+    floats with AVX-512, 8 with AVX2, 4 with SSE or NEON; doubles half as many), from 16 down
+    on an unknown CPU, and on GPUs the device's preferred width, then 1."""
+    if not device.type & cl.device_type.CPU:
+        pref = device.preferred_vector_width_double if double else device.preferred_vector_width_float
+        return tuple(sorted({w for w in (pref, 1) if w in WIDTHS}, reverse=True))
+    bits = vector_bits(device)
+    first = 16 if bits is None else max(1, bits // (64 if double else 32))
+    return tuple(w for w in WIDTHS if w <= first)
+
+
+# ------------------------------------------------------------------------------------------------
+# The answers on disk
+# ------------------------------------------------------------------------------------------------
+
+def cache_dir() -> Path:
+    """$CLSHADE_CACHE_DIR, else $XDG_CACHE_HOME/clshade, else ~/.cache/clshade."""
+    if os.environ.get("CLSHADE_CACHE_DIR"):
+        return Path(os.environ["CLSHADE_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "clshade"
+
+
+def _record_path(ident: dict) -> Path:
+    key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
+    return cache_dir() / "probe" / f"{key}.json"
+
+
+def _load(ident: dict) -> dict:
+    try:
+        rec = json.loads(_record_path(ident).read_text())
+        return rec["results"] if rec.get("identity") == ident else {}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+
+
+def _store(ident: dict, results: dict) -> None:
+    path = _record_path(ident)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".probe.", suffix=".json")
+        with os.fdopen(fd, "w") as f:
+            json.dump({"identity": ident, "results": results}, f, indent=1)
+        os.replace(tmp, path)
+    except OSError:
+        pass                       # a read-only home: probe again next time
+
+
+_MEMO: dict = {}
+
+
+def _key(double: bool) -> str:
+    return "double" if double else "single"
+
+
+def probe(device: cl.Device, index: str, double: bool, width: int) -> ProbeResult:
+    """Whether ``width`` runs on the device (the one at ``index``, as 'clshade devices' lists
+    it), from memory, disk, or a child process."""
+    ident = identity(device)
+    memo_key = (json.dumps(ident, sort_keys=True), double, width)
+    if memo_key in _MEMO:
+        return _MEMO[memo_key]
+    results = _load(ident)
+    known = results.get(_key(double), {}).get(str(width))
+    if known is not None:
+        r = ProbeResult(width, double, bool(known["ok"]), known.get("reason", ""), known.get("seconds", 0.0))
+    else:
+        r = run_child(index, ident, double, width)
+        results = _load(ident)      # another process may have written meanwhile
+        results.setdefault(_key(double), {})[str(width)] = {"ok": r.ok, "reason": r.reason,
+                                                            "seconds": round(r.seconds, 2)}
+        _store(ident, results)
+    _MEMO[memo_key] = r
+    return r
+
+
+def run_child(index: str, ident: dict, double: bool, width: int) -> ProbeResult:
+    """Try one width in ``python -m clshade.probe``, with its own PoCL kernel cache (a crashed
+    build must not leave a bad entry in the user's) and a time limit."""
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="clshade-probe-") as tmp:
+        env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1")
+        env.pop("CLSHADE_VECTOR_WIDTH", None)
+        cmd = [sys.executable, "-m", "clshade.probe", index, json.dumps(ident),
+               "double" if double else "single", str(width)]
+        try:
+            done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            return ProbeResult(width, double, False, f"no answer within {TIMEOUT_S:g} s",
+                               time.perf_counter() - t0)
+    seconds = time.perf_counter() - t0
+    last = done.stdout.strip().splitlines()[-1:] or [""]
+    try:
+        answer = json.loads(last[0])
+        return ProbeResult(width, double, bool(answer["ok"]), answer.get("reason", ""), seconds)
+    except (ValueError, KeyError, TypeError):
+        if done.returncode < 0:
+            reason = f"the compiler crashed (signal {-done.returncode})"
+        else:
+            tail = (done.stderr.strip().splitlines() or ["no output"])[-1][:160]
+            reason = f"exit status {done.returncode}: {tail}"
+        return ProbeResult(width, double, False, reason, seconds)
+
+
+# ------------------------------------------------------------------------------------------------
+# Choosing
+# ------------------------------------------------------------------------------------------------
+
+def known(devices) -> bool:
+    """Whether every device's single-precision answers are on disk already."""
+    return all(_load(identity(d)).get("single") for _, d in devices)
+
+
+def forced_width() -> int | None:
+    text = os.environ.get("CLSHADE_VECTOR_WIDTH", "").strip()
+    if not text:
+        return None
+    if not text.isdigit() or int(text) not in WIDTHS:
+        raise DeviceError(f"CLSHADE_VECTOR_WIDTH must be one of {', '.join(map(str, WIDTHS))}, got {text!r}")
+    return int(text)
+
+
+def vector_width(device: cl.Device, index: str, double: bool) -> int:
+    """The width the shading stages use on this device: CLSHADE_VECTOR_WIDTH if set (and the
+    probe accepts it), else the widest candidate that the probe accepts."""
+    forced = forced_width()
+    if forced is not None:
+        r = probe(device, index, double, forced)
+        if not r.ok:
+            runs = [w for w in WIDTHS if w < forced and probe(device, index, double, w).ok][:1]
+            raise DeviceError(f"CLSHADE_VECTOR_WIDTH={forced} does not run on {device.platform.name.strip()} / "
+                              f"{device.name.strip()} in {_key(double)} precision ({r.reason})"
+                              + (f"; width {runs[0]} does" if runs else ""))
+        return forced
+    tried = []
+    for w in candidate_widths(device, double):
+        r = probe(device, index, double, w)
+        if r.ok:
+            return w
+        tried.append(r.describe())
+    raise DeviceError(f"no vector width runs on {device.platform.name.strip()} / {device.name.strip()} "
+                      f"in {_key(double)} precision ({'; '.join(tried)}); try another --device "
+                      "(see 'clshade devices')")
+
+
+# ------------------------------------------------------------------------------------------------
+# The child: build, render, compare
+# ------------------------------------------------------------------------------------------------
+
+def probe_scenes():
+    """Three small scenes that use every stage and term: the three light types, the three
+    shading modes in one mesh set, two-sided faces, per-pixel exp2 fog; per-vertex fog from a
+    table; and two large triangles, which the tiles rasterize (the others are small)."""
+    import dataclasses
+
+    import numpy as np
+
+    from .generate import quad_scene, sphere_scene
+    from .scene import Fog, FogEvaluation, FogMode, Light, LightType, Material, Settings, ShadingMode
+    lights = [Light(LightType.DIRECTIONAL, direction=(-0.4, -0.6, -1), diffuse=(0.7, 0.6, 0.5), specular=(1, 1, 1)),
+              Light(LightType.POINT, position=(1.5, 1.5, 2), diffuse=(0.8, 0.9, 0.6), specular=(0.7, 0.7, 0.7),
+                    ambient=(0.1, 0.1, 0.1), attenuation=(0.3, 0.2, 0.1)),
+              Light(LightType.SPOT, position=(0, 2.5, 1.5), direction=(0, -1, -0.5), diffuse=(1, 1, 1),
+                    specular=(1, 1, 1), spot_cutoff=25, spot_exponent=8, attenuation=(1, 0, 0.05))]
+    material = Material(ambient=(0.2, 0.1, 0.1), diffuse=(0.8, 0.5, 0.3), specular=(0.9, 0.9, 0.9),
+                        emissive=(0.05, 0.0, 0.02), shininess=40.0)
+    fog = Fog(mode=FogMode.EXP2, density=0.15, color=(0.5, 0.6, 0.7))
+    base = sphere_scene(lights, material, size=(50, 38), rings=12,
+                        settings=Settings(50, 38, global_ambient=(0.2, 0.2, 0.2), fog=fog))
+    modes = np.arange(base.num_triangles) % 3                     # flat, Gouraud, Phong in turn
+    sides = (np.arange(base.num_triangles) % 2).astype(np.uint8)
+    first = dataclasses.replace(base, tri_shading=modes.astype(np.uint8), tri_double_sided=sides)
+    second = base.with_shading(ShadingMode.GOURAUD).with_fog(evaluation=FogEvaluation.VERTEX, table_size=32)
+    third = quad_scene(lights[1:2], material, size=(40, 30), eye_z=2.2)
+    return first, second, third
+
+
+def check_width(index: str, double: bool, width: int) -> tuple[bool, str]:
+    """In the child: render the probe scenes at ``width`` and compare with the reference."""
+    import numpy as np
+
+    from . import reference
+    from .render import Renderer
+    renderer = Renderer(index, lanes=width)
+    precision = "double" if double else "single"
+    tol = 1e-9 if double else 1e-4
+    for scene in probe_scenes():
+        frame = renderer.render(scene, precision=precision, specialize=False, read_back=True)
+        ref_tri, _ = reference.rasterize(scene)
+        covered = frame.vis_tri >= 0
+        same = float(np.mean(frame.vis_tri == ref_tri))
+        if covered.sum() < 200 or same < 0.97:
+            return False, f"wrong coverage ({covered.sum()} pixels, {same:.1%} as the reference)"
+        b = frame.vis_bary[covered]
+        if not np.all(np.isfinite(b)) or np.any(b < -1e-3) or np.any(b.sum(axis=1) > 1 + 1e-3):
+            return False, "barycentrics outside the triangle"
+        ref = reference.shade_visibility(scene, frame.vis_tri, frame.vis_bary,
+                                         fog_table_n=frame.stats["fog_table_size"])
+        err = float(np.max(np.abs(frame.color[..., :3][covered] - ref[covered])))
+        if not err <= tol:
+            return False, f"colours off the float64 reference by {err:.3g}"
+    return True, ""
+
+
+def child_main(argv) -> int:
+    index, ident, precision, width = argv[0], json.loads(argv[1]), argv[2], int(argv[3])
+    from .devices import choose_device
+    _, device = choose_device(index)
+    if identity(device) != ident:
+        print(json.dumps({"ok": False, "reason": f"device {index} is another device in the child"}))
+        return 0
+    try:
+        ok, reason = check_width(index, precision == "double", width)
+    except Exception as e:                  # noqa: BLE001 -- any failure rejects the width
+        ok, reason = False, f"{type(e).__name__}: {str(e).splitlines()[0][:160] if str(e) else ''}"
+    print(json.dumps({"ok": ok, "reason": reason}), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(child_main(sys.argv[1:]))

@@ -1,0 +1,213 @@
+"""Every vector width on every device: parity and rasterizer subsets at widths 16, 8, 4, 2 and 1
+(each where the probe says the device runs it, else skipped with the probe's reason), images
+that agree across widths and devices, and the probe's and the build's fallbacks, simulated."""
+
+from pathlib import Path
+
+import numpy as np
+import pyopencl as cl
+import pytest
+
+from clshade import kernels, probe, reference, usd
+from clshade.devices import all_devices, choose_device
+from clshade.errors import DeviceError
+from clshade.render import Renderer
+from clshade.scene import Fog, FogEvaluation, FogMode, Light, LightType, Settings, ShadingMode
+
+from conftest import quad_scene, sphere_scene
+from test_raster import random_triangles, scene_of
+
+DEMOS = sorted((Path(__file__).resolve().parents[1] / "scenes_usd").glob("*.usda"))
+DIR = Light(LightType.DIRECTIONAL, direction=(-0.4, -0.6, -1), diffuse=(0.9, 0.7, 0.5), specular=(1, 1, 1))
+POINT = Light(LightType.POINT, position=(1.5, 1.5, 2), diffuse=(0.8, 0.9, 0.6), specular=(0.7, 0.7, 0.7),
+              attenuation=(0.3, 0.2, 0.1))
+SPOT = Light(LightType.SPOT, position=(0, 2.5, 1.5), direction=(0, -1, -0.5), diffuse=(1, 1, 1),
+             specular=(1, 1, 1), spot_cutoff=25, spot_exponent=8, attenuation=(1, 0, 0.05))
+
+_RENDERERS: dict = {}
+
+
+def at_width(width: int, device: str | None = None, double: bool = False) -> Renderer:
+    """A renderer forced to ``width``, or a skip naming the probe's reason."""
+    info, d = choose_device(device)
+    r = probe.probe(d, info.index, double, width)
+    if not r.ok:
+        pytest.skip(f"{info.platform} / {info.name}: {r.describe()}")
+    key = (info.index, width)
+    if key not in _RENDERERS:
+        _RENDERERS[key] = Renderer(info.index, lanes=width)
+    return _RENDERERS[key]
+
+
+SCENES = {
+    "light types, Phong": lambda: sphere_scene([DIR, POINT, SPOT]),
+    "Gouraud, opengl model": lambda: sphere_scene([DIR, POINT, SPOT], shading=ShadingMode.GOURAUD,
+                                                  settings=Settings(96, 72, light_model=1)),
+    "flat": lambda: sphere_scene([DIR, SPOT], shading=ShadingMode.FLAT),
+    "exp2 fog per pixel": lambda: sphere_scene([POINT], settings=Settings(96, 72, fog=Fog(FogMode.EXP2, density=0.3))),
+    "linear fog per vertex, table": lambda: sphere_scene([DIR], shading=ShadingMode.GOURAUD, settings=Settings(
+        96, 72, fog=Fog(FogMode.LINEAR, start=2.5, end=4.5, evaluation=FogEvaluation.VERTEX, table_size=64))),
+    "large triangles (tiles)": lambda: quad_scene([POINT], size=(96, 72), eye_z=2.0),
+}
+
+
+@pytest.mark.parametrize("name", list(SCENES))
+@pytest.mark.parametrize("width", probe.WIDTHS)
+def test_parity_at_every_width(width, name):
+    renderer = at_width(width)
+    scene = SCENES[name]()
+    frame = renderer.render(scene, read_back=True)
+    assert frame.stats["vector_width"] == width
+    covered = frame.vis_tri >= 0
+    assert covered.sum() > 500
+    ref = reference.shade_visibility(scene, frame.vis_tri, frame.vis_bary, fog_table_n=frame.stats["fog_table_size"])
+    err = np.abs(frame.color[..., :3][covered] - ref[covered]).max()
+    assert err <= 1e-5, f"max error {err:g} at width {width}"
+
+
+@pytest.mark.parametrize("width", probe.WIDTHS)
+def test_double_precision_at_every_width(width):
+    renderer = at_width(width, double=True)
+    scene = sphere_scene([DIR, POINT, SPOT], shading=ShadingMode.PHONG)
+    frame = renderer.render(scene, precision="double", read_back=True)
+    covered = frame.vis_tri >= 0
+    ref = reference.shade_visibility(scene, frame.vis_tri, frame.vis_bary)
+    assert np.abs(frame.color[..., :3][covered] - ref[covered]).max() <= 1e-12
+
+
+@pytest.mark.parametrize("width", probe.WIDTHS)
+def test_rasterizer_is_the_same_at_every_width(width, renderer):
+    """Coverage and depth order do not depend on the width; barycentrics agree to rounding."""
+    other = at_width(width)
+    for seed in (0, 1):
+        pos, tris = random_triangles(seed)
+        s = scene_of(pos, tris, double_sided=True, size=(96, 72))
+        a = renderer.render(s, read_back=True)
+        b = other.render(s, read_back=True)
+        assert np.array_equal(a.vis_tri, b.vis_tri)
+        assert np.abs(a.vis_bary - b.vis_bary).max() <= 1e-6
+        r_tri, _ = reference.rasterize(s)
+        assert np.mean(b.vis_tri != r_tri) < 0.01
+
+
+@pytest.mark.parametrize("demo", DEMOS, ids=lambda p: p.stem)
+def test_demos_agree_on_every_device_and_width(demo):
+    """Each demo at each width of each device, within one 8-bit step of the default's image."""
+    scene = usd.load(str(demo), resolution=(160, 90))
+    base = Renderer().render(scene).image.astype(int)
+    tried = 0
+    for info, _ in all_devices():
+        for width in probe.WIDTHS:
+            r = probe.probe(choose_device(info.index)[1], info.index, False, width)
+            if not r.ok:
+                continue
+            key = (info.index, width)
+            renderer = _RENDERERS.setdefault(key, Renderer(info.index, lanes=width))
+            image = renderer.render(scene).image.astype(int)
+            assert np.abs(image - base).max() <= 1, f"{info.index} width {width}"
+            tried += 1
+    assert tried >= 2
+
+
+# ------------------------------------------------------------------------------------------------
+# Fallbacks, simulated
+# ------------------------------------------------------------------------------------------------
+
+@pytest.fixture
+def fresh_probe(tmp_path, monkeypatch):
+    """An empty probe cache, and a child that only widths <= 4 pass."""
+    monkeypatch.setenv("CLSHADE_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("CLSHADE_VECTOR_WIDTH", raising=False)
+    monkeypatch.setattr(probe, "_MEMO", {})
+    calls = []
+
+    def child(index, ident, double, width):
+        calls.append(width)
+        ok = width <= 4
+        return probe.ProbeResult(width, double, ok, "" if ok else "the compiler crashed (signal 11)", 0.0)
+    monkeypatch.setattr(probe, "run_child", child)
+    info, device = all_devices()[0]
+    return info, device, calls
+
+
+def test_probe_failure_falls_back_to_a_narrower_width(fresh_probe, monkeypatch):
+    info, device, calls = fresh_probe
+    monkeypatch.setattr(probe, "candidate_widths", lambda d, double: (16, 8, 4, 2, 1))
+    assert probe.vector_width(device, info.index, False) == 4
+    assert calls == [16, 8, 4]
+    # the answers are on disk: a new process (an empty memo) asks no child
+    monkeypatch.setattr(probe, "_MEMO", {})
+    assert probe.vector_width(device, info.index, False) == 4
+    assert calls == [16, 8, 4]
+    assert list((Path(probe.cache_dir()) / "probe").glob("*.json"))
+
+
+def test_a_forced_width_that_fails_is_refused_with_the_reason(fresh_probe, monkeypatch):
+    info, device, _ = fresh_probe
+    monkeypatch.setenv("CLSHADE_VECTOR_WIDTH", "16")
+    with pytest.raises(DeviceError, match=r"CLSHADE_VECTOR_WIDTH=16 does not run .*signal 11.*width 4 does"):
+        probe.vector_width(device, info.index, False)
+    monkeypatch.setenv("CLSHADE_VECTOR_WIDTH", "2")
+    assert probe.vector_width(device, info.index, False) == 2
+    monkeypatch.setenv("CLSHADE_VECTOR_WIDTH", "3")
+    with pytest.raises(DeviceError, match="must be one of"):
+        probe.vector_width(device, info.index, False)
+
+
+def test_a_crashing_child_is_a_failed_width_not_a_crash(tmp_path, monkeypatch):
+    """The real child, made to die by a signal as a compiler crash would."""
+    import subprocess
+
+    def run(cmd, **kw):
+        return subprocess.CompletedProcess(cmd, -11, "", "")
+    monkeypatch.setattr(subprocess, "run", run)
+    r = probe.run_child("0:0", {}, False, 16)
+    assert not r.ok and "signal 11" in r.reason
+
+
+def test_the_widths_tried_follow_the_target():
+    class Fake:
+        type = cl.device_type.CPU
+        name = "cpu"
+
+        def __init__(self, version):
+            self.version = version
+    znver3 = Fake("OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-znver3")
+    avx512 = Fake("OpenCL 3.0 PoCL HSTR: pthread-x86_64-pc-linux-gnu-skylake-avx512")
+    unknown = Fake("OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-futurecpu")
+    assert probe.candidate_widths(znver3, False) == (8, 4, 2, 1)
+    assert probe.candidate_widths(znver3, True) == (4, 2, 1)
+    assert probe.candidate_widths(avx512, False) == (16, 8, 4, 2, 1)
+    assert probe.candidate_widths(avx512, True) == (8, 4, 2, 1)
+    assert probe.candidate_widths(unknown, False) == probe.WIDTHS
+
+
+def test_kernel_creation_failure_rebuilds_once_without_the_caches(renderer, monkeypatch):
+    real = kernels.Kernels._build
+    builds = []
+
+    def build(self, text, options, cache=True):
+        builds.append((options, cache))
+        if len(builds) == 1:
+            raise cl.LogicError("clCreateKernel failed: INVALID_KERNEL_NAME")
+        return real(self, text, options, cache)
+    monkeypatch.setattr(kernels.Kernels, "_build", build)
+    monkeypatch.setattr(kernels.Kernels, "_programs", {})
+    k = kernels.Kernels(renderer.context, renderer.device)
+    k.program("resolve", ("-DLANES=1",))
+    assert len(builds) == 2 and k.rebuilds == 1
+    assert builds[0][1] is True and builds[1][1] is False            # pyopencl's cache off
+    assert any(o.startswith("-DCLS_REBUILD=") for o in builds[1][0])  # a new PoCL cache key
+
+
+def test_a_build_that_keeps_failing_is_one_line_naming_device_and_stage(renderer, monkeypatch):
+    def build(self, text, options, cache=True):
+        raise cl.LogicError("clCreateKernel failed: INVALID_KERNEL_NAME")
+    monkeypatch.setattr(kernels.Kernels, "_build", build)
+    monkeypatch.setattr(kernels.Kernels, "_programs", {})
+    k = kernels.Kernels(renderer.context, renderer.device)
+    with pytest.raises(DeviceError) as e:
+        k.program("shade", ("-DLANES=1",))
+    text = str(e.value)
+    assert "'shade' stage" in text and renderer.device.name.strip() in text and "--device" in text
+    assert "\n" not in text
