@@ -50,7 +50,7 @@ def main():
             default = probe.vector_width(d, info.index, False)
         except DeviceError:
             default = None
-        tgt = probe.target(d).rsplit("-", 1)[-1] or "-"
+        tgt = probe.target(d).split("-gnu-", 1)[-1] or "-"
         name = f"{info.index} {d.platform.version.split(' Linux')[0].replace('OpenCL 3.0 ', '')}"
         for width in probe.WIDTHS:
             r = probe.probe(d, info.index, False, width)
