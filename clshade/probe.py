@@ -8,9 +8,11 @@ most CPUs have no AVX-512 at all), `exp` on a float16 segfaults or breaks kernel
 compiler crash cannot be caught inside the process, so each width is tried in a child process
 (``python -m clshade.probe``) the first time a device is used:
 
-1. build every stage at that width (the generic build, so every term is compiled in),
-2. render a small scene with every light type, every shading mode and fog, twice, and
-3. compare its visibility with the reference rasterizer and its colours with the float64
+1. build every stage at that width, generic (every term compiled in) and specialised to each
+   of three small scenes (a specialised build is other code: on PoCL 3.0 one hung the
+   compiler where the generic build did not),
+2. render the scenes, which use every stage, light type, shading mode and fog path, and
+3. compare their visibility with the reference rasterizer and their colours with the float64
    reference (``reference.py``).
 
 A crash, a time-out, a failed build or a wrong pixel rejects the width, and the next narrower
@@ -40,6 +42,7 @@ from .errors import DeviceError
 from .kernels import kernel_dir
 
 WIDTHS = (16, 8, 4, 2, 1)
+PROBE_VERSION = 2            # raise when the check changes: every device is probed again
 TIMEOUT_S = float(os.environ.get("CLSHADE_PROBE_TIMEOUT", "120"))
 
 # LLVM CPU names (the end of PoCL's "HSTR:" target string) with and without 512-bit vectors.
@@ -82,7 +85,7 @@ def identity(device: cl.Device) -> dict:
     target, and the kernels' sources (a new clshade probes again)."""
     return {"platform": device.platform.name.strip(), "platform_version": device.platform.version.strip(),
             "device": device.name.strip(), "device_version": device.version.strip(),
-            "driver": device.driver_version.strip(), "kernels": kernel_digest()}
+            "driver": device.driver_version.strip(), "kernels": kernel_digest(), "probe": PROBE_VERSION}
 
 
 def kernel_digest() -> str:
@@ -285,6 +288,8 @@ def probe_scenes():
 
 def check_width(index: str, double: bool, width: int) -> tuple[bool, str]:
     """In the child: render the probe scenes at ``width`` and compare with the reference."""
+    import itertools
+
     import numpy as np
 
     from . import reference
@@ -292,8 +297,8 @@ def check_width(index: str, double: bool, width: int) -> tuple[bool, str]:
     renderer = Renderer(index, lanes=width)
     precision = "double" if double else "single"
     tol = 1e-9 if double else 1e-4
-    for scene in probe_scenes():
-        frame = renderer.render(scene, precision=precision, specialize=False, read_back=True)
+    for scene, specialize in itertools.product(probe_scenes(), (False, True)):
+        frame = renderer.render(scene, precision=precision, specialize=specialize, read_back=True)
         ref_tri, _ = reference.rasterize(scene)
         covered = frame.vis_tri >= 0
         same = float(np.mean(frame.vis_tri == ref_tri))

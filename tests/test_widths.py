@@ -67,6 +67,11 @@ def test_parity_at_every_width(width, name):
 
 @pytest.mark.parametrize("width", probe.WIDTHS)
 def test_double_precision_at_every_width(width):
+    """Every width the target could take in double precision (wider ones are not tried: on an
+    AVX2 target a 16-wide double build takes the compiler 45 s to crash)."""
+    info, d = choose_device(None)
+    if width not in probe.candidate_widths(d, True):
+        pytest.skip(f"width {width} is wider than doubles on {probe.target(d) or info.name}")
     renderer = at_width(width, double=True)
     scene = sphere_scene([DIR, POINT, SPOT], shading=ShadingMode.PHONG)
     frame = renderer.render(scene, precision="double", read_back=True)
