@@ -1,6 +1,7 @@
 """Every vector width on every device: parity and rasterizer subsets at widths 16, 8, 4, 2 and 1
-(each where the probe says the device runs it, else skipped with the probe's reason), images
-that agree across widths and devices, and the probe's and the build's fallbacks, simulated."""
+(each where the probe says the device runs it, else skipped with the probe's reason), and the
+probe's and the build's fallbacks, simulated. test_golden.py renders the demos at every width
+of every device."""
 
 from pathlib import Path
 
@@ -8,7 +9,7 @@ import numpy as np
 import pyopencl as cl
 import pytest
 
-from clshade import kernels, probe, reference, usd
+from clshade import kernels, probe, reference
 from clshade.devices import all_devices, choose_device
 from clshade.errors import DeviceError
 from clshade.render import Renderer
@@ -17,7 +18,6 @@ from clshade.scene import Fog, FogEvaluation, FogMode, Light, LightType, Setting
 from conftest import quad_scene, sphere_scene
 from test_raster import random_triangles, scene_of
 
-DEMOS = sorted((Path(__file__).resolve().parents[1] / "scenes_usd").glob("*.usda"))
 DIR = Light(LightType.DIRECTIONAL, direction=(-0.4, -0.6, -1), diffuse=(0.9, 0.7, 0.5), specular=(1, 1, 1))
 POINT = Light(LightType.POINT, position=(1.5, 1.5, 2), diffuse=(0.8, 0.9, 0.6), specular=(0.7, 0.7, 0.7),
               attenuation=(0.3, 0.2, 0.1))
@@ -93,25 +93,6 @@ def test_rasterizer_is_the_same_at_every_width(width, renderer):
         assert np.abs(a.vis_bary - b.vis_bary).max() <= 1e-6
         r_tri, _ = reference.rasterize(s)
         assert np.mean(b.vis_tri != r_tri) < 0.01
-
-
-@pytest.mark.parametrize("demo", DEMOS, ids=lambda p: p.stem)
-def test_demos_agree_on_every_device_and_width(demo):
-    """Each demo at each width of each device, within one 8-bit step of the default's image."""
-    scene = usd.load(str(demo), resolution=(160, 90))
-    base = Renderer().render(scene).image.astype(int)
-    tried = 0
-    for info, _ in all_devices():
-        for width in probe.WIDTHS:
-            r = probe.probe(choose_device(info.index)[1], info.index, False, width)
-            if not r.ok:
-                continue
-            key = (info.index, width)
-            renderer = _RENDERERS.setdefault(key, Renderer(info.index, lanes=width))
-            image = renderer.render(scene).image.astype(int)
-            assert np.abs(image - base).max() <= 1, f"{info.index} width {width}"
-            tried += 1
-    assert tried >= 2
 
 
 # ------------------------------------------------------------------------------------------------
