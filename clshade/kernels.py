@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -34,12 +35,12 @@ _SOURCES: dict = {}
 
 
 def source(stage: str) -> tuple[str, str]:
-    """(source text, digest of source plus header) of a stage."""
+    """(source text, digest of the source and every header), the program cache's key."""
     if stage not in _SOURCES:
         d = kernel_dir()
         text = (d / f"{stage}.cl").read_text()
-        header = (d / "common.h").read_text()
-        _SOURCES[stage] = (text, hashlib.sha256((text + header).encode()).hexdigest())
+        headers = "".join(p.name + p.read_text() for p in sorted(d.glob("*.h")))
+        _SOURCES[stage] = (text, hashlib.sha256((text + headers).encode()).hexdigest())
     return _SOURCES[stage]
 
 
@@ -92,6 +93,8 @@ class Kernels:
                 try:
                     prog = self._build(text, options + (f"-DCLS_REBUILD={time.time_ns()}",), cache=False)
                 except cl.Error as second:
+                    if verbose():
+                        print(str(second), file=sys.stderr)         # the whole build log
                     raise DeviceError(
                         f"{self.device.platform.name.strip()} / {self.device.name.strip()} cannot run the "
                         f"'{stage}' stage ({_first_line(second) or _first_line(first)}); try another --device "

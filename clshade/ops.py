@@ -16,6 +16,7 @@ import pyopencl.cltypes as cltypes
 from . import fog as fogmod
 from .features import TILE, FeatureSet, runtime_vector, stage_options
 from .kernels import Kernels
+from .layout import FogRecord, FrameParams, LightRecord, MaterialRecord
 from .scene import FogMode, Projection, SceneBuffers
 
 LOCAL_1D = 64
@@ -88,37 +89,59 @@ class DeviceScene:
 
 
 def pack_materials(scene: SceneBuffers, real) -> np.ndarray:
-    m = np.zeros((len(scene.mat_diffuse), 16), np.float64)
-    m[:, 0:3], m[:, 3:6] = scene.mat_ambient, scene.mat_diffuse
-    m[:, 6:9], m[:, 9:12] = scene.mat_specular, scene.mat_emissive
-    m[:, 12], m[:, 13] = scene.mat_shininess, scene.mat_vertex_color
+    """Materials as MaterialRecord rows."""
+    R = MaterialRecord
+    m = np.zeros((len(scene.mat_diffuse), R.STRIDE), np.float64)
+    m[:, R.AMBIENT:R.AMBIENT + 3] = scene.mat_ambient
+    m[:, R.DIFFUSE:R.DIFFUSE + 3] = scene.mat_diffuse
+    m[:, R.SPECULAR:R.SPECULAR + 3] = scene.mat_specular
+    m[:, R.EMISSIVE:R.EMISSIVE + 3] = scene.mat_emissive
+    m[:, R.SHININESS] = scene.mat_shininess
+    m[:, R.VERTEX_COLOR] = scene.mat_vertex_color
     return m.astype(real)
 
 
 def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
-    """Lights in kernels/common.h layout, positions relative to the eye (float64 before the cast)."""
-    L = np.zeros((max(scene.num_lights, 1), 20), np.float64)
+    """Lights as LightRecord rows, positions relative to the eye (float64 before the cast)."""
+    R = LightRecord
+    L = np.zeros((max(scene.num_lights, 1), R.STRIDE), np.float64)
     n = scene.num_lights
     if n:
-        L[:n, 0:3] = scene.light_position - scene.camera.eye
-        L[:n, 3:6] = scene.light_direction
-        L[:n, 6:9], L[:n, 9:12] = scene.light_ambient, scene.light_diffuse
-        L[:n, 12:15], L[:n, 15:18] = scene.light_specular, scene.light_attenuation
+        L[:n, R.POSITION:R.POSITION + 3] = scene.light_position - scene.camera.eye
+        L[:n, R.DIRECTION:R.DIRECTION + 3] = scene.light_direction
+        L[:n, R.AMBIENT:R.AMBIENT + 3] = scene.light_ambient
+        L[:n, R.DIFFUSE:R.DIFFUSE + 3] = scene.light_diffuse
+        L[:n, R.SPECULAR:R.SPECULAR + 3] = scene.light_specular
+        L[:n, R.ATTENUATION:R.ATTENUATION + 3] = scene.light_attenuation
         half = np.radians(scene.light_spot_cutoff.astype(np.float64)) / 2
-        L[:n, 18] = 2 * np.sin(half) ** 2          # 1 - cos(cutoff), without cancellation
-        L[:n, 19] = scene.light_spot_exponent
+        L[:n, R.SPOT_TMAX] = 2 * np.sin(half) ** 2          # 1 - cos(cutoff), without cancellation
+        L[:n, R.SPOT_EXPONENT] = scene.light_spot_exponent
     return L.astype(real)
 
 
-def fog_params(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
-    """(fog parameter record, table size; 0 = exact)."""
+def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
+    """(the FogRecord, table size; 0 = exact)."""
+    R = FogRecord
     fog = scene.settings.fog
     z0, z1 = fogmod.table_range(scene.camera, fog)
     big = float(np.finfo(real).max)
     span = float(fog.end) - float(fog.start)
-    scale = 0.0 if span == 0 else float(np.clip(1.0 / span, -big, big))
-    p = np.array([*fog.color, fog.start, fog.end, fog.density, z0, z1, scale], np.float64)
+    p = np.zeros(R.STRIDE, np.float64)
+    p[R.COLOR:R.COLOR + 3] = fog.color
+    p[R.START], p[R.END], p[R.DENSITY] = fog.start, fog.end, fog.density
+    p[R.TABLE_Z0], p[R.TABLE_Z1] = z0, z1
+    p[R.LINEAR_SCALE] = 0.0 if span == 0 else float(np.clip(1.0 / span, -big, big))
     return p.astype(real), fogmod.resolved_table_size(scene.camera, fog)
+
+
+def pack_params(scene: SceneBuffers, real) -> np.ndarray:
+    """The FrameParams record."""
+    R = FrameParams
+    p = np.zeros(R.STRIDE, np.float64)
+    p[R.GLOBAL_AMBIENT:R.GLOBAL_AMBIENT + 3] = scene.settings.global_ambient
+    p[R.FORWARD:R.FORWARD + 3] = scene.camera.forward
+    p[R.BACKGROUND:R.BACKGROUND + 3] = scene.settings.background
+    return p.astype(real)
 
 
 def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: FeatureSet,
@@ -148,8 +171,8 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
         put("tri_double_sided", scene.tri_double_sided)
     put("materials", pack_materials(scene, real))
     put("lights", pack_lights(scene, real))
-    put("params", np.array([*s.global_ambient, *cam.forward, *s.background], np.float64).astype(real))
-    fog_rec, fog_n = fog_params(scene, real)
+    put("params", pack_params(scene, real))
+    fog_rec, fog_n = pack_fog(scene, real)
     if fs.fog_mode != FogMode.NONE:
         put("fog", fog_rec)
 

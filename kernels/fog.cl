@@ -3,13 +3,13 @@
  * kernel fog_table (one work-item per LANES entries; launched only with table fog)
  *   table  (N)  real  out  f at N distances evenly spaced over [z0, z1]
  *   n      int
- *   fog    (FOG_PARAMS) real in  color(3) start end density z0 z1 linear_scale
+ *   fog    (FOG_STRIDE) real in   the fog parameter record (defs.h)
  *   rt     int16
  *
  * kernel vertex_fog (one work-item per LANES vertices; launched only with per-vertex fog)
  *   pos     (V*3) real  in   eye-relative positions
- *   params  (9)   real  in   global ambient, forward, background
- *   fog     (FOG_PARAMS) real in
+ *   params  (PARAM_STRIDE) real in  frame parameters (defs.h)
+ *   fog     (FOG_STRIDE) real in
  *   table   (N)   real  in   read only with FOG_TABLE
  *   vfog    (V)   real  out  f at each vertex
  */
@@ -25,7 +25,7 @@ kernel void fog_table(global real *table, const int n, global const real *fog, c
 {
     int first = get_global_id(0) * LANES;
     if (first >= n) return;
-    real z0 = fog[6], z1 = fog[7];
+    real z0 = fog[FOG_TABLE_Z0], z1 = fog[FOG_TABLE_Z1];
     realv i = convert_realv(lane_index(first, n));
     realv z = SELECT(z0 + (z1 - z0) * (i / (real)(n - 1)), (realv)(z1), i == (real)(n - 1));
     store_lanes(table, fog_factor(FOG_MODE, z, fog), first, n);
@@ -37,6 +37,6 @@ kernel void vertex_fog(global const real *pos, global const real *params, global
 {
     int first = get_global_id(0) * LANES;
     if (first >= nv) return;
-    realv z = fog_distance(FOG_DISTANCE, gather3(pos, lane_index(first, nv)), LOAD3(PARAM_FORWARD, params));
+    realv z = fog_distance(FOG_DISTANCE, gather3(pos, lane_index(first, nv)), READ3(params, PARAM_FORWARD));
     store_lanes(vfog, fog_at(FOG_MODE, FOG_TABLE, z, fog, table, table_n), first, nv);
 }

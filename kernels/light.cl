@@ -5,9 +5,9 @@
  *   nrm              (V*3)  real   in   normals (any length; zero allowed)
  *   colors           (V*3)  real   in   per-vertex colours (read only with VERTEX_COLOR)
  *   vertex_material  (V)    int    in
- *   materials        (M*MATERIAL_STRIDE) real  in
+ *   materials        (M*MAT_STRIDE) real  in
  *   lights           (L*LIGHT_STRIDE)    real  in   eye-relative positions
- *   params           (9)    real   in   global ambient, forward, background
+ *   params           (PARAM_STRIDE) real in   frame parameters (defs.h)
  *   vcolor           (V*3, or V*6 with TWO_SIDED: front then back)  real  out  clamped colours
  *   nv               int
  *   rt               int16         in   runtime modes of the generic build
@@ -28,7 +28,7 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
 {
     int first = get_global_id(0) * LANES;
     if (first >= nv) return;
-    real3 forward = LOAD3(PARAM_FORWARD, params), ga = LOAD3(PARAM_GLOBAL_AMBIENT, params);
+    real3 forward = READ3(params, PARAM_FORWARD), ga = READ3(params, PARAM_GLOBAL_AMBIENT);
     intv i = lane_index(first, nv);
     vec3v p = gather3(pos, i);
     vec3v v = view_vector(p, forward);
@@ -57,7 +57,7 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
 {
     int first = get_global_id(0) * LANES;
     if (first >= nt) return;
-    real3 forward = LOAD3(PARAM_FORWARD, params), ga = LOAD3(PARAM_GLOBAL_AMBIENT, params);
+    real3 forward = READ3(params, PARAM_FORWARD), ga = READ3(params, PARAM_GLOBAL_AMBIENT);
     intv t = lane_index(first, nt);
     intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
     vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);

@@ -12,7 +12,7 @@
  *   materials, lights, params        real  in   as in light.cl
  *   vcolor       (V*3 or V*6) real in  Gouraud vertex colours (front, back)
  *   fcolor       (T*3)    real   in   flat face colours
- *   fog          (FOG_PARAMS) real in
+ *   fog          (FOG_STRIDE) real in
  *   fog_tab      (N)      real   in   fog table (FOG_TABLE), N = fog_n
  *   vfog         (V)      real   in   per-vertex fog factors (FOG_VERTEX)
  *   color        (P)      real4  out  final colour in [0, 1], alpha 1
@@ -47,7 +47,7 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
 {
     int first = get_global_id(0) * LANES;
     if (first >= npix) return;
-    real3 background = LOAD3(PARAM_BACKGROUND, params);
+    real3 background = READ3(params, PARAM_BACKGROUND);
 
     /* the lanes' triangles and barycentrics; background lanes shade triangle 0, then are
        replaced by the background colour */
@@ -66,7 +66,7 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
         return;
     }
     intv t = SELECT((intv)(0), tri.v, covered);
-    real3 forward = LOAD3(PARAM_FORWARD, params);
+    real3 forward = READ3(params, PARAM_FORWARD);
     realv b1 = B1.v, b2 = B2.v, b0 = 1 - b1 - b2;
     intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
     vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);
@@ -98,7 +98,7 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
                    scale3(gather3(colors, i2), b2));
 #endif
         Material m = load_material(materials, gather_int(tri_material, t, 1, 0), col);
-        vec3v phong = lighting(p, n, v, m, lights, LOAD3(PARAM_GLOBAL_AMBIENT, params),
+        vec3v phong = lighting(p, n, v, m, lights, READ3(params, PARAM_GLOBAL_AMBIENT),
                                NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
 #if N_MODES > 1
         c = select3(c, phong, convert_maskv(mode.v == SHADING_PHONG));
@@ -138,7 +138,7 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
         else
             f = fog_at(FOG_MODE, FOG_TABLE, fog_distance(FOG_DISTANCE, p, forward), fog, fog_tab, fog_n);
         f = clamp(f, (real)0, (real)1);
-        c = add3(scale3(c, f), scale3(v3_uniform(LOAD3(0, fog)), 1 - f));   /* c_p = f c_s + (1 - f) c_f */
+        c = add3(scale3(c, f), scale3(v3_uniform(READ3(fog, FOG_COLOR)), 1 - f));   /* c_p = f c_s + (1 - f) c_f */
     }
     /* every colour above is a convex mix of values in [0, 1]; the clamp removes rounding only */
     c = clamp01v(c);

@@ -1,13 +1,17 @@
-"""The Python enums mirror kernels/common.h."""
+"""The Python enums, record layouts and runtime fields mirror kernels/defs.h."""
 import re
 
-from clshade import scene
+from clshade import layout, scene
 from clshade.kernels import kernel_dir
 
 
+def kernel_defines() -> dict:
+    text = (kernel_dir() / "defs.h").read_text()
+    return {m[0]: int(m[1]) for m in re.findall(r"#define (\w+) (\d+)\b", text)}
+
+
 def test_enums_match_kernel_defines():
-    text = (kernel_dir() / "common.h").read_text()
-    defines = {m[0]: int(m[1]) for m in re.findall(r"#define (\w+) (\d+)\s*$", text, re.M)}
+    defines = kernel_defines()
     prefixes = {scene.LightType: "LIGHT_", scene.ShadingMode: "SHADING_", scene.LightModel: "LIGHT_MODEL_",
                 scene.FogMode: "FOG_", scene.FogDistance: "FOG_", scene.FogEvaluation: "FOG_",
                 scene.Projection: "PROJECTION_"}
@@ -18,9 +22,24 @@ def test_enums_match_kernel_defines():
             assert defines[name] == int(member), name
 
 
+def test_record_layouts_match_kernel_defines():
+    defines = kernel_defines()
+    for record, prefix in layout.PREFIXES.items():
+        fields = layout.fields(record)
+        for name, offset in fields.items():
+            assert defines.get(prefix + name) == offset, f"{record.__name__}.{name} = {offset}, defs.h {prefix + name}"
+        kernel_fields = {k[len(prefix):] for k in defines if k.startswith(prefix)}
+        stride = fields["STRIDE"]
+        assert all(0 <= v < stride for k, v in fields.items() if k != "STRIDE")
+        # every record define of the kernels has its mirror (enums share the FOG_/LIGHT_ prefixes)
+        enum_names = {m.name for kind in (scene.FogMode, scene.FogDistance, scene.FogEvaluation, scene.LightType)
+                      for m in kind} | {"MODEL_" + m.name for m in scene.LightModel}
+        assert kernel_fields - set(fields) - enum_names == set(), record.__name__
+
+
 def test_runtime_fields_match_kernel():
     from clshade.features import RT_FIELDS
-    text = (kernel_dir() / "common.h").read_text()
+    text = (kernel_dir() / "defs.h").read_text()
     for i, field in enumerate(RT_FIELDS):
         assert f"#define RT_{field.upper()} s{i:x}" in text.replace("s10", "sa")
 

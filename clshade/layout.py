@@ -1,0 +1,56 @@
+"""The records the host packs for the kernels, field by field: offsets in reals.
+
+They mirror kernels/defs.h (LIGHT_*, MAT_*, FOG_*, PARAM_*); tests/test_scene.py checks that
+the two agree. ``ops.py`` packs SceneBuffers into them.
+"""
+
+from __future__ import annotations
+
+
+class LightRecord:
+    """One light; lights are stored directional, then point, then spot."""
+    POSITION = 0           # 3: relative to the eye
+    DIRECTION = 3          # 3: unit, where the light shines
+    AMBIENT = 6
+    DIFFUSE = 9
+    SPECULAR = 12
+    ATTENUATION = 15       # 3: constant, linear, quadratic
+    SPOT_TMAX = 18         # 1 - cos(cutoff) = 2 sin^2(cutoff / 2)
+    SPOT_EXPONENT = 19
+    STRIDE = 20
+
+
+class MaterialRecord:
+    AMBIENT = 0
+    DIFFUSE = 3
+    SPECULAR = 6
+    EMISSIVE = 9
+    SHININESS = 12
+    VERTEX_COLOR = 13      # 1: ambient and diffuse come from the vertex colours
+    STRIDE = 16
+
+
+class FogRecord:
+    COLOR = 0
+    START = 3
+    END = 4
+    DENSITY = 5
+    TABLE_Z0 = 6           # the table's samples span [z0, z1]
+    TABLE_Z1 = 7
+    LINEAR_SCALE = 8       # 1 / (end - start), 0 for the step start = end
+    STRIDE = 9
+
+
+class FrameParams:
+    GLOBAL_AMBIENT = 0
+    FORWARD = 3
+    BACKGROUND = 6
+    STRIDE = 9
+
+
+# the kernels' prefix of each record's defines
+PREFIXES = {LightRecord: "LIGHT_", MaterialRecord: "MAT_", FogRecord: "FOG_", FrameParams: "PARAM_"}
+
+
+def fields(record: type) -> dict:
+    return {k: v for k, v in vars(record).items() if k.isupper()}

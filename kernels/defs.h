@@ -1,0 +1,83 @@
+/* defs.h: what Python mirrors: the enums, the layouts of the records the host packs, and the
+ * runtime fields of the generic build. clshade/scene.py (enums), clshade/layout.py (records)
+ * and clshade/features.py (RT_FIELDS) hold the same numbers; tests/test_scene.py checks them.
+ */
+#ifndef CLSHADE_DEFS_H
+#define CLSHADE_DEFS_H
+
+/* ---- enums ------------------------------------------------------------------------------ */
+#define LIGHT_DIRECTIONAL 0
+#define LIGHT_POINT 1
+#define LIGHT_SPOT 2
+
+#define SHADING_FLAT 0
+#define SHADING_GOURAUD 1
+#define SHADING_PHONG 2
+
+#define LIGHT_MODEL_LECTURE 0
+#define LIGHT_MODEL_OPENGL 1
+
+#define FOG_NONE 0
+#define FOG_LINEAR 1
+#define FOG_EXP 2
+#define FOG_EXP2 3
+
+#define FOG_DEPTH 0
+#define FOG_RADIAL 1
+
+#define FOG_PIXEL 0
+#define FOG_VERTEX 1
+
+#define PROJECTION_PERSPECTIVE 0
+#define PROJECTION_ORTHOGRAPHIC 1
+
+/* ---- record layouts: offsets in reals (of type `real`) --------------------------------- */
+/* light k, at lights + k * LIGHT_STRIDE; lights are stored directional, then point, then spot */
+#define LIGHT_POSITION 0          /* 3: relative to the eye */
+#define LIGHT_DIRECTION 3         /* 3: unit, where the light shines */
+#define LIGHT_AMBIENT 6           /* 3 */
+#define LIGHT_DIFFUSE 9           /* 3 */
+#define LIGHT_SPECULAR 12         /* 3 */
+#define LIGHT_ATTENUATION 15      /* 3: constant, linear, quadratic */
+#define LIGHT_SPOT_TMAX 18        /* 1 - cos(cutoff) = 2 sin^2(cutoff / 2), without cancellation */
+#define LIGHT_SPOT_EXPONENT 19
+#define LIGHT_STRIDE 20
+/* material m, at materials + m * MAT_STRIDE */
+#define MAT_AMBIENT 0             /* 3 */
+#define MAT_DIFFUSE 3             /* 3 */
+#define MAT_SPECULAR 6            /* 3 */
+#define MAT_EMISSIVE 9            /* 3 */
+#define MAT_SHININESS 12
+#define MAT_VERTEX_COLOR 13       /* 1: ambient and diffuse come from the vertex colours */
+#define MAT_STRIDE 16             /* two reals of padding */
+/* fog parameters. FOG_LINEAR_SCALE = 1 / (end - start) from float64 on the host, clamped to
+ * +-REAL_MAX, and 0 for the step start = end (so start and end that differ only below
+ * float32's range still give the right side of the ramp) */
+#define FOG_COLOR 0               /* 3 */
+#define FOG_START 3
+#define FOG_END 4
+#define FOG_DENSITY 5
+#define FOG_TABLE_Z0 6            /* the table's samples span [z0, z1] */
+#define FOG_TABLE_Z1 7
+#define FOG_LINEAR_SCALE 8
+#define FOG_STRIDE 9
+/* frame parameters */
+#define PARAM_GLOBAL_AMBIENT 0    /* 3 */
+#define PARAM_FORWARD 3           /* 3: the camera's viewing direction, world axes */
+#define PARAM_BACKGROUND 6        /* 3 */
+#define PARAM_STRIDE 9
+
+/* Runtime parameters of the generic build: the defines NUM_*, LIGHT_MODEL, FOG_* may name
+ * these fields (rt.s0 ...); a specialised build ignores the argument. */
+#define RT_NUM_DIRECTIONAL s0
+#define RT_NUM_POINT s1
+#define RT_NUM_SPOT s2
+#define RT_LIGHT_MODEL s3
+#define RT_FOG_MODE s4
+#define RT_FOG_DISTANCE s5
+#define RT_FOG_EVALUATION s6
+#define RT_FOG_TABLE s7
+#define RT_PROJECTION s8
+
+
+#endif

@@ -1,0 +1,186 @@
+/* lighting.h: the lighting equation and fog, over lanes (SPEC sections 1, 2 and 4).
+ */
+#ifndef CLSHADE_LIGHTING_H
+#define CLSHADE_LIGHTING_H
+
+#include "defs.h"
+#include "lanes.h"
+
+/* ---- the lighting equation (SPEC section 1 and 2) ------------------------------------------ */
+
+typedef struct {
+    vec3v ambient, diffuse, specular, emissive;
+    realv shininess;
+} Material;
+
+/* The lanes' materials; with per-vertex colours the vertex colour replaces ambient and
+ * diffuse. One load for all lanes where they share a material (the common case). */
+INLINE Material load_material(global const real *materials, intv m, vec3v vertex_color)
+{
+    Material mat;
+    if (ALL(m == FIRST_LANE(m))) {
+        global const real *r = materials + FIRST_LANE(m) * MAT_STRIDE;
+        mat.ambient = v3_uniform(READ3(r, MAT_AMBIENT));
+        mat.diffuse = v3_uniform(READ3(r, MAT_DIFFUSE));
+        mat.specular = v3_uniform(READ3(r, MAT_SPECULAR));
+        mat.emissive = v3_uniform(READ3(r, MAT_EMISSIVE));
+        mat.shininess = (realv)(r[MAT_SHININESS]);
+    } else {
+        mat.ambient = gather3_record(materials, m, MAT_STRIDE, MAT_AMBIENT);
+        mat.diffuse = gather3_record(materials, m, MAT_STRIDE, MAT_DIFFUSE);
+        mat.specular = gather3_record(materials, m, MAT_STRIDE, MAT_SPECULAR);
+        mat.emissive = gather3_record(materials, m, MAT_STRIDE, MAT_EMISSIVE);
+        mat.shininess = gather(materials, m, MAT_STRIDE, MAT_SHININESS);
+    }
+#if VERTEX_COLOR
+    maskv use = gather(materials, m, MAT_STRIDE, MAT_VERTEX_COLOR) != 0;
+    mat.ambient = select3(mat.ambient, vertex_color, use);
+    mat.diffuse = select3(mat.diffuse, vertex_color, use);
+#endif
+    return mat;
+}
+
+/* One light's contribution at points p (eye-relative world space) with unit normals n and
+ * unit view vectors v. `type` is a literal at every call site, so each loop gets its own code.
+ * Every term is non-negative and the sum is clamped to [0, 1] afterwards, so clamping a
+ * light's contribution at 2 changes nothing, and keeps d = REAL_MAX from producing Inf. */
+INLINE vec3v one_light(const int type, const int model, global const real *L,
+                       vec3v p, vec3v n, vec3v v, Material m)
+{
+    vec3v l;
+    realv r = 0;
+    if (type == LIGHT_DIRECTIONAL) {
+        l = v3_uniform(-READ3(L, LIGHT_DIRECTION));
+    } else {
+        vec3v to_light = sub3(v3_uniform(READ3(L, LIGHT_POSITION)), p);
+        r = lengthv(to_light);
+        l = select3(n, scale3(to_light, 1 / r), r > 0);      /* light on the surface: l = n */
+    }
+
+    /* spot: c_spot = ((-l . s_dir)⁺)^s_exp inside the cone, with 1 - (-l . s_dir) = |l + s_dir|^2 / 2 */
+    realv c_spot = 1;
+    if (type == LIGHT_SPOT) {
+        vec3v a = add3(l, v3_uniform(READ3(L, LIGHT_DIRECTION)));
+        realv t = (real)0.5 * dotv(a, a);
+        maskv inside = t <= L[LIGHT_SPOT_TMAX];                           /* -l . s_dir >= cos(s_cut) */
+        if (!ANY(inside)) return v3((realv)(0), (realv)(0), (realv)(0));
+        c_spot = SELECT((realv)(0), pow_one_minus(t, (realv)(L[LIGHT_SPOT_EXPONENT])), inside);
+    }
+
+    realv d = 1;
+#if HAS_ATTENUATION
+    if (type != LIGHT_DIRECTIONAL) d = attenuation(READ3(L, LIGHT_ATTENUATION), r);
+#endif
+
+    realv n_dot_l = dotv(n, l);
+    vec3v diffuse = scale3(tint3(m.diffuse, READ3(L, LIGHT_DIFFUSE)), fmax(n_dot_l, (real)0));     /* Lambert */
+
+    vec3v specular = v3((realv)(0), (realv)(0), (realv)(0));
+#if HAS_SPECULAR
+    vec3v l_plus_v = add3(l, v);
+    realv len_lv = lengthv(l_plus_v);
+    vec3v h = scale3(l_plus_v, 1 / len_lv);                  /* Blinn half vector */
+    vec3v n_minus_h = sub3(n, h);
+    realv t = (real)0.5 * dotv(n_minus_h, n_minus_h);        /* 1 - n . h */
+    maskv lit = len_lv > 0;                                  /* l + v = 0: no highlight */
+    if (model == LIGHT_MODEL_OPENGL) lit = lit && n_dot_l > 0;
+    realv s = SELECT((realv)(0), pow_one_minus(t, m.shininess), lit);
+    specular = scale3(tint3(m.specular, READ3(L, LIGHT_SPECULAR)), s);
+#endif
+
+    vec3v ambient = v3((realv)(0), (realv)(0), (realv)(0));
+#if HAS_LIGHT_AMBIENT
+    ambient = tint3(m.ambient, READ3(L, LIGHT_AMBIENT));
+#endif
+
+    vec3v c;
+    if (model == LIGHT_MODEL_LECTURE)
+        c = add3(ambient, fmin3v(scale3(add3(diffuse, specular), d), 2));
+    else
+        c = fmin3v(scale3(add3(add3(ambient, diffuse), specular), d), 2);
+    return scale3(c, c_spot);
+}
+
+/* i_tot = a_glob m_amb + m_emi + sum over lights, clamped to [0, 1]. Lights are stored
+ * directional first, then point, then spot. */
+INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
+                      real3 global_ambient, const int n_dir, const int n_point, const int n_spot,
+                      const int model)
+{
+    vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
+#if HAS_EMISSION
+    c = add3(c, m.emissive);                                 /* emission */
+#endif
+#if HAS_GLOBAL_AMBIENT
+    c = add3(c, tint3(m.ambient, global_ambient));           /* global ambient */
+#endif
+    for (int k = 0; k < n_dir; ++k)
+        c = add3(c, one_light(LIGHT_DIRECTIONAL, model, lights + k * LIGHT_STRIDE, p, n, v, m));
+    for (int k = 0; k < n_point; ++k)
+        c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m));
+    for (int k = 0; k < n_spot; ++k)
+        c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m));
+    return clamp01v(c);
+}
+
+/* View vectors from p (eye-relative) to the eye at the origin. */
+INLINE vec3v view_vector(vec3v p, real3 forward)
+{
+    return safe_normalize(scale3(p, (realv)(-1)), v3_uniform(-forward));
+}
+
+/* +1 where the triangle with corner p0 and geometric normal g faces the eye, else -1. */
+INLINE realv facing(vec3v g, vec3v p0, real3 forward, const int projection)
+{
+    realv s = projection == PROJECTION_PERSPECTIVE ? -dotv(g, p0) : -dotv(g, v3_uniform(forward));
+    return SELECT((realv)(1), (realv)(-1), s < 0);
+}
+
+/* ---- fog (SPEC section 4) ------------------------------------------------------------------- */
+
+/* Fog distance z_p of eye-relative points p: |z| in eye space, or Euclidean distance. */
+INLINE realv fog_distance(const int distance, vec3v p, real3 forward)
+{
+    return distance == FOG_DEPTH ? fabs(dotv(p, v3_uniform(forward))) : lengthv(p);
+}
+
+/* fog_factor f(z), clamped to [0, 1]. fog: the fog parameter record (defs.h) */
+INLINE realv fog_factor(const int mode, realv z, global const real *fog)
+{
+    real start = fog[FOG_START], end = fog[FOG_END], density = fog[FOG_DENSITY], scale = fog[FOG_LINEAR_SCALE];
+    realv f = 1;
+    if (mode == FOG_LINEAR) {
+        if (scale == 0) f = SELECT((realv)(0), (realv)(1), z <= start);   /* start = end: a step */
+        else f = (end - z) * scale;                                        /* (end - z) / (end - start) */
+    } else if (mode == FOG_EXP) {
+        f = exp(-density * z);
+    } else if (mode == FOG_EXP2) {
+        realv u = density * z;
+        f = exp(-(u * u));
+    }
+    return clamp(f, (real)0, (real)1);
+}
+
+/* f from a table of n samples evenly spaced over [z0, z1], linearly interpolated; the end
+ * values outside. */
+INLINE realv fog_lookup(global const real *table, int n, realv z, global const real *fog)
+{
+    real z0 = fog[FOG_TABLE_Z0], z1 = fog[FOG_TABLE_Z1];
+    realv s = clamp((z - z0) / (z1 - z0) * (real)(n - 1), (real)0, (real)(n - 1));
+    s = SELECT((realv)(0), s, s == s);                          /* NaN: the first entry */
+    intv i = min(CONVERT(int, s), n - 2);
+    realv w = s - convert_realv(i);
+    realv f0 = gather(table, i, 1, 0), f1 = gather(table, i, 1, 1);
+    return f0 + w * (f1 - f0);
+}
+
+/* The fog factor as the build asks for it: exact, or from the table. */
+INLINE realv fog_at(const int mode, const int use_table, realv z, global const real *fog,
+                    global const real *table, int table_n)
+{
+    if (use_table) return fog_lookup(table, table_n, z, fog);
+    return fog_factor(mode, z, fog);
+}
+
+
+#endif
