@@ -60,6 +60,11 @@ def _table_size(text):
     return n
 
 
+def add_device_option(p: argparse.ArgumentParser):
+    p.add_argument("--device", help="OpenCL device: P:D index or name substring (see 'clshade devices'); "
+                                    "default $CLSHADE_DEVICE, else PoCL")
+
+
 def add_scene_options(p: argparse.ArgumentParser):
     """Options that change the scene as loaded (shared by render, info, report, preview)."""
     p.add_argument("scene", help="USD scene (.usda, .usdc, .usdz)")
@@ -306,7 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_scene_options(r)
     r.add_argument("-o", "--output", required=True, help="output image (.png)")
     r.add_argument("--precision", choices=("single", "double"), default="single")
-    r.add_argument("--device", help="OpenCL device: P:D index or name substring (see 'clshade devices')")
+    add_device_option(r)
     r.add_argument("--repeat", type=int, default=1, help="render N frames, report the best and median")
     r.add_argument("--timings", help="write timings and features as JSON")
     r.add_argument("--no-specialize", action="store_true", help="one generic kernel with runtime parameters")
@@ -315,7 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="what a scene holds and which features it needs")
     add_scene_options(i)
-    i.add_argument("--device", help="OpenCL device: P:D index or name substring")
+    add_device_option(i)
     i.set_defaults(func=cmd_info)
 
     d = sub.add_parser("devices", help="list OpenCL devices (* = default)")
@@ -330,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("-k", "--select", action="append", help="only cases whose name contains this (repeatable)")
     k.add_argument("-o", "--output", help="also write the table as Markdown")
     k.add_argument("--json", help="write the results as JSON")
-    k.add_argument("--device", help="OpenCL device: P:D index or name substring")
+    add_device_option(k)
     k.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     k.set_defaults(func=cmd_check)
 
@@ -339,7 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("-o", "--output", required=True, help="output folder (report.md, report.json, PNGs)")
     e.add_argument("--no-sweep", action="store_true", help="leave out the tessellation sweep")
     e.add_argument("--quick", action="store_true", help="fewer frames per configuration and a shorter sweep")
-    e.add_argument("--device", help="OpenCL device: P:D index or name substring")
+    add_device_option(e)
     e.add_argument("-q", "--quiet", action="store_true")
     e.set_defaults(func=cmd_report)
 
@@ -353,7 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--overview", action="store_true",
                    help="start from above and behind the scene camera (key o) rather than at it (key c)")
     v.add_argument("--window-size", type=_resolution, help="window WxH (default: two panes of the scene's aspect)")
-    v.add_argument("--device", help="OpenCL device: P:D index or name substring")
+    add_device_option(v)
     v.set_defaults(func=cmd_preview)
 
     for command in sub.choices.values():

@@ -133,9 +133,7 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
 def runtime_vector(fs: FeatureSet) -> np.ndarray:
     """The int16 kernel argument `rt`: counts and modes, read by the generic build only."""
     rt = np.zeros(16, np.int32)
-    values = [fs.num_directional, fs.num_point, fs.num_spot, int(fs.light_model), int(fs.fog_mode),
-              fs.fog_distance, fs.fog_evaluation, int(fs.fog_table), int(fs.projection)]
-    rt[:len(values)] = values
+    rt[:len(RT_FIELDS)] = [int(getattr(fs, name)) for name in RT_FIELDS]
     return rt
 
 

@@ -82,7 +82,6 @@ class DeviceScene:
     lanes: int                     # elements per work-item of the vector stages (-DLANES)
     uploaded_bytes: int = 0
     dummy: cl.Buffer = None
-    large_cap: int = 0             # records the setup stage's `large` buffer needs (grows)
 
     def get(self, name: str) -> cl.Buffer:
         return self.buffers.get(name, self.dummy)
@@ -232,12 +231,12 @@ def setup_size(k: Kernels, q, fs: FeatureSet, lanes: int) -> int:
 
 
 def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.Buffer,
-                    record_size: int, vis: cl.Buffer) -> tuple[cl.Buffer, int]:
+                    record_size: int, vis: cl.Buffer, cap: int = 0) -> tuple[cl.Buffer, int, int]:
     """Clip, cull and set up every triangle; the small ones are rasterized into ``vis`` at
-    once. Returns (buffer of the larger pieces, their number) for the tiles."""
+    once. ``cap``: room for the larger pieces that the last frame needed (0: a guess). Returns
+    (buffer of the larger pieces, their number, the room used) for the tiles."""
     kern = k.kernel("setup", "setup_triangles", _setup_options(ds, q))
-    # room for the larger pieces: a guess at first, then what the last frame needed
-    cap = ds.large_cap or (max(1024, ds.nt // 64) if small_area(q.device) else ds.nt + 1024)
+    cap = cap or (max(1024, ds.nt // 64) if small_area(q.device) else ds.nt + 1024)
     count = np.zeros(1, np.int32)
     while True:
         large = fb.get("large", record_size * cap)
@@ -248,8 +247,7 @@ def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.B
              np.int32(ds.width), np.int32(ds.height), np.float32(ds.key_min), _rt(ds))
         cl.enqueue_copy(q, count, n_large)
         if count[0] <= cap:
-            ds.large_cap = cap
-            return large, int(count[0])
+            return large, int(count[0]), cap
         cap = int(count[0]) * 2          # run again: the small triangles' max is idempotent
 
 

@@ -5,8 +5,8 @@
     frame.image                                 # (H, W, 4) uint8 RGBA
 
 Frame time covers every stage from scene buffers on the device to the finished 8-bit image
-in host memory, the stages enqueued back to back; one more frame, waiting after each stage,
-gives the stage breakdown. Upload and compile time are reported apart.
+in host memory, the stages enqueued back to back; markers between the stages give the stage
+breakdown of the same frame (OpenCL profiling). Upload and compile time are reported apart.
 """
 
 from __future__ import annotations
@@ -41,6 +41,31 @@ class Frame:
     vis_bary: np.ndarray | None = None      # (H, W, 2) barycentrics (b1, b2)
 
 
+@dataclass
+class FrameState:
+    """What one frame leaves for the next frame of the same render: the room the setup stage's
+    buffer of large pieces needed (0: not known yet)."""
+    large_cap: int = 0
+
+
+def stage_times(markers) -> dict:
+    """Seconds per stage from the device's end times of the markers between the stages. PoCL
+    at times keeps no time for a marker; that stage's time then goes to the next one timed."""
+    out, last = {}, None
+    for name, marker in markers:
+        try:
+            end = marker.profile.end
+        except cl.Error:
+            end = None
+        if name != "start":
+            out.setdefault(name, 0.0)
+            if end is not None and last is not None:
+                out[name] += (end - last) * 1e-9
+        if end is not None:
+            last = end
+    return out
+
+
 class Renderer:
     """An OpenCL context and queue with its program cache and reusable frame buffers."""
 
@@ -50,7 +75,7 @@ class Renderer:
         CLSHADE_VECTOR_WIDTH; the probe's child sets it to the width it tries)."""
         self.device_info, self.device = choose_device(device)
         self.context = cl.Context([self.device])
-        self.queue = cl.CommandQueue(self.context)
+        self.queue = cl.CommandQueue(self.context, properties=cl.command_queue_properties.PROFILING_ENABLE)
         self.kernels = Kernels(self.context, self.device)
         self.frame_buffers = ops.FrameBuffers(self.context)
         self._setup_size: dict = {}
@@ -79,29 +104,29 @@ class Renderer:
         ds = ops.upload(self.context, self.queue, scene, fs, lanes)
         self.queue.finish()
         upload_s = time.perf_counter() - t0
-        warm_stages = self._warm(fs, ds, visibility)     # builds every program before timing
+        state = FrameState()
+        self._warm(fs, ds, visibility, state)      # builds every program before timing
         compile_s = self.kernels.compile_s - compile0
 
-        # timed frames run the stages back to back (one wait, for the image); the breakdown
-        # comes from a frame that waits after every stage: the warm-up frame where it
-        # compiled nothing, else one more frame
+        # timed frames run the stages back to back and wait once, for the image; the stage
+        # times come from markers between the stages (OpenCL profiling), read afterwards
         times, best = [], None
         for _ in range(max(1, repeat)):
             t = time.perf_counter()
-            image, _, stats = self._frame(ds, visibility, profile=False)
+            out = self._frame(ds, visibility, state)
             total = time.perf_counter() - t
             times.append(total)
             if best is None or total < best[0]:
-                best = (total, stats, image)
-        stages = warm_stages if compile_s == 0 else self._frame(ds, visibility, profile=True)[1]
-        frame = Frame(image=best[2], frame_s=best[0], frame_median_s=statistics.median(times),
+                best = (total, out)
+        image, markers, stats, vis, color = best[1]
+        frame = Frame(image=image, frame_s=best[0], frame_median_s=statistics.median(times),
                       frame_times=times, compile_s=compile_s, upload_s=upload_s,
-                      stages=stages, features=fs, stats=best[1])
+                      stages=stage_times(markers), features=fs, stats=stats)
         frame.stats["uploaded_bytes"] = ds.uploaded_bytes
         frame.stats["fog_table_size"] = ds.fog_n
         frame.stats["vector_width"] = lanes
         if read_back:
-            self._read_back(frame, ds, fs)
+            self._read_back(frame, ds, fs, vis, color)
         return frame
 
     def light_colors(self, scene: SceneBuffers, where: str = "vertices") -> np.ndarray:
@@ -121,46 +146,45 @@ class Renderer:
         return out[:, 0]
 
     # --------------------------------------------------------------------------------------
-    def _warm(self, fs: FeatureSet, ds, visibility) -> dict:
-        """Build what the frame needs (one frame, waited on per stage); its stage times."""
+    def _warm(self, fs: FeatureSet, ds, visibility, state: "FrameState"):
+        """Build what the frame needs: the record size of set-up triangles, then one frame."""
         key = fs.double
         if key not in self._setup_size:
             self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs, ds.lanes)
-        return self._frame(ds, visibility)[1]    # the first frame compiles what it needs
+        self._frame(ds, visibility, state)
 
-    def _frame(self, ds, visibility, profile: bool = True):
-        """One frame. With ``profile`` the host waits after every stage and times it."""
+    def _frame(self, ds, visibility, state: "FrameState"):
+        """One frame: (image, stage markers, statistics, (vis_tri, vis_bary), colour buffer).
+
+        The stages are enqueued back to back; a marker after each one dates its end on the
+        device. The host waits inside two stages, for counts that size what follows (setup's
+        number of large pieces, the tile counts that size the tile lists), and for the image."""
         k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
-        stages = {}
+        markers = [("start", cl.enqueue_marker(q))]
         stats = {}
 
-        def timed(name, fn, *args):
-            if not profile:
-                return fn(*args)
-            t = time.perf_counter()
+        def stage(name, fn, *args):
             out = fn(*args)
-            q.finish()
-            stages[name] = stages.get(name, 0.0) + time.perf_counter() - t
+            markers.append((name, cl.enqueue_marker(q)))
             return out
 
         if visibility is None:
-            clip = timed("transform", ops.transform, k, q, ds, fb)
-            packed = timed("clear", ops.clear_visibility, q, ds, fb)
+            clip = stage("transform", ops.transform, k, q, ds, fb)
+            packed = stage("clear", ops.clear_visibility, q, ds, fb)
             # setup rasterizes the small triangles too; the tiles take the larger pieces
-            large, n_large = timed("setup", ops.setup_triangles, k, q, ds, fb, clip,
-                                   self._setup_size[fs.double], packed)
-            stats = timed("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, packed)
-            vis = timed("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, clip, packed)
+            large, n_large, state.large_cap = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
+                                                    self._setup_size[fs.double], packed, state.large_cap)
+            stats = stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, packed)
+            vis = stage("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, clip, packed)
         else:
-            vis = timed("clear", self._upload_visibility, ds, visibility)
-        table = timed("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None
-        vfog = timed("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
-        vcolor = timed("light_vertices", ops.light_vertices, k, q, ds, fb) if fs.needs_vertex_lighting else None
-        fcolor = timed("light_faces", ops.light_faces, k, q, ds, fb) if fs.needs_face_lighting else None
-        color = timed("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog)
-        image = timed("resolve", ops.resolve, k, q, ds, fb, color)
-        self._last = (vis, color)
-        return image, stages, stats
+            vis = stage("clear", self._upload_visibility, ds, visibility)
+        table = stage("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None
+        vfog = stage("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
+        vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb) if fs.needs_vertex_lighting else None
+        fcolor = stage("light_faces", ops.light_faces, k, q, ds, fb) if fs.needs_face_lighting else None
+        color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog)
+        image = stage("resolve", ops.resolve, k, q, ds, fb, color)
+        return image, markers, stats, vis, color
 
     def _upload_visibility(self, ds, visibility):
         vis_tri, vis_bary = visibility
@@ -173,8 +197,7 @@ class Renderer:
         cl.enqueue_copy(self.queue, b, np.ascontiguousarray(vis_bary, real))
         return t, b
 
-    def _read_back(self, frame: Frame, ds, fs: FeatureSet):
-        vis, color = self._last
+    def _read_back(self, frame: Frame, ds, fs: FeatureSet, vis, color):
         h, w = ds.height, ds.width
         real = np.float64 if fs.double else np.float32
         frame.color = np.empty((h, w, 4), real)
@@ -184,18 +207,3 @@ class Renderer:
         cl.enqueue_copy(self.queue, frame.vis_tri, vis[0])
         cl.enqueue_copy(self.queue, frame.vis_bary, vis[1])
         frame.vis_bary[frame.vis_tri < 0] = 0          # background: no barycentrics were written
-
-
-_DEFAULT: dict = {}
-
-
-def default_renderer(device: str | None = None) -> Renderer:
-    """A Renderer per device spec, shared within the process (its program cache too)."""
-    if device not in _DEFAULT:
-        _DEFAULT[device] = Renderer(device)
-    return _DEFAULT[device]
-
-
-def render(scene: SceneBuffers, **kw) -> Frame:
-    device = kw.pop("device", None)
-    return default_renderer(device).render(scene, **kw)

@@ -242,15 +242,6 @@ def perspective_matrix(fovy_deg: float, aspect: float, near: float, far: float) 
     ], dtype=np.float64)
 
 
-def orthographic_matrix(half_w, half_h, near, far) -> np.ndarray:
-    return np.array([
-        [1 / half_w, 0, 0, 0],
-        [0, 1 / half_h, 0, 0],
-        [0, 0, -2 / (far - near), -(far + near) / (far - near)],
-        [0, 0, 0, 1],
-    ], dtype=np.float64)
-
-
 def make_camera(eye, target, up=(0, 1, 0), fovy=45.0, aspect=4 / 3, near=0.1, far=100.0) -> Camera:
     return Camera(eye=np.asarray(eye, dtype=np.float64), rotation=look_at(eye, target, up),
                   projection_matrix=perspective_matrix(fovy, aspect, near, far), near=near, far=far)

@@ -82,8 +82,6 @@ typedef VEC(double) realv;
 typedef VEC(long) maskv;         /* what a comparison of realv gives: -1 true, 0 false */
 #define REAL_MAX DBL_MAX
 #define REAL_SAFE_MIN 1e-290         /* squares above it keep full precision */
-#define convert_real3 convert_double3
-#define convert_real convert_double
 #define convert_realv(x) CONVERT(double, x)
 #define convert_maskv(m) CONVERT(long, m)  /* an intv mask as a realv mask */
 #else
@@ -95,8 +93,6 @@ typedef floatv realv;
 typedef intv maskv;
 #define REAL_MAX FLT_MAX
 #define REAL_SAFE_MIN 1e-30f
-#define convert_real3 convert_float3
-#define convert_real convert_float
 #define convert_realv(x) CONVERT(float, x)
 #define convert_maskv(m) (m)
 #endif
@@ -160,7 +156,6 @@ INLINE vec3v v3(realv x, realv y, realv z) { vec3v r = {x, y, z}; return r; }
 INLINE vec3v v3_uniform(real3 a) { return v3((realv)(a.x), (realv)(a.y), (realv)(a.z)); }
 INLINE vec3v add3(vec3v a, vec3v b) { return v3(a.x + b.x, a.y + b.y, a.z + b.z); }
 INLINE vec3v sub3(vec3v a, vec3v b) { return v3(a.x - b.x, a.y - b.y, a.z - b.z); }
-INLINE vec3v mul3(vec3v a, vec3v b) { return v3(a.x * b.x, a.y * b.y, a.z * b.z); }
 INLINE vec3v scale3(vec3v a, realv s) { return v3(a.x * s, a.y * s, a.z * s); }
 INLINE vec3v tint3(vec3v a, real3 c) { return v3(a.x * c.x, a.y * c.y, a.z * c.z); }
 INLINE realv dotv(vec3v a, vec3v b) { return a.x * b.x + a.y * b.y + a.z * b.z; }

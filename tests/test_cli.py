@@ -148,11 +148,10 @@ def test_demo_scenes_render(tmp_path):
         assert len(np.unique(img.reshape(-1, 4), axis=0)) > 50, name
 
 
-def test_spotlight_demo_gouraud_misses_the_spot():
+def test_spotlight_demo_gouraud_misses_the_spot(renderer):
     from clshade import usd
-    from clshade.render import render
     scene = usd.load(str(ROOT / "scenes_usd" / "spotlight.usda"), resolution=(400, 200))
-    img = render(scene).image[..., :3].astype(float)
+    img = renderer.render(scene).image[..., :3].astype(float)
     left, right = img[:, :200].max(), img[:, 200:].max()
     assert right > 200 and left < right - 40          # Phong shows a bright spot, Gouraud a smear
 
