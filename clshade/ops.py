@@ -175,12 +175,11 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
     if fs.fog_mode != FogMode.NONE:
         put("fog", fog_rec)
 
-    m = cam.projection_matrix @ np.block([[cam.rotation, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
     key_min = 1.0 / cam.far if cam.projection == Projection.PERSPECTIVE else 0.0
     uploaded = sum(x.size for x in b.values())
     return DeviceScene(fs=fs, nv=scene.num_vertices, nt=scene.num_triangles, width=s.width,
                        height=s.height, buffers=b, rt=runtime_vector(fs),
-                       view_proj=m.astype(np.float32).ravel(), key_min=key_min, fog_n=fog_n, lanes=lanes,
+                       view_proj=cam.clip_matrix().astype(np.float32).ravel(), key_min=key_min, fog_n=fog_n, lanes=lanes,
                        uploaded_bytes=uploaded, dummy=_buf(ctx, np.zeros(16, np.float64)))
 
 

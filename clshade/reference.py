@@ -291,9 +291,7 @@ def rasterize(scene: SceneBuffers):
     vis_tri = np.full((H, W), -1, np.int32)
     vis_key = np.full((H, W), -np.inf)
     vis_bary = np.zeros((H, W, 2))
-    rel = scene.positions - cam.eye
-    eye = rel @ cam.rotation.T
-    clip = np.c_[eye, np.ones(len(eye))] @ cam.projection_matrix.T
+    clip = cam.world_to_clip(scene.positions)                    # (V, 4), float64
     xs, ys = np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5)
     perspective = cam.projection == Projection.PERSPECTIVE
     for t, (i0, i1, i2) in enumerate(scene.triangles):

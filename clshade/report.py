@@ -175,8 +175,7 @@ def sweep_scene(rings: int, size=(256, 256), light_model=None) -> SceneBuffers:
 def mean_triangle_area(scene: SceneBuffers) -> float:
     """Mean screen area, in pixels, of the triangles that face the camera and lie in front of it."""
     cam, s = scene.camera, scene.settings
-    eye_space = (scene.positions - cam.eye) @ cam.rotation.T
-    clip = np.c_[eye_space, np.ones(len(eye_space))] @ cam.projection_matrix.T
+    clip = cam.world_to_clip(scene.positions)
     ok = clip[:, 3] > 0
     xy = clip[:, :2] / np.where(ok, clip[:, 3], 1.0)[:, None] * 0.5 * np.array([s.width, s.height])
     a, b, c = (xy[scene.triangles[:, k]] for k in range(3))

@@ -94,6 +94,18 @@ class Camera:
         """World-space viewing direction (unit)."""
         return -self.rotation[2]
 
+    def clip_matrix(self) -> np.ndarray:
+        """(4, 4) float64: eye-relative world positions (column vectors) to clip space, the
+        projection after the rotation. The kernels get it in float32 (transform.cl)."""
+        rotate = np.eye(4)
+        rotate[:3, :3] = self.rotation
+        return self.projection_matrix @ rotate
+
+    def world_to_clip(self, points: np.ndarray) -> np.ndarray:
+        """(N, 4) clip-space positions of world points (N, 3), made eye-relative first."""
+        rel = np.asarray(points, np.float64) - self.eye
+        return np.c_[rel, np.ones(len(rel))] @ self.clip_matrix().T
+
     def max_visible_distance(self, radial: bool) -> float:
         """Largest eye distance inside the frustum: the far plane, or (radial) its farthest corner."""
         if not radial:

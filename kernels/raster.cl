@@ -68,8 +68,7 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
         if (!ANY(in)) continue;
         floatv key = (long_to_floatv(e0) * t->key[0] + long_to_floatv(e1) * t->key[1]
                       + long_to_floatv(e2) * t->key[2]) * t->inv_area;
-        ulongv word = (CONVERT(ulong, AS(uint, key) & 0x7fffffffu) << 32)
-                     | (ulongv)(0xffffffffu - (uint)t->tri);        /* pack_visibility */
+        ulongv word = pack_visibilityv(key, t->tri);
         longv wins = in & CONVERT(long, key >= key_min) & (AS(long, word) > AS(long, best));  /* words < 2^63 */
         best = SELECT(best, word, wins);
     }
@@ -117,11 +116,7 @@ kernel void resolve_visibility(global const ulong *vis, global const int *tris,
         /* unclipped: the exact fixed-point edge functions of the snapped corners (as setup.cl
            rasterized them) at the pixel centre, divided by each corner's w */
         longv X[3], Y[3];
-        for (int i = 0; i < 3; ++i) {
-            floatv iw = 1.0f / qw[i];
-            X[i] = CONVERT(long, rint((qx[i] * iw * 0.5f + 0.5f) * (float)width * (float)SUBPIXEL));
-            Y[i] = CONVERT(long, rint((0.5f - qy[i] * iw * 0.5f) * (float)height * (float)SUBPIXEL));
-        }
+        for (int i = 0; i < 3; ++i) snapv(qx[i], qy[i], qw[i], width, height, X + i, Y + i);
         longv px = CONVERT(long, px_lanes.v) * SUBPIXEL + SUBPIXEL / 2;
         longv py = CONVERT(long, py_lanes.v) * SUBPIXEL + SUBPIXEL / 2;
         realv e[3];

@@ -44,12 +44,24 @@ INLINE void snap(float4 q, int width, int height, const int projection, long *X,
     *Y = (long)f_rint(sy * (float)SUBPIXEL);
 }
 
+/* snap for lanes of corners, with the same operations in the same order (so the same bits) */
+INLINE void snapv(floatv qx, floatv qy, floatv qw, int width, int height, longv *X, longv *Y)
+{
+    floatv iw = 1.0f / qw;                         /* qw = 1 for orthographic projection */
+    *X = CONVERT(long, rint((qx * iw * 0.5f + 0.5f) * (float)width * (float)SUBPIXEL));
+    *Y = CONVERT(long, rint((0.5f - qy * iw * 0.5f) * (float)height * (float)SUBPIXEL));
+}
+
 /* Visibility words: the depth key's bits (a non-negative float orders as its bits) over the
  * complement of the triangle id, so the larger word is the nearer triangle and, of equal
  * keys, the smaller id. 0 = background. */
 INLINE ulong pack_visibility(float key, int tri)
 {
     return ((ulong)(as_uint(key) & 0x7fffffffu) << 32) | (ulong)(0xffffffffu - (uint)tri);
+}
+INLINE ulongv pack_visibilityv(floatv key, int tri)
+{
+    return (CONVERT(ulong, AS(uint, key) & 0x7fffffffu) << 32) | (ulongv)(0xffffffffu - (uint)tri);
 }
 
 
