@@ -8,7 +8,7 @@ pyvista is imported when a preview is made, not with this module (the CLI reads 
 Left: the meshes in 3D, coloured per vertex (per face for flat shading) by clshade's lighting
 kernels, not by VTK's lights; a glyph per light and the scene camera's frustum. Right: clshade's
 rendered image from the left view's camera, rendered again whenever the camera stops moving.
-The left view's camera becomes a clshade Camera through a USD camera (``usd.view_camera``), so
+The left view's camera becomes a clshade Camera through a USD camera (``preview_usd.view_camera``), so
 the image on the right is the one ``clshade render`` gives from the view written with
 ``--camera-from-preview``.
 """
@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import usd
+from . import preview_usd
 from .output import save_image
 from .render import Renderer
 from .scene import FogMode, LightModel, LightType, Projection, SceneBuffers, ShadingMode
@@ -224,7 +224,7 @@ class Preview:
         pc.focal_point = tuple(center)
         pc.up = tuple(up)
 
-    def view(self) -> usd.View:
+    def view(self) -> preview_usd.View:
         """The 3D view's camera, with a clipping range that holds the whole scene."""
         p = self.plotter
         pc = p.renderers[0].camera
@@ -241,7 +241,7 @@ class Preview:
         far = max(float(depths.max()) * 1.05, 1e-6)
         near = max(float(depths.min()) * 0.95, far * 1e-5)
         ortho = bool(pc.parallel_projection)
-        return usd.View(eye=tuple(eye), rotation=tuple(map(tuple, rotation)), fovy=float(pc.view_angle),
+        return preview_usd.View(eye=tuple(eye), rotation=tuple(map(tuple, rotation)), fovy=float(pc.view_angle),
                         near=near, far=far, width=w, height=h,
                         half_height=float(pc.parallel_scale) if ortho else 0.0)
 
@@ -251,10 +251,10 @@ class Preview:
         return max(1, ww // 2), max(1, wh)
 
     # --- what clshade renders -----------------------------------------------------------------
-    def current_scene(self, view: usd.View | None = None) -> SceneBuffers:
+    def current_scene(self, view: preview_usd.View | None = None) -> SceneBuffers:
         """The scene from the 3D view's camera, with the keys' shading, light model and fog."""
         view = view or self.view()
-        scene = self.scene.with_camera(usd.view_camera(view), view.width, view.height)
+        scene = self.scene.with_camera(preview_usd.view_camera(view), view.width, view.height)
         st = self.state
         if st.shading is not None:
             scene = scene.with_shading(st.shading)
@@ -361,7 +361,7 @@ class Preview:
 
     def save_camera(self, path: str | None = None) -> str:
         path = path or self.camera_out or "clshade_view.usda"
-        usd.write_view(path, self.scene.source, self.view())
+        preview_usd.write_view(path, self.scene.source, self.view())
         print(f"clshade preview: wrote {path}: clshade render {path} -o view.png")
         return path
 

@@ -259,9 +259,10 @@ def make_camera(eye, target, up=(0, 1, 0), fovy=45.0, aspect=4 / 3, near=0.1, fa
                   projection_matrix=perspective_matrix(fovy, aspect, near, far), near=near, far=far)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Light:
-    """One light, for building scenes by hand (``make_scene``)."""
+    """One light as the lecture defines it; made by the USD loader and by tests alike, packed
+    into SceneBuffers by ``light_arrays``."""
     type: LightType
     position: tuple = (0.0, 0.0, 0.0)
     direction: tuple = (0.0, 0.0, -1.0)
@@ -271,17 +272,55 @@ class Light:
     attenuation: tuple = (1.0, 0.0, 0.0)
     spot_cutoff: float = 180.0
     spot_exponent: float = 0.0
+    path: str = ""                # where it came from (a prim path), for messages and `info`
 
 
-@dataclass
+@dataclass(frozen=True)
 class Material:
-    """One material, for building scenes by hand; defaults are OpenGL's."""
+    """One material as the lecture defines it; defaults are OpenGL's. Made by the USD loader
+    and by tests alike, packed into SceneBuffers by ``material_arrays``."""
     ambient: tuple = (0.2, 0.2, 0.2)
     diffuse: tuple = (0.8, 0.8, 0.8)
     specular: tuple = (0.0, 0.0, 0.0)
     emissive: tuple = (0.0, 0.0, 0.0)
     shininess: float = 0.0
-    vertex_color: bool = False
+    vertex_color: bool = False    # ambient and diffuse come from the vertex colours
+    name: str = ""                # where it came from (a material path), for `info`
+
+    def values(self) -> tuple:
+        """What makes two materials the same (the name aside)."""
+        return (tuple(self.ambient), tuple(self.diffuse), tuple(self.specular), tuple(self.emissive),
+                float(self.shininess), bool(self.vertex_color))
+
+
+def material_arrays(materials) -> dict:
+    """The SceneBuffers fields mat_* of a list of Materials."""
+    m = list(materials)
+    rgb = lambda attr: np.array([getattr(x, attr) for x in m], np.float32).reshape(-1, 3)  # noqa: E731
+    return dict(mat_ambient=rgb("ambient"), mat_diffuse=rgb("diffuse"), mat_specular=rgb("specular"),
+                mat_emissive=rgb("emissive"), mat_shininess=np.array([x.shininess for x in m], np.float32),
+                mat_vertex_color=np.array([x.vertex_color for x in m], np.uint8))
+
+
+def light_arrays(lights) -> dict:
+    """The SceneBuffers fields light_* of a list of Lights, in the order given (SceneBuffers
+    wants directional, then point, then spot), directions made unit."""
+    L = list(lights)
+
+    def col(attr, dtype, cols=3):
+        if not L:
+            return np.zeros((0, cols) if cols else (0,), dtype)
+        return np.array([getattr(x, attr) for x in L], dtype)
+    direction = col("direction", np.float64)
+    if L:
+        norm = np.linalg.norm(direction, axis=1, keepdims=True)
+        direction = np.where(norm > 0, direction / np.where(norm > 0, norm, 1), (0.0, 0.0, -1.0))
+    return dict(light_type=np.array([int(x.type) for x in L], np.uint8), light_position=col("position", np.float64),
+                light_direction=direction, light_ambient=col("ambient", np.float32),
+                light_diffuse=col("diffuse", np.float32), light_specular=col("specular", np.float32),
+                light_attenuation=col("attenuation", np.float32),
+                light_spot_cutoff=col("spot_cutoff", np.float32, None),
+                light_spot_exponent=col("spot_exponent", np.float32, None))
 
 
 def make_scene(positions, triangles, normals=None, *, camera: Camera, lights=(), materials=None,
@@ -301,38 +340,16 @@ def make_scene(positions, triangles, normals=None, *, camera: Camera, lights=(),
     lights = sorted(lights, key=lambda l: int(l.type))
     if settings is None:
         settings = Settings()
-    L = len(lights)
-
-    def lights_col(attr, dtype, cols=3):
-        if L == 0:
-            return np.zeros((0, cols) if cols else (0,), dtype)
-        return np.array([getattr(l, attr) for l in lights], dtype)
-
-    ldir = lights_col("direction", np.float64)
-    if L:
-        ldir = ldir / np.linalg.norm(ldir, axis=1, keepdims=True)
     return SceneBuffers(
         positions=positions, normals=normals,
         colors=np.zeros((0, 3), np.float32) if colors is None else np.ascontiguousarray(colors, np.float32).reshape(-1, 3),
         vertex_material=vertex_material, triangles=triangles, tri_material=tri_material,
         tri_shading=np.full(t, int(shading), np.uint8),
         tri_double_sided=np.full(t, int(bool(double_sided)), np.uint8),
-        mat_ambient=np.array([m.ambient for m in materials], np.float32).reshape(-1, 3),
-        mat_diffuse=np.array([m.diffuse for m in materials], np.float32).reshape(-1, 3),
-        mat_specular=np.array([m.specular for m in materials], np.float32).reshape(-1, 3),
-        mat_emissive=np.array([m.emissive for m in materials], np.float32).reshape(-1, 3),
-        mat_shininess=np.array([m.shininess for m in materials], np.float32),
-        mat_vertex_color=np.array([m.vertex_color for m in materials], np.uint8),
-        light_type=np.array([int(l.type) for l in lights], np.uint8),
-        light_position=lights_col("position", np.float64), light_direction=ldir,
-        light_ambient=lights_col("ambient", np.float32), light_diffuse=lights_col("diffuse", np.float32),
-        light_specular=lights_col("specular", np.float32),
-        light_attenuation=lights_col("attenuation", np.float32),
-        light_spot_cutoff=lights_col("spot_cutoff", np.float32, None),
-        light_spot_exponent=lights_col("spot_exponent", np.float32, None),
+        **material_arrays(materials), **light_arrays(lights),
         camera=camera, settings=settings, source=source, mesh_paths=("/mesh",),
-        light_paths=tuple(f"/light{i}" for i in range(L)),
-        material_names=tuple(f"material{i}" for i in range(len(materials))),
+        light_paths=tuple(l.path or f"/light{i}" for i, l in enumerate(lights)),
+        material_names=tuple(m.name or f"material{i}" for i, m in enumerate(materials)),
     )
 
 

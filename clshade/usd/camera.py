@@ -1,0 +1,63 @@
+"""UsdGeom.Camera -> Camera, and usdview's framing where a stage has none."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pxr import Gf, UsdGeom
+
+from ..scene import Camera, Projection, look_at, perspective_matrix
+from .reader import Reader
+
+
+def usd_camera(rd: Reader, prim, aspect: float) -> Camera:
+    cam = UsdGeom.Camera(prim).GetCamera(rd.time)
+    for name in ("focalLength", "horizontalAperture", "verticalAperture"):
+        v = getattr(cam, name)
+        if not math.isfinite(v) or v <= 0:
+            rd.error(prim, name, f"must be positive and finite, got {v}")
+    # expand the aperture in one direction so that it matches the image (Storm's default)
+    h, v = cam.horizontalAperture, cam.verticalAperture
+    if aspect > h / v:
+        cam.horizontalAperture = v * aspect
+    else:
+        cam.verticalAperture = h / aspect
+    frustum = cam.frustum
+    view = np.array(frustum.ComputeViewMatrix(), np.float64).T          # column vectors
+    proj = np.array(frustum.ComputeProjectionMatrix(), np.float64).T
+    near_far = frustum.GetNearFar()
+    near, far = near_far.min, near_far.max
+    if not (0 < near < far) or not math.isfinite(far):
+        rd.error(prim, "clippingRange", f"needs 0 < near < far, got ({near}, {far})")
+    rot = view[:3, :3]
+    scale = np.linalg.norm(rot, axis=1, keepdims=True)
+    ortho = frustum.GetProjectionType() == Gf.Frustum.Orthographic
+    return Camera(eye=np.array(frustum.GetPosition(), np.float64), rotation=rot / scale,
+                  projection_matrix=proj, near=float(near), far=float(far),
+                  projection=Projection.ORTHOGRAPHIC if ortho else Projection.PERSPECTIVE,
+                  path=str(prim.GetPath()))
+
+
+def default_camera(positions: np.ndarray, up_axis: str, aspect: float) -> Camera:
+    """usdview's framing: 45 degrees vertical field of view, looking at the centre of the
+    bounding box from the front and a little above, at the distance that frames its sphere."""
+    if len(positions):
+        lo, hi = positions.min(axis=0), positions.max(axis=0)
+    else:
+        lo, hi = -np.ones(3), np.ones(3)
+    center = (lo + hi) / 2
+    radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-6 * max(1.0, float(np.abs(center).max())), 1e-30)
+    up = np.array([0.0, 0.0, 1.0]) if up_axis == "Z" else np.array([0.0, 1.0, 0.0])
+    front = np.array([0.0, -1.0, 0.0]) if up_axis == "Z" else np.array([0.0, 0.0, 1.0])
+    elevation = math.radians(20)
+    direction = front * math.cos(elevation) + up * math.sin(elevation)
+    half = math.radians(45 / 2)
+    half = min(half, math.atan(math.tan(half) * aspect))
+    distance = radius / math.sin(half)
+    eye = center + direction * distance
+    near = max((distance - radius) * 0.5, distance * 1e-4)
+    far = (distance + radius) * 1.5
+    return Camera(eye=eye, rotation=look_at(eye, center, up),
+                  projection_matrix=perspective_matrix(45.0, aspect, near, far), near=near, far=far,
+                  path="<default camera>")

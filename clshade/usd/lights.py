@@ -1,0 +1,101 @@
+"""UsdLux lights -> the lecture's Light (SPEC section 5); dome lights -> global ambient."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pxr import Usd, UsdGeom, UsdLux
+
+from ..scene import Light, LightType
+from .mesh import local_to_world
+from .reader import Reader
+
+LIGHT_TYPES = {"DistantLight", "SphereLight", "DiskLight", "RectLight", "DomeLight",
+               "CylinderLight", "GeometryLight", "PortalLight", "PluginLight", "DomeLight_1"}
+
+
+def _light_area(rd, prim, typ) -> float:
+    if typ == "SphereLight":
+        if rd.value(prim, "treatAsPoint", False):
+            return 1.0
+        r = float(rd.value(prim, "inputs:radius", 0.5, names=("radius",)))
+        area = math.pi * r * r
+    elif typ == "DiskLight":
+        r = float(rd.value(prim, "inputs:radius", 0.5, names=("radius",)))
+        area = math.pi * r * r
+    elif typ == "RectLight":
+        area = float(rd.value(prim, "inputs:width", 1.0, names=("width",))) * float(
+            rd.value(prim, "inputs:height", 1.0, names=("height",)))
+    elif typ == "DistantLight":
+        angle = math.radians(float(rd.value(prim, "inputs:angle", 0.53, names=("angle",))))
+        area = 2 * math.pi * (1 - math.cos(angle / 2))
+    else:
+        area = 1.0
+    return area if area > 0 else 1.0
+
+
+def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
+    """(the stage's visible lights as Lights, global ambient plus the dome lights' radiance)."""
+    lights, dome = [], np.zeros(3)
+    for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)):
+        typ = prim.GetTypeName()
+        if typ not in LIGHT_TYPES and not prim.HasAPI(UsdLux.LightAPI):
+            continue
+        if UsdGeom.Imageable(prim) and UsdGeom.Imageable(prim).ComputeVisibility(rd.time) == UsdGeom.Tokens.invisible:
+            continue
+        color = np.array(rd.color(prim, "inputs:color", (1.0, 1.0, 1.0), names=("color",)))
+        intensity = float(rd.value(prim, "inputs:intensity", 1.0, names=("intensity",)))
+        exposure = float(rd.value(prim, "inputs:exposure", 0.0, names=("exposure",)))
+        radiance = color * intensity * 2.0 ** exposure
+        if typ == "DomeLight" or typ == "DomeLight_1":
+            dome += radiance
+            continue
+        if typ not in ("DistantLight", "SphereLight", "DiskLight", "RectLight"):
+            rd.warn(prim, f"light type {typ} is not supported: skipped")
+            continue
+        if not rd.value(prim, "inputs:normalize", False, names=("normalize",)):
+            radiance = radiance * _light_area(rd, prim, typ)
+        lights.append(lecture_light(rd, prim, typ, radiance))
+    return lights, tuple(float(x) for x in np.asarray(global_ambient) + dome)
+
+
+def lecture_light(rd: Reader, prim, typ: str, radiance: np.ndarray) -> Light:
+    """One UsdLux light as the lecture's Light: position and direction from its transform,
+    spot from ShapingAPI's cone, colours from its radiance; clshade: attributes override."""
+    M = local_to_world(UsdGeom.Xformable(prim), rd.time)
+    direction = np.array([0.0, 0.0, -1.0]) @ M[:3, :3]
+    norm = np.linalg.norm(direction)
+    direction = direction / norm if norm > 0 else np.array([0.0, 0.0, -1.0])
+    kind = LightType.DIRECTIONAL if typ == "DistantLight" else LightType.POINT
+    cutoff, exponent = 180.0, 0.0
+    cone = rd.value(prim, "inputs:shaping:cone:angle", None, names=("shaping:cone:angle",))
+    if kind == LightType.POINT and cone is not None and float(cone) < 180:
+        kind, cutoff = LightType.SPOT, float(cone)
+        exponent = float(rd.value(prim, "inputs:shaping:focus", 0.0, names=("shaping:focus",)))
+    if prim.GetAttribute("clshade:spotCutoff").HasAuthoredValue() and kind == LightType.POINT:
+        kind = LightType.SPOT
+    light = Light(
+        type=kind, position=tuple(M[3, :3]), direction=tuple(direction),
+        ambient=rd.color(prim, "clshade:ambient", (0.0, 0.0, 0.0)),
+        diffuse=rd.color(prim, "clshade:diffuse", tuple(radiance)),
+        specular=rd.color(prim, "clshade:specular", tuple(radiance)),
+        attenuation=rd.color(prim, "clshade:attenuation",
+                             (1.0, 0.0, 0.0) if kind == LightType.DIRECTIONAL else (0.0, 0.0, 1.0)),
+        spot_cutoff=float(rd.value(prim, "clshade:spotCutoff", cutoff)),
+        spot_exponent=float(rd.value(prim, "clshade:spotExponent", exponent)),
+        path=str(prim.GetPath()))
+    for name, v in (("clshade:diffuse", light.diffuse), ("clshade:specular", light.specular)):
+        if not np.all(np.isfinite(v)):
+            rd.error(prim, name if prim.GetAttribute(name).HasAuthoredValue() else "inputs:intensity",
+                     "gives a colour that is not finite")
+    a = np.asarray(light.attenuation)
+    if np.any(a < 0):
+        rd.error(prim, "clshade:attenuation", f"coefficients must not be negative, got {tuple(a)}")
+    if light.type != LightType.DIRECTIONAL and not np.any(a > 0):
+        rd.error(prim, "clshade:attenuation", "all three coefficients are zero")
+    if light.spot_exponent < 0:
+        rd.error(prim, "clshade:spotExponent", f"must not be negative, got {light.spot_exponent}")
+    if not 0 <= light.spot_cutoff <= 180:
+        rd.error(prim, "clshade:spotCutoff", f"must lie in [0, 180] degrees, got {light.spot_cutoff}")
+    return light

@@ -1,0 +1,153 @@
+"""Reading a USD stage: opening it with USD's diagnostics held back, the time code, the render
+settings prim, and attributes checked as they are read (finite, of the expected kind)."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from pxr import Tf, Usd
+
+from ..errors import SceneError
+from ..scene import Fog, FogDistance, FogEvaluation, FogMode, LightModel, Settings, ShadingMode, enum_from_name
+
+
+class Reader:
+    """Reads attributes and checks them: finite, of the expected shape."""
+
+    def __init__(self, file: str, time):
+        self.file, self.time = file, time
+        self.warnings: list[str] = []
+
+    def error(self, prim, attr, message):
+        raise SceneError(self.file, str(prim.GetPath()) if prim else "", attr, message)
+
+    def warn(self, prim, message):
+        self.warnings.append(f"{prim.GetPath()}: {message}")
+
+    def value(self, prim, name, default=None, *, names=()):
+        """The attribute's value (first authored of name, *names), else its fallback, else default."""
+        attrs = [prim.GetAttribute(n) for n in (name, *names)]
+        attr = next((a for a in attrs if a and a.HasAuthoredValue()), None)
+        if attr is None:
+            attr = next((a for a in attrs if a), None)
+        if attr is None:
+            return default
+        v = attr.Get(self.time)
+        if v is None:
+            return default
+        self.check_finite(prim, attr.GetName(), v)
+        return v
+
+    def check_finite(self, prim, name, v):
+        try:
+            a = np.asarray(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            return
+        if a.size and not np.all(np.isfinite(a)):
+            self.error(prim, name, "value is not finite (NaN or Inf)")
+
+    def color(self, prim, name, default=None, *, names=()):
+        v = self.value(prim, name, default, names=names)
+        return None if v is None else tuple(float(x) for x in v)
+
+
+@contextlib.contextmanager
+def captured_stderr():
+    """Hold back what pxr prints on file descriptor 2 while composing; returns its lines."""
+    lines: list = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            lines.extend(l for l in tmp.read().decode(errors="replace").splitlines() if l.strip())
+
+
+def open_stage(path: str):
+    if not Path(path).exists():
+        raise SceneError(path, "", "", "no such file")
+    try:
+        with captured_stderr() as captured:
+            stage = Usd.Stage.Open(str(path))
+    except Tf.ErrorException as e:
+        msg = " ".join(str(e).split())
+        raise SceneError(path, "", "", f"cannot be read as USD: {msg[:300]}") from None
+    if stage is None:
+        raise SceneError(path, "", "", "cannot be read as USD")
+    return stage, [l for l in captured if "Warning" in l or "Error" in l]
+
+
+def time_code(stage, time):
+    if time is not None:
+        return Usd.TimeCode(float(time))
+    if stage.HasAuthoredTimeCodeRange():
+        return Usd.TimeCode(stage.GetStartTimeCode())
+    return Usd.TimeCode.Default()
+
+
+def render_settings_prim(stage):
+    path = stage.GetMetadata("renderSettingsPrimPath") if stage.HasAuthoredMetadata("renderSettingsPrimPath") else ""
+    if path:
+        prim = stage.GetPrimAtPath(path)
+        if prim:
+            return prim
+    for prim in stage.Traverse():
+        if prim.GetTypeName() == "RenderSettings":
+            return prim
+    return None
+
+
+def token(rd: Reader, prim, name, kind, default):
+    if prim is None:
+        return default
+    v = rd.value(prim, name)
+    if v is None:
+        return default
+    try:
+        return enum_from_name(kind, str(v))
+    except ValueError as e:
+        rd.error(prim, name, str(e))
+
+
+def read_settings(rd: Reader, prim, resolution) -> Settings:
+    s = Settings()
+    if prim is None:
+        return s if resolution is None else Settings(width=resolution[0], height=resolution[1])
+    res = rd.value(prim, "resolution")
+    w, h = (int(res[0]), int(res[1])) if res is not None else (s.width, s.height)
+    if resolution is not None:
+        w, h = resolution
+    if w <= 0 or h <= 0:
+        rd.error(prim, "resolution", f"must be positive, got {w}x{h}")
+    fog = Fog(
+        mode=token(rd, prim, "clshade:fog:mode", FogMode, FogMode.NONE),
+        color=rd.color(prim, "clshade:fog:color", (0.5, 0.5, 0.5)),
+        start=float(rd.value(prim, "clshade:fog:start", 0.0)),
+        end=float(rd.value(prim, "clshade:fog:end", 1.0)),
+        density=float(rd.value(prim, "clshade:fog:density", 1.0)),
+        distance=token(rd, prim, "clshade:fog:distance", FogDistance, FogDistance.RADIAL),
+        evaluation=token(rd, prim, "clshade:fog:evaluation", FogEvaluation, FogEvaluation.PIXEL),
+        table_size=int(rd.value(prim, "clshade:fog:tableSize", 0)),
+    )
+    if fog.density < 0:
+        rd.error(prim, "clshade:fog:density", f"must not be negative, got {fog.density}")
+    if fog.table_size == 1 or fog.table_size < 0:
+        rd.error(prim, "clshade:fog:tableSize", f"must be 0 (exact) or at least 2, got {fog.table_size}")
+    return Settings(
+        width=w, height=h,
+        global_ambient=rd.color(prim, "clshade:globalAmbient", s.global_ambient),
+        light_model=token(rd, prim, "clshade:lightModel", LightModel, LightModel.LECTURE),
+        shading=token(rd, prim, "clshade:shading", ShadingMode, ShadingMode.PHONG),
+        background=rd.color(prim, "clshade:background", s.background),
+        fog=fog,
+    )
