@@ -6,7 +6,8 @@ It shares nothing with the kernels but SceneBuffers. Parity tests compare the tw
 - ``fog_factor(fog, z)``: exact fog.
 - ``shade_visibility(scene, vis_tri, vis_bary)``: the image for a given visibility buffer,
   in any shading mode, with fog.
-- ``rasterize(scene)``: a slow reference rasterizer for small images.
+- ``rasterize(scene)``: the reference rasterizer (reference_raster.py), which snaps and clips
+  as the kernels do, so that coverage is compared pixel for pixel.
 - ``render(scene)``: both.
 """
 
@@ -15,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .fog import table_range
+from .reference_raster import rasterize
 from .scene import (FogDistance, FogEvaluation, FogMode, LightModel, LightType, Projection,
                     SceneBuffers, ShadingMode)
 
@@ -259,82 +261,6 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
         color = f * color + (1 - f) * np.asarray(fog.color, np.float64)     # c_p = f c_s + (1 - f) c_f
     image[covered] = color
     return image.reshape(h, w, 3)
-
-
-# ------------------------------------------------------------------------------------------------
-# A slow reference rasterizer (small images)
-# ------------------------------------------------------------------------------------------------
-
-def _clip_near(q, bc):
-    """Clip a polygon (clip-space vertices q, barycentrics bc) against z >= -w."""
-    out_q, out_b = [], []
-    for i in range(len(q)):
-        j = (i + 1) % len(q)
-        di, dj = q[i][2] + q[i][3], q[j][2] + q[j][3]
-        if di >= 0:
-            out_q.append(q[i]); out_b.append(bc[i])
-        if (di >= 0) != (dj >= 0):
-            s = di / (di - dj)
-            out_q.append(q[i] + s * (q[j] - q[i])); out_b.append(bc[i] + s * (bc[j] - bc[i]))
-    return out_q, out_b
-
-
-def rasterize(scene: SceneBuffers):
-    """(vis_tri (H, W) int32, vis_bary (H, W, 2)) by brute force per triangle, in float64.
-
-    Same conventions as the kernels: pixel centres at half-integers, y down, top-left rule,
-    counter-clockwise front faces, nearest 1/w wins, ties to the smaller triangle id.
-    """
-    s = scene.settings
-    W, H = s.width, s.height
-    cam = scene.camera
-    vis_tri = np.full((H, W), -1, np.int32)
-    vis_key = np.full((H, W), -np.inf)
-    vis_bary = np.zeros((H, W, 2))
-    clip = cam.world_to_clip(scene.positions)                    # (V, 4), float64
-    xs, ys = np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5)
-    perspective = cam.projection == Projection.PERSPECTIVE
-    for t, (i0, i1, i2) in enumerate(scene.triangles):
-        polygon, bcs = _clip_near([clip[i0], clip[i1], clip[i2]],
-                                  [np.array([0.0, 0]), np.array([1.0, 0]), np.array([0.0, 1])])
-        for k in range(1, len(polygon) - 1):
-            q = [polygon[0], polygon[k], polygon[k + 1]]
-            bc = [bcs[0], bcs[k], bcs[k + 1]]
-            w_ = np.array([v[3] if perspective else 1.0 for v in q])
-            sx = np.array([(v[0] / wi * 0.5 + 0.5) * W for v, wi in zip(q, w_)])
-            sy = np.array([(0.5 - v[1] / wi * 0.5) * H for v, wi in zip(q, w_)])
-            area = (sx[1] - sx[0]) * (sy[2] - sy[0]) - (sy[1] - sy[0]) * (sx[2] - sx[0])
-            if area == 0 or (area > 0 and not scene.tri_double_sided[t]):
-                continue                                    # degenerate, or a culled back face
-            order = [0, 1, 2] if area > 0 else [0, 2, 1]
-            area = abs(area)
-            lam = []
-            inside = np.ones_like(xs, bool)
-            for e in range(3):
-                a, b_ = order[(e + 1) % 3], order[(e + 2) % 3]
-                dx, dy = sx[b_] - sx[a], sy[b_] - sy[a]
-                E = dx * (ys - sy[a]) - dy * (xs - sx[a])
-                top_left = dy < 0 or (dy == 0 and dx > 0)
-                inside &= (E >= 0) if top_left else (E > 0)
-                lam.append(E / area)
-            lam = [lam[order.index(i)] for i in range(3)]     # back to vertex order
-            if perspective:
-                key = sum(l_ / wi for l_, wi in zip(lam, w_))
-                key_min = 1.0 / cam.far
-            else:
-                key = sum(l_ * 0.5 * (1 - v[2]) for l_, v in zip(lam, q))
-                key_min = 0.0
-            win = inside & (key >= key_min) & ((key > vis_key) | ((key == vis_key) & (t < vis_tri)))
-            if not np.any(win):
-                continue
-            wts = np.stack([l_ / wi for l_, wi in zip(lam, w_)])
-            wts = wts / wts.sum(axis=0)
-            b1 = sum(wts[i] * bc[i][0] for i in range(3))
-            b2 = sum(wts[i] * bc[i][1] for i in range(3))
-            vis_tri[win] = t
-            vis_key[win] = key[win]
-            vis_bary[win] = np.stack([b1[win], b2[win]], axis=1)
-    return vis_tri, vis_bary
 
 
 def render(scene: SceneBuffers) -> np.ndarray:

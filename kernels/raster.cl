@@ -40,6 +40,10 @@
  */
 #include "common.h"
 
+/* Coverage is exact and the same on every device: no a * b + c is contracted into one rounding
+ * here (clshade/reference_raster.py repeats this arithmetic and gets the same pixels). */
+#pragma OPENCL FP_CONTRACT OFF
+
 #ifndef PROJECTION
 #define PROJECTION PROJECTION_PERSPECTIVE
 #endif

@@ -26,6 +26,10 @@
  */
 #include "common.h"
 
+/* Coverage is exact and the same on every device: no a * b + c is contracted into one rounding
+ * here (clshade/reference_raster.py repeats this arithmetic and gets the same pixels). */
+#pragma OPENCL FP_CONTRACT OFF
+
 #if SMALL_AREA > 0
 #pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
 #pragma OPENCL EXTENSION cl_khr_int64_extended_atomics : enable

@@ -8,6 +8,10 @@
  */
 #include "common.h"
 
+/* Coverage is exact and the same on every device: no a * b + c is contracted into one rounding
+ * here (clshade/reference_raster.py repeats this arithmetic and gets the same pixels). */
+#pragma OPENCL FP_CONTRACT OFF
+
 kernel void transform(global const real *pos, global float4 *clip, const float16 m, const int nv)
 {
     int i = get_global_id(0);

@@ -35,9 +35,8 @@ def test_coverage_and_depth_match_reference(renderer, seed):
     s = scene_of(pos, tris, double_sided=True)
     k_tri, k_bary = vis(renderer, s)
     r_tri, r_bary = reference.rasterize(s)
-    mismatch = np.mean(k_tri != r_tri)
-    assert mismatch < 0.01, f"{mismatch:.2%} of pixels differ"
-    same = (k_tri == r_tri) & (k_tri >= 0)
+    assert np.array_equal(k_tri, r_tri), f"{int((k_tri != r_tri).sum())} pixels differ"
+    same = k_tri >= 0
     d = np.abs(k_bary[same] - r_bary[same])
     # vertices snap to 1/256 pixel: barycentrics move by that over the triangle's size in pixels
     assert np.median(d) < 2e-4 and d.max() < 1e-2
@@ -54,7 +53,7 @@ def test_depth_order_independent_of_submission(renderer):
     near_b = np.isin(tb, [2, 3])
     assert near_a.sum() > 100 and np.array_equal(near_a, near_b)       # the nearer quad wins
     r_tri, _ = reference.rasterize(a)
-    assert np.mean(ta != r_tri) < 0.01
+    assert np.array_equal(ta, r_tri)
 
 
 def test_near_plane_clipping_keeps_triangles(renderer):
@@ -65,7 +64,7 @@ def test_near_plane_clipping_keeps_triangles(renderer):
     r_tri, _ = reference.rasterize(s)
     assert (k_tri >= 0).sum() > W * H * 0.3
     assert np.all(k_tri[-1] >= 0)                   # the bottom row, right under the camera
-    assert np.mean((k_tri >= 0) != (r_tri >= 0)) < 0.01
+    assert np.array_equal(k_tri, r_tri)
 
 
 def test_shared_edges_neither_gaps_nor_double_hits(renderer):
@@ -91,6 +90,30 @@ def test_shared_edges_neither_gaps_nor_double_hits(renderer):
     assert hits.max() == 1, "a pixel was hit by two triangles"
     assert np.array_equal(hits == 1, full >= 0), "a pixel inside the mesh was missed"
     assert (full >= 0).sum() > W * H * 0.5
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("view", ["perspective", "near plane crossing", "orthographic", "1080p guard band"])
+def test_coverage_equals_the_reference_rasterizer(renderer, seed, view):
+    """The twin in reference_raster.py snaps, clips and breaks ties as the kernels: every pixel
+    is covered by the same triangle, small (setup's path) and large (the tiles') alike."""
+    from clshade.scene import Camera, Projection
+    pos, tris = random_triangles(100 + seed, n=30)
+    if view == "near plane crossing":
+        s = scene_of(pos, tris, double_sided=True, eye=(0, 0, 1.0), near=0.6)
+    elif view == "1080p guard band":
+        s = scene_of(pos * 6, tris, double_sided=seed % 2 == 0, size=(480, 270), eye=(0, 0, 3))
+    else:
+        s = scene_of(pos, tris, double_sided=seed % 2 == 0)
+    if view == "orthographic":
+        cam = s.camera
+        proj = np.diag([1 / 2.5, 1 / (2.5 * H / W), -2 / 49.9, 1.0])
+        proj[2, 3] = -(50 + 0.1) / 49.9
+        s = s.with_camera(Camera(cam.eye, cam.rotation, proj, 0.1, 50, Projection.ORTHOGRAPHIC))
+    k_tri, _ = vis(renderer, s)
+    r_tri, _ = reference.rasterize(s)
+    assert (k_tri >= 0).sum() > 100
+    assert np.array_equal(k_tri, r_tri), f"{int((k_tri != r_tri).sum())} pixels differ"
 
 
 def test_back_faces_culled_unless_double_sided(renderer):

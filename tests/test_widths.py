@@ -92,7 +92,7 @@ def test_rasterizer_is_the_same_at_every_width(width, renderer):
         assert np.array_equal(a.vis_tri, b.vis_tri)
         assert np.abs(a.vis_bary - b.vis_bary).max() <= 1e-6
         r_tri, _ = reference.rasterize(s)
-        assert np.mean(b.vis_tri != r_tri) < 0.01
+        assert np.array_equal(b.vis_tri, r_tri)
 
 
 # ------------------------------------------------------------------------------------------------
