@@ -86,3 +86,20 @@ def test_geom_subset_per_face_materials(tmp_path):
     assert np.allclose(colors[:2], (1, 0, 0)) and np.allclose(colors[2:], (0, 0, 1))
     # the shared edge's vertices are split by material
     assert s.num_vertices == 8
+
+
+def test_input_connected_to_the_material_interface(tmp_path):
+    """inputs:diffuseColor.connect = </M.inputs:baseColor>, as most exporters write it."""
+    text = fix_binding("""
+def Material "M" {
+    color3f inputs:baseColor = (0.1, 0.2, 0.3)
+    token outputs:surface.connect = </M/S.outputs:surface>
+    def Shader "S" {
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor.connect = </M.inputs:baseColor>
+        token outputs:surface
+    }
+}
+""" + quad('rel material:binding = </M>\nprepend apiSchemas = ["MaterialBindingAPI"]'))
+    s = load(tmp_path, text)
+    assert np.allclose(s.mat_diffuse[0], (0.1, 0.2, 0.3))

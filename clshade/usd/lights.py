@@ -8,7 +8,6 @@ import numpy as np
 from pxr import Usd, UsdGeom, UsdLux
 
 from ..scene import Light, LightType
-from .mesh import local_to_world
 from .reader import Reader
 
 LIGHT_TYPES = {"DistantLight", "SphereLight", "DiskLight", "RectLight", "DomeLight",
@@ -63,7 +62,7 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
 def lecture_light(rd: Reader, prim, typ: str, radiance: np.ndarray) -> Light:
     """One UsdLux light as the lecture's Light: position and direction from its transform,
     spot from ShapingAPI's cone, colours from its radiance; clshade: attributes override."""
-    M = local_to_world(UsdGeom.Xformable(prim), rd.time)
+    M = rd.local_to_world(prim)
     direction = np.array([0.0, 0.0, -1.0]) @ M[:3, :3]
     norm = np.linalg.norm(direction)
     direction = direction / norm if norm > 0 else np.array([0.0, 0.0, -1.0])

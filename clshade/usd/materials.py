@@ -36,27 +36,30 @@ def _texture_mean(rd, tex_shader):
 
 
 def _input_value(rd, shader, name, default):
-    """An input's value. An input connected to a UsdUVTexture takes the texture's mean colour
-    (its first channel for a float input), else the texture's fallback, else the default."""
+    """An input's value, through whatever produces it (UsdShade's value-producing attributes:
+    the input itself, or the Material interface input it is connected to). An input fed by a
+    UsdUVTexture's output takes the texture's mean colour (its first channel for a float input),
+    else the texture's fallback, else the default."""
     inp = shader.GetInput(name)
     if not inp:
         return default
-    if inp.HasConnectedSource():
-        source = inp.GetConnectedSource()
-        src = UsdShade.Shader(source[0].GetPrim()) if source else None
-        if not src:
-            return default
+    producers = inp.GetValueProducingAttributes()
+    if not producers:
+        return default
+    attr = producers[0]
+    if UsdShade.Output.IsOutput(attr):                  # a node's output: a texture (or not)
+        src = UsdShade.Shader(attr.GetPrim())
         v = _texture_mean(rd, src)
         if v is None and src.GetInput("fallback") and src.GetInput("fallback").Get(rd.time) is not None:
             v = np.asarray(src.GetInput("fallback").Get(rd.time), np.float64)
         if v is None:
             return default
-        channel = {"r": 0, "g": 1, "b": 2}.get(str(source[1]), 0)
+        channel = {"r": 0, "g": 1, "b": 2}.get(UsdShade.Utils.GetBaseNameAndType(attr.GetName())[0], 0)
         return float(v[min(channel, len(v) - 1)]) if isinstance(default, (int, float)) else tuple(v[:3])
-    v = inp.Get(rd.time)
+    v = attr.Get(rd.time)
     if v is None:
         return default
-    rd.check_finite(shader.GetPrim(), inp.GetAttr().GetName(), v)
+    rd.check_finite(attr.GetPrim(), attr.GetName(), v)
     return v
 
 

@@ -13,10 +13,6 @@ from .reader import Reader, token
 BLACK = (0.0, 0.0, 0.0)
 
 
-def local_to_world(xformable, time) -> np.ndarray:
-    return np.array(xformable.ComputeLocalToWorldTransform(time), dtype=np.float64)
-
-
 def primvar(rd, prim, name):
     """(values (N, k) float64, interpolation) of an authored primvar, else None."""
     pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(name)
@@ -69,7 +65,7 @@ def flatten_mesh(rd: Reader, prim, mats: Materials, default_shading, out: MeshOu
     if len(corner_tri) == 0:
         return
     n_faces = len(counts)
-    M = local_to_world(UsdGeom.Xformable(prim), t)
+    M = rd.local_to_world(prim)
     flip = (mesh.GetOrientationAttr().Get(t) == UsdGeom.Tokens.leftHanded) != (np.linalg.det(M[:3, :3]) < 0)
     if flip:
         corner_tri = corner_tri[:, [0, 2, 1]]

@@ -3,14 +3,10 @@ settings prim, and attributes checked as they are read (finite, of the expected 
 
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
-from pxr import Tf, Usd
+from pxr import Tf, Usd, UsdGeom, UsdRender, UsdUtils
 
 from ..errors import SceneError
 from ..scene import Fog, FogDistance, FogEvaluation, FogMode, LightModel, Settings, ShadingMode, enum_from_name
@@ -22,6 +18,11 @@ class Reader:
     def __init__(self, file: str, time):
         self.file, self.time = file, time
         self.warnings: list[str] = []
+        self.xforms = UsdGeom.XformCache(time)       # local-to-world matrices, shared by prims
+
+    def local_to_world(self, prim) -> np.ndarray:
+        """(4, 4) float64 local-to-world matrix (row vectors: p' = p M)."""
+        return np.array(self.xforms.GetLocalToWorldTransform(prim), dtype=np.float64)
 
     def error(self, prim, attr, message):
         raise SceneError(self.file, str(prim.GetPath()) if prim else "", attr, message)
@@ -56,35 +57,23 @@ class Reader:
         return None if v is None else tuple(float(x) for x in v)
 
 
-@contextlib.contextmanager
-def captured_stderr():
-    """Hold back what pxr prints on file descriptor 2 while composing; returns its lines."""
-    lines: list = []
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with tempfile.TemporaryFile(mode="w+b") as tmp:
-        os.dup2(tmp.fileno(), 2)
-        try:
-            yield lines
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            tmp.seek(0)
-            lines.extend(l for l in tmp.read().decode(errors="replace").splitlines() if l.strip())
-
-
 def open_stage(path: str):
+    """(the stage, USD's diagnostics while composing it, one line each). The diagnostics are
+    collected by a CoalescingDiagnosticDelegate rather than printed."""
     if not Path(path).exists():
         raise SceneError(path, "", "", "no such file")
+    collector = UsdUtils.CoalescingDiagnosticDelegate()
     try:
-        with captured_stderr() as captured:
-            stage = Usd.Stage.Open(str(path))
+        stage = Usd.Stage.Open(str(path))
     except Tf.ErrorException as e:
         msg = " ".join(str(e).split())
         raise SceneError(path, "", "", f"cannot be read as USD: {msg[:300]}") from None
+    finally:
+        diagnostics = collector.TakeUncoalescedDiagnostics()
+        del collector
     if stage is None:
         raise SceneError(path, "", "", "cannot be read as USD")
-    return stage, [l for l in captured if "Warning" in l or "Error" in l]
+    return stage, [" ".join(d.commentary.split()) for d in diagnostics]
 
 
 def time_code(stage, time):
@@ -96,11 +85,10 @@ def time_code(stage, time):
 
 
 def render_settings_prim(stage):
-    path = stage.GetMetadata("renderSettingsPrimPath") if stage.HasAuthoredMetadata("renderSettingsPrimPath") else ""
-    if path:
-        prim = stage.GetPrimAtPath(path)
-        if prim:
-            return prim
+    """The stage's render settings (its renderSettingsPrimPath), else the first RenderSettings."""
+    settings = UsdRender.Settings.GetStageRenderSettings(stage)
+    if settings:
+        return settings.GetPrim()
     for prim in stage.Traverse():
         if prim.GetTypeName() == "RenderSettings":
             return prim
