@@ -35,23 +35,22 @@ PREVIEW_CAMERA = "/PreviewCamera"
 
 
 def _define_camera(stage, path: str, view: View):
-    cam = UsdGeom.Camera.Define(stage, path)
+    """A UsdGeom.Camera for the view, written from a Gf.Camera (focal length 50, apertures
+    from the field of view and the image's aspect, the clipping range)."""
     world = np.eye(4)
     world[:3, :3] = np.asarray(view.rotation, np.float64)   # camera -> world, row vectors
     world[3, :3] = view.eye
-    cam.AddTransformOp().Set(Gf.Matrix4d(world.tolist()))
     aspect = view.width / view.height
     if view.half_height > 0:
         # orthographic apertures are in tenths of a scene unit (Gf.Camera.APERTURE_UNIT)
-        cam.GetProjectionAttr().Set(UsdGeom.Tokens.orthographic)
-        vertical = 2 * view.half_height / Gf.Camera.APERTURE_UNIT
+        projection, vertical = Gf.Camera.Orthographic, 2 * view.half_height / Gf.Camera.APERTURE_UNIT
     else:
-        vertical = 2 * 50.0 * math.tan(math.radians(view.fovy) / 2)
-    cam.GetFocalLengthAttr().Set(50.0)
-    cam.GetVerticalApertureAttr().Set(vertical)
-    cam.GetHorizontalApertureAttr().Set(vertical * aspect)
-    cam.GetClippingRangeAttr().Set(Gf.Vec2f(view.near, view.far))
-    return cam.GetPrim()
+        projection, vertical = Gf.Camera.Perspective, 2 * 50.0 * math.tan(math.radians(view.fovy) / 2)
+    camera = Gf.Camera(Gf.Matrix4d(world.tolist()), projection, vertical * aspect, vertical, 0.0, 0.0, 50.0,
+                       Gf.Range1f(view.near, view.far))
+    usd_cam = UsdGeom.Camera.Define(stage, path)
+    usd_cam.SetFromCamera(camera, Usd.TimeCode.Default())
+    return usd_cam.GetPrim()
 
 
 def view_camera(view: View) -> Camera:
