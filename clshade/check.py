@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import naive, reference
-from .generate import quad_scene, sphere_scene
+from .generate import make_scene, quad_scene, sphere_scene
 from .scene import (Fog, FogDistance, FogMode, Light, LightType, Material, SceneBuffers, Settings,
-                    ShadingMode, make_camera, make_scene, perspective_matrix)
+                    ShadingMode, make_camera, perspective_matrix)
 
 STEP = 1 / 255
 EPS = 2.0 ** -20          # barycentric perturbation for the sensitivity (~1e-6)

@@ -18,8 +18,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from .errors import SceneError
 from .output import save_image, write_atomic
 from .scene import (FogDistance, FogEvaluation, FogMode, LightModel, SceneBuffers, ShadingMode,
@@ -151,48 +149,10 @@ def cmd_render(args) -> int:
     return 0
 
 
-def describe_scene(scene: SceneBuffers) -> str:
-    from . import fog as fogmod
-    from .features import features_of
-    s, cam, fog = scene.settings, scene.camera, scene.settings.fog
-    fs = features_of(scene)
-    d = fs.describe()
-    counts = scene.light_counts()
-    modes = {m.name.lower(): int(np.sum(scene.tri_shading == m)) for m in ShadingMode}
-    lines = [
-        f"scene      {scene.source}",
-        f"meshes     {len(scene.mesh_paths)}: {', '.join(scene.mesh_paths[:6])}{' ...' if len(scene.mesh_paths) > 6 else ''}",
-        f"triangles  {scene.num_triangles} ({scene.num_vertices} vertices); shading "
-        + ", ".join(f"{k} {v}" for k, v in modes.items() if v)
-        + f"; two-sided {int(scene.tri_double_sided.sum())}",
-        f"lights     {scene.num_lights}: " + ", ".join(f"{v} {k}" for k, v in counts.items())
-        + (f" ({', '.join(scene.light_paths)})" if scene.num_lights <= 8 else ""),
-        f"materials  {len(scene.mat_diffuse)}: {', '.join(scene.material_names[:6])}{' ...' if len(scene.material_names) > 6 else ''}",
-        f"camera     {cam.path}: eye {np.round(cam.eye, 4).tolist()}, looking {np.round(cam.forward, 4).tolist()}, "
-        f"{cam.projection.name.lower()}, clipping [{cam.near:g}, {cam.far:g}]",
-        f"image      {s.width}x{s.height}, background {s.background}",
-        f"lighting   model {s.light_model.name.lower()}, global ambient {tuple(round(x, 4) for x in s.global_ambient)}",
-    ]
-    if fog.mode == FogMode.NONE:
-        lines.append("fog        none")
-    else:
-        z0, z1 = fogmod.table_range(cam, fog)
-        n = fogmod.resolved_table_size(cam, fog)
-        table = (f"table of {n} over [{z0:g}, {z1:g}], error bound {fogmod.error_bound(fog, z0, z1, n):.3g}"
-                 if n >= 2 else "exact")
-        lines.append(f"fog        {fog.mode.name.lower()}, color {fog.color}, start {fog.start:g}, end {fog.end:g}, "
-                     f"density {fog.density:g}, {fog.distance.name.lower()} distance, per {fog.evaluation.name.lower()}, "
-                     f"{table}" + (f" (tolerance {fog.tolerance:g})" if fog.tolerance > 0 else ""))
-    lines.append(f"features   in: {', '.join(d['compiled_in'])}")
-    lines.append(f"           left out: {', '.join(d['left_out']) or '-'}")
-    for w in scene.warnings:
-        lines.append(f"warning    {w}")
-    return "\n".join(lines)
-
-
 def cmd_info(args) -> int:
     from . import probe
     from .devices import choose_device
+    from .info import describe_scene
     print(describe_scene(load_scene(args)))
     info, device = choose_device(args.device)
     widths = [f"{probe.vector_width(device, info.index, False)} in single precision"]

@@ -13,13 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fog import resolved_table_size
+from .fogtables import resolved_table_size
 from .scene import (FogEvaluation, FogMode, LightModel, LightType, Projection, SceneBuffers,
                     ShadingMode)
 
 TILE = 16  # rasterizer tile edge in pixels (work-group of TILE x TILE)
 
-# The runtime fields of `rt` (kernels/common.h RT_*), in order.
+# The runtime fields of `rt` (kernels/defs.h RT_*), in order.
 RT_FIELDS = ("num_directional", "num_point", "num_spot", "light_model", "fog_mode",
              "fog_distance", "fog_evaluation", "fog_table", "projection")
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scene import Material, Settings, ShadingMode, make_camera, make_scene
+from .scene import (Camera, Material, SceneBuffers, Settings, ShadingMode, _f64, light_arrays, make_camera,
+                    material_arrays)
 
 
 def uv_sphere(center=(0.0, 0.0, 0.0), radius=1.0, rings=16, segments=32):
@@ -68,3 +69,49 @@ def quad_scene(lights, material=None, size=(64, 48), z=0.0, eye_z=3.0, **kw):
     settings = kw.pop("settings", Settings(width=size[0], height=size[1]))
     return make_scene(pos, [(0, 1, 2), (0, 2, 3)], normals=[(0, 0, 1)] * 4, camera=cam, lights=lights,
                       materials=[material or Material()], settings=settings, **kw)
+
+
+# ------------------------------------------------------------------------------------------------
+# Scenes from plain lists
+# ------------------------------------------------------------------------------------------------
+
+def make_scene(positions, triangles, normals=None, *, camera: Camera, lights=(), materials=None,
+               tri_material=None, shading=ShadingMode.PHONG, double_sided=False, colors=None,
+               settings: Settings | None = None, source="<memory>") -> SceneBuffers:
+    """Build SceneBuffers from plain lists (one mesh). Lights are sorted by type."""
+    positions = _f64(positions, 3)
+    triangles = np.ascontiguousarray(triangles, dtype=np.int32).reshape(-1, 3)
+    if normals is None:
+        normals = vertex_normals(positions, triangles)
+    normals = np.ascontiguousarray(normals, dtype=np.float32).reshape(-1, 3)
+    materials = list(materials) if materials else [Material()]
+    t = len(triangles)
+    tri_material = np.zeros(t, np.int32) if tri_material is None else np.asarray(tri_material, np.int32)
+    vertex_material = np.zeros(len(positions), np.int32)
+    vertex_material[triangles.ravel()] = np.repeat(tri_material, 3)
+    lights = sorted(lights, key=lambda l: int(l.type))
+    if settings is None:
+        settings = Settings()
+    return SceneBuffers(
+        positions=positions, normals=normals,
+        colors=np.zeros((0, 3), np.float32) if colors is None else np.ascontiguousarray(colors, np.float32).reshape(-1, 3),
+        vertex_material=vertex_material, triangles=triangles, tri_material=tri_material,
+        tri_shading=np.full(t, int(shading), np.uint8),
+        tri_double_sided=np.full(t, int(bool(double_sided)), np.uint8),
+        **material_arrays(materials), **light_arrays(lights),
+        camera=camera, settings=settings, source=source, mesh_paths=("/mesh",),
+        light_paths=tuple(l.path or f"/light{i}" for i, l in enumerate(lights)),
+        material_names=tuple(m.name or f"material{i}" for i, m in enumerate(materials)),
+    )
+
+
+def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals (unnormalised cross products summed, then normalised)."""
+    p = np.asarray(positions, np.float64)
+    tri = np.asarray(triangles).reshape(-1, 3)
+    face = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
+    n = np.zeros_like(p)
+    for k in range(3):
+        np.add.at(n, tri[:, k], face)
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return np.where(length > 0, n / np.where(length > 0, length, 1), 0.0)

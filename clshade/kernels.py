@@ -46,7 +46,7 @@ def source(stage: str) -> tuple[str, str]:
 
 def device_options(device: cl.Device) -> tuple:
     """Options that follow from the device, not the scene: CLS_BUILTINS on PoCL, whose
-    OpenCL builtins are calls that cost 10-40x their arithmetic (see kernels/common.h)."""
+    OpenCL builtins are calls that cost 10-40x their arithmetic (see kernels/lanes.h)."""
     return ("-DCLS_BUILTINS=1",) if is_pocl(device) else ()
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pyopencl as cl
 import pyopencl.cltypes as cltypes
 
-from . import fog as fogmod
+from . import fogtables
 from .features import TILE, FeatureSet, runtime_vector, stage_options
 from .kernels import Kernels
 from .layout import FogRecord, FrameParams, LightRecord, MaterialRecord
@@ -122,7 +122,7 @@ def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
     """(the FogRecord, table size; 0 = exact)."""
     R = FogRecord
     fog = scene.settings.fog
-    z0, z1 = fogmod.table_range(scene.camera, fog)
+    z0, z1 = fogtables.table_range(scene.camera, fog)
     big = float(np.finfo(real).max)
     span = float(fog.end) - float(fog.start)
     p = np.zeros(R.STRIDE, np.float64)
@@ -130,7 +130,7 @@ def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
     p[R.START], p[R.END], p[R.DENSITY] = fog.start, fog.end, fog.density
     p[R.TABLE_Z0], p[R.TABLE_Z1] = z0, z1
     p[R.LINEAR_SCALE] = 0.0 if span == 0 else float(np.clip(1.0 / span, -big, big))
-    return p.astype(real), fogmod.resolved_table_size(scene.camera, fog)
+    return p.astype(real), fogtables.resolved_table_size(scene.camera, fog)
 
 
 def pack_params(scene: SceneBuffers, real) -> np.ndarray:

@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import fog as fogmod  # noqa: E402
+from . import fogtables  # noqa: E402
 from .reference import fog_factor  # noqa: E402
 from .scene import Fog, FogMode, SceneBuffers  # noqa: E402
 
@@ -18,7 +18,7 @@ def fog_curves(scene: SceneBuffers, path: str):
     """f(z) over the visible distances for linear, exp and exp2 with the scene's parameters
     (the scene's own mode drawn bold), as the lecture's "Fog curves" slide."""
     fog = scene.settings.fog
-    z0, z1 = fogmod.table_range(scene.camera, fog)
+    z0, z1 = fogtables.table_range(scene.camera, fog)
     z = np.linspace(0, z1, 2000)
     fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
     for mode in (FogMode.LINEAR, FogMode.EXP, FogMode.EXP2):

@@ -1,4 +1,4 @@
-"""Which vector width (LANES, kernels/common.h) a device runs correctly, decided in a child.
+"""Which vector width (LANES, kernels/lanes.h) a device runs correctly, decided in a child.
 
 The shading stages compute LANES pixels per work-item as OpenCL vectors. Whether a width
 works is a property of the device's compiler, not of the scene, and a wrong answer can take

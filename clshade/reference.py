@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fog import table_range
+from .fogtables import table_range
 from .reference_raster import rasterize
 from .scene import (FogDistance, FogEvaluation, FogMode, LightModel, LightType, Projection,
                     SceneBuffers, ShadingMode)

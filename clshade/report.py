@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import fog as fogmod
+from . import fogtables
 from . import reference
 from .generate import sphere_scene
 from .output import write_atomic
@@ -79,9 +79,9 @@ def configurations(scene: SceneBuffers, fp64: bool) -> list[Config]:
     fog = scene.settings.fog
     fogs = [("exact", 0)]
     if fog.mode != FogMode.NONE:
-        z0, z1 = fogmod.table_range(scene.camera, fog)
+        z0, z1 = fogtables.table_range(scene.camera, fog)
         tables = set(TABLE_SIZES)
-        tolerated = fogmod.table_size(fog, z0, z1, 0.5 / 255)
+        tolerated = fogtables.table_size(fog, z0, z1, 0.5 / 255)
         if tolerated >= 2:
             tables.add(tolerated)
         fogs += [("vertex", 0)] + [("table", n) for n in sorted(tables)]

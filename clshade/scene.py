@@ -4,7 +4,7 @@ Everything the renderer needs is a flat numpy array (or a plain scalar) in the f
 dataclasses below; no ``pxr`` object ever crosses this boundary, so tests can build scenes
 by hand (see ``make_scene``).
 
-The integer enums mirror the ``#define`` values in ``kernels/common.h``; ``tests/test_scene.py``
+The integer enums mirror the ``#define`` values in ``kernels/defs.h``; ``tests/test_scene.py``
 checks that they agree.
 """
 
@@ -125,7 +125,7 @@ class Fog:
     distance: FogDistance = FogDistance.RADIAL
     evaluation: FogEvaluation = FogEvaluation.PIXEL
     table_size: int = 0          # 0 = exact evaluation; N >= 2 = table of N samples
-    tolerance: float = 0.0       # > 0: pick the smallest table meeting it (see fog.py)
+    tolerance: float = 0.0       # > 0: pick the smallest table meeting it (see fogtables.py)
 
 
 @dataclass(frozen=True)
@@ -321,45 +321,3 @@ def light_arrays(lights) -> dict:
                 light_attenuation=col("attenuation", np.float32),
                 light_spot_cutoff=col("spot_cutoff", np.float32, None),
                 light_spot_exponent=col("spot_exponent", np.float32, None))
-
-
-def make_scene(positions, triangles, normals=None, *, camera: Camera, lights=(), materials=None,
-               tri_material=None, shading=ShadingMode.PHONG, double_sided=False, colors=None,
-               settings: Settings | None = None, source="<memory>") -> SceneBuffers:
-    """Build SceneBuffers from plain lists (one mesh). Lights are sorted by type."""
-    positions = _f64(positions, 3)
-    triangles = np.ascontiguousarray(triangles, dtype=np.int32).reshape(-1, 3)
-    if normals is None:
-        normals = vertex_normals(positions, triangles)
-    normals = np.ascontiguousarray(normals, dtype=np.float32).reshape(-1, 3)
-    materials = list(materials) if materials else [Material()]
-    t = len(triangles)
-    tri_material = np.zeros(t, np.int32) if tri_material is None else np.asarray(tri_material, np.int32)
-    vertex_material = np.zeros(len(positions), np.int32)
-    vertex_material[triangles.ravel()] = np.repeat(tri_material, 3)
-    lights = sorted(lights, key=lambda l: int(l.type))
-    if settings is None:
-        settings = Settings()
-    return SceneBuffers(
-        positions=positions, normals=normals,
-        colors=np.zeros((0, 3), np.float32) if colors is None else np.ascontiguousarray(colors, np.float32).reshape(-1, 3),
-        vertex_material=vertex_material, triangles=triangles, tri_material=tri_material,
-        tri_shading=np.full(t, int(shading), np.uint8),
-        tri_double_sided=np.full(t, int(bool(double_sided)), np.uint8),
-        **material_arrays(materials), **light_arrays(lights),
-        camera=camera, settings=settings, source=source, mesh_paths=("/mesh",),
-        light_paths=tuple(l.path or f"/light{i}" for i, l in enumerate(lights)),
-        material_names=tuple(m.name or f"material{i}" for i, m in enumerate(materials)),
-    )
-
-
-def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Area-weighted vertex normals (unnormalised cross products summed, then normalised)."""
-    p = np.asarray(positions, np.float64)
-    tri = np.asarray(triangles).reshape(-1, 3)
-    face = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
-    n = np.zeros_like(p)
-    for k in range(3):
-        np.add.at(n, tri[:, k], face)
-    length = np.linalg.norm(n, axis=1, keepdims=True)
-    return np.where(length > 0, n / np.where(length > 0, length, 1), 0.0)

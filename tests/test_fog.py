@@ -4,10 +4,11 @@ import itertools
 import numpy as np
 import pytest
 
-from clshade import fog as fogmod
+from clshade import fogtables
 from clshade import reference
+from clshade.generate import make_scene
 from clshade.scene import (Fog, FogDistance, FogEvaluation, FogMode, Light, LightType, Material,
-                           Settings, make_camera, make_scene)
+                           Settings, make_camera)
 from clshade import generate
 
 LIGHT = [Light(LightType.DIRECTIONAL, direction=(-0.3, -1, -0.5))]
@@ -82,8 +83,8 @@ def test_table_error_falls_as_h_squared(fog):
     sizes = [16, 32, 64, 128, 256]
     errors = [measured_table_error(fog, z0, z1, n) for n in sizes]
     for n, e in zip(sizes, errors):
-        assert e <= fogmod.error_bound(fog, z0, z1, n)              # the bound holds
-        assert e >= fogmod.error_bound(fog, z0, z1, n) / 8          # and is not loose by much
+        assert e <= fogtables.error_bound(fog, z0, z1, n)              # the bound holds
+        assert e >= fogtables.error_bound(fog, z0, z1, n) / 8          # and is not loose by much
     rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(rates > 1.8), rates                              # halving h quarters the error
 
@@ -92,7 +93,7 @@ def test_linear_table_error_falls_as_h():
     fog = MODES[0]
     sizes = (17, 33, 65, 129, 257)
     errors = [measured_table_error(fog, 0.1, 40.0, n) for n in sizes]
-    assert all(e <= fogmod.error_bound(fog, 0.1, 40.0, n) for e, n in zip(errors, sizes))
+    assert all(e <= fogtables.error_bound(fog, 0.1, 40.0, n) for e, n in zip(errors, sizes))
     # where a kink falls inside its cell varies with N, so the rate shows over the whole range
     assert errors[-1] < errors[0] / 8
 
@@ -101,13 +102,13 @@ def test_linear_table_error_falls_as_h():
 @pytest.mark.parametrize("tolerance", [1e-2, 1 / 512, 1e-4])
 def test_tolerance_is_met(fog, tolerance):
     z0, z1 = 0.001, 40.0
-    n = fogmod.table_size(fog, z0, z1, tolerance)
+    n = fogtables.table_size(fog, z0, z1, tolerance)
     if n == 0:                                            # no table meets it: exact evaluation
         assert fog.mode == FogMode.LINEAR and fog.start == fog.end
         return
     assert measured_table_error(fog, z0, z1, n) <= tolerance
     if n > 2:
-        assert fogmod.error_bound(fog, z0, z1, n - 1) > tolerance     # the smallest such table
+        assert fogtables.error_bound(fog, z0, z1, n - 1) > tolerance     # the smallest such table
 
 
 def test_tolerance_through_the_renderer(renderer):

@@ -131,7 +131,8 @@ def test_generic_kernel_matches_specialised(renderer):
 def test_opengl_model_differs_where_spec_says():
     """opengl attenuates the per-light ambient and drops specular on faces away from the light."""
     from clshade import reference
-    from clshade.scene import make_camera, make_scene
+    from clshade.scene import make_camera
+    from clshade.generate import make_scene
     p = np.array([[0.0, 0.0, 0.0]])
     n = np.array([[0.0, 0.0, 1.0]])
     v = np.array([[0.0, 0.0, 1.0]])

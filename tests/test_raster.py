@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from clshade import ops, reference
-from clshade.scene import Light, LightType, Settings, make_camera, make_scene
+from clshade.scene import Light, LightType, Settings, make_camera
+from clshade.generate import make_scene
 
 W, H = 80, 60
 LIGHT = [Light(LightType.DIRECTIONAL, direction=(0, 0, -1))]

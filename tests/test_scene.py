@@ -18,7 +18,7 @@ def test_enums_match_kernel_defines():
     for kind, prefix in prefixes.items():
         for member in kind:
             name = prefix + member.name
-            assert name in defines, f"{name} missing from common.h"
+            assert name in defines, f"{name} missing from defs.h"
             assert defines[name] == int(member), name
 
 
@@ -47,6 +47,7 @@ def test_runtime_fields_match_kernel():
 def test_scene_is_frozen():
     import dataclasses
     import pytest
-    s = scene.make_scene([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)], camera=scene.make_camera((0, 0, 3), (0, 0, 0)))
+    from clshade.generate import make_scene
+    s = make_scene([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)], camera=scene.make_camera((0, 0, 3), (0, 0, 0)))
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.positions = None

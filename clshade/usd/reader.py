@@ -117,15 +117,16 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
         w, h = resolution
     if w <= 0 or h <= 0:
         rd.error(prim, "resolution", f"must be positive, got {w}x{h}")
+    d = Fog()                                        # the defaults, stated once in scene.py
     fog = Fog(
-        mode=token(rd, prim, "clshade:fog:mode", FogMode, FogMode.NONE),
-        color=rd.color(prim, "clshade:fog:color", (0.5, 0.5, 0.5)),
-        start=float(rd.value(prim, "clshade:fog:start", 0.0)),
-        end=float(rd.value(prim, "clshade:fog:end", 1.0)),
-        density=float(rd.value(prim, "clshade:fog:density", 1.0)),
-        distance=token(rd, prim, "clshade:fog:distance", FogDistance, FogDistance.RADIAL),
-        evaluation=token(rd, prim, "clshade:fog:evaluation", FogEvaluation, FogEvaluation.PIXEL),
-        table_size=int(rd.value(prim, "clshade:fog:tableSize", 0)),
+        mode=token(rd, prim, "clshade:fog:mode", FogMode, d.mode),
+        color=rd.color(prim, "clshade:fog:color", d.color),
+        start=float(rd.value(prim, "clshade:fog:start", d.start)),
+        end=float(rd.value(prim, "clshade:fog:end", d.end)),
+        density=float(rd.value(prim, "clshade:fog:density", d.density)),
+        distance=token(rd, prim, "clshade:fog:distance", FogDistance, d.distance),
+        evaluation=token(rd, prim, "clshade:fog:evaluation", FogEvaluation, d.evaluation),
+        table_size=int(rd.value(prim, "clshade:fog:tableSize", d.table_size)),
     )
     if fog.density < 0:
         rd.error(prim, "clshade:fog:density", f"must not be negative, got {fog.density}")
@@ -134,8 +135,8 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
     return Settings(
         width=w, height=h,
         global_ambient=rd.color(prim, "clshade:globalAmbient", s.global_ambient),
-        light_model=token(rd, prim, "clshade:lightModel", LightModel, LightModel.LECTURE),
-        shading=token(rd, prim, "clshade:shading", ShadingMode, ShadingMode.PHONG),
+        light_model=token(rd, prim, "clshade:lightModel", LightModel, s.light_model),
+        shading=token(rd, prim, "clshade:shading", ShadingMode, s.shading),
         background=rd.color(prim, "clshade:background", s.background),
         fog=fog,
     )
