@@ -64,20 +64,16 @@ def with_rings(scene, rings: int, spheres: int = 64):
 
 def with_lights(scene, n: int):
     """n lights: the scene's eight cycled, each copy turned about the vertical axis."""
-    idx = np.arange(n) % scene.num_lights
-    turn = 2 * np.pi * (np.arange(n) // scene.num_lights) / max(1, -(-n // scene.num_lights))
-    c, s = np.cos(turn), np.sin(turn)
+    base = scene.lights()
+    per_turn = -(-n // len(base))
 
-    def rotate(v):
-        return np.stack([c * v[:, 0] + s * v[:, 2], v[:, 1], -s * v[:, 0] + c * v[:, 2]], axis=1)
-    order = np.argsort(scene.light_type[idx], kind="stable")
-    pick = lambda a: a[idx][order]  # noqa: E731
-    return dataclasses.replace(
-        scene, light_type=pick(scene.light_type), light_position=rotate(scene.light_position[idx])[order],
-        light_direction=rotate(scene.light_direction[idx])[order], light_ambient=pick(scene.light_ambient),
-        light_diffuse=pick(scene.light_diffuse), light_specular=pick(scene.light_specular),
-        light_attenuation=pick(scene.light_attenuation), light_spot_cutoff=pick(scene.light_spot_cutoff),
-        light_spot_exponent=pick(scene.light_spot_exponent), light_paths=tuple(f"light{k}" for k in range(n)))
+    def turned(light, k):
+        a = 2 * np.pi * (k // len(base)) / max(1, per_turn)
+        c, s = np.cos(a), np.sin(a)
+        rotate = lambda v: (c * v[0] + s * v[2], v[1], -s * v[0] + c * v[2])  # noqa: E731
+        return dataclasses.replace(light, position=rotate(light.position), direction=rotate(light.direction),
+                                   path=f"light{k}")
+    return scene.with_lights([turned(base[k % len(base)], k) for k in range(n)])
 
 
 def measure(renderer, scene, repeat):

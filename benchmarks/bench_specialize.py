@@ -12,16 +12,14 @@ reported apart, and a second process shows what PoCL's and pyopencl's disk cache
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from clshade.render import Renderer  # noqa: E402
-from clshade.scene import FogMode, LightType, ShadingMode  # noqa: E402
+from clshade.scene import FogMode, Light, LightType, ShadingMode  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_scaling import base_scene  # noqa: E402
@@ -29,13 +27,8 @@ from bench_scaling import base_scene  # noqa: E402
 
 def one_light(scene):
     """The benchmark geometry lit by one white directional light, no fog, no ambient."""
-    return dataclasses.replace(
-        scene, light_type=np.array([LightType.DIRECTIONAL], np.uint8),
-        light_position=np.zeros((1, 3)), light_direction=np.array([[-0.3, -0.9, -0.3]]) / np.linalg.norm([0.3, 0.9, 0.3]),
-        light_ambient=np.zeros((1, 3), np.float32), light_diffuse=np.ones((1, 3), np.float32),
-        light_specular=np.ones((1, 3), np.float32), light_attenuation=np.array([[1, 0, 0]], np.float32),
-        light_spot_cutoff=np.array([180], np.float32), light_spot_exponent=np.zeros(1, np.float32),
-        light_paths=("sun",)).with_settings(global_ambient=(0.0, 0.0, 0.0)).with_fog(mode=FogMode.NONE)
+    sun = Light(LightType.DIRECTIONAL, direction=(-0.3, -0.9, -0.3), path="sun")
+    return scene.with_lights([sun]).with_settings(global_ambient=(0.0, 0.0, 0.0)).with_fog(mode=FogMode.NONE)
 
 
 def main():

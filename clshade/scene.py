@@ -212,6 +212,21 @@ class SceneBuffers:
         scene = dataclasses.replace(self, tri_shading=np.full(self.num_triangles, int(mode), np.uint8))
         return scene.with_settings(shading=ShadingMode(mode))
 
+    def lights(self) -> list:
+        """The scene's lights as Light objects (the inverse of ``with_lights``)."""
+        return [Light(LightType(int(self.light_type[k])), position=tuple(self.light_position[k]),
+                      direction=tuple(self.light_direction[k]), ambient=tuple(self.light_ambient[k]),
+                      diffuse=tuple(self.light_diffuse[k]), specular=tuple(self.light_specular[k]),
+                      attenuation=tuple(self.light_attenuation[k]), spot_cutoff=float(self.light_spot_cutoff[k]),
+                      spot_exponent=float(self.light_spot_exponent[k]), path=self.light_paths[k])
+                for k in range(self.num_lights)]
+
+    def with_lights(self, lights) -> "SceneBuffers":
+        """The scene lit by ``lights`` instead (sorted by type, packed by ``light_arrays``)."""
+        lights = sorted(lights, key=lambda light: int(light.type))
+        return dataclasses.replace(self, **light_arrays(lights),
+                                   light_paths=tuple(x.path or f"/light{i}" for i, x in enumerate(lights)))
+
     def with_camera(self, camera: Camera, width: int | None = None, height: int | None = None) -> "SceneBuffers":
         """The scene seen from ``camera`` (at another image size if given). The headlight, which
         sits at the eye (SPEC section 5), moves with the camera."""

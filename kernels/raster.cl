@@ -1,6 +1,6 @@
 /* raster.cl: the tiles' pass over the larger triangles, and the visibility buffer resolved.
  *
- * Visibility is one 64-bit word per pixel (pack_visibility in common.h): the depth key's bits
+ * Visibility is one 64-bit word per pixel (pack_visibility in raster.h): the depth key's bits
  * over the complement of the triangle id. The larger word is the nearer triangle, and of
  * equal keys the smaller id, so nearest-wins is one max, the same in any order of arrival:
  * every run, launch shape and chunking gives the same image. 0 = background. Small triangles

@@ -1,6 +1,8 @@
 """The Python enums, record layouts and runtime fields mirror kernels/defs.h."""
 import re
 
+import numpy as np
+
 from clshade import layout, scene
 from clshade.kernels import kernel_dir
 
@@ -51,3 +53,15 @@ def test_scene_is_frozen():
     s = make_scene([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)], camera=scene.make_camera((0, 0, 3), (0, 0, 0)))
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.positions = None
+
+
+def test_lights_round_trip_through_with_lights():
+    from clshade.generate import sphere_scene
+    sun = scene.Light(scene.LightType.DIRECTIONAL, direction=(0, 0, -2), path="/sun")
+    spot = scene.Light(scene.LightType.SPOT, position=(1, 2, 3), spot_cutoff=30, path="/spot")
+    s = sphere_scene([spot, sun])
+    assert [x.path for x in s.lights()] == ["/sun", "/spot"]                 # sorted by type
+    assert s.lights()[0].direction == (0.0, 0.0, -1.0)                      # made unit
+    again = s.with_lights(s.lights())
+    for name in ("light_type", "light_position", "light_direction", "light_spot_cutoff"):
+        assert np.array_equal(getattr(s, name), getattr(again, name))
