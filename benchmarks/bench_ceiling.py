@@ -20,7 +20,6 @@ import numpy as np
 import pyopencl as cl
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from clshade import usd  # noqa: E402
 from clshade.render import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
 
@@ -69,12 +68,8 @@ def main():
     print(f"device {r.device_info}")
     peak = ceiling(r)
     print(f"FP32 ceiling (float16 multiply-add chains): {peak / 1e9:.0f} GFLOP/s")
-    path = HERE / "out" / "benchmark.usdc"
-    if not path.exists():
-        from make_benchmark_scene import build
-        build(path)
-    scene = usd.load(str(path), resolution=(1920, 1080))
-    scene = scene.with_shading(ShadingMode.PHONG)
+    from make_benchmark_scene import load
+    scene = load().with_shading(ShadingMode.PHONG)
     f = r.render(scene, repeat=5, read_back=True)
     covered = int((f.vis_tri >= 0).sum())
     shade_s = f.stages["shade"]                     # of the best of 5 frames

@@ -20,7 +20,6 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from clshade import usd  # noqa: E402
 from clshade.generate import grid, uv_sphere  # noqa: E402
 from clshade.render import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
@@ -32,12 +31,8 @@ LIGHTS = (1, 2, 4, 8, 16, 32)
 
 
 def base_scene():
-    path = HERE / "out" / "benchmark.usdc"
-    if not path.exists():
-        from make_benchmark_scene import build
-        build(path)
-    s = usd.load(str(path), resolution=(1920, 1080))
-    return s.with_shading(ShadingMode.PHONG)
+    from make_benchmark_scene import load
+    return load().with_shading(ShadingMode.PHONG)
 
 
 def with_rings(scene, rings: int, spheres: int = 64):

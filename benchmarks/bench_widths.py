@@ -17,28 +17,23 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from clshade import probe, usd  # noqa: E402
+from clshade import probe  # noqa: E402
 from clshade.devices import all_devices  # noqa: E402
 from clshade.errors import DeviceError  # noqa: E402
 from clshade.render import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
+from make_benchmark_scene import add_arguments, load as benchmark_scene  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
 
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--scene", default=str(HERE / "out" / "benchmark.usdc"))
-    p.add_argument("--resolution", default="1920x1080")
-    p.add_argument("--repeat", type=int, default=5)
+    add_arguments(p)
     p.add_argument("--device", help="only this device (P:D)")
     a = p.parse_args()
-    if not Path(a.scene).exists():
-        from make_benchmark_scene import build
-        build(Path(a.scene))
     w, h = (int(x) for x in a.resolution.split("x"))
     t = time.perf_counter()
-    scene = usd.load(a.scene, resolution=(w, h))
+    scene = benchmark_scene(a.scene, (w, h))
     print(f"scene {Path(a.scene).name}: {scene.num_triangles} triangles, {scene.num_lights} lights, "
           f"{w}x{h}, load {time.perf_counter() - t:.1f} s")
     print("| device | target | width | Phong ms | Gouraud ms | Phong shade ms | raster+setup ms | compile s |")

@@ -18,6 +18,24 @@ from make_demos import (camera, distant_light, instance, material, mesh, new_sta
                         prototype, sphere_light, spot_light)
 
 
+DEFAULT = Path(__file__).resolve().parent / "out" / "benchmark.usdc"
+
+
+def add_arguments(p, repeat: int = 5):
+    """--scene, --resolution and --repeat, as the frame benchmarks take them."""
+    p.add_argument("--scene", default=str(DEFAULT), help="the benchmark scene (built if missing)")
+    p.add_argument("--resolution", default="1920x1080")
+    p.add_argument("--repeat", type=int, default=repeat)
+
+
+def load(path=DEFAULT, resolution=(1920, 1080)):
+    """The benchmark scene as SceneBuffers, built first if the file is missing."""
+    from clshade import usd
+    if not Path(path).exists():
+        build(Path(path))
+    return usd.load(str(path), resolution=tuple(resolution))
+
+
 def build(out: Path, spheres: int = 64, rings: int = 128):
     out.parent.mkdir(parents=True, exist_ok=True)
     if out.exists():
