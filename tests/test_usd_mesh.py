@@ -109,3 +109,17 @@ def test_time_code(tmp_path):
     body = quad('double3 xformOp:translate.timeSamples = {1: (0, 0, 0), 2: (5, 0, 0)}\n uniform token[] xformOpOrder = ["xformOp:translate"]')
     assert load(tmp_path, body, time=2).positions[:, 0].max() == pytest.approx(6)
     assert load(tmp_path, body, time=1).positions[:, 0].max() == pytest.approx(1)
+
+
+@pytest.mark.parametrize("xform", ["float xformOp:rotateX = 90", "float xformOp:rotateZ = 30",
+                                   "float3 xformOp:scale = (1, 4, 0.25)"])
+def test_authored_normals_follow_the_transform(tmp_path, xform):
+    """Authored normals are transformed by the inverse transpose: under any transform they stay
+    perpendicular to the transformed surface (they were rotated backwards before)."""
+    op = xform.split()[1]
+    s = load(tmp_path, quad(f'normal3f[] normals = [(0, 0, 1), (0, 0, 1), (0, 0, 1), (0, 0, 1)]  '
+                            f'{xform}  uniform token[] xformOpOrder = ["{op}"]'))
+    p = s.positions[s.triangles[0]]
+    geometric = np.cross(p[1] - p[0], p[2] - p[0])
+    geometric /= np.linalg.norm(geometric)
+    assert np.allclose(s.normals, geometric, atol=1e-6)

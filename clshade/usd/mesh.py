@@ -131,7 +131,7 @@ def _normals(rd: Reader, prim, mesh, M, P, Pw, indices, corner_tri, face_of_tri,
                 rd.error(prim, "normals", "value is not finite (NaN or Inf)")
             normals = (a, str(mesh.GetNormalsInterpolation()))
     if normals is not None:
-        n_vals = normals[0][:, :3] @ normal_matrix.T
+        n_vals = normals[0][:, :3] @ normal_matrix          # row vectors: n' = n (M^-1)^T
         n_idx = _by_interpolation(rd, prim, "normals", normals[0], normals[1], len(P), face_of_corner, indices)
     else:
         tri_pts = Pw[indices[corner_tri]]
