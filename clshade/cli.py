@@ -222,10 +222,14 @@ def cmd_check(args) -> int:
     from tqdm import tqdm
     from . import check
     from .render import Renderer
+    selected = check.selected_cases(args.select)
+    if not selected:
+        print(f"clshade: no check case matches {' or '.join(map(repr, args.select))}; the cases: "
+              + ", ".join(c.name for c in check.cases()[:6]) + ", ...", file=sys.stderr)
+        return 2
     renderer = Renderer(args.device)
     rows = []
-    for case in tqdm(check.selected_cases(args.select), desc="clshade check", unit="case",
-                     disable=args.quiet, file=sys.stderr):
+    for case in tqdm(selected, desc="clshade check", unit="case", disable=args.quiet, file=sys.stderr):
         rows.append(check.run_case(renderer, case))
     text = (f"clshade check on {renderer.device_info.platform} / {renderer.device_info.name}: single precision "
             f"against the float64 reference, error in 8-bit steps before quantisation\n\n{check.table(rows)}\n")
@@ -327,15 +331,31 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the process is, so that files being written are removed whole."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def main(argv=None) -> int:
     import os
+    import signal
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.verbose:
         os.environ["CLSHADE_VERBOSE"] = "1"
         os.environ["PYOPENCL_COMPILER_OUTPUT"] = "1"
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return args.func(args)
+    except KeyboardInterrupt:
+        print("clshade: interrupted (files are written whole or not at all)", file=sys.stderr)
+        return 130
+    except Terminated:
+        print("clshade: terminated (files are written whole or not at all)", file=sys.stderr)
+        return 143
     except SceneError as e:
         print(f"clshade: {e}", file=sys.stderr)
         return 2
@@ -349,6 +369,9 @@ def main(argv=None) -> int:
         print(f"clshade: OpenCL error: {str(e).strip().splitlines()[0]}; try another --device "
               "(see 'clshade devices')", file=sys.stderr)
         return 1
+    finally:
+        if previous is not None:                   # None: not set from Python, nothing to restore
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -53,3 +53,12 @@ def test_cli_check_writes_its_table(tmp_path, capsys):
     assert len(rows) == 5 and all(r["pass"] for r in rows)
     assert "| shininess 128 |" in (tmp_path / "c.md").read_text()
     assert "5 of 5 cases pass" in capsys.readouterr().out
+
+
+def test_cli_check_without_a_matching_case_is_refused(tmp_path, capsys):
+    table = tmp_path / "c.md"
+    table.write_text("the user's table")
+    assert main(["check", "-k", "nomatch", "-q", "-o", str(table)]) == 2
+    assert table.read_text() == "the user's table"
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "nomatch" in err[0]

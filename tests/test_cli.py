@@ -1,8 +1,10 @@
 """The whole CLI: analytic scenes, timings, bad input, demo scenes and the published assets."""
 import json
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -182,3 +184,21 @@ def test_fog_plot_and_fog_options(tmp_path):
     foggy = render(tmp_path, scene, "--resolution", "96x54", "--fog", "linear", "--fog-start", "0",
                    "--fog-end", "5", "--fog-tolerance", "0.002")
     assert np.abs(plain.astype(int) - foggy.astype(int)).max() > 50
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_ends_with_one_line_and_leaves_the_old_output(tmp_path, sig, status):
+    out = tmp_path / "out.png"
+    out.write_bytes(b"the old image")
+    proc = subprocess.Popen([sys.executable, "-m", "clshade", "render", str(ROOT / "scenes_usd" / "fog_corridor.usda"),
+                             "-o", str(out), "--resolution", "1920x1080", "--repeat", "400", "--timings",
+                             str(tmp_path / "t.json")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(6)                       # past start-up, inside the render
+    if proc.poll() is not None:
+        pytest.skip("the render ended before the signal")
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == status, err[-500:]
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert out.read_bytes() == b"the old image"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]
