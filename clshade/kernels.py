@@ -11,6 +11,7 @@ pays only a reload. ``Kernels.compile_s`` adds up the time spent building.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import sys
@@ -34,14 +35,26 @@ def kernel_dir() -> Path:
 _SOURCES: dict = {}
 
 
+@functools.lru_cache(maxsize=None)
+def kernel_digest() -> str:
+    """Digest of every kernel source and header: the program cache's key and the probe's."""
+    h = hashlib.sha256()
+    for p in sorted(kernel_dir().iterdir()):
+        if p.suffix in (".cl", ".h"):
+            h.update(p.name.encode() + p.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def source(stage: str) -> tuple[str, str]:
-    """(source text, digest of the source and every header), the program cache's key."""
+    """(source text, digest of the kernel sources), the program cache's key."""
     if stage not in _SOURCES:
-        d = kernel_dir()
-        text = (d / f"{stage}.cl").read_text()
-        headers = "".join(p.name + p.read_text() for p in sorted(d.glob("*.h")))
-        _SOURCES[stage] = (text, hashlib.sha256((text + headers).encode()).hexdigest())
+        _SOURCES[stage] = ((kernel_dir() / f"{stage}.cl").read_text(), kernel_digest())
     return _SOURCES[stage]
+
+
+def device_label(device: cl.Device) -> str:
+    """"platform / device", as messages name a device."""
+    return f"{device.platform.name.strip()} / {device.name.strip()}"
 
 
 def device_options(device: cl.Device) -> tuple:
@@ -61,7 +74,7 @@ def verbose() -> bool:
 
 
 class Kernels:
-    """Built programs for one context, cached on (stage digest, options, device).
+    """Built programs for one context, cached on (stage, kernel digest, options, device).
 
     A build is checked by creating its kernels at once: PoCL can report a build as done whose
     kernels cannot be created (a compiler that broke on the target, or a bad entry left in its
@@ -82,7 +95,7 @@ class Kernels:
     def program(self, stage: str, options: tuple) -> cl.Program:
         text, digest = source(stage)
         options = tuple(options) + device_options(self.device)
-        key = (digest, options, self.device.int_ptr, self.context.int_ptr)
+        key = (stage, digest, options, self.device.int_ptr, self.context.int_ptr)
         prog = Kernels._programs.get(key)
         if prog is None:
             t0 = time.perf_counter()
@@ -96,7 +109,7 @@ class Kernels:
                     if verbose():
                         print(str(second), file=sys.stderr)         # the whole build log
                     raise DeviceError(
-                        f"{self.device.platform.name.strip()} / {self.device.name.strip()} cannot run the "
+                        f"{device_label(self.device)} cannot run the "
                         f"'{stage}' stage ({_first_line(second) or _first_line(first)}); try another --device "
                         "(see 'clshade devices'), CLSHADE_VECTOR_WIDTH=4, or CLSHADE_VERBOSE=1 for the "
                         "compiler's output") from None
@@ -127,7 +140,7 @@ class Kernels:
             try:
                 k = cl.Kernel(prog, name)
             except cl.Error as e:
-                raise DeviceError(f"{self.device.platform.name.strip()} / {self.device.name.strip()}: kernel "
+                raise DeviceError(f"{device_label(self.device)}: kernel "
                                   f"'{name}' of the '{stage}' stage cannot be created ({_first_line(e)})") from None
             self._kernels[key] = k
         return k

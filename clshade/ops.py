@@ -52,7 +52,7 @@ def raster_lanes(lanes: int, double: bool) -> int:
 
 def _options(ds: "DeviceScene", stage: str) -> tuple:
     """A stage's build options: the scene's defines and the device's vector width."""
-    lanes = raster_lanes(ds.lanes, ds.fs.double) if stage == "raster" else ds.lanes
+    lanes = ds.raster_lanes if stage == "raster" else ds.lanes
     return stage_options(ds.fs, stage) + (f"-DLANES={lanes}",)
 
 
@@ -85,6 +85,10 @@ class DeviceScene:
 
     def get(self, name: str) -> cl.Buffer:
         return self.buffers.get(name, self.dummy)
+
+    @property
+    def raster_lanes(self) -> int:
+        return raster_lanes(self.lanes, self.fs.double)
 
 
 def pack_materials(scene: SceneBuffers, real) -> np.ndarray:
@@ -269,7 +273,7 @@ def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: c
     vis_tri = fb.get("vis_tri", 4 * npix)
     vis_bary = fb.get("vis_bary", 2 * _real_size(ds.fs) * npix)
     kern = k.kernel("raster", "resolve_visibility", _options(ds, "raster"))
-    kern(q, _lanes(npix, raster_lanes(ds.lanes, ds.fs.double)), (LOCAL_1D,), vis, ds.get("tris"), clip, vis_tri, vis_bary,
+    kern(q, _lanes(npix, ds.raster_lanes), (LOCAL_1D,), vis, ds.get("tris"), clip, vis_tri, vis_bary,
          np.int32(ds.width), np.int32(ds.height), np.int32(npix), _rt(ds))
     return vis_tri, vis_bary
 
@@ -290,7 +294,7 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
     count_k = k.kernel("bin", "bin_count", opts_bin)
     fill_k = k.kernel("bin", "bin_fill", opts_bin)
     tiles_k = k.kernel("raster", "raster_tiles", opts_raster)
-    per_row = TILE // raster_lanes(ds.lanes, ds.fs.double)   # work-items per tile row
+    per_row = TILE // ds.raster_lanes                         # work-items per tile row
     tile_count = fb.get("tile_count", 4 * n_tiles)
     tile_start = fb.get("tile_start", 4 * (n_tiles + 1))
     counts = np.empty(n_tiles, np.int32)

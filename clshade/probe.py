@@ -39,7 +39,8 @@ from pathlib import Path
 import pyopencl as cl
 
 from .errors import DeviceError
-from .kernels import kernel_dir
+from .kernels import device_label, kernel_digest
+from .output import write_atomic
 
 WIDTHS = (16, 8, 4, 2, 1)
 PROBE_VERSION = 2            # raise when the check changes: every device is probed again
@@ -86,14 +87,6 @@ def identity(device: cl.Device) -> dict:
     return {"platform": device.platform.name.strip(), "platform_version": device.platform.version.strip(),
             "device": device.name.strip(), "device_version": device.version.strip(),
             "driver": device.driver_version.strip(), "kernels": kernel_digest(), "probe": PROBE_VERSION}
-
-
-def kernel_digest() -> str:
-    h = hashlib.sha256()
-    for p in sorted(kernel_dir().iterdir()):
-        if p.suffix in (".cl", ".h"):
-            h.update(p.name.encode() + p.read_bytes())
-    return h.hexdigest()[:16]
 
 
 def vector_bits(device: cl.Device) -> int | None:
@@ -146,13 +139,9 @@ def _load(ident: dict) -> dict:
 
 
 def _store(ident: dict, results: dict) -> None:
-    path = _record_path(ident)
+    text = json.dumps({"identity": ident, "results": results}, indent=1)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".probe.", suffix=".json")
-        with os.fdopen(fd, "w") as f:
-            json.dump({"identity": ident, "results": results}, f, indent=1)
-        os.replace(tmp, path)
+        write_atomic(str(_record_path(ident)), lambda tmp: Path(tmp).write_text(text))
     except OSError:
         pass                       # a read-only home: probe again next time
 
@@ -186,7 +175,7 @@ def probe(device: cl.Device, index: str, double: bool, width: int) -> ProbeResul
 
 
 def run_child(index: str, ident: dict, double: bool, width: int) -> ProbeResult:
-    """Try one width in ``python -m clshade.probe``, with its own PoCL kernel cache (a crashed
+    """Try one width in ``python -m clshade.probe_child``, with its own PoCL kernel cache (a crashed
     build must not leave a bad entry in the user's) and a time limit."""
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="clshade-probe-") as tmp:
@@ -239,8 +228,8 @@ def vector_width(device: cl.Device, index: str, double: bool) -> int:
         r = probe(device, index, double, forced)
         if not r.ok:
             runs = [w for w in WIDTHS if w < forced and probe(device, index, double, w).ok][:1]
-            raise DeviceError(f"CLSHADE_VECTOR_WIDTH={forced} does not run on {device.platform.name.strip()} / "
-                              f"{device.name.strip()} in {_key(double)} precision ({r.reason})"
+            raise DeviceError(f"CLSHADE_VECTOR_WIDTH={forced} does not run on {device_label(device)} "
+                              f"in {_key(double)} precision ({r.reason})"
                               + (f"; width {runs[0]} does" if runs else ""))
         return forced
     tried = []
@@ -249,6 +238,6 @@ def vector_width(device: cl.Device, index: str, double: bool) -> int:
         if r.ok:
             return w
         tried.append(r.describe())
-    raise DeviceError(f"no vector width runs on {device.platform.name.strip()} / {device.name.strip()} "
+    raise DeviceError(f"no vector width runs on {device_label(device)} "
                       f"in {_key(double)} precision ({'; '.join(tried)}); try another --device "
                       "(see 'clshade devices')")

@@ -8,22 +8,24 @@ prints one line of JSON, {"ok": ..., "reason": ...}; a crash is the parent's to 
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import json
 import sys
 
-from . import probe
+import numpy as np
+
+from . import probe, reference
+from .devices import choose_device
+from .generate import quad_scene, sphere_scene
+from .render import Renderer
+from .scene import Fog, FogEvaluation, FogMode, Light, LightType, Material, Settings, ShadingMode
 
 
 def probe_scenes():
     """Three small scenes that use every stage and term: the three light types, the three
     shading modes in one mesh set, two-sided faces, per-pixel exp2 fog; per-vertex fog from a
     table; and two large triangles, which the tiles rasterize (the others are small)."""
-    import dataclasses
-
-    import numpy as np
-
-    from .generate import quad_scene, sphere_scene
-    from .scene import Fog, FogEvaluation, FogMode, Light, LightType, Material, Settings, ShadingMode
     lights = [Light(LightType.DIRECTIONAL, direction=(-0.4, -0.6, -1), diffuse=(0.7, 0.6, 0.5), specular=(1, 1, 1)),
               Light(LightType.POINT, position=(1.5, 1.5, 2), diffuse=(0.8, 0.9, 0.6), specular=(0.7, 0.7, 0.7),
                     ambient=(0.1, 0.1, 0.1), attenuation=(0.3, 0.2, 0.1)),
@@ -44,18 +46,12 @@ def probe_scenes():
 
 def check_width(index: str, double: bool, width: int) -> tuple[bool, str]:
     """In the child: render the probe scenes at ``width`` and compare with the reference."""
-    import itertools
-
-    import numpy as np
-
-    from . import reference
-    from .render import Renderer
     renderer = Renderer(index, lanes=width)
     precision = "double" if double else "single"
     tol = 1e-9 if double else 1e-4
-    for scene, specialize in itertools.product(probe_scenes(), (False, True)):
+    scenes = [(scene, reference.rasterize(scene)[0]) for scene in probe_scenes()]
+    for (scene, ref_tri), specialize in itertools.product(scenes, (False, True)):
         frame = renderer.render(scene, precision=precision, specialize=specialize, read_back=True)
-        ref_tri, _ = reference.rasterize(scene)
         covered = frame.vis_tri >= 0
         same = float(np.mean(frame.vis_tri == ref_tri))
         if covered.sum() < 200 or same < 0.97:
@@ -73,7 +69,6 @@ def check_width(index: str, double: bool, width: int) -> tuple[bool, str]:
 
 def child_main(argv) -> int:
     index, ident, precision, width = argv[0], json.loads(argv[1]), argv[2], int(argv[3])
-    from .devices import choose_device
     _, device = choose_device(index)
     if probe.identity(device) != ident:
         print(json.dumps({"ok": False, "reason": f"device {index} is another device in the child"}))
