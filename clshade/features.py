@@ -14,14 +14,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .fogtables import resolved_table_size
-from .scene import (FogEvaluation, FogMode, LightModel, LightType, Projection, SceneBuffers,
+from .scene import (Display, FogEvaluation, FogMode, LightModel, LightType, Projection, SceneBuffers,
                     ShadingMode)
 
 TILE = 16  # rasterizer tile edge in pixels (work-group of TILE x TILE)
 
 # The runtime fields of `rt` (kernels/defs.h RT_*), in order.
 RT_FIELDS = ("num_directional", "num_point", "num_spot", "light_model", "fog_mode",
-             "fog_distance", "fog_evaluation", "fog_table", "projection")
+             "fog_distance", "fog_evaluation", "fog_table", "projection", "display")
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,8 @@ class FeatureSet:
     fog_evaluation: int
     fog_table: bool
     projection: Projection
+    exposure: bool
+    display: Display
     double: bool
     specialized: bool = True
 
@@ -77,7 +79,8 @@ class FeatureSet:
                  "specular": self.specular, "emission": self.emission,
                  "global_ambient": self.global_ambient, "vertex_color": self.vertex_color,
                  "two_sided": self.two_sided, "fog_table": self.needs_fog_table,
-                 "vertex_fog": self.needs_vertex_fog, "fog": self.fog_mode != FogMode.NONE}
+                 "vertex_fog": self.needs_vertex_fog, "fog": self.fog_mode != FogMode.NONE,
+                 "exposure": self.exposure}
         for m in ShadingMode:
             flags[f"shading_{m.name.lower()}"] = m in self.shading_modes
         for t, n in (("directional", self.num_directional), ("point", self.num_point),
@@ -126,6 +129,7 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         fog_evaluation=int(fog.evaluation),
         fog_table=resolved_table_size(scene.camera, fog) >= 2,
         projection=Projection(scene.camera.projection),
+        exposure=float(s.exposure) != 0.0, display=Display(s.display),
         double=precision == "double", specialized=specialize,
     )
 
@@ -157,16 +161,17 @@ def defines(fs: FeatureSet) -> dict:
             "LIGHT_MODEL": str(int(fs.light_model)), "FOG_MODE": str(int(fs.fog_mode)),
             "FOG_DISTANCE": str(fs.fog_distance), "FOG_EVALUATION": str(fs.fog_evaluation),
             "FOG_TABLE": b(fs.fog_table), "PROJECTION": str(int(fs.projection)),
+            "HAS_EXPOSURE": b(fs.exposure), "DISPLAY": str(int(fs.display)),
         })
     else:
         d.update({k: "1" for k in ("HAS_ATTENUATION", "HAS_LIGHT_AMBIENT", "HAS_SPECULAR",
                                    "HAS_EMISSION", "HAS_GLOBAL_AMBIENT", "VERTEX_COLOR",
-                                   "TWO_SIDED", "HAS_FLAT", "HAS_GOURAUD", "HAS_PHONG")})
+                                   "TWO_SIDED", "HAS_FLAT", "HAS_GOURAUD", "HAS_PHONG", "HAS_EXPOSURE")})
         d.update({"NUM_DIRECTIONAL": "rt.RT_NUM_DIRECTIONAL", "NUM_POINT": "rt.RT_NUM_POINT",
                   "NUM_SPOT": "rt.RT_NUM_SPOT", "LIGHT_MODEL": "rt.RT_LIGHT_MODEL",
                   "FOG_MODE": "rt.RT_FOG_MODE", "FOG_DISTANCE": "rt.RT_FOG_DISTANCE",
                   "FOG_EVALUATION": "rt.RT_FOG_EVALUATION", "FOG_TABLE": "rt.RT_FOG_TABLE",
-                  "PROJECTION": "rt.RT_PROJECTION"})
+                  "PROJECTION": "rt.RT_PROJECTION", "DISPLAY": "rt.RT_DISPLAY"})
     return d
 
 
@@ -177,7 +182,7 @@ STAGE_DEFINES = {
     "setup": GEOMETRY_DEFINES,
     "bin": ("TILE",),
     "raster": ("TILE", "CLS_DOUBLE", "PROJECTION"),
-    "resolve": ("CLS_DOUBLE",),
+    "resolve": ("CLS_DOUBLE", "DISPLAY"),
 }
 
 

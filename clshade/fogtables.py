@@ -32,6 +32,27 @@ def table_range(camera: Camera, fog: Fog) -> tuple[float, float]:
     return float(camera.near), float(max(z1, camera.near * (1 + 1e-6)))
 
 
+def fitted_fog(fog: Fog, camera: Camera, positions) -> Fog:
+    """Fog parameters fitted to the depths [z_near, z_far] at which the camera sees the scene's
+    vertices (SPEC section 5): linear start = z_near, end = z_far; exp density 2 / z_far;
+    exp2 density sqrt(2) / z_far (f at the far side is e^-2)."""
+    import dataclasses
+
+    import numpy as np
+    clip = camera.world_to_clip(positions) if len(positions) else np.zeros((0, 4))
+    w = clip[:, 3]
+    inside = (np.abs(clip[:, 0]) <= w) & (np.abs(clip[:, 1]) <= w) & (np.abs(clip[:, 2]) <= w)
+    rel = np.asarray(positions, np.float64) - camera.eye if len(positions) else np.zeros((0, 3))
+    z = (np.linalg.norm(rel, axis=1) if fog.distance == FogDistance.RADIAL else rel @ camera.forward)
+    z = z[inside] if np.any(inside) else np.clip(z, camera.near, camera.far)
+    z_near, z_far = (float(z.min()), float(z.max())) if len(z) else (camera.near, camera.far)
+    z_far = max(z_far, z_near * (1 + 1e-6), 1e-30)
+    if fog.mode == FogMode.LINEAR:
+        return dataclasses.replace(fog, start=z_near, end=z_far, fitted=True)
+    density = (2.0 if fog.mode == FogMode.EXP else math.sqrt(2.0)) / z_far
+    return dataclasses.replace(fog, density=density, fitted=True)
+
+
 def _exp2_g(u: float) -> float:
     return abs(4 * u * u - 2) * math.exp(-u * u)
 

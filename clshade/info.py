@@ -27,7 +27,8 @@ def describe_scene(scene: SceneBuffers) -> str:
         f"camera     {cam.path}: eye {np.round(cam.eye, 4).tolist()}, looking {np.round(cam.forward, 4).tolist()}, "
         f"{cam.projection.name.lower()}, clipping [{cam.near:g}, {cam.far:g}]",
         f"image      {s.width}x{s.height}, background {s.background}",
-        f"lighting   model {s.light_model.name.lower()}, global ambient {tuple(round(x, 4) for x in s.global_ambient)}",
+        f"lighting   model {s.light_model.name.lower()}, global ambient {tuple(round(x, 4) for x in s.global_ambient)}, "
+        f"exposure {s.exposure:g} EV, display {s.display.name.lower()}",
     ]
     if fog.mode == FogMode.NONE:
         lines.append("fog        none")
@@ -38,7 +39,8 @@ def describe_scene(scene: SceneBuffers) -> str:
                  if n >= 2 else "exact")
         lines.append(f"fog        {fog.mode.name.lower()}, color {fog.color}, start {fog.start:g}, end {fog.end:g}, "
                      f"density {fog.density:g}, {fog.distance.name.lower()} distance, per {fog.evaluation.name.lower()}, "
-                     f"{table}" + (f" (tolerance {fog.tolerance:g})" if fog.tolerance > 0 else ""))
+                     f"{table}" + (f" (tolerance {fog.tolerance:g})" if fog.tolerance > 0 else "")
+                     + (" (fitted to the scene's depths)" if fog.fitted else ""))
     lines.append(f"features   in: {', '.join(d['compiled_in'])}")
     lines.append(f"           left out: {', '.join(d['left_out']) or '-'}")
     for w in scene.warnings:

@@ -45,7 +45,8 @@ class FrameParams:
     GLOBAL_AMBIENT = 0
     FORWARD = 3
     BACKGROUND = 6
-    STRIDE = 9
+    EXPOSURE = 9
+    STRIDE = 10
 
 
 # the kernels' prefix of each record's defines

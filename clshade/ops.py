@@ -137,6 +137,11 @@ def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
     return p.astype(real), fogtables.resolved_table_size(scene.camera, fog)
 
 
+def exposure_scale(ev: float) -> float:
+    """2^EV, saturated to float32's range (a finite exposure never gives Inf)."""
+    return float(2.0 ** float(np.clip(ev, -149.0, 127.0)))
+
+
 def pack_params(scene: SceneBuffers, real) -> np.ndarray:
     """The FrameParams record."""
     R = FrameParams
@@ -144,6 +149,7 @@ def pack_params(scene: SceneBuffers, real) -> np.ndarray:
     p[R.GLOBAL_AMBIENT:R.GLOBAL_AMBIENT + 3] = scene.settings.global_ambient
     p[R.FORWARD:R.FORWARD + 3] = scene.camera.forward
     p[R.BACKGROUND:R.BACKGROUND + 3] = scene.settings.background
+    p[R.EXPOSURE] = exposure_scale(scene.settings.exposure)
     return p.astype(real)
 
 
@@ -387,7 +393,7 @@ def resolve(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, color: cl.Buffer) 
     npix = ds.width * ds.height
     rgba = fb.get("rgba", 4 * npix)
     kern = k.kernel("resolve", "resolve", _options(ds, "resolve"))
-    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), color, rgba, np.int32(npix))
+    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), color, rgba, np.int32(npix), _rt(ds))
     out = np.empty((ds.height, ds.width, 4), np.uint8)
     cl.enqueue_copy(q, out, rgba)
     return out

@@ -17,7 +17,7 @@ import numpy as np
 
 from .fogtables import table_range
 from .reference_raster import rasterize
-from .scene import (FogDistance, FogEvaluation, FogMode, LightModel, LightType, Projection,
+from .scene import (Display, FogDistance, FogEvaluation, FogMode, LightModel, LightType, Projection,
                     SceneBuffers, ShadingMode)
 
 BIG = np.finfo(np.float64).max
@@ -107,7 +107,8 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
             else:
                 term = np.minimum(d[:, None] * (ambient + diffuse + specular), 2.0)
         i_tot = i_tot + c_spot[:, None] * term
-    return np.clip(i_tot, 0.0, 1.0)
+    exposure = 2.0 ** float(np.clip(scene.settings.exposure, -149.0, 127.0))   # 2^EV, before the clamp
+    return np.clip(i_tot * exposure, 0.0, 1.0)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -263,7 +264,15 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
     return image.reshape(h, w, 3)
 
 
+def display(scene: SceneBuffers, color: np.ndarray) -> np.ndarray:
+    """The display transform (SPEC section 5): none, or sRGB's transfer function."""
+    if scene.settings.display == Display.SRGB:
+        c = np.clip(color, 0.0, 1.0)
+        return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
+    return color
+
+
 def render(scene: SceneBuffers) -> np.ndarray:
-    """Reference image (H, W, 3) in float64."""
+    """Reference image (H, W, 3) in float64, linear (``display`` encodes it for the screen)."""
     vis_tri, vis_bary = rasterize(scene)
     return shade_visibility(scene, vis_tri, vis_bary)

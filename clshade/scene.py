@@ -56,6 +56,30 @@ class Projection(enum.IntEnum):
     ORTHOGRAPHIC = 1
 
 
+class CullStyle(enum.IntEnum):
+    """Storm's cull styles (Python only: applied to the scene's triangles by ``with_cull_style``)."""
+    BACK_UNLESS_DOUBLE_SIDED = 0
+    NOTHING = 1
+    BACK = 2
+    FRONT = 3
+
+
+def cull_style_from_name(name: str) -> CullStyle:
+    """Storm's spelling: nothing | back | front | backUnlessDoubleSided."""
+    names = {"backunlessdoublesided": CullStyle.BACK_UNLESS_DOUBLE_SIDED, "nothing": CullStyle.NOTHING,
+             "back": CullStyle.BACK, "front": CullStyle.FRONT}
+    try:
+        return names[name.replace("_", "").replace("-", "").lower()]
+    except KeyError:
+        raise ValueError(f"{name!r} is not one of nothing, back, front, backUnlessDoubleSided") from None
+
+
+class Display(enum.IntEnum):
+    """The display transform: none writes the equation's clamped value, srgb encodes it."""
+    NONE = 0
+    SRGB = 1
+
+
 def enum_from_name(kind: type[enum.IntEnum], name: str) -> enum.IntEnum:
     """``enum_from_name(FogMode, "exp2") -> FogMode.EXP2``; raises ValueError on a bad name."""
     try:
@@ -126,6 +150,8 @@ class Fog:
     evaluation: FogEvaluation = FogEvaluation.PIXEL
     table_size: int = 0          # 0 = exact evaluation; N >= 2 = table of N samples
     tolerance: float = 0.0       # > 0: pick the smallest table meeting it (see fogtables.py)
+    fitted: bool = False         # parameters fitted to the scene's depths (fogtables.fitted_fog)
+    authored: bool = False       # the scene authors fog parameters of its own
 
 
 @dataclass(frozen=True)
@@ -137,6 +163,8 @@ class Settings:
     shading: ShadingMode = ShadingMode.PHONG
     background: tuple = (0.0, 0.0, 0.0)
     fog: Fog = field(default_factory=Fog)
+    exposure: float = 0.0        # EV: i_tot is multiplied by 2^EV before the clamp
+    display: Display = Display.NONE
 
 
 HEADLIGHT = "<headlight>"          # light_paths entry of the headlight a scene without lights gets
@@ -211,6 +239,22 @@ class SceneBuffers:
         """Every mesh in one shading mode (and the settings' default with it)."""
         scene = dataclasses.replace(self, tri_shading=np.full(self.num_triangles, int(mode), np.uint8))
         return scene.with_settings(shading=ShadingMode(mode))
+
+    def with_cull_style(self, style: CullStyle) -> "SceneBuffers":
+        """Faces culled as Storm's cull style says. ``nothing`` draws every face (a back face lit
+        like a double-sided one), ``back`` culls back faces even of double-sided meshes,
+        ``front`` culls front faces: each triangle turned over with its normals, so that the
+        kernels' back-face cull removes what was the front."""
+        style = CullStyle(style)
+        if style == CullStyle.BACK_UNLESS_DOUBLE_SIDED:
+            return self
+        if style == CullStyle.NOTHING:
+            return dataclasses.replace(self, tri_double_sided=np.ones(self.num_triangles, np.uint8))
+        single = np.zeros(self.num_triangles, np.uint8)
+        if style == CullStyle.BACK:
+            return dataclasses.replace(self, tri_double_sided=single)
+        return dataclasses.replace(self, tri_double_sided=single, triangles=self.triangles[:, [0, 2, 1]].copy(),
+                                   normals=(-self.normals).astype(np.float32))
 
     def lights(self) -> list:
         """The scene's lights as Light objects (the inverse of ``with_lights``)."""

@@ -31,6 +31,9 @@
 #define PROJECTION_PERSPECTIVE 0
 #define PROJECTION_ORTHOGRAPHIC 1
 
+#define DISPLAY_NONE 0
+#define DISPLAY_SRGB 1
+
 /* ---- record layouts: offsets in reals (of type `real`) --------------------------------- */
 /* light k, at lights + k * LIGHT_STRIDE; lights are stored directional, then point, then spot */
 #define LIGHT_POSITION 0          /* 3: relative to the eye */
@@ -65,7 +68,8 @@
 #define PARAM_GLOBAL_AMBIENT 0    /* 3 */
 #define PARAM_FORWARD 3           /* 3: the camera's viewing direction, world axes */
 #define PARAM_BACKGROUND 6        /* 3 */
-#define PARAM_STRIDE 9
+#define PARAM_EXPOSURE 9          /* 2^EV: i_tot is scaled by it before the clamp */
+#define PARAM_STRIDE 10
 
 /* Runtime parameters of the generic build: the defines NUM_*, LIGHT_MODEL, FOG_* may name
  * these fields (rt.s0 ...); a specialised build ignores the argument. */
@@ -78,6 +82,7 @@
 #define RT_FOG_EVALUATION s6
 #define RT_FOG_TABLE s7
 #define RT_PROJECTION s8
+#define RT_DISPLAY s9
 
 
 #endif

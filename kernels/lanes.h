@@ -147,6 +147,9 @@ typedef intv maskv;
 #ifndef TWO_SIDED
 #define TWO_SIDED 1
 #endif
+#ifndef HAS_EXPOSURE
+#define HAS_EXPOSURE 1
+#endif
 
 typedef struct { realv x, y, z; } vec3v;      /* 3-vectors of lanes: structure of arrays */
 typedef union { realv v; real s[LANES]; } realv_lanes;

@@ -28,7 +28,7 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
 {
     int first = get_global_id(0) * LANES;
     if (first >= nv) return;
-    real3 forward = READ3(params, PARAM_FORWARD), ga = READ3(params, PARAM_GLOBAL_AMBIENT);
+    real3 forward = READ3(params, PARAM_FORWARD);
     intv i = lane_index(first, nv);
     vec3v p = gather3(pos, i);
     vec3v v = view_vector(p, forward);
@@ -39,11 +39,11 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
 #endif
     Material m = load_material(materials, gather_int(vertex_material, i, 1, 0), col);
     vec3v n = safe_normalize(n_raw, v);
-    vec3v c = lighting(p, n, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
+    vec3v c = lighting(p, n, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
 #if TWO_SIDED
     scatter3(vcolor, c, first, nv, 6, 0);
     vec3v n_back = safe_normalize(scale3(n_raw, (realv)(-1)), v);   /* the back face sees the flipped normal */
-    scatter3(vcolor, lighting(p, n_back, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
+    scatter3(vcolor, lighting(p, n_back, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
              first, nv, 6, 3);
 #else
     scatter3(vcolor, c, first, nv, 3, 0);
@@ -57,7 +57,7 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
 {
     int first = get_global_id(0) * LANES;
     if (first >= nt) return;
-    real3 forward = READ3(params, PARAM_FORWARD), ga = READ3(params, PARAM_GLOBAL_AMBIENT);
+    real3 forward = READ3(params, PARAM_FORWARD);
     intv t = lane_index(first, nt);
     intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
     vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);
@@ -70,6 +70,6 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
     col = scale3(add3(add3(gather3(colors, i0), gather3(colors, i1)), gather3(colors, i2)), (realv)(1) / 3);
 #endif
     Material m = load_material(materials, gather_int(tri_material, t, 1, 0), col);
-    scatter3(fcolor, lighting(centroid, n, v, m, lights, ga, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
+    scatter3(fcolor, lighting(centroid, n, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
              first, nt, 3, 0);
 }

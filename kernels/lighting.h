@@ -101,12 +101,13 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
     return scale3(c, c_spot);
 }
 
-/* i_tot = a_glob m_amb + m_emi + sum over lights, clamped to [0, 1]. Lights are stored
- * directional first, then point, then spot. */
+/* i_tot = a_glob m_amb + m_emi + sum over lights, times 2^EV (exposure), clamped to [0, 1].
+ * Lights are stored directional first, then point, then spot. params: the frame record. */
 INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
-                      real3 global_ambient, const int n_dir, const int n_point, const int n_spot,
-                      const int model)
+                      global const real *params, const int n_dir, const int n_point,
+                      const int n_spot, const int model)
 {
+    real3 global_ambient = READ3(params, PARAM_GLOBAL_AMBIENT);
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_EMISSION
     c = add3(c, m.emissive);                                 /* emission */
@@ -120,6 +121,9 @@ INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *
         c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m));
     for (int k = 0; k < n_spot; ++k)
         c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m));
+#if HAS_EXPOSURE
+    c = scale3(c, (realv)(params[PARAM_EXPOSURE]));          /* exposure: the camera sees all of it */
+#endif
     return clamp01v(c);
 }
 

@@ -74,7 +74,7 @@ INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv
                scale3(gather3(colors, i2), b2));
 #endif
     Material m = load_material(materials, gather_int(tri_material, t, 1, 0), col);
-    return lighting(p, n, v, m, lights, READ3(params, PARAM_GLOBAL_AMBIENT),
+    return lighting(p, n, v, m, lights, params,
                     NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
 }
 

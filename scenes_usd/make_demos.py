@@ -9,6 +9,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import math
+
 import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt
 
@@ -110,12 +112,22 @@ def place(xform_api, translate=None, look_dir=None):
         xform_api.AddTranslateOp().Set(Gf.Vec3d(*translate))
 
 
+def lecture_colours(light, color, intensity):
+    """The lecture's light colour color * intensity, exactly (clshade:diffuse and :specular),
+    and the same brightness in usdview and Storm (UsdLux intensity pi times as large: clshade
+    and Storm divide a UsdLux light by pi, SPEC section 5)."""
+    light.CreateColorAttr(Gf.Vec3f(*color))
+    light.CreateIntensityAttr(intensity * math.pi)
+    light.CreateNormalizeAttr(True)
+    c = Gf.Vec3f(*(float(x) * intensity for x in color))
+    for name in ("clshade:diffuse", "clshade:specular"):
+        light.GetPrim().CreateAttribute(name, Sdf.ValueTypeNames.Color3f).Set(c)
+
+
 def sphere_light(stage, path, pos, color, intensity=1.0, attenuation=None, ambient=None, radius=0.05):
     l = UsdLux.SphereLight.Define(stage, path)
-    l.CreateColorAttr(Gf.Vec3f(*color))
-    l.CreateIntensityAttr(intensity)
+    lecture_colours(l, color, intensity)
     l.CreateRadiusAttr(radius)
-    l.CreateNormalizeAttr(True)
     place(l, translate=pos)
     if attenuation is not None:
         l.GetPrim().CreateAttribute("clshade:attenuation", Sdf.ValueTypeNames.Float3).Set(Gf.Vec3f(*attenuation))
@@ -135,9 +147,7 @@ def spot_light(stage, path, pos, target, color, cone, focus, intensity=1.0, atte
 
 def distant_light(stage, path, direction, color, intensity=1.0, ambient=None):
     l = UsdLux.DistantLight.Define(stage, path)
-    l.CreateColorAttr(Gf.Vec3f(*color))
-    l.CreateIntensityAttr(intensity)
-    l.CreateNormalizeAttr(True)
+    lecture_colours(l, color, intensity)
     place(l, look_dir=direction)
     if ambient is not None:
         l.GetPrim().CreateAttribute("clshade:ambient", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*ambient))

@@ -16,7 +16,7 @@ def test_enums_match_kernel_defines():
     defines = kernel_defines()
     prefixes = {scene.LightType: "LIGHT_", scene.ShadingMode: "SHADING_", scene.LightModel: "LIGHT_MODEL_",
                 scene.FogMode: "FOG_", scene.FogDistance: "FOG_", scene.FogEvaluation: "FOG_",
-                scene.Projection: "PROJECTION_"}
+                scene.Projection: "PROJECTION_", scene.Display: "DISPLAY_"}
     for kind, prefix in prefixes.items():
         for member in kind:
             name = prefix + member.name

@@ -25,7 +25,7 @@ def test_distant_light_direction_and_solid_angle(tmp_path):
     assert s.light_type.tolist() == [LightType.DIRECTIONAL]
     assert np.allclose(s.light_direction[0], (0, -1, 0), atol=1e-6)    # -Z turned down
     area = 2 * math.pi * (1 - math.cos(math.radians(5)))
-    assert np.allclose(s.light_diffuse[0], np.array([1, 0.5, 0.25]) * 2 * area)
+    assert np.allclose(s.light_diffuse[0], np.array([1, 0.5, 0.25]) * 2 * area / math.pi)   # Storm's Lambert 1/pi
     assert np.allclose(s.light_specular[0], s.light_diffuse[0]) and np.all(s.light_ambient[0] == 0)
 
 
@@ -39,7 +39,7 @@ def test_sphere_light_is_point_with_inverse_square(tmp_path):
     }"""))
     assert s.light_type.tolist() == [LightType.POINT]
     assert np.allclose(s.light_position[0], (1, 2, 3))
-    assert np.allclose(s.light_diffuse[0], 2 * math.pi * 4)           # 2^1 * pi r^2
+    assert np.allclose(s.light_diffuse[0], 2 * math.pi * 4 / math.pi)   # 2^1 * pi r^2 / pi
     assert np.allclose(s.light_attenuation[0], (0, 0, 1))
 
 
@@ -48,14 +48,14 @@ def test_normalize_and_treat_as_point(tmp_path):
     def SphereLight "A" { bool inputs:normalize = 1  float inputs:radius = 3 }
     def SphereLight "B" { bool treatAsPoint = 1  float inputs:radius = 3 }
     def SphereLight "C" { float inputs:radius = 0 }"""))
-    assert np.allclose(s.light_diffuse, 1.0)
+    assert np.allclose(s.light_diffuse, 1.0 / math.pi)
 
 
 @pytest.mark.parametrize("kind, area", [("DiskLight", math.pi * 0.25), ("RectLight", 2 * 3)])
 def test_disk_and_rect_without_shaping_are_point_lights(tmp_path, kind, area):
     s = load(tmp_path, light(f'def {kind} "L" {{ float inputs:width = 2  float inputs:height = 3 }}'))
     assert s.light_type.tolist() == [LightType.POINT]
-    assert np.allclose(s.light_diffuse[0], area)
+    assert np.allclose(s.light_diffuse[0], area / math.pi)
 
 
 @pytest.mark.parametrize("kind", ["SphereLight", "DiskLight", "RectLight"])
@@ -90,7 +90,7 @@ def test_unsupported_light_skipped_with_warning(tmp_path):
 
 def test_pre_2021_names(tmp_path):
     s = load(tmp_path, light('def SphereLight "L" { float intensity = 3  color3f color = (1, 0, 0)  bool normalize = 1 }'))
-    assert np.allclose(s.light_diffuse[0], (3, 0, 0))
+    assert np.allclose(s.light_diffuse[0], (3 / math.pi, 0, 0))
 
 
 def test_light_overrides(tmp_path):
@@ -116,3 +116,14 @@ def test_invisible_light_and_headlight(tmp_path):
     assert np.allclose(s.light_diffuse[0], 1) and np.allclose(s.light_ambient[0], 0)
     s = load(tmp_path, quad(), headlight=False)
     assert s.num_lights == 0
+
+
+def test_color_temperature_and_huge_values_saturate(tmp_path):
+    """enableColorTemperature multiplies the colour by the blackbody colour (as Storm); finite
+    inputs too large for float32 saturate instead of becoming Inf."""
+    from pxr import UsdLux
+    s = load(tmp_path, light('def SphereLight "L" { bool inputs:normalize = 1  bool inputs:enableColorTemperature = 1  '
+                             'float inputs:colorTemperature = 3000 }'))
+    assert np.allclose(s.light_diffuse[0], np.array(UsdLux.BlackbodyTemperatureAsRgb(3000)) / math.pi, rtol=1e-6)
+    s = load(tmp_path, light('def SphereLight "L" { float inputs:exposure = 1e6  float inputs:radius = 1e30 }'))
+    assert np.all(np.isfinite(s.light_diffuse)) and s.light_diffuse.max() == np.finfo(np.float32).max

@@ -37,7 +37,8 @@ def fix_binding(text):
 def test_preview_surface_metallic_workflow(tmp_path):
     s = load(tmp_path, fix_binding(bound()))
     m = s.tri_material[0]
-    assert np.allclose(s.mat_diffuse[m], (0.5, 0.25, 0.125)) and np.allclose(s.mat_ambient[m], s.mat_diffuse[m])
+    # Storm's d *= 1 - metallic (metallic 0.5)
+    assert np.allclose(s.mat_diffuse[m], (0.25, 0.125, 0.0625)) and np.allclose(s.mat_ambient[m], s.mat_diffuse[m])
     assert np.allclose(s.mat_specular[m], 0.04 * 0.5 + np.array([0.5, 0.25, 0.125]) * 0.5)
     assert s.mat_shininess[m] == pytest.approx(0.75 * 120 + 8)
     assert np.allclose(s.mat_emissive[m], (0.1, 0, 0))
@@ -103,3 +104,92 @@ def Material "M" {
 """ + quad('rel material:binding = </M>\nprepend apiSchemas = ["MaterialBindingAPI"]'))
     s = load(tmp_path, text)
     assert np.allclose(s.mat_diffuse[0], (0.1, 0.2, 0.3))
+
+
+PRIMVAR_MATERIAL = """
+def Material "M" {
+    token outputs:surface.connect = </M/S.outputs:surface>
+    def Shader "S" {
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor.connect = </M/Reader.outputs:result>
+        float inputs:metallic = %s
+        token outputs:surface
+    }
+    def Shader "Reader" {
+        uniform token info:id = "UsdPrimvarReader_float3"
+        string inputs:varname = "%s"
+        float3 inputs:fallback = (0.5, 0.5, 0.5)
+        float3 outputs:result
+    }
+}
+"""
+
+
+def test_diffuse_from_a_primvar_reader_is_per_vertex(tmp_path):
+    """diffuseColor fed by UsdPrimvarReader_float3 reads that primvar of each mesh (per vertex),
+    scaled by (1 - metallic); a mesh without it gets the reader's fallback."""
+    colours = 'color3f[] primvars:displayColor = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1)] (interpolation = "vertex")'
+    text = fix_binding(PRIMVAR_MATERIAL % (0.5, "displayColor") + quad(
+        colours + '\nrel material:binding = </M>\nprepend apiSchemas = ["MaterialBindingAPI"]'))
+    s = load(tmp_path, text)
+    assert s.mat_vertex_color[s.tri_material[0]] == 1
+    got = {tuple(np.round(c, 4)) for c in s.colors}
+    assert got == {(0.5, 0, 0), (0, 0.5, 0), (0, 0, 0.5), (0.5, 0.5, 0.5)}
+    assert not s.warnings
+    s = load(tmp_path, fix_binding(PRIMVAR_MATERIAL % (0, "nothere") + quad(
+        'rel material:binding = </M>\nprepend apiSchemas = ["MaterialBindingAPI"]')))
+    assert np.allclose(s.colors, 0.5)
+
+
+def _texture_material(path):
+    return f"""
+def Material "M" {{
+    token outputs:surface.connect = </M/S.outputs:surface>
+    def Shader "S" {{
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor.connect = </M/Tex.outputs:rgb>
+        token outputs:surface
+    }}
+    def Shader "Tex" {{
+        uniform token info:id = "UsdUVTexture"
+        asset inputs:file = @{path}@
+        token inputs:sourceColorSpace = "raw"
+        float3 outputs:rgb
+    }}
+}}
+"""
+
+
+def test_texture_read_from_inside_a_usdz_package(tmp_path):
+    """A .usdz's textures come through USD's asset resolver, not the file system."""
+    from PIL import Image
+    from pxr import UsdUtils
+    Image.new("RGB", (4, 4), (255, 0, 0)).save(tmp_path / "red.png")
+    (tmp_path / "pkg.usda").write_text("#usda 1.0\n" + fix_binding(_texture_material("./red.png") + quad(
+        'rel material:binding = </M>\nprepend apiSchemas = ["MaterialBindingAPI"]')))
+    assert UsdUtils.CreateNewUsdzPackage(str(tmp_path / "pkg.usda"), str(tmp_path / "pkg.usdz"))
+    (tmp_path / "red.png").unlink()                             # only the package holds it now
+    from clshade import usd
+    s = usd.load(str(tmp_path / "pkg.usdz"))
+    assert np.allclose(s.mat_diffuse[s.tri_material[0]], (1, 0, 0), atol=1e-6)
+    assert len(s.warnings) == 1 and "mean colour" in s.warnings[0]
+
+
+def test_unreadable_texture_falls_back_with_one_warning(tmp_path):
+    (tmp_path / "fifo").mkdir()
+    text = fix_binding(_texture_material("./fifo") + quad('rel material:binding = </M>\nprepend apiSchemas = ["MaterialBindingAPI"]'))
+    s = load(tmp_path, text)
+    assert np.allclose(s.mat_diffuse[0], 0.18)
+    assert len(s.warnings) == 1 and "regular files" in s.warnings[0]
+
+
+def test_warnings_once_per_kind(tmp_path):
+    """35 materials of one unsupported kind give one line with the count and the first prim."""
+    mats = "".join(f'def Material "M{i}" {{ token outputs:surface.connect = </M{i}/S.outputs:surface>\n'
+                   f'def Shader "S" {{ uniform token info:id = "ND_standard_surface_surfaceshader"\n token outputs:surface }} }}\n'
+                   for i in range(35))
+    meshes = "".join(quad('rel material:binding = </M%d>' % i).replace('"Quad"', f'"Q{i}" (prepend apiSchemas = ["MaterialBindingAPI"])')
+                     for i in range(35))
+    s = load(tmp_path, mats + meshes)
+    assert len(s.warnings) == 1
+    assert "35, first /M0" in s.warnings[0]

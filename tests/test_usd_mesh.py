@@ -55,13 +55,24 @@ def test_world_transform_and_instance_proxies(tmp_path):
     assert np.isclose(s.positions[:, 0].max(), 11)
 
 
-def test_purpose_guide_and_invisible_skipped(tmp_path):
-    s = load(tmp_path, quad('uniform token purpose = "guide"'))
-    assert s.num_triangles == 0
+def test_purposes_as_usdrecord_draws_them_and_invisible_skipped(tmp_path):
+    """default and proxy are drawn; --purposes names the extra purposes instead of proxy."""
+    for purpose, drawn, drawn_with_render in (("guide", 0, 0), ("render", 0, 2), ("proxy", 2, 0), ("default", 2, 2)):
+        s = load(tmp_path, quad(f'uniform token purpose = "{purpose}"'))
+        assert s.num_triangles == drawn, purpose
+        s = load(tmp_path, quad(f'uniform token purpose = "{purpose}"'), purposes=("render",))
+        assert s.num_triangles == drawn_with_render, purpose
     s = load(tmp_path, quad('token visibility = "invisible"'))
     assert s.num_triangles == 0
-    s = load(tmp_path, quad('uniform token purpose = "render"'))
-    assert s.num_triangles == 2
+
+
+def test_purpose_and_visibility_inherit(tmp_path):
+    """A prim without a purpose of its own takes its parent's; invisibility hides a subtree."""
+    body = 'def Xform "G" { uniform token purpose = "render"\n' + quad() + '}'
+    assert load(tmp_path, body).num_triangles == 0
+    assert load(tmp_path, body, purposes=("render",)).num_triangles == 2
+    body = 'def Xform "G" { token visibility = "invisible"\n' + quad() + '}'
+    assert load(tmp_path, body).num_triangles == 0
 
 
 @pytest.mark.parametrize("interp, values", [
@@ -123,3 +134,74 @@ def test_authored_normals_follow_the_transform(tmp_path, xform):
     geometric = np.cross(p[1] - p[0], p[2] - p[0])
     geometric /= np.linalg.norm(geometric)
     assert np.allclose(s.normals, geometric, atol=1e-6)
+
+
+# --- implicit surfaces and instancers ------------------------------------------------------------
+
+@pytest.mark.parametrize("prim, faces, extent", [
+    ('def Cube "G" { double size = 3 }', 12, 1.5),
+    ('def Sphere "G" { double radius = 2 }', 20 + 8 * 20, 2.0),
+    ('def Cylinder "G" { double radius = 1  double height = 4  uniform token axis = "X" }', 20 + 20 + 0, 2.0),
+    ('def Cone "G" { double radius = 1  double height = 2 }', 10 + 20, 1.0),
+    ('def Capsule "G" { double radius = 0.5  double height = 1 }', 20 + 7 * 20, 1.0),
+    ('def Plane "G" { double width = 4  double length = 2 }', 2, 2.0),
+])
+def test_implicit_surfaces_are_tessellated_as_storm(tmp_path, prim, faces, extent):
+    """Cube, Sphere, Cylinder, Cone, Capsule and Plane become meshes (GeomUtil's counts), with
+    outward normals and their own displayColor."""
+    s = load(tmp_path, prim.replace(" }", "  color3f[] primvars:displayColor = [(1, 0, 0)] }"))
+    assert s.num_triangles == faces
+    assert np.isclose(np.abs(s.positions).max(), extent)
+    assert np.allclose(s.mat_diffuse[s.tri_material], (1, 0, 0))
+    p = s.positions[s.triangles]
+    g = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    live = np.linalg.norm(g, axis=1) > 1e-9
+    centroid = p.mean(axis=1)
+    n = s.normals[s.triangles].mean(axis=1)
+    assert np.all(np.einsum("ij,ij->i", g[live], n[live]) > 0)          # winding agrees with normals
+    if "Plane" not in prim:
+        assert np.all(np.einsum("ij,ij->i", g[live], centroid[live]) > 0)   # and faces outward
+    assert not s.warnings
+
+
+def test_cylinder_axis_turns_the_shape(tmp_path):
+    s = load(tmp_path, 'def Cylinder "G" { double radius = 1  double height = 4  uniform token axis = "X" }')
+    assert np.allclose(np.abs(s.positions).max(axis=0), (2, 1, math.sin(math.radians(72))), atol=1e-6)
+
+
+POINT_INSTANCER = """
+def PointInstancer "Forest" {
+    rel prototypes = [</Forest/Protos/Tree>, </Forest/Protos/Rock>]
+    int[] protoIndices = [0, 1, 0, 0]
+    point3f[] positions = [(0, 0, 0), (10, 0, 0), (20, 0, 0), (30, 0, 0)]
+    float3[] scales = [(1, 1, 1), (1, 1, 1), (2, 2, 2), (1, 1, 1)]
+    quath[] orientations = [(1, 0, 0, 0), (1, 0, 0, 0), (1, 0, 0, 0), (0.7071068, 0, 0, 0.7071068)]
+    int64[] invisibleIds = [3]
+    double3 xformOp:translate = (0, 5, 0)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+    def Scope "Protos" {
+        def Xform "Tree" { def Cube "Trunk" { double size = 1 } }
+        def Xform "Rock" { def Sphere "S" { double radius = 0.5 } }
+    }
+}
+"""
+
+
+def test_point_instancer_expands_prototypes_where_placed(tmp_path):
+    """Each instance is its prototype, placed by positions, scales and orientations under the
+    instancer's transform; invisibleIds hide one; prototypes are not drawn where authored."""
+    s = load(tmp_path, POINT_INSTANCER)
+    cube, sphere = 12, 180
+    assert s.num_triangles == 2 * cube + sphere                  # trees 0 and 2, the rock; 3 hidden
+    xs = s.positions[:, 0]
+    assert np.isclose(xs.min(), -0.5) and np.isclose(xs.max(), 21)    # tree 2 doubled at x = 20
+    assert np.allclose([s.positions[:, 1].min(), s.positions[:, 1].max()], [4, 6])
+    assert not np.any((xs > 25))                                      # the invisible instance
+
+
+def test_native_instances_share_one_flattening(tmp_path):
+    body = 'def Xform "Proto" (instanceable = true) { def Sphere "S" { double radius = 1 } }\n' + "".join(
+        f'def Xform "I{i}" (prepend references = </Proto>) {{ double3 xformOp:translate = ({3 * i}, 0, 0)  '
+        f'uniform token[] xformOpOrder = ["xformOp:translate"] }}\n' for i in range(5))
+    s = load(tmp_path, body)
+    assert s.num_triangles == 6 * 180 and np.isclose(s.positions[:, 0].max(), 13)

@@ -11,7 +11,10 @@ from ..scene import Camera, Projection, look_at, perspective_matrix
 from .reader import Reader
 
 
-def usd_camera(rd: Reader, prim, aspect: float) -> Camera:
+def usd_camera(rd: Reader, prim, aspect: float, conform: str = "expand") -> Camera:
+    """The camera prim at rd.time; its aperture conformed to the image's aspect: ``expand``
+    (Storm's default, widened in one direction) or ``vertical`` (the vertical aperture kept,
+    as Storm's test driver does with its match-vertically window policy)."""
     cam = UsdGeom.Camera(prim).GetCamera(rd.time)
     for name in ("focalLength", "horizontalAperture", "verticalAperture"):
         v = getattr(cam, name)
@@ -19,7 +22,9 @@ def usd_camera(rd: Reader, prim, aspect: float) -> Camera:
             rd.error(prim, name, f"must be positive and finite, got {v}")
     # expand the aperture in one direction so that it matches the image (Storm's default)
     h, v = cam.horizontalAperture, cam.verticalAperture
-    if aspect > h / v:
+    if conform == "vertical":
+        cam.horizontalAperture = v * aspect
+    elif aspect > h / v:
         cam.horizontalAperture = v * aspect
     else:
         cam.verticalAperture = h / aspect

@@ -1,4 +1,8 @@
-"""UsdLux lights -> the lecture's Light (SPEC section 5); dome lights -> global ambient."""
+"""UsdLux lights -> the lecture's Light (SPEC section 5); dome lights -> global ambient.
+
+UsdLux intensities are physical; Storm's UsdPreviewSurface divides Lambert by pi, so a light's
+colour is color * intensity * 2^exposure (* area unless normalized) / pi: a real asset lit by
+its own lights gets the brightness Storm gives it. clshade: overrides stay exact."""
 
 from __future__ import annotations
 
@@ -12,6 +16,14 @@ from .reader import Reader
 
 LIGHT_TYPES = {"DistantLight", "SphereLight", "DiskLight", "RectLight", "DomeLight",
                "CylinderLight", "GeometryLight", "PortalLight", "PluginLight", "DomeLight_1"}
+
+
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def saturating_exp2(ev: float) -> float:
+    """2^ev, saturated to the largest float32 (SPEC: finite inputs never become Inf)."""
+    return 2.0 ** min(ev, 127.0)
 
 
 def _light_area(rd, prim, typ) -> float:
@@ -38,7 +50,7 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
     """(the stage's visible lights as Lights, global ambient plus the dome lights' radiance)."""
     lights, dome = [], np.zeros(3)
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)):
-        typ = prim.GetTypeName()
+        typ = str(prim.GetPrimTypeInfo().GetSchemaTypeName())
         if typ not in LIGHT_TYPES and not prim.HasAPI(UsdLux.LightAPI):
             continue
         if UsdGeom.Imageable(prim) and UsdGeom.Imageable(prim).ComputeVisibility(rd.time) == UsdGeom.Tokens.invisible:
@@ -46,15 +58,19 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
         color = np.array(rd.color(prim, "inputs:color", (1.0, 1.0, 1.0), names=("color",)))
         intensity = float(rd.value(prim, "inputs:intensity", 1.0, names=("intensity",)))
         exposure = float(rd.value(prim, "inputs:exposure", 0.0, names=("exposure",)))
-        radiance = color * intensity * 2.0 ** exposure
+        if rd.value(prim, "inputs:enableColorTemperature", False, names=("enableColorTemperature",)):
+            kelvin = float(rd.value(prim, "inputs:colorTemperature", 6500.0, names=("colorTemperature",)))
+            color = color * np.array(UsdLux.BlackbodyTemperatureAsRgb(kelvin), np.float64)
+        radiance = color * intensity * saturating_exp2(exposure)
         if typ == "DomeLight" or typ == "DomeLight_1":
             dome += radiance
             continue
         if typ not in ("DistantLight", "SphereLight", "DiskLight", "RectLight"):
-            rd.warn(prim, f"light type {typ} is not supported: skipped")
+            rd.warn(f"lights of type {typ} are not supported (skipped)", prim)
             continue
         if not rd.value(prim, "inputs:normalize", False, names=("normalize",)):
             radiance = radiance * _light_area(rd, prim, typ)
+        radiance = np.minimum(radiance / math.pi, FLOAT32_MAX)      # Storm's Lambert: 1/pi
         lights.append(lecture_light(rd, prim, typ, radiance))
     return lights, tuple(float(x) for x in np.asarray(global_ambient) + dome)
 

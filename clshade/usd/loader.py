@@ -3,45 +3,42 @@
 from __future__ import annotations
 
 import numpy as np
-from pxr import Usd, UsdGeom
+from pxr import Sdf, Usd, UsdGeom, UsdUtils
 
 from ..errors import SceneError
 from ..scene import HEADLIGHT, Light, LightType, SceneBuffers, Settings, material_arrays, light_arrays
 from .camera import default_camera, usd_camera
 from .lights import read_lights
 from .materials import DEFAULT_MATERIAL, Materials
-from .mesh import MeshOut, flatten_mesh
+from .instancer import instances
+from .mesh import MeshOut, flatten, read_polys
 from .reader import Reader, open_stage, read_settings, render_settings_prim, time_code
 
 
 def load(path: str, *, time=None, camera_path: str | None = None, resolution=None,
-         headlight: bool = True) -> SceneBuffers:
-    """The stage at ``path`` as SceneBuffers: visible meshes, lights, materials, the camera
-    (``camera_path``, else the render settings', else the first, else usdview's framing)."""
+         headlight: bool = True, purposes=("proxy",), conform: str = "expand") -> SceneBuffers:
+    """The stage at ``path`` as SceneBuffers: visible gprims (of purpose ``default`` and those
+    in ``purposes``: usdrecord draws ``proxy``), lights, materials, the camera (``camera_path``,
+    else the render settings', else the first, else usdview's framing)."""
     path = str(path)
     stage, composition = open_stage(path)
     rd = Reader(path, time_code(stage, time))
+    composition = [c for c in composition if not (".mtlx" in c and _have_materialx())]
     if composition:
         first = composition[0].split(" -- ")[1] if " -- " in composition[0] else composition[0]
-        rd.warnings.append(f"{len(composition)} composition warnings from USD, the first: {first[:200]}")
+        rd.kinds[f"USD composition warnings: {len(composition)}, the first: {first[:200]}"] = [0, "", ""]
+    collector = UsdUtils.CoalescingDiagnosticDelegate()     # USD's own warnings: one line in the end
     rs = render_settings_prim(stage)
     settings = read_settings(rd, rs, resolution)
     mats = Materials(rd)
     out = MeshOut()
     cameras = []
-    for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)):
-        if prim.IsA(UsdGeom.Camera):
-            cameras.append(prim)
-        if not prim.IsA(UsdGeom.Mesh):
-            continue
-        img = UsdGeom.Imageable(prim)
-        if img.ComputeVisibility(rd.time) == UsdGeom.Tokens.invisible:
-            continue
-        if img.ComputePurpose() == UsdGeom.Tokens.guide:
-            continue
-        flatten_mesh(rd, prim, mats, settings.shading, out)
+    walk = Walk(rd, mats, settings.shading, out, set(purposes))
+    walk.subtree(stage.GetPseudoRoot(), None, None, cameras)
     positions = np.concatenate(out.pos) if out.pos else np.zeros((0, 3))
-    camera = _camera(rd, stage, rs, cameras, camera_path, positions, settings.width / settings.height)
+    camera, cam_prim = _camera(rd, stage, rs, cameras, camera_path, positions, settings.width / settings.height, conform)
+    if cam_prim is not None and not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
+        settings = Settings(**{**settings.__dict__, "exposure": float(rd.value(cam_prim, "exposure", 0.0))})
 
     lights, global_ambient = read_lights(rd, stage, settings.global_ambient)
     if not lights and headlight:
@@ -56,6 +53,10 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
             return np.zeros((0, cols) if cols else (0,), dtype)
         return np.concatenate(parts).astype(dtype)
 
+    diagnostics = [" ".join(d.commentary.split()) for d in collector.TakeUncoalescedDiagnostics()]
+    del collector
+    if diagnostics:
+        rd.kinds[f"USD warnings while reading: {len(diagnostics)}, the first: {diagnostics[0][:200]}"] = [0, "", ""]
     colors = cat(out.col, np.float32, 3)
     if not any(m.vertex_color for m in materials):
         colors = np.zeros((0, 3), np.float32)
@@ -70,7 +71,7 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
     )
 
 
-def _camera(rd: Reader, stage, rs, cameras, camera_path, positions, aspect: float):
+def _camera(rd: Reader, stage, rs, cameras, camera_path, positions, aspect: float, conform: str):
     """--camera, the render settings' camera, the first camera, else the default framing."""
     cam_prim = None
     if camera_path:
@@ -85,5 +86,87 @@ def _camera(rd: Reader, stage, rs, cameras, camera_path, positions, aspect: floa
     elif cameras:
         cam_prim = cameras[0]
     if cam_prim is not None:
-        return usd_camera(rd, cam_prim, aspect)
-    return default_camera(positions, UsdGeom.GetStageUpAxis(stage), aspect)
+        return usd_camera(rd, cam_prim, aspect, conform), cam_prim
+    return default_camera(positions, UsdGeom.GetStageUpAxis(stage), aspect), None
+
+
+def _have_materialx() -> bool:
+    import importlib.util
+    return importlib.util.find_spec("MaterialX") is not None
+
+
+class Walk:
+    """Draws every visible gprim of a subtree into ``out``: a depth-first walk that prunes
+    invisible subtrees and purposes not drawn.
+
+    PointInstancers, as Storm draws them: the subtree beneath an instancer is drawn only as its
+    instances; a prototype elsewhere is drawn where it is authored too (a prototype under an
+    ``over``, which a stage traversal does not visit, only as instances); a prototype's purpose
+    is its own, inherited within the prototype (the instancer's purpose hides its instances)."""
+
+    PROTOTYPE_PREDICATE = Usd.TraverseInstanceProxies(Usd.PrimIsActive & Usd.PrimIsLoaded & ~Usd.PrimIsAbstract)
+
+    def __init__(self, rd: Reader, mats: Materials, shading, out: MeshOut, purposes: set):
+        self.rd, self.mats, self.shading, self.out = rd, mats, shading, out
+        self.purposes = {"default"} | set(purposes)
+        self.cache: dict = {}            # instance proxies of one prototype prim: flattened once
+
+    def subtree(self, root, space_root, to_world, cameras=None):
+        """Visit ``root`` and below. A gprim G is placed by its local-to-world matrix, or, under
+        a prototype root R, by rel(G -> R) times each matrix of ``to_world`` (K, 4, 4)."""
+        rd = self.rd
+        prototype = space_root is not None
+        purpose = {root.GetPath().GetParentPath(): "default" if prototype else self._computed_purpose(root.GetParent())}
+        predicate = self.PROTOTYPE_PREDICATE if prototype else Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
+        it = iter(Usd.PrimRange(root, predicate))
+        for prim in it:
+            img = UsdGeom.Imageable(prim)
+            if img:
+                own = img.GetPurposeAttr()
+                p = str(own.Get()) if own.HasAuthoredValue() else purpose.get(prim.GetPath().GetParentPath(), "default")
+                purpose[prim.GetPath()] = p
+                hidden = img.GetVisibilityAttr().Get(rd.time) == UsdGeom.Tokens.invisible
+                if hidden or p not in self.purposes:
+                    it.PruneChildren()
+                    continue
+            if cameras is not None and prim.IsA(UsdGeom.Camera):
+                cameras.append(prim)
+            if prim.IsA(UsdGeom.PointInstancer):
+                it.PruneChildren()
+                self._instancer(prim, space_root, to_world)
+            elif prim.IsA(UsdGeom.Gprim):
+                self._gprim(prim, space_root, to_world)
+
+    def _computed_purpose(self, prim) -> str:
+        if not prim or prim.GetPath() == Sdf.Path.absoluteRootPath or not UsdGeom.Imageable(prim):
+            return "default"
+        return str(UsdGeom.Imageable(prim).ComputePurpose())
+
+    def _matrices(self, prim, space_root, to_world) -> np.ndarray:
+        if space_root is None:
+            return self.rd.local_to_world(prim)[None]
+        rel = np.array(self.rd.xforms.ComputeRelativeTransform(prim, space_root)[0], np.float64)
+        return rel[None] @ to_world
+
+    def _instancer(self, prim, space_root, to_world):
+        here = self._matrices(prim, space_root, to_world)          # (K, 4, 4)
+        for proto, X in instances(self.rd, prim):
+            self.subtree(proto, proto, (X[:, None] @ here[None]).reshape(-1, 4, 4))
+
+    def _gprim(self, prim, space_root, to_world):
+        key = None
+        if prim.IsInstanceProxy():
+            key = (str(prim.GetPrimInPrototype().GetPath()), self.mats.bound(prim))
+        local = self.cache.get(key) if key else None
+        if local is None:
+            polys = read_polys(self.rd, prim)
+            if polys is None:
+                if not prim.IsA(UsdGeom.Mesh):
+                    self.rd.warn(f"{prim.GetTypeName()} prims are not drawn (not supported)", prim)
+                return
+            local = flatten(self.rd, prim, polys, self.mats, self.shading)
+            if local is None:
+                return
+            if key:
+                self.cache[key] = local
+        self.out.add(local, self._matrices(prim, space_root, to_world))

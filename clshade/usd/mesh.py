@@ -1,16 +1,52 @@
-"""UsdGeom.Mesh -> world-space triangles, split into vertices wherever a normal, colour or
-material differs."""
+"""Gprims -> triangles. Three steps, so that a prototype drawn a thousand times is flattened once:
+
+    polys = read_polys(rd, prim)          # Mesh or implicit surface, in the prim's own space
+    local = flatten(rd, prim, polys, ...) # triangles; one vertex per distinct (point, normal,
+                                          # colour, material); still in the prim's space
+    out.add(local, matrices)              # world space, once per (instance) transform
+"""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from pxr import UsdGeom, UsdShade
 
 from ..scene import Material, ShadingMode
-from .materials import DEFAULT_MATERIAL, Materials
+from . import gprims
+from .materials import DEFAULT_MATERIAL, Materials, PrimvarColor
 from .reader import Reader, token
 
 BLACK = (0.0, 0.0, 0.0)
+VERTEX_DISPLAY_COLOR = PrimvarColor("displayColor (per vertex)", BLACK, 1.0)   # unbound faces
+
+
+@dataclass(frozen=True)
+class Polys:
+    """One gprim's polygons as authored, in its own space."""
+    points: np.ndarray              # (N, 3) float64
+    counts: np.ndarray              # (F,) int64 face vertex counts
+    indices: np.ndarray             # (sum counts,) int64
+    normals: tuple | None           # (values (k, 3), interpolation) or None: computed
+    left_handed: bool = False
+    smooth: bool = True             # computed normals: smooth (subdivision) or per face
+    holes: np.ndarray | None = None
+    double_sided: bool = False
+
+
+@dataclass(frozen=True)
+class LocalMesh:
+    """Triangles of one gprim, in its own space; every per-vertex quantity single-valued."""
+    pos: np.ndarray       # (V, 3) float64
+    nrm: np.ndarray       # (V, 3) float64, unit or zero, in the prim's space
+    col: np.ndarray       # (V, 3) float32
+    vmat: np.ndarray      # (V,) int32
+    tris: np.ndarray      # (T, 3) int64, counter-clockwise = front, in the prim's space
+    tmat: np.ndarray      # (T,) int32
+    shading: int
+    double_sided: bool
+    path: str
 
 
 def primvar(rd, prim, name):
@@ -18,72 +54,62 @@ def primvar(rd, prim, name):
     pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(name)
     if not pv or not pv.HasAuthoredValue():
         return None
-    v = pv.ComputeFlattened(rd.time)
+    indices = pv.GetIndices(rd.time) if pv.IsIndexed() else None
+    v = pv.Get(rd.time)
     if v is None:
         return None
     a = np.asarray(v, dtype=np.float64).reshape(len(v), -1)
     if a.size and not np.all(np.isfinite(a)):
         rd.error(prim, f"primvars:{name}", "value is not finite (NaN or Inf)")
+    if indices is not None and len(indices):
+        idx = np.asarray(indices, np.int64)
+        if idx.min() < 0 or idx.max() >= len(a):
+            rd.error(prim, f"primvars:{name}:indices", f"index {int(idx[(idx < 0) | (idx >= len(a))][0])} "
+                     f"is out of range for {len(a)} values")
+        a = a[idx]
     return a, str(pv.GetInterpolation())
 
 
-def _by_interpolation(rd, prim, attr, values, interp, n_points, face_of_corner, point_of_corner):
-    """Index into `values` for each face-vertex corner, or raise when the count is wrong."""
-    n_corners, n_faces = len(point_of_corner), int(face_of_corner.max()) + 1 if len(face_of_corner) else 0
-    need = {"constant": 1, "uniform": n_faces, "vertex": n_points, "varying": n_points,
-            "faceVarying": n_corners}.get(interp)
-    if need is None:
-        rd.error(prim, attr, f"unknown interpolation {interp!r}")
-    if len(values) < need:
-        rd.error(prim, attr, f"has {len(values)} values, {interp} interpolation needs {need}")
-    if interp == "constant":
-        return np.zeros(n_corners, np.int64)
-    if interp == "uniform":
-        return face_of_corner.astype(np.int64)
-    if interp in ("vertex", "varying"):
-        return point_of_corner.astype(np.int64)
-    return np.arange(n_corners)
+def read_polys(rd: Reader, prim) -> Polys | None:
+    """The polygons of a Mesh or an implicit surface, checked; None if it has none."""
+    if prim.IsA(UsdGeom.Mesh):
+        return _mesh_polys(rd, prim)
+    typ = str(prim.GetPrimTypeInfo().GetSchemaTypeName())      # a fallbackPrimTypes stand-in included
+    v = lambda name, default: float(rd.value(prim, name, default))   # noqa: E731
+    if typ == "Sphere":
+        p = gprims.sphere(v("radius", 1.0))
+    elif typ == "Cube":
+        p = gprims.cube(v("size", 2.0))
+    elif typ in ("Cylinder", "Cylinder_1"):
+        r = v("radius", 1.0)
+        p = gprims.cylinder(v("radiusBottom", r) if typ == "Cylinder_1" else r, v("height", 2.0),
+                            v("radiusTop", r) if typ == "Cylinder_1" else None)
+    elif typ == "Cone":
+        p = gprims.cone(v("radius", 1.0), v("height", 2.0))
+    elif typ in ("Capsule", "Capsule_1"):
+        p = gprims.capsule(v("radius", 0.5), v("height", 1.0))
+    elif typ == "Plane":
+        p = gprims.plane(v("width", 2.0), v("length", 2.0))
+    else:
+        return None
+    for name in ("radius", "size", "height", "width", "length", "radiusTop", "radiusBottom"):
+        if prim.GetAttribute(name) and float(rd.value(prim, name, 0.0)) < 0:
+            rd.error(prim, name, f"must not be negative, got {rd.value(prim, name)}")
+    axis = str(rd.value(prim, "axis", "Z")) if prim.GetAttribute("axis") else "Z"
+    if axis not in ("X", "Y", "Z"):
+        rd.error(prim, "axis", f"must be X, Y or Z, got {axis!r}")
+    p = gprims.to_axis(p, axis)
+    ds = bool(rd.value(prim, "doubleSided", False))
+    return Polys(p.points, p.counts, p.indices, (p.corner_normals, "faceVarying"), double_sided=ds)
 
 
-class MeshOut:
-    def __init__(self):
-        self.pos, self.nrm, self.col, self.vmat = [], [], [], []
-        self.tris, self.tmat, self.tshade, self.tds = [], [], [], []
-        self.paths, self.nv = [], 0
-
-
-def flatten_mesh(rd: Reader, prim, mats: Materials, default_shading, out: MeshOut):
-    """Append one mesh, in world space, to ``out``: triangles, and one vertex per distinct
-    (point, normal, colour, material)."""
-    mesh = UsdGeom.Mesh(prim)
-    t = rd.time
-    topology = _topology(rd, prim, mesh)
-    if topology is None:
-        return
-    P, counts, indices = topology
-    corner_tri, face_of_tri, face_of_corner = _triangulate(mesh, counts, t)
-    if len(corner_tri) == 0:
-        return
-    n_faces = len(counts)
-    M = rd.local_to_world(prim)
-    flip = (mesh.GetOrientationAttr().Get(t) == UsdGeom.Tokens.leftHanded) != (np.linalg.det(M[:3, :3]) < 0)
-    if flip:
-        corner_tri = corner_tri[:, [0, 2, 1]]
-    Pw = P @ M[:3, :3] + M[3, :3]
-    n_vals, n_idx = _normals(rd, prim, mesh, M, P, Pw, indices, corner_tri, face_of_tri, face_of_corner, n_faces)
-    face_mat, col_vals, col_idx = _face_materials(rd, prim, mats, len(P), indices, face_of_corner, n_faces)
-    _emit(rd, prim, mesh, out, Pw, indices, corner_tri, face_of_tri, face_of_corner, face_mat,
-          n_vals, n_idx, col_vals, col_idx, default_shading)
-
-
-def _topology(rd: Reader, prim, mesh):
-    """(points (N, 3), face vertex counts, face vertex indices), checked; None if empty."""
-    t = rd.time
+def _mesh_polys(rd: Reader, prim) -> Polys | None:
+    mesh, t = UsdGeom.Mesh(prim), rd.time
     points = mesh.GetPointsAttr().Get(t)
     counts = mesh.GetFaceVertexCountsAttr().Get(t)
     indices = mesh.GetFaceVertexIndicesAttr().Get(t)
     if points is None or counts is None or indices is None or len(points) == 0:
-        return
+        return None
     P = np.asarray(points, np.float64).reshape(-1, 3)
     if not np.all(np.isfinite(P)):
         rd.error(prim, "points", "value is not finite (NaN or Inf)")
@@ -96,18 +122,52 @@ def _topology(rd: Reader, prim, mesh):
     if len(indices) and (indices.min() < 0 or indices.max() >= len(P)):
         bad = int(indices[(indices < 0) | (indices >= len(P))][0])
         rd.error(prim, "faceVertexIndices", f"index {bad} is out of range for {len(P)} points")
-    return P, counts, indices
+    normals = primvar(rd, prim, "normals")
+    if normals is None and mesh.GetNormalsAttr().HasAuthoredValue():
+        v = mesh.GetNormalsAttr().Get(t)
+        if v is not None and len(v):
+            a = np.asarray(v, np.float64).reshape(-1, 3)
+            if not np.all(np.isfinite(a)):
+                rd.error(prim, "normals", "value is not finite (NaN or Inf)")
+            normals = (a, str(mesh.GetNormalsInterpolation()))
+    holes = mesh.GetHoleIndicesAttr().Get(t)
+    return Polys(P, counts, indices, normals,
+                 left_handed=mesh.GetOrientationAttr().Get(t) == UsdGeom.Tokens.leftHanded,
+                 smooth=str(mesh.GetSubdivisionSchemeAttr().Get(t)) != "none",
+                 holes=None if holes is None else np.asarray(holes, np.int64),
+                 double_sided=bool(mesh.GetDoubleSidedAttr().Get(t)))
 
 
-def _triangulate(mesh, counts, t):
+def _by_interpolation(rd, prim, attr, values, interp, n_points, face_of_corner, point_of_corner):
+    """Index into `values` for each face-vertex corner; None (with a warning: the caller's
+    fallback applies, as in Storm) when there are fewer values than the interpolation needs."""
+    n_corners, n_faces = len(point_of_corner), int(face_of_corner.max()) + 1 if len(face_of_corner) else 0
+    need = {"constant": 1, "uniform": n_faces, "vertex": n_points, "varying": n_points,
+            "faceVarying": n_corners}.get(interp)
+    if need is None:
+        rd.error(prim, attr, f"unknown interpolation {interp!r}")
+    if len(values) < need:
+        rd.warn("primvars with fewer values than their interpolation needs (ignored, as in Storm)", prim,
+                f"{attr}: {len(values)} values, {interp} needs {need}")
+        return None
+    if interp == "constant":
+        return np.zeros(n_corners, np.int64)
+    if interp == "uniform":
+        return face_of_corner.astype(np.int64)
+    if interp in ("vertex", "varying"):
+        return point_of_corner.astype(np.int64)
+    return np.arange(n_corners)
+
+
+def _triangulate(polys: Polys):
     """Fan triangulation, holes skipped: (corners of each triangle (T, 3), face of each
     triangle, face of each face-vertex corner)."""
+    counts = polys.counts
     n_faces = len(counts)
     offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     keep = counts >= 3
-    holes = mesh.GetHoleIndicesAttr().Get(t)
-    if holes is not None and len(holes):
-        h = np.asarray(holes, np.int64)
+    if polys.holes is not None and len(polys.holes):
+        h = polys.holes
         keep[h[(h >= 0) & (h < n_faces)]] = False
     n_tri = np.where(keep, counts - 2, 0)
     face_of_tri = np.repeat(np.arange(n_faces), n_tri)
@@ -117,45 +177,76 @@ def _triangulate(mesh, counts, t):
     return corner_tri, face_of_tri, np.repeat(np.arange(n_faces), counts)
 
 
-def _normals(rd: Reader, prim, mesh, M, P, Pw, indices, corner_tri, face_of_tri, face_of_corner, n_faces):
-    """(unit normals, index into them per corner): primvars:normals, normals, else computed."""
-    t = rd.time
-    normal_matrix = np.linalg.inv(M[:3, :3]).T if abs(np.linalg.det(M[:3, :3])) > 0 else M[:3, :3]
-
-    normals = primvar(rd, prim, "normals")
-    if normals is None and mesh.GetNormalsAttr().HasAuthoredValue():
-        v = mesh.GetNormalsAttr().Get(t)
-        if v is not None and len(v):
-            a = np.asarray(v, np.float64).reshape(-1, 3)
-            if not np.all(np.isfinite(a)):
-                rd.error(prim, "normals", "value is not finite (NaN or Inf)")
-            normals = (a, str(mesh.GetNormalsInterpolation()))
-    if normals is not None:
-        n_vals = normals[0][:, :3] @ normal_matrix          # row vectors: n' = n (M^-1)^T
-        n_idx = _by_interpolation(rd, prim, "normals", normals[0], normals[1], len(P), face_of_corner, indices)
-    else:
-        tri_pts = Pw[indices[corner_tri]]
-        face_n = np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0])   # area-weighted
-        if str(mesh.GetSubdivisionSchemeAttr().Get(t)) == "none":
-            per_face = np.zeros((n_faces, 3))
-            np.add.at(per_face, face_of_tri, face_n)
+def _normals(rd: Reader, prim, polys: Polys, corner_tri, face_of_tri, face_of_corner):
+    """(unit normals in the prim's space, index into them per corner): authored, else computed
+    (area-weighted: they follow any linear map by its cofactor matrix, so computing them
+    before the transform gives the world-space area-weighted normals)."""
+    P, indices, n_faces = polys.points, polys.indices, len(polys.counts)
+    if polys.normals is not None:
+        vals, interp = polys.normals
+        n_vals = vals[:, :3]
+        n_idx = _by_interpolation(rd, prim, "normals", vals, interp, len(P), face_of_corner, indices)
+    if polys.normals is None or n_idx is None:
+        tri_pts = P[indices[corner_tri]]
+        face_n = np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0])
+        per_face = np.zeros((n_faces, 3))
+        np.add.at(per_face, face_of_tri, face_n)
+        if not polys.smooth:
             n_vals, n_idx = per_face, face_of_corner.astype(np.int64)
         else:
-            # each face's area-weighted normal (its triangles' cross products summed) added to
-            # every point of the face, so the result does not depend on the triangulation
-            per_face = np.zeros((n_faces, 3))
-            np.add.at(per_face, face_of_tri, face_n)
-            per_point = np.zeros((len(P), 3))
-            np.add.at(per_point, indices, per_face[face_of_corner])
-            n_vals, n_idx = per_point, indices
-    length = np.linalg.norm(n_vals, axis=1, keepdims=True)
-    return np.where(length > 0, n_vals / np.where(length > 0, length, 1), 0.0), n_idx
+            # each face's normal added to every point of the face: independent of triangulation
+            n_vals = np.zeros((len(P), 3))
+            np.add.at(n_vals, indices, per_face[face_of_corner])
+            n_idx = indices
+    return unit(n_vals), n_idx
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.where(length > 0, v / np.where(length > 0, length, 1), 0.0)
+
+
+def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) -> LocalMesh | None:
+    """One gprim's triangles in its own space, one vertex per distinct (point, normal, colour,
+    material); None if it has no triangles."""
+    corner_tri, face_of_tri, face_of_corner = _triangulate(polys)
+    if len(corner_tri) == 0:
+        return None
+    if polys.left_handed:
+        corner_tri = corner_tri[:, [0, 2, 1]]
+    n_vals, n_idx = _normals(rd, prim, polys, corner_tri, face_of_tri, face_of_corner)
+    face_mat, corner_col = _face_materials(rd, prim, mats, len(polys.points), polys.indices,
+                                           face_of_corner, len(polys.counts))
+    col_idx = None
+    if corner_col is not None:
+        col_vals, col_idx = np.unique(corner_col, axis=0, return_inverse=True)
+        col_idx = col_idx.ravel()
+    indices = polys.indices
+    corner_mat = face_mat[face_of_corner]
+    key_cols = [indices, n_idx] + ([col_idx] if col_idx is not None else []) + [corner_mat]
+    used = np.unique(corner_tri.ravel())
+    keys = np.stack([c[used] for c in key_cols], axis=1)
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    corner_to_vertex = np.full(len(indices), -1, np.int64)
+    corner_to_vertex[used] = inverse
+    first_corner = np.zeros(len(uniq), np.int64)
+    first_corner[inverse] = used
+    return LocalMesh(
+        pos=polys.points[indices[first_corner]], nrm=n_vals[n_idx[first_corner]],
+        col=(col_vals[col_idx[first_corner]].astype(np.float32) if col_idx is not None
+             else np.zeros((len(uniq), 3), np.float32)),
+        vmat=corner_mat[first_corner].astype(np.int32), tris=corner_to_vertex[corner_tri],
+        tmat=face_mat[face_of_tri].astype(np.int32),
+        shading=int(token(rd, prim, "clshade:shading", ShadingMode, default_shading)),
+        double_sided=polys.double_sided, path=str(prim.GetPath()))
 
 
 def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_of_corner, n_faces):
-    """(material per face, per-vertex display colours and their index per corner, or None):
-    GeomSubsets of family materialBind, else the mesh's binding, else displayColor, else
-    OpenGL's default material."""
+    """(material per face, colour per face-vertex corner (C, 3) or None): GeomSubsets of family
+    materialBind, else the gprim's binding, else displayColor, else OpenGL's default material.
+    Corner colours serve the materials whose colours come from a primvar (unbound faces with a
+    varying displayColor; a diffuseColor fed by a UsdPrimvarReader)."""
     t = rd.time
     mesh_mat = mats.bound(prim)
     face_mat = np.full(n_faces, -1 if mesh_mat is None else mesh_mat, np.int64)
@@ -167,52 +258,71 @@ def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_o
         if m is not None:
             face_mat[ids] = m
 
-    col_vals, col_idx = None, None
+    corner_col = None
+
+    def corner_values(name, fallback):
+        """The primvar per corner, or the fallback where the mesh has none (None: no fallback)."""
+        pv = primvar(rd, prim, name)
+        if pv is None or not len(pv[0]):
+            return None if fallback is None else np.tile(np.asarray(fallback, np.float64)[:3], (len(indices), 1))
+        vals = np.repeat(pv[0][:, :1], 3, axis=1) if pv[0].shape[1] < 3 else pv[0][:, :3]
+        idx = _by_interpolation(rd, prim, f"primvars:{name}", pv[0], pv[1], n_points, face_of_corner, indices)
+        if idx is None:
+            return None if fallback is None else np.tile(np.asarray(fallback, np.float64)[:3], (len(indices), 1))
+        return vals[idx]
+
+    for m, spec in mats.primvar.items():
+        faces = face_mat == m
+        if np.any(faces) and spec.name != "displayColor (per vertex)":
+            corner_col = np.zeros((len(indices), 3)) if corner_col is None else corner_col
+            sel = faces[face_of_corner]
+            corner_col[sel] = corner_values(spec.name, spec.fallback)[sel] * spec.scale
+
     if np.any(face_mat < 0):
         dc = primvar(rd, prim, "displayColor")
-        if dc is not None and len(dc[0]):
-            vals, interp = dc[0][:, :3], dc[1]
-            idx = _by_interpolation(rd, prim, "primvars:displayColor", vals, interp, n_points, face_of_corner, indices)
-            if interp in ("constant", "uniform"):
-                face_col = vals[0:1].repeat(n_faces, 0) if interp == "constant" else vals[:n_faces]
-                for f in np.nonzero(face_mat < 0)[0]:
-                    c = tuple(float(x) for x in face_col[f])
-                    face_mat[f] = mats.add(Material(ambient=c, diffuse=c, specular=BLACK, name=f"displayColor{c}"))
-            else:
-                col_vals, col_idx = vals, idx
-                vc_mat = mats.add(Material(ambient=BLACK, diffuse=BLACK, specular=BLACK, vertex_color=True,
-                                           name="displayColor (per vertex)"))
-                face_mat[face_mat < 0] = vc_mat
+        if dc is not None and len(dc[0]) and _by_interpolation(rd, prim, "primvars:displayColor", dc[0], dc[1], n_points,
+                                                               face_of_corner, indices) is None:
+            dc = None                                              # the default material, as Storm
+        if dc is not None and len(dc[0]) and dc[1] in ("constant", "uniform"):
+            face_col = dc[0][0:1, :3].repeat(n_faces, 0) if dc[1] == "constant" else dc[0][:n_faces, :3]
+            for f in np.nonzero(face_mat < 0)[0]:
+                c = tuple(float(x) for x in face_col[f])
+                face_mat[f] = mats.add(Material(ambient=c, diffuse=c, specular=BLACK, name=f"displayColor{c}"))
+        elif dc is not None and len(dc[0]):
+            vc = mats.add(Material(ambient=BLACK, diffuse=BLACK, specular=BLACK, vertex_color=True,
+                                   name="displayColor (per vertex)"), VERTEX_DISPLAY_COLOR)
+            sel = (face_mat < 0)[face_of_corner]
+            corner_col = np.zeros((len(indices), 3)) if corner_col is None else corner_col
+            corner_col[sel] = corner_values("displayColor", None)[sel]
+            face_mat[face_mat < 0] = vc
         face_mat[face_mat < 0] = mats.add(DEFAULT_MATERIAL)
-    return face_mat, col_vals, col_idx
+    return face_mat, corner_col
 
 
-def _emit(rd: Reader, prim, mesh, out: MeshOut, Pw, indices, corner_tri, face_of_tri, face_of_corner,
-          face_mat, n_vals, n_idx, col_vals, col_idx, default_shading):
-    """One vertex per distinct (point, normal, colour, material), appended to ``out``."""
-    t = rd.time
-    corner_mat = face_mat[face_of_corner]
-    key_cols = [indices, n_idx] + ([col_idx] if col_idx is not None else []) + [corner_mat]
-    used = np.unique(corner_tri.ravel())
-    keys = np.stack([c[used] for c in key_cols], axis=1)
-    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
-    inverse = inverse.ravel()
-    corner_to_vertex = np.full(len(indices), -1, np.int64)
-    corner_to_vertex[used] = inverse
-    first_corner = np.zeros(len(uniq), np.int64)
-    first_corner[inverse] = used
-    v_point = indices[first_corner]
+class MeshOut:
+    """The scene's triangles in world space, gathered gprim by gprim (and instance by instance)."""
 
-    out.pos.append(Pw[v_point])
-    out.nrm.append(n_vals[n_idx[first_corner]].astype(np.float32))
-    out.col.append(col_vals[col_idx[first_corner]].astype(np.float32) if col_vals is not None
-                   else np.zeros((len(uniq), 3), np.float32))
-    out.vmat.append(corner_mat[first_corner].astype(np.int32))
-    out.tris.append((corner_to_vertex[corner_tri] + out.nv).astype(np.int32))
-    out.tmat.append(face_mat[face_of_tri].astype(np.int32))
-    shading = token(rd, prim, "clshade:shading", ShadingMode, default_shading)
-    out.tshade.append(np.full(len(corner_tri), int(shading), np.uint8))
-    ds = bool(mesh.GetDoubleSidedAttr().Get(t))
-    out.tds.append(np.full(len(corner_tri), int(ds), np.uint8))
-    out.paths.append(str(prim.GetPath()))
-    out.nv += len(uniq)
+    def __init__(self):
+        self.pos, self.nrm, self.col, self.vmat = [], [], [], []
+        self.tris, self.tmat, self.tshade, self.tds = [], [], [], []
+        self.paths, self.nv = [], 0
+
+    def add(self, local: LocalMesh, matrices: np.ndarray):
+        """Append ``local`` once per (4, 4) row-vector matrix in ``matrices`` (K, 4, 4): points
+        p M, normals n (M^-1)^T renormalised, the winding turned where det M < 0."""
+        V = len(local.pos)
+        for M in matrices:
+            A = M[:3, :3]
+            det = np.linalg.det(A)
+            normal_matrix = np.linalg.inv(A).T if det != 0 else A
+            self.pos.append(local.pos @ A + M[3, :3])
+            self.nrm.append(unit(local.nrm @ normal_matrix).astype(np.float32))
+            self.col.append(local.col)
+            self.vmat.append(local.vmat)
+            tris = local.tris[:, [0, 2, 1]] if det < 0 else local.tris
+            self.tris.append((tris + self.nv).astype(np.int32))
+            self.tmat.append(local.tmat)
+            self.tshade.append(np.full(len(tris), local.shading, np.uint8))
+            self.tds.append(np.full(len(tris), int(local.double_sided), np.uint8))
+            self.paths.append(local.path)
+            self.nv += V

@@ -9,7 +9,7 @@ import numpy as np
 from pxr import Tf, Usd, UsdGeom, UsdRender, UsdUtils
 
 from ..errors import SceneError
-from ..scene import Fog, FogDistance, FogEvaluation, FogMode, LightModel, Settings, ShadingMode, enum_from_name
+from ..scene import Display, Fog, FogDistance, FogEvaluation, FogMode, LightModel, Settings, ShadingMode, enum_from_name
 
 
 class Reader:
@@ -17,7 +17,7 @@ class Reader:
 
     def __init__(self, file: str, time):
         self.file, self.time = file, time
-        self.warnings: list[str] = []
+        self.kinds: dict = {}                        # warning kind -> [count, first prim, detail]
         self.xforms = UsdGeom.XformCache(time)       # local-to-world matrices, shared by prims
 
     def local_to_world(self, prim) -> np.ndarray:
@@ -27,8 +27,22 @@ class Reader:
     def error(self, prim, attr, message):
         raise SceneError(self.file, str(prim.GetPath()) if prim else "", attr, message)
 
-    def warn(self, prim, message):
-        self.warnings.append(f"{prim.GetPath()}: {message}")
+    def warn(self, kind: str, prim, detail: str = ""):
+        """Note an approximation: one line per ``kind`` in the end, with a count and the first
+        prim (SPEC section 6: a scene of real assets prints a handful of lines)."""
+        entry = self.kinds.setdefault(kind, [0, str(prim.GetPath()) if prim else "", detail])
+        entry[0] += 1
+
+    @property
+    def warnings(self) -> list:
+        lines = []
+        for kind, (n, first, detail) in self.kinds.items():
+            if n == 0:                       # a summary line of its own
+                lines.append(kind)
+                continue
+            where = f"{n}, first {first}" if n > 1 else first
+            lines.append(f"{kind}: {where}" + (f" ({detail})" if detail else ""))
+        return lines
 
     def value(self, prim, name, default=None, *, names=()):
         """The attribute's value (first authored of name, *names), else its fallback, else default."""
@@ -77,6 +91,10 @@ def open_stage(path: str):
 
 
 def time_code(stage, time):
+    """--time: a number, "default" (USD's default time), or None: the stage's start time code
+    where it authors a range, else the default time."""
+    if isinstance(time, str) and time == "default":
+        return Usd.TimeCode.Default()
     if time is not None:
         return Usd.TimeCode(float(time))
     if stage.HasAuthoredTimeCodeRange():
@@ -127,6 +145,7 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
         distance=token(rd, prim, "clshade:fog:distance", FogDistance, d.distance),
         evaluation=token(rd, prim, "clshade:fog:evaluation", FogEvaluation, d.evaluation),
         table_size=int(rd.value(prim, "clshade:fog:tableSize", d.table_size)),
+        authored=any(prim.GetAttribute(f"clshade:fog:{k}").HasAuthoredValue() for k in ("start", "end", "density")),
     )
     if fog.density < 0:
         rd.error(prim, "clshade:fog:density", f"must not be negative, got {fog.density}")
@@ -139,4 +158,6 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
         shading=token(rd, prim, "clshade:shading", ShadingMode, s.shading),
         background=rd.color(prim, "clshade:background", s.background),
         fog=fog,
+        exposure=float(rd.value(prim, "clshade:exposure", s.exposure)),
+        display=token(rd, prim, "clshade:display", Display, s.display),
     )

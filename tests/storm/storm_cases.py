@@ -1,0 +1,224 @@
+"""OpenUSD's own imaging tests (../shared/storm_tests): each case's command line read from
+CMakeLists.txt, its camera reproduced, its scene rendered by clshade at the baseline's size,
+and its coverage (which pixels the scene covers) compared with Storm's baseline image by
+intersection over union.
+
+    for case in cases(): result = run(renderer, case)      # see test_storm.py
+
+The test driver (testUsdImagingGLBasicDrawing.cpp, unitTestGLDrawing.cpp), as read here:
+- without -camera: view = [rotate X by -90 on a Z-up stage] x translate(T), a 60 degree
+  vertical field of view, near 1, far 100000; -frameAll sets T from the world bounds of the
+  stage at the default time (purposes default and proxy), T = -centre - (0, 0, |size|) with Y
+  and Z of the centre swapped on a Z-up stage (the driver's quirk); else -translate, else
+  (0, -1000, -2500);
+- a scene camera keeps its vertical aperture (window policy match-vertically);
+- back faces are drawn unless -cullStyle says otherwise (its cull style is nothing);
+- the clear colour is (1, 0.5, 0.1, 1) unless -clear; -times renders NAME_###.png per time,
+  -complexities NAME_<c>.png per complexity.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+STORM = ROOT.parent / "shared" / "storm_tests"
+
+# what clshade does not draw by design, and why a case that needs it is not counted
+OUT_OF_SCOPE = {
+    "curves": "BasisCurves (not drawn)",
+    "points": "-shading points draws points, not surfaces",
+    "framing": "data and display windows (CameraUtilFraming) not reproduced",
+    "environment": "a dome light's texture fills the background: coverage cannot be read",
+    "unreadable": "black texels on a black clear colour: coverage cannot be read",
+}
+# why the cases in scope that miss do (a substring of the case's name -> the reason)
+KNOWN_MISSES = {
+    "BasicDrawing_refined": "BasisCurves in the scene (not drawn) and subdivision refinement (-complexity 1.1)",
+    "BasicDrawing_clipped": "BasisCurves (not drawn) and the driver's -clipPlane (not applied)",
+    "BasicDrawing_id": "BasisCurves in the scene (not drawn)",
+    "subdivTagsRefined": "subdivision refinement (-complexity 1.4): Storm draws the limit surface",
+    "OpacityThreshold": "opacityThreshold cutouts from a texture: needs per-pixel textures (issue 14)",
+    "ClippingPlanes": "the camera's clippingPlanes are not applied",
+    "pi_varying": "instances covering under 0.5 % of the image (one ring of edge pixels decides the "
+                  "IoU), and instancers of purpose render that Storm draws",
+    "pi_pi_time": "instances covering 1.5 % of the image: a ring of edge pixels",
+}
+
+
+def known_miss(name: str) -> str:
+    return next((why for key, why in KNOWN_MISSES.items() if key in name), "")
+
+
+@dataclass
+class Case:
+    name: str                # the CTest name
+    stage: Path
+    baseline: Path
+    flags: dict = field(default_factory=dict)     # -flag -> list of its arguments
+    time: float | None = None
+    complexity: float = 1.0
+
+    @property
+    def scope(self) -> str | None:
+        """Why the case is out of scope (a key of OUT_OF_SCOPE), or None."""
+        if "Curves" in self.name:
+            return "curves"
+        if "DomeLight" in self.name and "invis" not in self.name:
+            return "environment"
+        if "Mipmap" in self.name:
+            return "unreadable"
+        if self.flags.get("-shading", [""])[0] == "points":
+            return "points"
+        if "-dataWindow" in self.flags or "-displayWindow" in self.flags:
+            return "framing"
+        return None
+
+
+# the purposes the test driver draws besides default (UsdImagingGLRenderParams' defaults)
+DRIVER_PURPOSES = ("proxy",)
+
+FLAG_ARITY = {"-stage": 1, "-write": 1, "-camera": 1, "-complexity": 1, "-shading": 1, "-cullStyle": 1,
+              "-translate": 3, "-clear": 4, "-clipPlane": 4, "-dataWindow": 4, "-displayWindow": 4,
+              "-windowPolicy": 1, "-pixelAspectRatio": 1, "-rendererAov": 1, "-renderer": 1,
+              "-widgetSize": 2, "-guidesPurpose": 1, "-renderPurpose": 1, "-proxyPurpose": 1}
+VARIADIC = ("-times", "-complexities")
+
+
+def parse_flags(words: list) -> dict:
+    flags, i = {}, 0
+    while i < len(words):
+        w = words[i]
+        if w in VARIADIC:
+            j = i + 1
+            while j < len(words) and re.fullmatch(r"-?[\d.]+", words[j]):
+                j += 1
+            flags[w] = words[i + 1:j]
+            i = j
+        elif w.startswith("-"):
+            n = FLAG_ARITY.get(w, 0)
+            flags[w] = words[i + 1:i + 1 + n]
+            i += 1 + n
+        else:
+            i += 1
+    return flags
+
+
+def cases() -> list:
+    """Every case of testUsdImagingGLBasicDrawing whose folder is in the copy, one per frame."""
+    text = (STORM / "CMakeLists.txt").read_text()
+    out = []
+    for name, body in re.findall(r"pxr_register_test\((\w+)\s+(.*?)\n\)", text, re.S):
+        cmd = re.search(r'COMMAND\s+"([^"]*)"', body, re.S)
+        env = re.search(r"TESTENV\s+(\w+)", body)
+        if not cmd or not env or "testUsdImagingGLBasicDrawing " not in cmd.group(1) + " ":
+            continue
+        folder = STORM / "testenv" / env.group(1)
+        if not folder.is_dir():
+            continue
+        flags = parse_flags(shlex.split(cmd.group(1))[1:])
+        stage, write = folder / flags["-stage"][0], flags["-write"][0]
+        stem = write[:-4] if write.endswith(".png") else write
+        if "-times" in flags:
+            for t in flags["-times"]:
+                out.append(Case(f"{name}@{t}", stage, folder / "baseline" / f"{stem}_{int(float(t)):03d}.png",
+                                flags, time=float(t)))
+        elif "-complexities" in flags:
+            for c in flags["-complexities"]:
+                out.append(Case(f"{name}@{c}", stage, folder / "baseline" / f"{stem}_{float(c):g}.png",
+                                flags, complexity=float(c)))
+        else:
+            c = float(flags.get("-complexity", ["1.0"])[0])
+            out.append(Case(name, stage, folder / "baseline" / write, flags, complexity=c))
+    return [c for c in out if c.baseline.is_file() and c.stage.is_file()]
+
+
+def driver_camera(stage, case: Case, aspect: float):
+    """The test driver's free camera as a clshade Camera."""
+    from pxr import Gf, Usd, UsdGeom, UsdUtils
+
+    from clshade.scene import Camera, perspective_matrix
+    z_up = UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
+    if "-frameAll" in case.flags:
+        quiet = UsdUtils.CoalescingDiagnosticDelegate()         # USD's warnings on bad extents
+        cache = UsdGeom.BBoxCache(Usd.TimeCode.Default(), [UsdGeom.Tokens.default_, *DRIVER_PURPOSES], True)
+        world = cache.ComputeWorldBound(stage.GetPseudoRoot()).ComputeAlignedRange()
+        del quiet
+        c, size = (world.GetMin() + world.GetMax()) / 2.0, world.GetSize().GetLength()
+        T = (-c[0], -c[2], -c[1] - size) if z_up else (-c[0], -c[1], -c[2] - size)
+    elif "-translate" in case.flags:
+        T = tuple(float(x) for x in case.flags["-translate"])
+    else:
+        T = (0.0, -1000.0, -2500.0)
+    view = Gf.Matrix4d().SetTranslate(Gf.Vec3d(*T))
+    if z_up:
+        view = Gf.Matrix4d().SetRotate(Gf.Rotation(Gf.Vec3d(1, 0, 0), -90.0)) * view
+    V = np.array(view, np.float64)                  # row vectors: p_eye = p A + t
+    A, t = V[:3, :3], V[3, :3]
+    eye = -np.linalg.solve(A.T, t)
+    return Camera(eye=eye, rotation=A.T.copy(), projection_matrix=perspective_matrix(60.0, aspect, 1.0, 100000.0),
+                  near=1.0, far=100000.0, path="<Storm test driver camera>")
+
+
+def baseline_coverage(case: Case) -> np.ndarray:
+    """(H, W) bool: the pixels Storm's baseline covers. Its alpha where the clear colour's alpha
+    is below 1; else every pixel that differs from the clear colour, except at an edge (a pixel
+    beside one of the clear colour), where it must be at least half way from the clear colour
+    to the object (the object's colour taken as the farthest of its 3x3 neighbours): Storm's
+    edges are anti-aliased."""
+    from PIL import Image
+    img = np.asarray(Image.open(case.baseline).convert("RGBA"), np.float64) / 255.0
+    clear = np.array([float(x) for x in case.flags.get("-clear", ["1", "0.5", "0.1", "1"])])
+    if clear[3] < 1:
+        return img[..., 3] >= 0.5
+    diff = np.abs(img[..., :3] - clear[:3]).max(axis=2)
+    differs = diff > 6 / 255
+    h, w = diff.shape
+    pad, pad_bg = np.pad(diff, 1, mode="edge"), np.pad(~differs, 1, mode="edge")
+    windows = [(dy, dx) for dy in range(3) for dx in range(3)]
+    near_max = np.max([pad[dy:dy + h, dx:dx + w] for dy, dx in windows], axis=0)
+    edge = np.any([pad_bg[dy:dy + h, dx:dx + w] for dy, dx in windows], axis=0)
+    return differs & (~edge | (diff >= 0.5 * near_max))
+
+
+def iou(a: np.ndarray, b: np.ndarray) -> float:
+    union = np.logical_or(a, b).sum()
+    return 1.0 if union == 0 else float(np.logical_and(a, b).sum() / union)
+
+
+def scene_of(case: Case, width: int, height: int):
+    """The case's scene as clshade loads it, seen as the driver sees it."""
+    from pxr import Usd
+
+    from clshade import usd
+    from clshade.scene import CullStyle, cull_style_from_name
+    camera_path = case.flags.get("-camera", [None])[0]
+    scene = usd.load(str(case.stage), time="default" if case.time is None else case.time,
+                     camera_path=camera_path, resolution=(width, height), purposes=DRIVER_PURPOSES,
+                     conform="vertical")
+    if camera_path is None:
+        stage = Usd.Stage.Open(str(case.stage))
+        scene = scene.with_camera(driver_camera(stage, case, width / height))
+    style = case.flags.get("-cullStyle", [None])[0]
+    return scene.with_cull_style(cull_style_from_name(style) if style else CullStyle.NOTHING)
+
+
+def run(renderer, case: Case) -> dict:
+    """Render the case; its IoU against the baseline's coverage, and each side's coverage."""
+    from PIL import Image
+    with Image.open(case.baseline) as im:
+        width, height = im.size
+    storm = baseline_coverage(case)
+    scene = scene_of(case, width, height)
+    if scene.num_triangles == 0:
+        ours = np.zeros_like(storm)
+    else:
+        frame = renderer.render(scene, read_back=True)
+        ours = frame.vis_tri >= 0
+    return {"case": case.name, "iou": iou(ours, storm), "ours": float(ours.mean()), "storm": float(storm.mean()),
+            "scope": case.scope, "warnings": scene.warnings}

@@ -1,0 +1,51 @@
+"""Coverage against Storm's own baselines (storm_cases.py): every case is rendered, the table
+is printed (`pytest tests/storm -s`, or benchmarks/storm_coverage.py), and the cases listed in
+passing.txt must keep an IoU of at least 0.95; at least 90 % of the cases in scope must pass."""
+from pathlib import Path
+
+import pytest
+
+import storm_cases as S
+
+PASSING = Path(__file__).with_name("passing.txt")
+THRESHOLD = 0.95
+
+pytestmark = pytest.mark.skipif(not (S.STORM / "CMakeLists.txt").is_file(),
+                                reason="../shared/storm_tests is not beside the project")
+
+
+@pytest.fixture(scope="module")
+def results(renderer):
+    return {c.name: S.run(renderer, c) for c in S.cases()}
+
+
+def table(results) -> str:
+    lines = [f"{'case':72s} {'IoU':>6s} {'ours':>6s} {'Storm':>6s}  note"]
+    for r in results.values():
+        note = (S.OUT_OF_SCOPE.get(r["scope"], "") if r["scope"] else
+                "" if r["iou"] >= THRESHOLD else "MISS: " + (S.known_miss(r["case"]) or "?"))
+        lines.append(f"{r['case'][:72]:72s} {r['iou']:6.3f} {r['ours']:6.3f} {r['storm']:6.3f}  {note}")
+    in_scope = [r for r in results.values() if not r["scope"]]
+    passed = sum(r["iou"] >= THRESHOLD for r in in_scope)
+    lines.append(f"{passed} of {len(in_scope)} cases in scope reach IoU {THRESHOLD} "
+                 f"({100 * passed / max(1, len(in_scope)):.1f} %); {len(results) - len(in_scope)} out of scope")
+    return "\n".join(lines)
+
+
+def test_cases_found():
+    assert len(S.cases()) > 150
+
+
+def test_listed_cases_keep_passing(results):
+    print("\n" + table(results))
+    listed = [n for n in PASSING.read_text().split() if n]
+    missing = [n for n in listed if n not in results]
+    assert not missing, f"cases gone from the suite: {missing[:5]}"
+    failing = {n: round(results[n]["iou"], 3) for n in listed if results[n]["iou"] < THRESHOLD}
+    assert not failing, f"cases below IoU {THRESHOLD}: {failing}"
+
+
+def test_ninety_percent_of_the_cases_in_scope(results):
+    in_scope = [r for r in results.values() if not r["scope"]]
+    passed = sum(r["iou"] >= THRESHOLD for r in in_scope)
+    assert passed >= 0.9 * len(in_scope), f"{passed} of {len(in_scope)}"
