@@ -164,11 +164,14 @@ REAL_SCENES = ["Teapot/Teapot.usd", "Teapot/DrawModes.usd",
 
 
 @pytest.mark.parametrize("name", REAL_SCENES)
-def test_real_assets_framed_and_lit(tmp_path, name):
+def test_real_assets_framed_and_lit(tmp_path, name, capsys):
+    """As usdview shows them (sRGB display), framed, shaded, and with a handful of warnings."""
     path = REAL / name
     if not path.exists():
         pytest.skip("../shared/real_scenes is not beside the checkout")
-    img = render(tmp_path, path, "--resolution", "160x120")[..., :3].astype(int)
+    img = render(tmp_path, path, "--resolution", "160x120", "--display", "srgb")[..., :3].astype(int)
+    warnings = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(warnings) <= 5, warnings
     lit = img.max(axis=2) > 20
     assert 0.05 < lit.mean() < 0.95                       # framed: something, and not everything
     assert not lit[0].all() and not lit[-1].all()

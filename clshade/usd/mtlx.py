@@ -24,7 +24,7 @@ import numpy as np
 from pxr import Sdf
 
 from ..scene import Material
-from .materials import image_mean, srgb_to_linear
+from .images import image_mean, srgb_to_linear
 from .reader import Reader
 
 # shader category -> {UsdPreviewSurface input: (MaterialX input, its default)}

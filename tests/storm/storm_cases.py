@@ -148,7 +148,7 @@ def driver_camera(stage, case: Case, aspect: float):
         quiet = UsdUtils.CoalescingDiagnosticDelegate()         # USD's warnings on bad extents
         cache = UsdGeom.BBoxCache(Usd.TimeCode.Default(), [UsdGeom.Tokens.default_, *DRIVER_PURPOSES], True)
         world = cache.ComputeWorldBound(stage.GetPseudoRoot()).ComputeAlignedRange()
-        del quiet
+        quiet.TakeUncoalescedDiagnostics()
         c, size = (world.GetMin() + world.GetMax()) / 2.0, world.GetSize().GetLength()
         T = (-c[0], -c[2], -c[1] - size) if z_up else (-c[0], -c[1], -c[2] - size)
     elif "-translate" in case.flags:
