@@ -44,25 +44,44 @@ def timings_dict(scene: SceneBuffers, frame, renderer, load_s: float) -> dict:
 # ------------------------------------------------------------------------------------------------
 
 def cmd_render(args) -> int:
+    """One image, or with --frames one per time code: the renderer (and its compiled kernels)
+    serves every frame; --timings gets one record, or a list of them."""
     import time
+    from . import frames
     from .render import Renderer
-    t0 = time.perf_counter()
-    scene = load_scene(args)
-    load_s = time.perf_counter() - t0
-    for w in scene.warnings:
-        print(f"clshade: warning: {w}", file=sys.stderr)
-    renderer = Renderer(args.device)
-    frame = renderer.render(scene, precision=args.precision, specialize=not args.no_specialize,
-                            repeat=args.repeat)
-    save_image(args.output, frame.image)
-    info = timings_dict(scene, frame, renderer, load_s)
+    times = [args.time]
+    if args.frames is not None:
+        try:
+            times = frames.parse_frames(args.frames)
+        except ValueError as e:
+            raise SceneError(args.scene, "", "", f"--frames {e}") from None
+        if not frames.has_pattern(args.output):
+            raise SceneError(args.output, "", "", "--frames needs an output name with # for the frame number")
+    renderer, records, said = None, [], set()
+    for t in times:
+        args.time = t
+        out = frames.frame_path(args.output, t) if args.frames is not None else args.output
+        t0 = time.perf_counter()
+        scene = load_scene(args)
+        load_s = time.perf_counter() - t0
+        for w in scene.warnings:
+            if w not in said:                          # once per kind, over all the frames
+                said.add(w)
+                print(f"clshade: warning: {w}", file=sys.stderr)
+        renderer = renderer or Renderer(args.device)
+        frame = renderer.render(scene, precision=args.precision, specialize=not args.no_specialize,
+                                repeat=args.repeat)
+        save_image(out, frame.image)
+        records.append({**timings_dict(scene, frame, renderer, load_s), "output": out,
+                        "time": None if t is None else t})
+        if not args.quiet:
+            print(f"{out}: {scene.settings.width}x{scene.settings.height}, {scene.num_triangles} triangles, "
+                  f"{scene.num_lights} lights; frame {frame.frame_s * 1e3:.1f} ms (median {frame.frame_median_s * 1e3:.1f}), "
+                  f"compile {frame.compile_s:.2f} s, load {load_s:.2f} s on {renderer.device_info.platform} / "
+                  f"{renderer.device_info.name}, vector width {frame.stats['vector_width']}")
     if args.timings:
+        info = records if args.frames is not None else records[0]
         write_atomic(args.timings, lambda tmp: Path(tmp).write_text(json.dumps(info, indent=2)))
-    if not args.quiet:
-        print(f"{args.output}: {scene.settings.width}x{scene.settings.height}, {scene.num_triangles} triangles, "
-              f"{scene.num_lights} lights; frame {frame.frame_s * 1e3:.1f} ms (median {frame.frame_median_s * 1e3:.1f}), "
-              f"compile {frame.compile_s:.2f} s, load {load_s:.2f} s on {renderer.device_info.platform} / "
-              f"{renderer.device_info.name}, vector width {frame.stats['vector_width']}")
     return 0
 
 
@@ -190,7 +209,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("render", help="render a scene to an image")
     add_scene_options(r)
-    r.add_argument("-o", "--output", required=True, help="output image (.png)")
+    r.add_argument("-o", "--output", required=True, help="output image (.png); with --frames, # marks the frame number")
+    r.add_argument("--frames", metavar="A:B[:STEP]", help="render the time codes A to B (inclusive) in one process, "
+                                                          "as usdrecord: -o out_####.png")
     r.add_argument("--precision", choices=("single", "double"), default="single")
     add_device_option(r)
     r.add_argument("--repeat", type=int, default=1, help="render N frames, report the best and median")

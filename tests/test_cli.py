@@ -205,3 +205,49 @@ def test_a_signal_ends_with_one_line_and_leaves_the_old_output(tmp_path, sig, st
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert out.read_bytes() == b"the old image"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]
+
+
+def test_frames_render_a_time_range_compiling_once(tmp_path):
+    """--frames A:B:STEP with -o out_###.png: one image per time code, the frame number
+    zero-padded; --timings is a list; the kernels compile for the first frame only."""
+    scene = tmp_path / "anim.usda"
+    scene.write_text('#usda 1.0\n(\n startTimeCode = 1\n endTimeCode = 3\n)\n'
+                     'def Sphere "S" {\n double radius.timeSamples = { 1: 0.5, 3: 1.5 }\n}\n'
+                     'def Camera "C" {\n double3 xformOp:translate = (0, 0, 8)\n uniform token[] xformOpOrder = ["xformOp:translate"]\n}\n')
+    timings = tmp_path / "t.json"
+    rc = main(["render", str(scene), "-o", str(tmp_path / "f_###.png"), "--frames", "1:3", "--resolution", "64x48",
+               "-q", "--timings", str(timings)])
+    assert rc == 0
+    records = json.loads(timings.read_text())
+    assert [r["time"] for r in records] == [1, 2, 3] and all(r["compile_s"] == 0 for r in records[1:])
+    sizes = [(np.asarray(Image.open(tmp_path / f"f_00{k}.png"))[..., :3].max(axis=2) > 0).mean() for k in (1, 2, 3)]
+    assert sizes[0] < sizes[1] < sizes[2]                           # the sphere grows
+    assert main(["render", str(scene), "-o", str(tmp_path / "nohash.png"), "--frames", "1:3"]) == 2
+    assert main(["render", str(scene), "-o", str(tmp_path / "f_#.png"), "--frames", "3:1"]) == 2
+
+
+def test_frame_names():
+    from clshade.frames import frame_path, parse_frames
+    assert parse_frames("0:2:0.5") == [0, 0.5, 1, 1.5, 2]
+    assert frame_path("a_####.png", 7) == "a_0007.png" and frame_path("a_###.png", 12.5) == "a_012.5.png"
+
+
+def test_exposure_display_cull_and_purpose_options(tmp_path):
+    """The options reach the scene: --exposure, --display, --cull-style, --purposes."""
+    import argparse
+    from clshade.cli_options import add_scene_options, load_scene
+    from clshade.scene import CullStyle, Display
+    p = argparse.ArgumentParser()
+    add_scene_options(p)
+    path = write(tmp_path, 'def Mesh "RenderOnly" {\n uniform token purpose = "render"\n'
+                 ' point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]\n int[] faceVertexCounts = [3]\n'
+                 ' int[] faceVertexIndices = [0, 1, 2]\n}')
+    s = load_scene(p.parse_args([str(path), "--exposure", "1.5", "--display", "srgb", "--cull-style", "nothing"]))
+    assert s.settings.exposure == 1.5 and s.settings.display == Display.SRGB and np.all(s.tri_double_sided == 1)
+    base = load_scene(p.parse_args([str(path)]))
+    assert load_scene(p.parse_args([str(path), "--purposes", "render"])).num_triangles == base.num_triangles + 1
+    with pytest.raises(SystemExit):
+        p.parse_args([str(path), "--cull-style", "sideways"])
+    with pytest.raises(SystemExit):
+        p.parse_args([str(path), "--exposure", "inf"])
+    assert CullStyle.NOTHING

@@ -151,3 +151,45 @@ def test_edge_cases_finite(renderer, fog):
 def test_step_fog_is_a_step():
     z = np.array([4.999, 5.0, 5.001])
     assert reference.fog_factor(Fog(mode=FogMode.LINEAR, start=5, end=5), z).tolist() == [1, 1, 0]
+
+
+@pytest.mark.parametrize("mode", [FogMode.LINEAR, FogMode.EXP, FogMode.EXP2])
+def test_fog_fitted_to_the_scene(mode):
+    """SPEC section 5: fog switched on without parameters is fitted to the depths the camera
+    sees, [z_near, z_far]: linear start/end there, exp 2/z_far, exp2 sqrt(2)/z_far (f = e^-2)."""
+    s = floor_scene(Fog())
+    fog = fogtables.fitted_fog(Fog(mode=mode, distance=FogDistance.DEPTH), s.camera, s.positions)
+    rel = s.positions - s.camera.eye
+    clip = s.camera.world_to_clip(s.positions)
+    inside = np.all(np.abs(clip[:, :3]) <= clip[:, 3:4], axis=1)
+    z = (rel @ s.camera.forward)[inside]
+    assert fog.fitted
+    if mode == FogMode.LINEAR:
+        assert (fog.start, fog.end) == pytest.approx((z.min(), z.max()))
+    else:
+        f_far = reference.fog_factor(fog, np.array([z.max()]))[0]
+        assert f_far == pytest.approx(np.exp(-2))
+
+
+def test_fitted_fog_from_the_command_line(tmp_path):
+    """`--fog exp2` on a scene 300 units deep fogs it by distance, not everything; an explicit
+    density is kept; `clshade info` says what was chosen."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    deep = tmp_path / "deep.usda"
+    deep.write_text('#usda 1.0\ndef Mesh "Floor" {\n point3f[] points = [(-50, -2, -10), (50, -2, -10), (50, -2, -300), (-50, -2, -300)]\n'
+                    ' int[] faceVertexCounts = [4]\n int[] faceVertexIndices = [0, 1, 2, 3]\n}\n'
+                    'def Camera "Cam" {\n float2 clippingRange = (1, 1000)\n}\n')
+    from clshade.cli_options import add_scene_options, load_scene
+    import argparse
+    p = argparse.ArgumentParser()
+    add_scene_options(p)
+    scene = load_scene(p.parse_args([str(deep), "--fog", "exp2"]))
+    assert scene.settings.fog.fitted and scene.settings.fog.density == pytest.approx(np.sqrt(2) / 300, rel=0.05)
+    kept = load_scene(p.parse_args([str(deep), "--fog", "exp2", "--fog-density", "0.5"]))
+    assert not kept.settings.fog.fitted and kept.settings.fog.density == 0.5
+    r = subprocess.run([sys.executable, "-m", "clshade", "info", str(deep), "--fog", "exp2"], capture_output=True,
+                       text=True, cwd=root)
+    assert r.returncode == 0 and "fitted to the scene's depths" in r.stdout

@@ -157,3 +157,41 @@ def test_mixed_shading_modes_in_one_scene(renderer, specialize):
     k, r, frame = kernel_vs_reference(renderer, scene, specialize=specialize)
     assert len(np.unique(scene.tri_shading[frame.vis_tri[frame.vis_tri >= 0]])) == 3
     assert np.abs(k - r).max() < TOL
+
+
+@pytest.mark.parametrize("mode", list(ShadingMode))
+@pytest.mark.parametrize("ev", [-1.5, 0.0, 2.0])
+def test_exposure_scales_i_tot_before_the_clamp(renderer, mode, ev):
+    """SPEC section 5: i_tot times 2^EV, every term, before the clamp; exactly as the reference."""
+    base = sphere_scene([DIR, POINT], only(ambient=(0.3, 0.2, 0.1), diffuse=(0.6, 0.5, 0.4), specular=(0.5, 0.5, 0.5),
+                                           emissive=(0.05, 0.1, 0), shininess=20))
+    s = base.with_shading(mode).with_settings(exposure=ev)
+    k, r = check(renderer, s)
+    k0, r0 = kernel_vs_reference(renderer, base.with_shading(mode))[:2]
+    unclamped = (r0 < 1).all(axis=1)
+    if ev < 0 and mode == ShadingMode.PHONG:                 # where nothing clamped: exactly 2^EV
+        assert unclamped.mean() > 0.5 and np.allclose(r[unclamped], r0[unclamped] * 2.0 ** ev, atol=1e-12)
+    assert (ev > 0) == (r.mean() > r0.mean()) or ev == 0
+
+
+def test_exposure_is_compiled_only_where_used():
+    from clshade.features import defines, features_of
+    s = sphere_scene([DIR], only(diffuse=(1, 1, 1)))
+    assert defines(features_of(s))["HAS_EXPOSURE"] == "0"
+    assert defines(features_of(s.with_settings(exposure=1.0)))["HAS_EXPOSURE"] == "1"
+
+
+def test_srgb_display_transform_matches_the_reference(renderer):
+    """--display srgb encodes the clamped colour with sRGB's transfer function in the resolve
+    stage: the 8-bit image is the reference's encoded value, rounded, within one step."""
+    from clshade import reference
+    from clshade.scene import Display
+    s = sphere_scene([DIR], only(diffuse=(0.8, 0.6, 0.4), ambient=(0.2, 0.2, 0.2))).with_settings(display=Display.SRGB)
+    frame = renderer.render(s, read_back=True)
+    linear = reference.shade_visibility(s, frame.vis_tri, frame.vis_bary)
+    want = np.rint(reference.display(s, linear) * 255)
+    got = frame.image[..., :3].astype(float)
+    assert np.abs(got - want).max() <= 1
+    plain = renderer.render(s.with_settings(display=Display.NONE)).image[..., :3].astype(float)
+    covered = frame.vis_tri >= 0
+    assert got[covered].mean() > plain[covered].mean() + 20          # mid-tones brighter, as usdview shows

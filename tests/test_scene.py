@@ -1,7 +1,9 @@
 """The Python enums, record layouts and runtime fields mirror kernels/defs.h."""
+import dataclasses
 import re
 
 import numpy as np
+import pytest
 
 from clshade import layout, scene
 from clshade.kernels import kernel_dir
@@ -65,3 +67,34 @@ def test_lights_round_trip_through_with_lights():
     again = s.with_lights(s.lights())
     for name in ("light_type", "light_position", "light_direction", "light_spot_cutoff"):
         assert np.array_equal(getattr(s, name), getattr(again, name))
+
+
+def test_cull_styles_as_storm():
+    """nothing draws both sides, back culls back faces even when double-sided, front culls the
+    front (the triangles turned over with their normals), backUnlessDoubleSided is the loader's."""
+    from clshade.generate import quad_scene
+    from clshade.scene import CullStyle, cull_style_from_name
+    s = quad_scene([scene.Light(scene.LightType.DIRECTIONAL)])
+    assert cull_style_from_name("backUnlessDoubleSided") == CullStyle.BACK_UNLESS_DOUBLE_SIDED
+    assert s.with_cull_style(CullStyle.BACK_UNLESS_DOUBLE_SIDED) is s
+    assert np.all(s.with_cull_style(CullStyle.NOTHING).tri_double_sided == 1)
+    ds = dataclasses.replace(s, tri_double_sided=np.ones(s.num_triangles, np.uint8))
+    assert np.all(ds.with_cull_style(CullStyle.BACK).tri_double_sided == 0)
+    f = s.with_cull_style(CullStyle.FRONT)
+    assert np.all(f.tri_double_sided == 0) and np.array_equal(f.triangles, s.triangles[:, [0, 2, 1]])
+    assert np.allclose(f.normals, -s.normals)
+    with pytest.raises(ValueError):
+        cull_style_from_name("sideways")
+
+
+def test_cull_styles_render(renderer):
+    """A quad facing the camera: front culling removes it, back culling keeps it; turned away,
+    the reverse, and `nothing` draws it either way."""
+    from clshade.generate import quad_scene
+    from clshade.scene import CullStyle
+    s = quad_scene([scene.Light(scene.LightType.DIRECTIONAL)])
+    away = dataclasses.replace(s, triangles=s.triangles[:, [0, 2, 1]].copy(), normals=(-s.normals).astype(np.float32))
+    covered = lambda sc: (renderer.render(sc, read_back=True).vis_tri >= 0).mean()  # noqa: E731
+    assert covered(s.with_cull_style(CullStyle.FRONT)) == 0 and covered(s.with_cull_style(CullStyle.BACK)) > 0.1
+    assert covered(away.with_cull_style(CullStyle.BACK)) == 0 and covered(away.with_cull_style(CullStyle.FRONT)) > 0.1
+    assert covered(away.with_cull_style(CullStyle.NOTHING)) > 0.1

@@ -193,3 +193,44 @@ def test_warnings_once_per_kind(tmp_path):
     s = load(tmp_path, mats + meshes)
     assert len(s.warnings) == 1
     assert "35, first /M0" in s.warnings[0]
+
+
+MTLX = """<?xml version="1.0"?>
+<materialx version="1.38">
+  <nodegraph name="NG">
+    <image name="tex" type="color3"><input name="file" type="filename" value="grey.png" colorspace="srgb_texture" /></image>
+    <output name="base_color_output" type="color3" nodename="tex" />
+  </nodegraph>
+  <standard_surface name="Plain" type="surfaceshader">
+    <input name="base_color" type="color3" value="0.5, 0.25, 1" />
+    <input name="metalness" type="float" value="0.5" />
+    <input name="specular_roughness" type="float" value="0.25" />
+  </standard_surface>
+  <surfacematerial name="M_Plain" type="material"><input name="surfaceshader" type="surfaceshader" nodename="Plain" /></surfacematerial>
+  <standard_surface name="Textured" type="surfaceshader">
+    <input name="base_color" type="color3" nodegraph="NG" output="base_color_output" />
+  </standard_surface>
+  <surfacematerial name="M_Textured" type="material"><input name="surfaceshader" type="surfaceshader" nodename="Textured" /></surfacematerial>
+</materialx>
+"""
+
+
+def test_materialx_materials_that_usd_core_cannot_compose(tmp_path):
+    """A Materials scope referencing a .mtlx (as the OpenChessSet does): the binding's target is
+    traced to the document, read with the MaterialX library, and mapped as Storm's preview
+    surface (base_color * base, (1 - metalness), roughness), an image by its mean colour."""
+    from PIL import Image
+    (tmp_path / "m.mtlx").write_text(MTLX)
+    Image.new("RGB", (4, 4), (188, 188, 188)).save(tmp_path / "grey.png")          # sRGB 188 = linear 0.5
+    body = """
+    def Scope "Materials" (prepend references = @./m.mtlx@</MaterialX/Materials>) { }
+    """ + quad('rel material:binding = </Materials/M_Plain>').replace(
+        '"Quad"', '"Quad" (prepend apiSchemas = ["MaterialBindingAPI"])') + quad(
+        'rel material:binding = </Materials/M_Textured>').replace('"Quad"', '"Quad2" (prepend apiSchemas = ["MaterialBindingAPI"])')
+    s = load(tmp_path, body)
+    plain, textured = s.mat_diffuse[s.tri_material[0]], s.mat_diffuse[s.tri_material[-1]]
+    assert np.allclose(plain, np.array([0.5, 0.25, 1]) * 0.5)
+    assert s.mat_shininess[s.tri_material[0]] == pytest.approx(0.75 * 120 + 8)
+    assert np.allclose(textured, 0.5, atol=0.01)
+    assert not any("composition" in w for w in s.warnings)
+    assert sum("MaterialX" in w for w in s.warnings) == 1                      # the textured input, once

@@ -205,3 +205,59 @@ def test_native_instances_share_one_flattening(tmp_path):
         f'uniform token[] xformOpOrder = ["xformOp:translate"] }}\n' for i in range(5))
     s = load(tmp_path, body)
     assert s.num_triangles == 6 * 180 and np.isclose(s.positions[:, 0].max(), 13)
+
+
+def test_prototypes_outside_the_instancer_are_drawn_where_authored_too(tmp_path):
+    """As Storm: a prototype beneath the instancer is drawn only as instances; one elsewhere
+    is drawn where it is authored too; one under an `over` only as instances."""
+    body = """
+    def PointInstancer "PI" {
+        rel prototypes = [</Elsewhere>, </Hidden/Proto>]
+        int[] protoIndices = [0, 1]
+        point3f[] positions = [(10, 0, 0), (20, 0, 0)]
+    }
+    def Xform "Elsewhere" { def Cube "C" { double size = 1 } }
+    over "Hidden" { def Xform "Proto" { def Cube "C" { double size = 1 } } }
+    """
+    s = load(tmp_path, body)
+    assert s.num_triangles == 3 * 12
+    xs = sorted({round(float(x)) for x in s.positions[:, 0].reshape(-1, 8).mean(axis=1)})
+    assert xs == [0, 10, 20]
+
+
+def test_point_instancer_arrays_of_other_lengths(tmp_path):
+    """positions longer than protoIndices: the first ones are used, with one warning (as Storm);
+    fewer positions than instances: not drawn, with a warning."""
+    body = POINT_INSTANCER.replace("quath[] orientations = [(1, 0, 0, 0), (1, 0, 0, 0), (1, 0, 0, 0), (0.7071068, 0, 0, 0.7071068)]",
+                                   "quath[] orientations = []").replace(
+        "point3f[] positions = [(0, 0, 0), (10, 0, 0), (20, 0, 0), (30, 0, 0)]",
+        "point3f[] positions = [(0, 0, 0), (10, 0, 0), (20, 0, 0), (30, 0, 0), (40, 0, 0)]")
+    s = load(tmp_path, body)
+    assert s.num_triangles == 2 * 12 + 180 and "differ in length" in s.warnings[0] and len(s.warnings) <= 2
+    s = load(tmp_path, body.replace("(30, 0, 0), (40, 0, 0)]", "]").replace("(20, 0, 0), ]", "]"))
+    assert s.num_triangles == 0 and "fewer positions" in s.warnings[0]
+
+
+def test_fallback_prim_types_draw_as_their_fallback(tmp_path):
+    """A prim of a type this USD does not know, with fallbackPrimTypes naming a known one."""
+    s = load(tmp_path, 'def MyFancySphere "S" { double radius = 2 }',
+             header='fallbackPrimTypes = {\n token[] MyFancySphere = ["Sphere"]\n}')
+    assert s.num_triangles == 180 and np.isclose(np.abs(s.positions).max(), 2)
+
+
+def test_primvar_with_too_few_values_is_ignored_with_one_warning(tmp_path):
+    """As Storm: a displayColor or normals whose count does not fit its interpolation is left
+    out (default material, computed normals), with one line per kind."""
+    s = load(tmp_path, quad('color3f[] primvars:displayColor = [(1, 0, 0), (0, 1, 0)] (interpolation = "vertex")\n'
+                            'normal3f[] normals = [(0, 0, 1)] (interpolation = "vertex")'))
+    assert s.num_triangles == 2 and np.allclose(s.mat_diffuse[s.tri_material], 0.8)
+    assert np.allclose(s.normals, (0, 0, 1))
+    assert len(s.warnings) == 1 and "2, first /Quad" in s.warnings[0]
+
+
+def test_usd_warnings_become_one_line(tmp_path, capfd):
+    """USD's own diagnostics while reading never reach the terminal: one line in the warnings."""
+    s = load(tmp_path, POINT_INSTANCER.replace("float3[] scales = [(1, 1, 1), (1, 1, 1), (2, 2, 2), (1, 1, 1)]",
+                                               "float3[] scales = [(1, 1, 1)]"))
+    assert capfd.readouterr().err == ""
+    assert sum("USD warnings" in w for w in s.warnings) <= 1

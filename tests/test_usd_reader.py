@@ -92,3 +92,18 @@ def test_unparsable_file(tmp_path):
     with pytest.raises(SceneError) as e:
         usd.load(str(p))
     assert "bad.usda" in str(e.value)
+
+
+def test_exposure_and_display_from_the_scene(tmp_path):
+    """clshade:exposure on the render settings, else the camera's exposure, else 0;
+    clshade:display none | srgb."""
+    from clshade.scene import Display
+    cam = 'def Camera "Cam" { float exposure = 1.5 }\n'
+    assert load(tmp_path, cam + quad()).settings.exposure == 1.5
+    rs = 'def RenderSettings "R" { float clshade:exposure = -2  token clshade:display = "srgb" }\n'
+    s = load(tmp_path, rs + cam + quad())
+    assert s.settings.exposure == -2 and s.settings.display == Display.SRGB
+    assert load(tmp_path, quad()).settings.exposure == 0
+    with pytest.raises(SceneError) as e:
+        load(tmp_path, 'def RenderSettings "R" { token clshade:display = "gamma" }\n' + quad())
+    assert e.value.attribute == "clshade:display"
