@@ -25,7 +25,7 @@ import numpy as np
 from . import preview_usd
 from .output import save_image
 from .render import Renderer
-from .scene import FogMode, LightModel, LightType, Projection, SceneBuffers, ShadingMode
+from .scene import HEADLIGHT, FogMode, LightModel, LightType, Projection, SceneBuffers, ShadingMode
 
 KEYS = (
     ("m", "shading: the scene's own, flat, gouraud, phong"),
@@ -73,7 +73,9 @@ def _box_corners(scene: SceneBuffers) -> np.ndarray:
 
 def light_glyphs(scene: SceneBuffers) -> list:
     """One (mesh, colour) per light: point lights as spheres, spot lights as cones opening at
-    their cutoff (drawn at most 80 degrees wide), directional lights as arrows along the light."""
+    their cutoff (drawn at most 80 degrees wide), directional lights as arrows along the light.
+    The headlight has none: it sits at the eye (a glyph there would fill the view), and the
+    camera's frustum shows where it is."""
     import pyvista as pv
     lo, hi = _bounds(scene)
     size = max(float(np.linalg.norm(hi - lo)), 1e-6)
@@ -81,6 +83,8 @@ def light_glyphs(scene: SceneBuffers) -> list:
     r = 0.02 * size
     glyphs = []
     for k in range(scene.num_lights):
+        if scene.light_paths[k] == HEADLIGHT:
+            continue
         typ = LightType(int(scene.light_type[k]))
         pos, d = scene.light_position[k], np.asarray(scene.light_direction[k], np.float64)
         color = _glyph_color(scene.light_diffuse[k])

@@ -129,3 +129,18 @@ def test_every_demo_previews(path, tmp_path):
                  "--camera-from-preview", str(tmp_path / "v.usda")]) == 0
     assert Image.open(out).size == (240, 90)
     assert main(["render", str(tmp_path / "v.usda"), "-o", str(tmp_path / "r.png"), "-q"]) == 0
+
+
+def test_scene_without_lights_previews_its_geometry_not_the_headlight(tmp_path):
+    """Most published assets have no lights: the headlight sits at the eye and has no glyph
+    (one there filled the whole 3D pane with white)."""
+    scene = tmp_path / "nolights.usda"
+    scene.write_text('#usda 1.0\ndef Sphere "S" {\n double radius = 1\n}\n')
+    out = tmp_path / "shot.png"
+    assert main(["preview", str(scene), "--screenshot", str(out), "--window-size", "300x140"]) == 0
+    left = np.asarray(Image.open(out))[:, :150, :3].astype(int)
+    assert (left.min(axis=2) > 240).mean() < 0.5                      # not a white pane
+    assert left.std() > 5
+    from clshade import usd
+    from clshade.preview import light_glyphs
+    assert light_glyphs(usd.load(str(scene))) == []
