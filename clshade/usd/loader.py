@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 from pxr import Sdf, Usd, UsdGeom, UsdUtils
 
@@ -35,7 +37,9 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
     cameras = []
     walk = Walk(rd, mats, settings.shading, out, set(purposes))
     walk.subtree(stage.GetPseudoRoot(), None, None, cameras)
-    positions = np.concatenate(out.pos) if out.pos else np.zeros((0, 3))
+    walk.progress.close()
+    geometry = out.finish()
+    positions = geometry["positions"]
     camera, cam_prim = _camera(rd, stage, rs, cameras, camera_path, positions, settings.width / settings.height, conform)
     if cam_prim is not None and not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
         settings = Settings(**{**settings.__dict__, "exposure": float(rd.value(cam_prim, "exposure", 0.0))})
@@ -48,23 +52,14 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
     settings = Settings(**{**settings.__dict__, "global_ambient": global_ambient})
     materials = mats.materials or [DEFAULT_MATERIAL]
 
-    def cat(parts, dtype, cols=None):
-        if not parts:
-            return np.zeros((0, cols) if cols else (0,), dtype)
-        return np.concatenate(parts).astype(dtype)
-
     diagnostics = [" ".join(d.commentary.split()) for d in collector.TakeUncoalescedDiagnostics()]
     del collector
     if diagnostics:
         rd.kinds[f"USD warnings while reading: {len(diagnostics)}, the first: {diagnostics[0][:200]}"] = [0, "", ""]
-    colors = cat(out.col, np.float32, 3)
     if not any(m.vertex_color for m in materials):
-        colors = np.zeros((0, 3), np.float32)
+        geometry["colors"] = np.zeros((0, 3), np.float32)
     return SceneBuffers(
-        positions=positions, normals=cat(out.nrm, np.float32, 3), colors=colors,
-        vertex_material=cat(out.vmat, np.int32), triangles=cat(out.tris, np.int32, 3),
-        tri_material=cat(out.tmat, np.int32), tri_shading=cat(out.tshade, np.uint8),
-        tri_double_sided=cat(out.tds, np.uint8), **material_arrays(materials), **light_arrays(lights),
+        **geometry, **material_arrays(materials), **light_arrays(lights),
         camera=camera, settings=settings, source=path, mesh_paths=tuple(out.paths),
         light_paths=tuple(light.path for light in lights), material_names=tuple(m.name for m in materials),
         warnings=tuple(rd.warnings),
@@ -90,6 +85,30 @@ def _camera(rd: Reader, stage, rs, cameras, camera_path, positions, aspect: floa
     return default_camera(positions, UsdGeom.GetStageUpAxis(stage), aspect), None
 
 
+class Progress:
+    """A count of the prims read, on standard error, once loading has taken two seconds (and
+    only where standard error is a terminal)."""
+
+    def __init__(self, after_s: float = 2.0):
+        import time
+        self.clock, self.start, self.after_s = time.perf_counter, time.perf_counter(), after_s
+        self.n, self.bar = 0, None
+
+    def tick(self):
+        self.n += 1
+        if self.n % 1000:
+            return
+        if self.bar is None and self.clock() - self.start > self.after_s and sys.stderr.isatty():
+            from tqdm import tqdm
+            self.bar = tqdm(desc="clshade: reading", unit=" prims", file=sys.stderr, initial=self.n, leave=False)
+        elif self.bar is not None:
+            self.bar.update(1000)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
 def _have_materialx() -> bool:
     import importlib.util
     return importlib.util.find_spec("MaterialX") is not None
@@ -110,6 +129,7 @@ class Walk:
         self.rd, self.mats, self.shading, self.out = rd, mats, shading, out
         self.purposes = {"default"} | set(purposes)
         self.cache: dict = {}            # instance proxies of one prototype prim: flattened once
+        self.progress = Progress()
 
     def subtree(self, root, space_root, to_world, cameras=None):
         """Visit ``root`` and below. A gprim G is placed by its local-to-world matrix, or, under
@@ -120,6 +140,7 @@ class Walk:
         predicate = self.PROTOTYPE_PREDICATE if prototype else Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
         it = iter(Usd.PrimRange(root, predicate))
         for prim in it:
+            self.progress.tick()
             img = UsdGeom.Imageable(prim)
             if img:
                 own = img.GetPurposeAttr()

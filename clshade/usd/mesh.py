@@ -33,6 +33,7 @@ class Polys:
     smooth: bool = True             # computed normals: smooth (subdivision) or per face
     holes: np.ndarray | None = None
     double_sided: bool = False
+    has_display_color: bool = True  # False: known to author no primvars:displayColor (skip the lookup)
 
 
 @dataclass(frozen=True)
@@ -122,20 +123,22 @@ def _mesh_polys(rd: Reader, prim) -> Polys | None:
     if len(indices) and (indices.min() < 0 or indices.max() >= len(P)):
         bad = int(indices[(indices < 0) | (indices >= len(P))][0])
         rd.error(prim, "faceVertexIndices", f"index {bad} is out of range for {len(P)} points")
-    normals = primvar(rd, prim, "normals")
-    if normals is None and mesh.GetNormalsAttr().HasAuthoredValue():
+    authored = set(prim.GetAuthoredPropertyNames())       # one call, instead of one per attribute
+    normals = primvar(rd, prim, "normals") if "primvars:normals" in authored else None
+    if normals is None and "normals" in authored:
         v = mesh.GetNormalsAttr().Get(t)
         if v is not None and len(v):
             a = np.asarray(v, np.float64).reshape(-1, 3)
             if not np.all(np.isfinite(a)):
                 rd.error(prim, "normals", "value is not finite (NaN or Inf)")
             normals = (a, str(mesh.GetNormalsInterpolation()))
-    holes = mesh.GetHoleIndicesAttr().Get(t)
+    holes = mesh.GetHoleIndicesAttr().Get(t) if "holeIndices" in authored else None
     return Polys(P, counts, indices, normals,
-                 left_handed=mesh.GetOrientationAttr().Get(t) == UsdGeom.Tokens.leftHanded,
-                 smooth=str(mesh.GetSubdivisionSchemeAttr().Get(t)) != "none",
+                 left_handed="orientation" in authored and mesh.GetOrientationAttr().Get(t) == UsdGeom.Tokens.leftHanded,
+                 smooth="subdivisionScheme" not in authored or str(mesh.GetSubdivisionSchemeAttr().Get(t)) != "none",
                  holes=None if holes is None else np.asarray(holes, np.int64),
-                 double_sided=bool(mesh.GetDoubleSidedAttr().Get(t)))
+                 double_sided="doubleSided" in authored and bool(mesh.GetDoubleSidedAttr().Get(t)),
+                 has_display_color="primvars:displayColor" in authored)
 
 
 def _by_interpolation(rd, prim, attr, values, interp, n_points, face_of_corner, point_of_corner):
@@ -155,7 +158,7 @@ def _by_interpolation(rd, prim, attr, values, interp, n_points, face_of_corner, 
     if interp == "uniform":
         return face_of_corner.astype(np.int64)
     if interp in ("vertex", "varying"):
-        return point_of_corner.astype(np.int64)
+        return point_of_corner.astype(np.int64, copy=False)
     return np.arange(n_corners)
 
 
@@ -164,6 +167,10 @@ def _triangulate(polys: Polys):
     triangle, face of each face-vertex corner)."""
     counts = polys.counts
     n_faces = len(counts)
+    if (polys.holes is None or not len(polys.holes)) and np.all(counts == 3):     # triangles already
+        corner_tri = np.arange(3 * n_faces, dtype=np.int64).reshape(-1, 3)
+        face = np.arange(n_faces)
+        return corner_tri, face, np.repeat(face, 3)
     offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     keep = counts >= 3
     if polys.holes is not None and len(polys.holes):
@@ -188,7 +195,7 @@ def _normals(rd: Reader, prim, polys: Polys, corner_tri, face_of_tri, face_of_co
         n_idx = _by_interpolation(rd, prim, "normals", vals, interp, len(P), face_of_corner, indices)
     if polys.normals is None or n_idx is None:
         tri_pts = P[indices[corner_tri]]
-        face_n = np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0])
+        face_n = cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0])
         per_face = np.zeros((n_faces, 3))
         np.add.at(per_face, face_of_tri, face_n)
         if not polys.smooth:
@@ -201,8 +208,18 @@ def _normals(rd: Reader, prim, polys: Polys, corner_tri, face_of_tri, face_of_co
     return unit(n_vals), n_idx
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a x b of (N, 3) arrays (np.cross costs ten times more on small arrays)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
 def unit(v: np.ndarray) -> np.ndarray:
-    length = np.linalg.norm(v, axis=1, keepdims=True)
+    """Rows made unit length; zero rows stay zero."""
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
     return np.where(length > 0, v / np.where(length > 0, length, 1), 0.0)
 
 
@@ -216,12 +233,21 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
         corner_tri = corner_tri[:, [0, 2, 1]]
     n_vals, n_idx = _normals(rd, prim, polys, corner_tri, face_of_tri, face_of_corner)
     face_mat, corner_col = _face_materials(rd, prim, mats, len(polys.points), polys.indices,
-                                           face_of_corner, len(polys.counts))
+                                           face_of_corner, len(polys.counts), polys.has_display_color)
     col_idx = None
     if corner_col is not None:
         col_vals, col_idx = np.unique(corner_col, axis=0, return_inverse=True)
         col_idx = col_idx.ravel()
     indices = polys.indices
+    shading = int(token(rd, prim, "clshade:shading", ShadingMode, default_shading))
+    if col_idx is None and n_idx is indices and (len(face_mat) == 0 or np.all(face_mat == face_mat[0])):
+        # the common case: normals per point (or computed), one material: the points are the
+        # vertices, no splitting needed
+        n = len(polys.points)
+        return LocalMesh(pos=polys.points, nrm=n_vals, col=np.zeros((n, 3), np.float32),
+                         vmat=np.full(n, face_mat[0] if len(face_mat) else 0, np.int32), tris=indices[corner_tri],
+                         tmat=face_mat[face_of_tri].astype(np.int32), shading=shading,
+                         double_sided=polys.double_sided, path=str(prim.GetPath()))
     corner_mat = face_mat[face_of_corner]
     key_cols = [indices, n_idx] + ([col_idx] if col_idx is not None else []) + [corner_mat]
     used = np.unique(corner_tri.ravel())
@@ -237,12 +263,12 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
         col=(col_vals[col_idx[first_corner]].astype(np.float32) if col_idx is not None
              else np.zeros((len(uniq), 3), np.float32)),
         vmat=corner_mat[first_corner].astype(np.int32), tris=corner_to_vertex[corner_tri],
-        tmat=face_mat[face_of_tri].astype(np.int32),
-        shading=int(token(rd, prim, "clshade:shading", ShadingMode, default_shading)),
+        tmat=face_mat[face_of_tri].astype(np.int32), shading=shading,
         double_sided=polys.double_sided, path=str(prim.GetPath()))
 
 
-def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_of_corner, n_faces):
+def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_of_corner, n_faces,
+                    has_display_color=True):
     """(material per face, colour per face-vertex corner (C, 3) or None): GeomSubsets of family
     materialBind, else the gprim's binding, else displayColor, else OpenGL's default material.
     Corner colours serve the materials whose colours come from a primvar (unbound faces with a
@@ -279,7 +305,7 @@ def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_o
             corner_col[sel] = corner_values(spec.name, spec.fallback)[sel] * spec.scale
 
     if np.any(face_mat < 0):
-        dc = primvar(rd, prim, "displayColor")
+        dc = primvar(rd, prim, "displayColor") if has_display_color else None
         if dc is not None and len(dc[0]) and _by_interpolation(rd, prim, "primvars:displayColor", dc[0], dc[1], n_points,
                                                                face_of_corner, indices) is None:
             dc = None                                              # the default material, as Storm
@@ -300,29 +326,47 @@ def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_o
 
 
 class MeshOut:
-    """The scene's triangles in world space, gathered gprim by gprim (and instance by instance)."""
+    """The scene's triangles, gathered gprim by gprim (and instance by instance) and placed in
+    world space all at once by ``finish``: points p M, normals n (M^-1)^T renormalised, the
+    winding turned where det M < 0 (one batched pass instead of numpy calls per mesh)."""
 
     def __init__(self):
-        self.pos, self.nrm, self.col, self.vmat = [], [], [], []
-        self.tris, self.tmat, self.tshade, self.tds = [], [], [], []
-        self.paths, self.nv = [], 0
+        self.items = []                                       # (LocalMesh, (K, 4, 4) matrices)
+        self.paths = []
 
     def add(self, local: LocalMesh, matrices: np.ndarray):
-        """Append ``local`` once per (4, 4) row-vector matrix in ``matrices`` (K, 4, 4): points
-        p M, normals n (M^-1)^T renormalised, the winding turned where det M < 0."""
-        V = len(local.pos)
-        for M in matrices:
-            A = M[:3, :3]
-            det = np.linalg.det(A)
-            normal_matrix = np.linalg.inv(A).T if det != 0 else A
-            self.pos.append(local.pos @ A + M[3, :3])
-            self.nrm.append(unit(local.nrm @ normal_matrix).astype(np.float32))
-            self.col.append(local.col)
-            self.vmat.append(local.vmat)
-            tris = local.tris[:, [0, 2, 1]] if det < 0 else local.tris
-            self.tris.append((tris + self.nv).astype(np.int32))
-            self.tmat.append(local.tmat)
-            self.tshade.append(np.full(len(tris), local.shading, np.uint8))
-            self.tds.append(np.full(len(tris), int(local.double_sided), np.uint8))
-            self.paths.append(local.path)
-            self.nv += V
+        self.items.append((local, np.asarray(matrices, np.float64).reshape(-1, 4, 4)))
+        self.paths.extend([local.path] * len(self.items[-1][1]))
+
+    def finish(self) -> dict:
+        """The SceneBuffers geometry fields."""
+        if not self.items:
+            z3 = np.zeros((0, 3))
+            return dict(positions=z3, normals=z3.astype(np.float32), colors=z3.astype(np.float32),
+                        vertex_material=np.zeros(0, np.int32), triangles=np.zeros((0, 3), np.int32),
+                        tri_material=np.zeros(0, np.int32), tri_shading=np.zeros(0, np.uint8),
+                        tri_double_sided=np.zeros(0, np.uint8))
+        locals_ = [lm for lm, Ms in self.items for _ in range(len(Ms))]
+        M = np.concatenate([Ms for _, Ms in self.items])                      # (K, 4, 4), one per draw
+        nv = np.array([len(lm.pos) for lm in locals_])
+        nt = np.array([len(lm.tris) for lm in locals_])
+        draw_of_v, draw_of_t = np.repeat(np.arange(len(M)), nv), np.repeat(np.arange(len(M)), nt)
+        A, t = M[:, :3, :3], M[:, 3, :3]
+        det = np.linalg.det(A)
+        invertible = det != 0
+        normal_m = A.copy()
+        normal_m[invertible] = np.transpose(np.linalg.inv(A[invertible]), (0, 2, 1))
+        P = np.concatenate([lm.pos for lm in locals_])
+        N = np.concatenate([lm.nrm for lm in locals_])
+        pos = np.einsum("vi,vij->vj", P, A[draw_of_v]) + t[draw_of_v]
+        nrm = unit(np.einsum("vi,vij->vj", N, normal_m[draw_of_v])).astype(np.float32)
+        first_v = np.concatenate([[0], np.cumsum(nv)[:-1]])
+        tris = np.concatenate([lm.tris for lm in locals_]) + first_v[draw_of_t][:, None]
+        flip = det[draw_of_t] < 0
+        tris[flip] = tris[flip][:, [0, 2, 1]]
+        return dict(
+            positions=pos, normals=nrm, colors=np.concatenate([lm.col for lm in locals_]).astype(np.float32),
+            vertex_material=np.concatenate([lm.vmat for lm in locals_]).astype(np.int32),
+            triangles=tris.astype(np.int32), tri_material=np.concatenate([lm.tmat for lm in locals_]).astype(np.int32),
+            tri_shading=np.repeat(np.array([lm.shading for lm in locals_], np.uint8), nt),
+            tri_double_sided=np.repeat(np.array([lm.double_sided for lm in locals_], np.uint8), nt))
