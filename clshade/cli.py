@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .cli_options import _resolution, add_device_option, add_scene_options, load_scene
 from .errors import SceneError
-from .output import save_image, write_atomic
+from .output import check_output, save_image, write_atomic
 from .scene import SceneBuffers
 
 
@@ -57,6 +57,9 @@ def cmd_render(args) -> int:
             raise SceneError(args.scene, "", "", f"--frames {e}") from None
         if not frames.has_pattern(args.output):
             raise SceneError(args.output, "", "", "--frames needs an output name with # for the frame number")
+    check_output(args.output if args.frames is None else frames.frame_path(args.output, times[0]))
+    if args.timings:
+        check_output(args.timings, image=False)
     renderer, records, said = None, [], set()
     for t in times:
         args.time = t
@@ -127,6 +130,7 @@ def cmd_devices(args) -> int:
 
 def cmd_fog_plot(args) -> int:
     from .plots import fog_curves
+    check_output(args.output)
     scene = load_scene(args)
     write_atomic(args.output, lambda tmp: fog_curves(scene, tmp))
     print(args.output)
@@ -136,6 +140,12 @@ def cmd_fog_plot(args) -> int:
 def cmd_preview(args) -> int:
     from .preview import Preview
     from .render import Renderer
+    if args.screenshot is not None:
+        check_output(args.screenshot)
+    elif not _has_display():
+        print("clshade: preview needs a display (none found: $DISPLAY and $WAYLAND_DISPLAY are unset); "
+              "use --screenshot OUT.png to render the preview off-screen", file=sys.stderr)
+        return 1
     scene = load_scene(args)
     for w in scene.warnings:
         print(f"clshade: warning: {w}", file=sys.stderr)
@@ -154,10 +164,18 @@ def cmd_preview(args) -> int:
     return 0
 
 
+def _has_display() -> bool:
+    import os
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or sys.platform in ("darwin", "win32")
+
+
 def cmd_check(args) -> int:
     from tqdm import tqdm
     from . import check
     from .render import Renderer
+    for path in (args.output, args.json):
+        if path:
+            check_output(path, image=False)
     selected = check.selected_cases(args.select)
     if not selected:
         print(f"clshade: no check case matches {' or '.join(map(repr, args.select))}; the cases: "
@@ -203,9 +221,16 @@ def cmd_report(args) -> int:
     return 0
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, with a bad option answered in one line (and exit status 2), not the usage."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="clshade", description="The classic lighting model, exactly and fast, on OpenCL.")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = OneLineParser(prog="clshade", description="The classic lighting model, exactly and fast, on OpenCL.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     r = sub.add_parser("render", help="render a scene to an image")
     add_scene_options(r)

@@ -8,17 +8,19 @@ import math
 
 from . import fogtables
 from .scene import (CullStyle, Display, FogDistance, FogEvaluation, FogMode, LightModel, SceneBuffers,
-                    ShadingMode, cull_style_from_name, enum_from_name)
+                    ShadingMode, check_resolution, cull_style_from_name, enum_from_name)
 
 
 def _resolution(text: str):
     try:
         w, h = (int(x) for x in text.lower().split("x"))
-        if w <= 0 or h <= 0 or w > 16384 or h > 16384:
-            raise ValueError
-        return w, h
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WxH with 1..16384, e.g. 1280x720, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected WxH, e.g. 1280x720, got {text!r}") from None
+    try:
+        check_resolution(w, h)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return w, h
 
 
 def _enum(kind):
@@ -39,9 +41,12 @@ def _non_negative(text):
 
 
 def _table_size(text):
-    n = int(text)
-    if n == 1 or n < 0:
-        raise argparse.ArgumentTypeError("0 (exact) or at least 2")
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if n == 1 or n < 0 or n > fogtables.MAX_TABLE:
+        raise argparse.ArgumentTypeError(f"0 (exact) or from 2 to {fogtables.MAX_TABLE}, got {n}")
     return n
 
 

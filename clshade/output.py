@@ -1,24 +1,68 @@
-"""Writing output files whole or not at all: a temporary file in the same folder, then rename."""
+"""Writing output files whole or not at all: a temporary file in the same folder, then rename.
+
+``check_output(path)`` refuses, before any work is done, what could not be written: a format
+clshade cannot write, a folder, a missing or read-only folder. ``write_atomic`` then writes:
+- a regular file (or a new name): through a temporary file beside it, renamed over it;
+- a symbolic link: its target is written (the same way), the link stays;
+- a device, FIFO or other non-regular file: written through directly, never replaced (as
+  root, replacing ``/dev/null`` would destroy it).
+"""
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .errors import SceneError
+
+IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".ppm": "PPM", ".bmp": "BMP",
+                 ".tif": "TIFF", ".tiff": "TIFF"}
+WITHOUT_ALPHA = {"JPEG", "PPM"}
+
+
+def _special(path: Path) -> bool:
+    """An existing file that is neither regular nor a directory (a device, a FIFO, a socket)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not stat.S_ISREG(mode) and not stat.S_ISDIR(mode)
+
+
+def check_output(path: str, image: bool = True) -> None:
+    """Refuse (SceneError, exit status 2) an output that cannot be written, before rendering."""
+    p = Path(path)
+    if image and not _special(p) and p.suffix.lower() not in IMAGE_FORMATS:
+        raise SceneError(str(path), "", "", f"clshade writes {', '.join(sorted(IMAGE_FORMATS))} images, "
+                                            f"not {p.suffix or 'a name without an extension'}")
+    if p.is_dir():
+        raise SceneError(str(path), "", "", "is a folder, not a file")
+    target = Path(os.path.realpath(p))
+    folder = target.parent
+    if not _special(target):
+        if not folder.is_dir():
+            raise SceneError(str(path), "", "", f"the folder {folder} does not exist")
+        if not os.access(folder, os.W_OK):
+            raise SceneError(str(path), "", "", f"the folder {folder} is not writable")
+
 
 def write_atomic(path: str, write):
-    """Write through a temporary file in the same folder, then rename: whole or not at all."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    """Write whole or not at all (see the module's docstring for links and devices)."""
+    target = Path(os.path.realpath(path))                # a link's target, not the link
+    if _special(target):
+        write(str(target))                               # a device or FIFO: through it
+        return
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent)
     os.close(fd)
     try:
         write(tmp)
         os.chmod(tmp, 0o666 & ~_umask())     # mkstemp makes 0600; give the usual permissions
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -32,11 +76,13 @@ def _umask() -> int:
 
 
 def save_image(path: str, image: np.ndarray):
+    """An (H, W, 4) uint8 image; formats without alpha get RGB."""
     from PIL import Image
-    write_atomic(path, lambda tmp: Image.fromarray(image).save(tmp, format=_format(path)))
+    fmt = image_format(path)
+    pixels = image[..., :3] if fmt in WITHOUT_ALPHA else image
+    write_atomic(path, lambda tmp: Image.fromarray(np.ascontiguousarray(pixels)).save(tmp, format=fmt))
 
 
-def _format(path):
-    ext = Path(path).suffix.lower()
-    return {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".ppm": "PPM", ".bmp": "BMP", ".tif": "TIFF",
-            ".tiff": "TIFF"}.get(ext, "PNG")
+def image_format(path) -> str:
+    """PIL's format for the name's extension (a device or FIFO without one gets PNG)."""
+    return IMAGE_FORMATS.get(Path(path).suffix.lower(), "PNG")

@@ -234,20 +234,20 @@ def write(result: dict, scene: SceneBuffers, out_dir: str, renderer) -> list[str
     front = {r["config"] for r in pareto(rows)}
     written = []
 
-    plots.error_vs_time(rows, pareto(rows), pareto(rows, "error_max"), scene, str(out / "error_vs_time.png"))
+    # every file written whole, and only the files this report writes (the folder may hold others)
+    write_atomic(out / "error_vs_time.png",
+                 lambda tmp: plots.error_vs_time(rows, pareto(rows), pareto(rows, "error_max"), scene, tmp))
     written.append(str(out / "error_vs_time.png"))
-    for old in out.glob("heatmap_*.png"):                  # from an earlier report in this folder
-        old.unlink()
     heat = []                                               # the worst configuration of each shading
     for shading in dict.fromkeys(r["shading"] for r in rows):
         heat.append(max((r for r in rows if r["shading"] == shading), key=lambda r: r["error_max"]))
     for r in heat:
         path = out / f"heatmap_{_slug(r['config'])}.png"
-        plots.error_heat_map(r["_image"], r["_exact"], r["_covered"], r["config"], str(path))
+        write_atomic(path, lambda tmp, r=r: plots.error_heat_map(r["_image"], r["_exact"], r["_covered"], r["config"], tmp))
         r["heat_map"] = path.name
         written.append(str(path))
     if result["sweep"]:
-        plots.tessellation(result["sweep"], str(out / "tessellation.png"))
+        write_atomic(out / "tessellation.png", lambda tmp: plots.tessellation(result["sweep"], tmp))
         written.append(str(out / "tessellation.png"))
 
     s = scene.settings

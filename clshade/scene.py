@@ -167,6 +167,19 @@ class Settings:
     display: Display = Display.NONE
 
 
+MAX_SIDE = 16384                   # the largest image side, and
+MAX_PIXELS = 8192 * 8192           # the most pixels (about 40 bytes each on the device)
+
+
+def check_resolution(width: int, height: int) -> None:
+    """ValueError unless 1 <= width, height <= MAX_SIDE and width * height <= MAX_PIXELS."""
+    if width <= 0 or height <= 0:
+        raise ValueError(f"must be positive, got {width}x{height}")
+    if width > MAX_SIDE or height > MAX_SIDE or width * height > MAX_PIXELS:
+        raise ValueError(f"{width}x{height} is larger than clshade renders (at most {MAX_SIDE} a side "
+                         f"and {MAX_PIXELS:,} pixels, about {MAX_PIXELS * 40 >> 30} GB of frame buffers)")
+
+
 HEADLIGHT = "<headlight>"          # light_paths entry of the headlight a scene without lights gets
 
 

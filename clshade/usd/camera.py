@@ -30,6 +30,8 @@ def usd_camera(rd: Reader, prim, aspect: float, conform: str = "expand") -> Came
         cam.verticalAperture = h / aspect
     frustum = cam.frustum
     view = np.array(frustum.ComputeViewMatrix(), np.float64).T          # column vectors
+    if not np.all(np.isfinite(view)):
+        rd.error(prim, "xformOpOrder", "the camera's transform is not finite at this time")
     proj = np.array(frustum.ComputeProjectionMatrix(), np.float64).T
     near_far = frustum.GetNearFar()
     near, far = near_far.min, near_far.max

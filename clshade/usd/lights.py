@@ -84,7 +84,7 @@ def lecture_light(rd: Reader, prim, typ: str, radiance: np.ndarray) -> Light:
     direction = direction / norm if norm > 0 else np.array([0.0, 0.0, -1.0])
     kind = LightType.DIRECTIONAL if typ == "DistantLight" else LightType.POINT
     cutoff, exponent = 180.0, 0.0
-    cone = rd.value(prim, "inputs:shaping:cone:angle", None, names=("shaping:cone:angle",))
+    cone = rd.value(prim, "inputs:shaping:cone:angle", None, names=("shaping:cone:angle",), kind="float")
     if kind == LightType.POINT and cone is not None and float(cone) < 180:
         kind, cutoff = LightType.SPOT, float(cone)
         exponent = float(rd.value(prim, "inputs:shaping:focus", 0.0, names=("shaping:focus",)))
@@ -109,8 +109,15 @@ def lecture_light(rd: Reader, prim, typ: str, radiance: np.ndarray) -> Light:
         rd.error(prim, "clshade:attenuation", f"coefficients must not be negative, got {tuple(a)}")
     if light.type != LightType.DIRECTIONAL and not np.any(a > 0):
         rd.error(prim, "clshade:attenuation", "all three coefficients are zero")
+    def source(override, usd_names):
+        """The attribute the user wrote: the clshade: override, else the UsdLux input."""
+        if prim.GetAttribute(override).HasAuthoredValue():
+            return override
+        return next((n for n in usd_names if prim.GetAttribute(n).HasAuthoredValue()), override)
     if light.spot_exponent < 0:
-        rd.error(prim, "clshade:spotExponent", f"must not be negative, got {light.spot_exponent}")
+        rd.error(prim, source("clshade:spotExponent", ("inputs:shaping:focus", "shaping:focus")),
+                 f"must not be negative, got {light.spot_exponent}")
     if not 0 <= light.spot_cutoff <= 180:
-        rd.error(prim, "clshade:spotCutoff", f"must lie in [0, 180] degrees, got {light.spot_cutoff}")
+        rd.error(prim, source("clshade:spotCutoff", ("inputs:shaping:cone:angle", "shaping:cone:angle")),
+                 f"must lie in [0, 180] degrees, got {light.spot_cutoff}")
     return light

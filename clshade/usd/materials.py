@@ -16,7 +16,7 @@ from pxr import UsdShade
 from ..scene import Material
 from .images import image_mean, srgb_to_linear
 from .mtlx import MtlxMaterials
-from .reader import Reader
+from .reader import Reader, kind_of
 
 DEFAULT_MATERIAL = Material(name="default")       # OpenGL's
 PREVIEW_DIFFUSE = (0.18, 0.18, 0.18)              # UsdPreviewSurface's fallback diffuseColor
@@ -63,6 +63,8 @@ class Inputs:
         v = attr.Get(self.rd.time)
         if v is None:
             return default
+        if kind_of(default) is not None:                   # a float, colour, int: checked, or refused
+            v = self.rd.coerce(attr.GetPrim(), attr.GetName(), v, kind_of(default))
         self.rd.check_finite(attr.GetPrim(), attr.GetName(), v)
         return v
 
@@ -136,7 +138,7 @@ def material_record(rd: Reader, material) -> tuple:
     exact."""
     prim = material.GetPrim()
     shader = _surface_shader(material)
-    overrides = {k: rd.value(prim, f"clshade:{k}") for k in
+    overrides = {k: rd.value(prim, f"clshade:{k}", kind="float" if k == "shininess" else "color") for k in
                  ("ambient", "diffuse", "specular", "emissive", "shininess")}
     if shader is None and all(v is None for v in overrides.values()):
         rd.warn("materials without a UsdPreviewSurface surface (MaterialX or another shader?): "

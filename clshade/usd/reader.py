@@ -9,7 +9,28 @@ import numpy as np
 from pxr import Tf, Usd, UsdGeom, UsdRender, UsdUtils
 
 from ..errors import SceneError
+from ..fogtables import MAX_TABLE
+from ..scene import check_resolution
 from ..scene import Display, Fog, FogDistance, FogEvaluation, FogMode, LightModel, Settings, ShadingMode, enum_from_name
+
+
+KIND_WORDS = {"float": "a number", "int": "an integer", "bool": "a boolean", "color": "a colour of 3 numbers",
+              "int2": "two integers", "token": "a token"}
+
+
+def kind_of(default) -> str | None:
+    """The kind an attribute read with this default must have."""
+    if isinstance(default, bool):
+        return "bool"
+    if isinstance(default, int):
+        return "int"
+    if isinstance(default, float):
+        return "float"
+    if isinstance(default, str):
+        return "token"
+    if isinstance(default, tuple) and len(default) == 3:
+        return "color"
+    return None
 
 
 class Reader:
@@ -21,8 +42,11 @@ class Reader:
         self.xforms = UsdGeom.XformCache(time)       # local-to-world matrices, shared by prims
 
     def local_to_world(self, prim) -> np.ndarray:
-        """(4, 4) float64 local-to-world matrix (row vectors: p' = p M)."""
-        return np.array(self.xforms.GetLocalToWorldTransform(prim), dtype=np.float64)
+        """(4, 4) float64 local-to-world matrix (row vectors: p' = p M); refused if not finite."""
+        M = np.array(self.xforms.GetLocalToWorldTransform(prim), dtype=np.float64)
+        if not np.all(np.isfinite(M)):
+            self.error(prim, "xformOpOrder", "its transform (or an ancestor's) is not finite at this time")
+        return M
 
     def error(self, prim, attr, message):
         raise SceneError(self.file, str(prim.GetPath()) if prim else "", attr, message)
@@ -44,8 +68,11 @@ class Reader:
             lines.append(f"{kind}: {where}" + (f" ({detail})" if detail else ""))
         return lines
 
-    def value(self, prim, name, default=None, *, names=()):
-        """The attribute's value (first authored of name, *names), else its fallback, else default."""
+    def value(self, prim, name, default=None, *, names=(), kind: str | None = None):
+        """The attribute's value (first authored of name, *names), else its fallback, else
+        default; checked for its kind (given, else the default's: a float, int, bool, colour or
+        token) and finiteness in one place, so that a string where a float belongs, or two
+        numbers where a colour does, is refused in one line naming the attribute."""
         attrs = [prim.GetAttribute(n) for n in (name, *names)]
         attr = next((a for a in attrs if a and a.HasAuthoredValue()), None)
         if attr is None:
@@ -55,8 +82,35 @@ class Reader:
         v = attr.Get(self.time)
         if v is None:
             return default
+        kind = kind or kind_of(default)
+        if kind is not None:
+            v = self.coerce(prim, attr.GetName(), v, kind)
         self.check_finite(prim, attr.GetName(), v)
         return v
+
+    def coerce(self, prim, name, v, kind: str):
+        """v as ``kind`` (float, int, bool, color, int2, token), or refused."""
+        def bad(what):
+            shown = repr(v) if len(repr(v)) < 60 else repr(v)[:57] + "..."
+            self.error(prim, name, f"must be {what}, got {type(v).__name__} {shown}")
+        if kind == "token":
+            return v if isinstance(v, str) else bad("a token")
+        if isinstance(v, str):
+            return bad(KIND_WORDS[kind])
+        a = np.asarray(v)
+        if kind in ("float", "int", "bool"):
+            if a.shape != () or a.dtype.kind not in "biuf":
+                return bad(KIND_WORDS[kind])
+            x = a.item()
+            if kind == "float":
+                return float(x)
+            if kind == "bool":
+                return bool(x)
+            return int(x) if float(x).is_integer() else bad(KIND_WORDS[kind])
+        size = {"color": 3, "int2": 2}[kind]
+        if a.shape != (size,) or a.dtype.kind not in "biuf":
+            return bad(KIND_WORDS[kind])
+        return tuple(int(x) for x in a) if kind == "int2" else tuple(float(x) for x in a)
 
     def check_finite(self, prim, name, v):
         try:
@@ -67,7 +121,7 @@ class Reader:
             self.error(prim, name, "value is not finite (NaN or Inf)")
 
     def color(self, prim, name, default=None, *, names=()):
-        v = self.value(prim, name, default, names=names)
+        v = self.value(prim, name, default, names=names, kind="color")
         return None if v is None else tuple(float(x) for x in v)
 
 
@@ -76,6 +130,8 @@ def open_stage(path: str):
     collected by a CoalescingDiagnosticDelegate rather than printed."""
     if not Path(path).exists():
         raise SceneError(path, "", "", "no such file")
+    if not Path(path).is_file():
+        raise SceneError(path, "", "", "is not a regular file (a folder, device or FIFO)")
     collector = UsdUtils.CoalescingDiagnosticDelegate()
     try:
         stage = Usd.Stage.Open(str(path))
@@ -116,7 +172,7 @@ def render_settings_prim(stage):
 def token(rd: Reader, prim, name, kind, default):
     if prim is None:
         return default
-    v = rd.value(prim, name)
+    v = rd.value(prim, name, kind="token")
     if v is None:
         return default
     try:
@@ -129,12 +185,14 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
     s = Settings()
     if prim is None:
         return s if resolution is None else Settings(width=resolution[0], height=resolution[1])
-    res = rd.value(prim, "resolution")
+    res = rd.value(prim, "resolution", kind="int2")
     w, h = (int(res[0]), int(res[1])) if res is not None else (s.width, s.height)
     if resolution is not None:
         w, h = resolution
-    if w <= 0 or h <= 0:
-        rd.error(prim, "resolution", f"must be positive, got {w}x{h}")
+    try:
+        check_resolution(w, h)
+    except ValueError as e:
+        rd.error(prim, "resolution", str(e))
     d = Fog()                                        # the defaults, stated once in scene.py
     fog = Fog(
         mode=token(rd, prim, "clshade:fog:mode", FogMode, d.mode),
@@ -149,8 +207,8 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
     )
     if fog.density < 0:
         rd.error(prim, "clshade:fog:density", f"must not be negative, got {fog.density}")
-    if fog.table_size == 1 or fog.table_size < 0:
-        rd.error(prim, "clshade:fog:tableSize", f"must be 0 (exact) or at least 2, got {fog.table_size}")
+    if fog.table_size == 1 or fog.table_size < 0 or fog.table_size > MAX_TABLE:
+        rd.error(prim, "clshade:fog:tableSize", f"must be 0 (exact) or from 2 to {MAX_TABLE}, got {fog.table_size}")
     return Settings(
         width=w, height=h,
         global_ambient=rd.color(prim, "clshade:globalAmbient", s.global_ambient),
