@@ -13,7 +13,8 @@ from .camera import default_camera, usd_camera
 from .lights import read_lights
 from .materials import DEFAULT_MATERIAL, Materials
 from .instancer import instances
-from .mesh import MeshOut, flatten, read_polys
+from .mesh import flatten, read_polys
+from .world import MeshOut
 from .reader import Reader, open_stage, read_settings, render_settings_prim, time_code
 
 

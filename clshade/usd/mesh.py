@@ -34,13 +34,15 @@ class Polys:
     holes: np.ndarray | None = None
     double_sided: bool = False
     has_display_color: bool = True  # False: known to author no primvars:displayColor (skip the lookup)
+    authored: frozenset | None = None  # the prim's authored property names, where known
 
 
 @dataclass(frozen=True)
 class LocalMesh:
     """Triangles of one gprim, in its own space; every per-vertex quantity single-valued."""
     pos: np.ndarray       # (V, 3) float64
-    nrm: np.ndarray       # (V, 3) float64, unit or zero, in the prim's space
+    nrm: np.ndarray | None  # (V, 3) float64, unit or zero, in the prim's space; None: smooth
+                            # area-weighted normals, computed in world space (MeshOut.finish)
     col: np.ndarray       # (V, 3) float32
     vmat: np.ndarray      # (V,) int32
     tris: np.ndarray      # (T, 3) int64, counter-clockwise = front, in the prim's space
@@ -48,6 +50,12 @@ class LocalMesh:
     shading: int
     double_sided: bool
     path: str
+    # where nrm is None: the polygons, for their normals (face of each triangle; vertex and face
+    # of each face-vertex corner)
+    n_faces: int = 0
+    face_of_tri: np.ndarray | None = None
+    corner_vertex: np.ndarray | None = None
+    face_of_corner: np.ndarray | None = None
 
 
 def primvar(rd, prim, name):
@@ -138,7 +146,7 @@ def _mesh_polys(rd: Reader, prim) -> Polys | None:
                  smooth="subdivisionScheme" not in authored or str(mesh.GetSubdivisionSchemeAttr().Get(t)) != "none",
                  holes=None if holes is None else np.asarray(holes, np.int64),
                  double_sided="doubleSided" in authored and bool(mesh.GetDoubleSidedAttr().Get(t)),
-                 has_display_color="primvars:displayColor" in authored)
+                 has_display_color="primvars:displayColor" in authored, authored=frozenset(authored))
 
 
 def _by_interpolation(rd, prim, attr, values, interp, n_points, face_of_corner, point_of_corner):
@@ -231,7 +239,10 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
         return None
     if polys.left_handed:
         corner_tri = corner_tri[:, [0, 2, 1]]
-    n_vals, n_idx = _normals(rd, prim, polys, corner_tri, face_of_tri, face_of_corner)
+    if polys.normals is None and polys.smooth:
+        n_vals, n_idx = None, polys.indices          # smooth normals: computed in world space by finish()
+    else:
+        n_vals, n_idx = _normals(rd, prim, polys, corner_tri, face_of_tri, face_of_corner)
     face_mat, corner_col = _face_materials(rd, prim, mats, len(polys.points), polys.indices,
                                            face_of_corner, len(polys.counts), polys.has_display_color)
     col_idx = None
@@ -239,7 +250,8 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
         col_vals, col_idx = np.unique(corner_col, axis=0, return_inverse=True)
         col_idx = col_idx.ravel()
     indices = polys.indices
-    shading = int(token(rd, prim, "clshade:shading", ShadingMode, default_shading))
+    shading = int(token(rd, prim, "clshade:shading", ShadingMode, default_shading)
+                  if polys.authored is None or "clshade:shading" in polys.authored else default_shading)
     if col_idx is None and n_idx is indices and (len(face_mat) == 0 or np.all(face_mat == face_mat[0])):
         # the common case: normals per point (or computed), one material: the points are the
         # vertices, no splitting needed
@@ -247,7 +259,12 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
         return LocalMesh(pos=polys.points, nrm=n_vals, col=np.zeros((n, 3), np.float32),
                          vmat=np.full(n, face_mat[0] if len(face_mat) else 0, np.int32), tris=indices[corner_tri],
                          tmat=face_mat[face_of_tri].astype(np.int32), shading=shading,
-                         double_sided=polys.double_sided, path=str(prim.GetPath()))
+                         double_sided=polys.double_sided, path=str(prim.GetPath()),
+                         n_faces=len(polys.counts), face_of_tri=face_of_tri if n_vals is None else None,
+                         corner_vertex=indices if n_vals is None else None,
+                         face_of_corner=face_of_corner if n_vals is None else None)
+    if n_vals is None:          # vertices will be split: smooth normals shared across the splits, now
+        n_vals, n_idx = _normals(rd, prim, polys, corner_tri, face_of_tri, face_of_corner)
     corner_mat = face_mat[face_of_corner]
     key_cols = [indices, n_idx] + ([col_idx] if col_idx is not None else []) + [corner_mat]
     used = np.unique(corner_tri.ravel())
@@ -323,50 +340,3 @@ def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_o
             face_mat[face_mat < 0] = vc
         face_mat[face_mat < 0] = mats.add(DEFAULT_MATERIAL)
     return face_mat, corner_col
-
-
-class MeshOut:
-    """The scene's triangles, gathered gprim by gprim (and instance by instance) and placed in
-    world space all at once by ``finish``: points p M, normals n (M^-1)^T renormalised, the
-    winding turned where det M < 0 (one batched pass instead of numpy calls per mesh)."""
-
-    def __init__(self):
-        self.items = []                                       # (LocalMesh, (K, 4, 4) matrices)
-        self.paths = []
-
-    def add(self, local: LocalMesh, matrices: np.ndarray):
-        self.items.append((local, np.asarray(matrices, np.float64).reshape(-1, 4, 4)))
-        self.paths.extend([local.path] * len(self.items[-1][1]))
-
-    def finish(self) -> dict:
-        """The SceneBuffers geometry fields."""
-        if not self.items:
-            z3 = np.zeros((0, 3))
-            return dict(positions=z3, normals=z3.astype(np.float32), colors=z3.astype(np.float32),
-                        vertex_material=np.zeros(0, np.int32), triangles=np.zeros((0, 3), np.int32),
-                        tri_material=np.zeros(0, np.int32), tri_shading=np.zeros(0, np.uint8),
-                        tri_double_sided=np.zeros(0, np.uint8))
-        locals_ = [lm for lm, Ms in self.items for _ in range(len(Ms))]
-        M = np.concatenate([Ms for _, Ms in self.items])                      # (K, 4, 4), one per draw
-        nv = np.array([len(lm.pos) for lm in locals_])
-        nt = np.array([len(lm.tris) for lm in locals_])
-        draw_of_v, draw_of_t = np.repeat(np.arange(len(M)), nv), np.repeat(np.arange(len(M)), nt)
-        A, t = M[:, :3, :3], M[:, 3, :3]
-        det = np.linalg.det(A)
-        invertible = det != 0
-        normal_m = A.copy()
-        normal_m[invertible] = np.transpose(np.linalg.inv(A[invertible]), (0, 2, 1))
-        P = np.concatenate([lm.pos for lm in locals_])
-        N = np.concatenate([lm.nrm for lm in locals_])
-        pos = np.einsum("vi,vij->vj", P, A[draw_of_v]) + t[draw_of_v]
-        nrm = unit(np.einsum("vi,vij->vj", N, normal_m[draw_of_v])).astype(np.float32)
-        first_v = np.concatenate([[0], np.cumsum(nv)[:-1]])
-        tris = np.concatenate([lm.tris for lm in locals_]) + first_v[draw_of_t][:, None]
-        flip = det[draw_of_t] < 0
-        tris[flip] = tris[flip][:, [0, 2, 1]]
-        return dict(
-            positions=pos, normals=nrm, colors=np.concatenate([lm.col for lm in locals_]).astype(np.float32),
-            vertex_material=np.concatenate([lm.vmat for lm in locals_]).astype(np.int32),
-            triangles=tris.astype(np.int32), tri_material=np.concatenate([lm.tmat for lm in locals_]).astype(np.int32),
-            tri_shading=np.repeat(np.array([lm.shading for lm in locals_], np.uint8), nt),
-            tri_double_sided=np.repeat(np.array([lm.double_sided for lm in locals_], np.uint8), nt))

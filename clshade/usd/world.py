@@ -1,0 +1,79 @@
+"""The scene's triangles in world space: every flattened gprim placed by its (instance)
+matrices in one batched pass (numpy calls per mesh cost more than the arithmetic)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .mesh import LocalMesh, cross, unit
+
+
+class MeshOut:
+    """The scene's triangles, gathered gprim by gprim (and instance by instance) and placed in
+    world space all at once by ``finish``: points p M, normals n (M^-1)^T renormalised, the
+    winding turned where det M < 0 (one batched pass instead of numpy calls per mesh)."""
+
+    def __init__(self):
+        self.items = []                                       # (LocalMesh, (K, 4, 4) matrices)
+        self.paths = []
+
+    def add(self, local: LocalMesh, matrices: np.ndarray):
+        self.items.append((local, np.asarray(matrices, np.float64).reshape(-1, 4, 4)))
+        self.paths.extend([local.path] * len(self.items[-1][1]))
+
+    def finish(self) -> dict:
+        """The SceneBuffers geometry fields."""
+        if not self.items:
+            z3 = np.zeros((0, 3))
+            return dict(positions=z3, normals=z3.astype(np.float32), colors=z3.astype(np.float32),
+                        vertex_material=np.zeros(0, np.int32), triangles=np.zeros((0, 3), np.int32),
+                        tri_material=np.zeros(0, np.int32), tri_shading=np.zeros(0, np.uint8),
+                        tri_double_sided=np.zeros(0, np.uint8))
+        locals_ = [lm for lm, Ms in self.items for _ in range(len(Ms))]
+        M = np.concatenate([Ms for _, Ms in self.items])                      # (K, 4, 4), one per draw
+        nv = np.array([len(lm.pos) for lm in locals_])
+        nt = np.array([len(lm.tris) for lm in locals_])
+        draw_of_v, draw_of_t = np.repeat(np.arange(len(M)), nv), np.repeat(np.arange(len(M)), nt)
+        A, t = M[:, :3, :3], M[:, 3, :3]
+        det = np.linalg.det(A)
+        invertible = det != 0
+        normal_m = A.copy()
+        normal_m[invertible] = np.transpose(np.linalg.inv(A[invertible]), (0, 2, 1))
+        P = np.concatenate([lm.pos for lm in locals_])
+        N = np.concatenate([lm.nrm if lm.nrm is not None else np.zeros_like(lm.pos) for lm in locals_])
+        pos = np.einsum("vi,vij->vj", P, A[draw_of_v]) + t[draw_of_v]
+        first_v = np.concatenate([[0], np.cumsum(nv)[:-1]])
+        tris = np.concatenate([lm.tris for lm in locals_]) + first_v[draw_of_t][:, None]
+        flip = det[draw_of_t] < 0
+        tris[flip] = tris[flip][:, [0, 2, 1]]
+        N = np.einsum("vi,vij->vj", N, normal_m[draw_of_v])
+        deferred = [d for d, lm in enumerate(locals_) if lm.nrm is None]
+        if deferred:
+            self._smooth_normals(N, pos, tris, deferred, locals_, nt, first_v)
+        nrm = unit(N).astype(np.float32)
+        return dict(
+            positions=pos, normals=nrm, colors=np.concatenate([lm.col for lm in locals_]).astype(np.float32),
+            vertex_material=np.concatenate([lm.vmat for lm in locals_]).astype(np.int32),
+            triangles=tris.astype(np.int32), tri_material=np.concatenate([lm.tmat for lm in locals_]).astype(np.int32),
+            tri_shading=np.repeat(np.array([lm.shading for lm in locals_], np.uint8), nt),
+            tri_double_sided=np.repeat(np.array([lm.double_sided for lm in locals_], np.uint8), nt))
+
+    @staticmethod
+    def _smooth_normals(N, pos, tris, deferred, locals_, nt, first_v):
+        """Smooth normals of every deferred draw at once, in world space with the final winding:
+        each polygon's area-weighted normal (its triangles' cross products summed) added to
+        every point of the polygon, so the result does not depend on the triangulation."""
+        dl = [locals_[d] for d in deferred]
+        n_faces = np.array([lm.n_faces for lm in dl])
+        face_base = np.concatenate([[0], np.cumsum(n_faces)[:-1]]).astype(np.int64)
+        is_deferred = np.zeros(len(locals_), bool)
+        is_deferred[deferred] = True
+        T = tris[np.repeat(is_deferred, nt)]                      # their triangles, in draw order
+        nt_d = np.array([len(lm.face_of_tri) for lm in dl])
+        nc_d = np.array([len(lm.corner_vertex) for lm in dl])
+        tri_face = np.concatenate([lm.face_of_tri for lm in dl]) + np.repeat(face_base, nt_d)
+        corner_v = np.concatenate([lm.corner_vertex for lm in dl]) + np.repeat(first_v[deferred], nc_d)
+        corner_face = np.concatenate([lm.face_of_corner for lm in dl]) + np.repeat(face_base, nc_d)
+        face_n = np.zeros((int(n_faces.sum()), 3))
+        np.add.at(face_n, tri_face, cross(pos[T[:, 1]] - pos[T[:, 0]], pos[T[:, 2]] - pos[T[:, 0]]))
+        np.add.at(N, corner_v, face_n[corner_face])
