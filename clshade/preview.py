@@ -71,6 +71,17 @@ def _box_corners(scene: SceneBuffers) -> np.ndarray:
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
+def _quiet_vtk():
+    """VTK's own log lines ("bad X server connection" on every off-screen render) stay off the
+    terminal: only clshade's lines reach it."""
+    try:
+        from vtkmodules.vtkCommonCore import vtkLogger, vtkObject
+        vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_OFF)
+        vtkObject.GlobalWarningDisplayOff()
+    except ImportError:                      # an older VTK without the logger: nothing to silence
+        pass
+
+
 def light_glyphs(scene: SceneBuffers) -> list:
     """One (mesh, colour) per light: point lights as spheres, spot lights as cones opening at
     their cutoff (drawn at most 80 degrees wide), directional lights as arrows along the light.
@@ -152,6 +163,8 @@ class Preview:
     def __init__(self, scene: SceneBuffers, renderer: Renderer | None = None, *, off_screen=False,
                  window_size=None, camera_out: str | None = None, overview: bool = False):
         import pyvista as pv
+        if off_screen:
+            _quiet_vtk()
         self.scene = scene
         self.renderer = renderer or Renderer()
         self.state = State()

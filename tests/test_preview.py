@@ -144,3 +144,13 @@ def test_scene_without_lights_previews_its_geometry_not_the_headlight(tmp_path):
     from clshade import usd
     from clshade.preview import light_glyphs
     assert light_glyphs(usd.load(str(scene))) == []
+
+
+def test_off_screen_preview_prints_only_clshades_lines(tmp_path):
+    """VTK's "bad X server connection" and other log lines stay off the terminal."""
+    import subprocess
+    import sys
+    out = tmp_path / "shot.png"
+    r = subprocess.run([sys.executable, "-m", "clshade", "preview", str(ROOT / "scenes_usd" / "spotlight.usda"),
+                        "--screenshot", str(out), "--window-size", "200x100"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr == "" and out.exists()
