@@ -91,6 +91,13 @@ class DeviceScene:
         return raster_lanes(self.lanes, self.fs.double)
 
 
+def saturate(a: np.ndarray, real) -> np.ndarray:
+    """float64 records in the kernels' precision, finite values beyond its range saturated to
+    its largest (SPEC: a finite input never becomes Inf)."""
+    big = float(np.finfo(real).max)
+    return np.clip(a, -big, big).astype(real)
+
+
 def pack_materials(scene: SceneBuffers, real) -> np.ndarray:
     """Materials as MaterialRecord rows."""
     R = MaterialRecord
@@ -101,7 +108,7 @@ def pack_materials(scene: SceneBuffers, real) -> np.ndarray:
     m[:, R.EMISSIVE:R.EMISSIVE + 3] = scene.mat_emissive
     m[:, R.SHININESS] = scene.mat_shininess
     m[:, R.VERTEX_COLOR] = scene.mat_vertex_color
-    return m.astype(real)
+    return saturate(m, real)
 
 
 def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
@@ -119,7 +126,7 @@ def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
         half = np.radians(scene.light_spot_cutoff.astype(np.float64)) / 2
         L[:n, R.SPOT_TMAX] = 2 * np.sin(half) ** 2          # 1 - cos(cutoff), without cancellation
         L[:n, R.SPOT_EXPONENT] = scene.light_spot_exponent
-    return L.astype(real)
+    return saturate(L, real)
 
 
 def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
@@ -134,7 +141,7 @@ def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
     p[R.START], p[R.END], p[R.DENSITY] = fog.start, fog.end, fog.density
     p[R.TABLE_Z0], p[R.TABLE_Z1] = z0, z1
     p[R.LINEAR_SCALE] = 0.0 if span == 0 else float(np.clip(1.0 / span, -big, big))
-    return p.astype(real), fogtables.resolved_table_size(scene.camera, fog)
+    return saturate(p, real), fogtables.resolved_table_size(scene.camera, fog)
 
 
 def exposure_scale(ev: float) -> float:
@@ -150,7 +157,7 @@ def pack_params(scene: SceneBuffers, real) -> np.ndarray:
     p[R.FORWARD:R.FORWARD + 3] = scene.camera.forward
     p[R.BACKGROUND:R.BACKGROUND + 3] = scene.settings.background
     p[R.EXPOSURE] = exposure_scale(scene.settings.exposure)
-    return p.astype(real)
+    return saturate(p, real)
 
 
 def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: FeatureSet,

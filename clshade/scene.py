@@ -365,12 +365,18 @@ class Material:
                 float(self.shininess), bool(self.vertex_color))
 
 
+def _f32(values) -> np.ndarray:
+    """float32, saturated: a finite value beyond float32's range becomes its largest, not Inf."""
+    big = float(np.finfo(np.float32).max)
+    return np.clip(np.asarray(values, np.float64), -big, big).astype(np.float32)
+
+
 def material_arrays(materials) -> dict:
     """The SceneBuffers fields mat_* of a list of Materials."""
     m = list(materials)
-    rgb = lambda attr: np.array([getattr(x, attr) for x in m], np.float32).reshape(-1, 3)  # noqa: E731
+    rgb = lambda attr: _f32([getattr(x, attr) for x in m]).reshape(-1, 3)  # noqa: E731
     return dict(mat_ambient=rgb("ambient"), mat_diffuse=rgb("diffuse"), mat_specular=rgb("specular"),
-                mat_emissive=rgb("emissive"), mat_shininess=np.array([x.shininess for x in m], np.float32),
+                mat_emissive=rgb("emissive"), mat_shininess=_f32([x.shininess for x in m]),
                 mat_vertex_color=np.array([x.vertex_color for x in m], np.uint8))
 
 
@@ -382,7 +388,8 @@ def light_arrays(lights) -> dict:
     def col(attr, dtype, cols=3):
         if not L:
             return np.zeros((0, cols) if cols else (0,), dtype)
-        return np.array([getattr(x, attr) for x in L], dtype)
+        values = [getattr(x, attr) for x in L]
+        return _f32(values) if dtype == np.float32 else np.array(values, dtype)
     direction = col("direction", np.float64)
     if L:
         norm = np.linalg.norm(direction, axis=1, keepdims=True)

@@ -244,3 +244,16 @@ def test_fuzz_every_attribute(capsys, tmp_path, prim_attr, value):
     assert not [p for p in Path(tmp_path).iterdir() if p.name.startswith(".fuzz")]
     if rc == 0:
         assert np.asarray(Image.open(out)).shape[:2] == (16, 24)
+
+
+def test_values_beyond_float32_saturate_everywhere(capsys, tmp_path):
+    """A dome light of intensity 3e38 at exposure 1000 (global ambient far beyond float32) and a
+    light of intensity 3e38 render white, with no warning from numpy and no Inf."""
+    body = ('def SphereLight "L" {\n float inputs:intensity = 3e38\n double inputs:exposure = 1e6\n}\n'
+            'def DomeLight "D" {\n float inputs:intensity = 3e38\n float inputs:exposure = 1000\n}\n' + QUAD % "")
+    out = tmp_path / "o.png"
+    rc, err = run(capsys, "render", scene(tmp_path, body), "-o", out, "-q", "--resolution", "32x24")
+    assert rc == 0 and err == []
+    from clshade import usd
+    s = usd.load(str(tmp_path / "s.usda"))
+    assert np.all(np.isfinite(s.light_diffuse)) and np.all(np.isfinite(s.settings.global_ambient))

@@ -19,7 +19,7 @@ def usd_camera(rd: Reader, prim, aspect: float, conform: str = "expand") -> Came
     for name in ("focalLength", "horizontalAperture", "verticalAperture"):
         v = getattr(cam, name)
         if not math.isfinite(v) or v <= 0:
-            rd.error(prim, name, f"must be positive and finite, got {v}")
+            rd.error(prim, name, f"must be positive and finite, got {float(v)}")
     # expand the aperture in one direction so that it matches the image (Storm's default)
     h, v = cam.horizontalAperture, cam.verticalAperture
     if conform == "vertical":

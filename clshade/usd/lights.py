@@ -61,7 +61,8 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
         if rd.value(prim, "inputs:enableColorTemperature", False, names=("enableColorTemperature",)):
             kelvin = float(rd.value(prim, "inputs:colorTemperature", 6500.0, names=("colorTemperature",)))
             color = color * np.array(UsdLux.BlackbodyTemperatureAsRgb(kelvin), np.float64)
-        radiance = color * intensity * saturating_exp2(exposure)
+        with np.errstate(over="ignore", invalid="ignore"):     # saturated below, never Inf
+            radiance = np.nan_to_num(color * intensity * saturating_exp2(exposure), nan=0.0, posinf=FLOAT32_MAX)
         if typ == "DomeLight" or typ == "DomeLight_1":
             dome += radiance
             continue
@@ -69,8 +70,9 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
             rd.warn(f"lights of type {typ} are not supported (skipped)", prim)
             continue
         if not rd.value(prim, "inputs:normalize", False, names=("normalize",)):
-            radiance = radiance * _light_area(rd, prim, typ)
-        radiance = np.minimum(radiance / math.pi, FLOAT32_MAX)      # Storm's Lambert: 1/pi
+            with np.errstate(over="ignore"):
+                radiance = radiance * _light_area(rd, prim, typ)
+        radiance = np.minimum(np.nan_to_num(radiance, posinf=FLOAT32_MAX) / math.pi, FLOAT32_MAX)  # Storm's Lambert: 1/pi
         lights.append(lecture_light(rd, prim, typ, radiance))
     return lights, tuple(float(x) for x in np.asarray(global_ambient) + dome)
 
@@ -106,7 +108,7 @@ def lecture_light(rd: Reader, prim, typ: str, radiance: np.ndarray) -> Light:
                      "gives a colour that is not finite")
     a = np.asarray(light.attenuation)
     if np.any(a < 0):
-        rd.error(prim, "clshade:attenuation", f"coefficients must not be negative, got {tuple(a)}")
+        rd.error(prim, "clshade:attenuation", f"coefficients must not be negative, got {tuple(float(x) for x in a)}")
     if light.type != LightType.DIRECTIONAL and not np.any(a > 0):
         rd.error(prim, "clshade:attenuation", "all three coefficients are zero")
     def source(override, usd_names):
