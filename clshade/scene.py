@@ -66,12 +66,11 @@ class CullStyle(enum.IntEnum):
 
 def cull_style_from_name(name: str) -> CullStyle:
     """Storm's spelling: nothing | back | front | backUnlessDoubleSided."""
-    names = {"backunlessdoublesided": CullStyle.BACK_UNLESS_DOUBLE_SIDED, "nothing": CullStyle.NOTHING,
-             "back": CullStyle.BACK, "front": CullStyle.FRONT}
-    try:
-        return names[name.replace("_", "").replace("-", "").lower()]
-    except KeyError:
-        raise ValueError(f"{name!r} is not one of nothing, back, front, backUnlessDoubleSided") from None
+    by_name = {s.name.replace("_", "").lower(): s for s in CullStyle}
+    key = name.replace("_", "").replace("-", "").lower()
+    if key not in by_name:
+        raise ValueError(f"{name!r} is not one of nothing, back, front, backUnlessDoubleSided")
+    return by_name[key]
 
 
 class Display(enum.IntEnum):
@@ -167,6 +166,7 @@ class Settings:
     display: Display = Display.NONE
 
 
+F32_MAX = float(np.finfo(np.float32).max)
 MAX_SIDE = 16384                   # the largest image side, and
 MAX_PIXELS = 8192 * 8192           # the most pixels (about 40 bytes each on the device)
 
@@ -254,10 +254,9 @@ class SceneBuffers:
         return scene.with_settings(shading=ShadingMode(mode))
 
     def with_cull_style(self, style: CullStyle) -> "SceneBuffers":
-        """Faces culled as Storm's cull style says. ``nothing`` draws every face (a back face lit
-        like a double-sided one), ``back`` culls back faces even of double-sided meshes,
-        ``front`` culls front faces: each triangle turned over with its normals, so that the
-        kernels' back-face cull removes what was the front."""
+        """Faces culled as Storm's cull style says: ``nothing`` draws every face (a back face lit
+        like a double-sided one), ``back`` culls back faces even of double-sided meshes, ``front``
+        turns each triangle over with its normals, so that the back-face cull removes the front."""
         style = CullStyle(style)
         if style == CullStyle.BACK_UNLESS_DOUBLE_SIDED:
             return self
@@ -367,8 +366,7 @@ class Material:
 
 def _f32(values) -> np.ndarray:
     """float32, saturated: a finite value beyond float32's range becomes its largest, not Inf."""
-    big = float(np.finfo(np.float32).max)
-    return np.clip(np.asarray(values, np.float64), -big, big).astype(np.float32)
+    return np.clip(np.asarray(values, np.float64), -F32_MAX, F32_MAX).astype(np.float32)
 
 
 def material_arrays(materials) -> dict:
