@@ -80,9 +80,10 @@ def mesh(stage, path, positions, triangles, normals=None, mat=None, shading=None
 
 
 def prototype(stage, name, positions, triangles, normals):
-    """A mesh under a class prim: not drawn itself, referenced by `instance`."""
+    """A mesh under a class prim: not drawn itself, referenced by `instance`. Its analytic normals
+    are authored, so it is not a subdivision surface (which would define normals of its own)."""
     stage.CreateClassPrim("/Prototypes")
-    return mesh(stage, f"/Prototypes/{name}", positions, triangles, normals, subdivision="catmullClark")
+    return mesh(stage, f"/Prototypes/{name}", positions, triangles, normals, subdivision="none")
 
 
 def instance(stage, path, proto, mat=None, shading=None, translate=(0, 0, 0), scale=1.0):

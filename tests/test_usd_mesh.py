@@ -261,3 +261,12 @@ def test_usd_warnings_become_one_line(tmp_path, capfd):
                                                "float3[] scales = [(1, 1, 1)]"))
     assert capfd.readouterr().err == ""
     assert sum("USD warnings" in w for w in s.warnings) <= 1
+
+
+def test_authored_normals_on_a_subdivision_surface_are_ignored(tmp_path):
+    """USD (and Storm): a subdivided surface defines its own normals; authored ones are ignored,
+    with one warning (testUsdImagingGLNormals' Cube_CatmullConstantNormals)."""
+    body = quad('normal3f[] normals = [(1, 0, 0)] (interpolation = "constant")')
+    assert np.allclose(load(tmp_path, body).normals, (1, 0, 0))                     # scheme none: kept
+    s = load(tmp_path, body.replace('uniform token subdivisionScheme = "none"', ""))
+    assert np.allclose(s.normals, (0, 0, 1)) and len(s.warnings) == 1 and "subdivision" in s.warnings[0]

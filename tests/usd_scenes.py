@@ -8,6 +8,7 @@ def Mesh "Quad" {
     point3f[] points = [(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)]
     int[] faceVertexCounts = [4]
     int[] faceVertexIndices = [0, 1, 2, 3]
+    uniform token subdivisionScheme = "none"
     %s
 }
 """

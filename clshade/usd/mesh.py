@@ -141,9 +141,15 @@ def _mesh_polys(rd: Reader, prim) -> Polys | None:
                 rd.error(prim, "normals", "value is not finite (NaN or Inf)")
             normals = (a, str(mesh.GetNormalsInterpolation()))
     holes = mesh.GetHoleIndicesAttr().Get(t) if "holeIndices" in authored else None
+    smooth = "subdivisionScheme" not in authored or str(mesh.GetSubdivisionSchemeAttr().Get(t)) != "none"
+    if smooth and normals is not None:
+        # USD: a subdivided surface defines its own normals; authored ones are ignored (as Storm)
+        rd.warn("subdivision surfaces whose authored normals are ignored (USD: the surface defines its own; "
+                "subdivisionScheme = \"none\" keeps them)", prim)
+        normals = None
     return Polys(P, counts, indices, normals,
                  left_handed="orientation" in authored and mesh.GetOrientationAttr().Get(t) == UsdGeom.Tokens.leftHanded,
-                 smooth="subdivisionScheme" not in authored or str(mesh.GetSubdivisionSchemeAttr().Get(t)) != "none",
+                 smooth=smooth,
                  holes=None if holes is None else np.asarray(holes, np.int64),
                  double_sided="doubleSided" in authored and bool(mesh.GetDoubleSidedAttr().Get(t)),
                  has_display_color="primvars:displayColor" in authored, authored=frozenset(authored))
