@@ -225,6 +225,7 @@ class SceneBuffers:
     mesh_paths: tuple = ()
     light_paths: tuple = ()
     material_names: tuple = ()
+    material_inputs: tuple = ()  # per material {input: texture/primvar/node record} (usd/sources.py)
     warnings: tuple = ()         # what the loader skipped or approximated, one line each
 
     @property
@@ -257,8 +258,7 @@ class SceneBuffers:
         """Faces culled as Storm's cull style says: ``nothing`` draws every face (a back face lit
         like a double-sided one), ``back`` culls back faces even of double-sided meshes, ``front``
         turns each triangle over with its normals, so that the back-face cull removes the front."""
-        style = CullStyle(style)
-        if style == CullStyle.BACK_UNLESS_DOUBLE_SIDED:
+        if CullStyle(style) == CullStyle.BACK_UNLESS_DOUBLE_SIDED:
             return self
         if style == CullStyle.NOTHING:
             return dataclasses.replace(self, tri_double_sided=np.ones(self.num_triangles, np.uint8))

@@ -234,3 +234,60 @@ def test_materialx_materials_that_usd_core_cannot_compose(tmp_path):
     assert np.allclose(textured, 0.5, atol=0.01)
     assert not any("composition" in w for w in s.warnings)
     assert sum("MaterialX" in w for w in s.warnings) == 1                      # the textured input, once
+
+
+def test_every_input_resolves_to_a_constant_primvar_or_texture_record(tmp_path):
+    """The loader is ready for textures: a textured input is a TextureSource (file, channel,
+    wraps, scale/bias, colour space, the st primvar reader, the UsdTransform2d), kept per
+    material in SceneBuffers.material_inputs, with no pxr object in it."""
+    from PIL import Image
+    from clshade.usd.sources import PrimvarSource, TextureSource
+    Image.new("RGB", (4, 4), (255, 255, 255)).save(tmp_path / "white.png")
+    text = fix_binding("""
+def Material "M" {
+    string inputs:stName = "st"
+    token outputs:surface.connect = </M/S.outputs:surface>
+    def Shader "S" {
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor.connect = </M/Tex.outputs:rgb>
+        float inputs:roughness.connect = </M/Tex.outputs:g>
+        token outputs:surface
+    }
+    def Shader "Reader" {
+        uniform token info:id = "UsdPrimvarReader_float2"
+        string inputs:varname.connect = </M.inputs:stName>
+        float2 outputs:result
+    }
+    def Shader "Xf" {
+        uniform token info:id = "UsdTransform2d"
+        float2 inputs:in.connect = </M/Reader.outputs:result>
+        float2 inputs:scale = (2, 2)
+        float inputs:rotation = 30
+        float2 inputs:translation = (0.5, 0)
+        float2 outputs:result
+    }
+    def Shader "Tex" {
+        uniform token info:id = "UsdUVTexture"
+        asset inputs:file = @./white.png@
+        float2 inputs:st.connect = </M/Xf.outputs:result>
+        token inputs:wrapS = "mirror"
+        token inputs:wrapT = "clamp"
+        float4 inputs:scale = (0.5, 0.5, 0.5, 1)
+        token inputs:sourceColorSpace = "raw"
+        float3 outputs:rgb
+        float outputs:g
+    }
+}
+""" + quad('rel material:binding = </M>\nprepend apiSchemas = ["MaterialBindingAPI"]'))
+    s = load(tmp_path, text)
+    m = s.tri_material[0]
+    tex = s.material_inputs[m]["diffuseColor"]
+    assert isinstance(tex, TextureSource) and tex.channel == "rgb" and tex.wrap == ("mirror", "clamp")
+    assert tex.scale == (0.5, 0.5, 0.5, 1.0) and tex.color_space == "raw" and tex.resolved.endswith("white.png")
+    assert tex.st == PrimvarSource("st", None, "/M/Reader") and tex.transform == ((2.0, 2.0), 30.0, (0.5, 0.0))
+    assert s.material_inputs[m]["roughness"].channel == "g"
+    assert np.allclose(s.mat_diffuse[m], 0.5)                     # the mean, scaled, until sampled
+    from clshade.errors import SceneError
+    with pytest.raises(SceneError) as e:
+        load(tmp_path, text.replace('"mirror"', '"sideways"'))
+    assert e.value.prim == "/M/Tex" and e.value.attribute == "inputs:wrapS"

@@ -63,6 +63,7 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
         **geometry, **material_arrays(materials), **light_arrays(lights),
         camera=camera, settings=settings, source=path, mesh_paths=tuple(out.paths),
         light_paths=tuple(light.path for light in lights), material_names=tuple(m.name for m in materials),
+        material_inputs=tuple(mats.sources.get(i, {}) for i in range(len(materials))),
         warnings=tuple(rd.warnings),
     )
 

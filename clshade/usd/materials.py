@@ -17,6 +17,7 @@ from ..scene import Material
 from .images import image_mean, srgb_to_linear
 from .mtlx import MtlxMaterials
 from .reader import Reader, kind_of
+from .sources import Constant, OtherNode, PrimvarSource, TextureSource, resolve
 
 DEFAULT_MATERIAL = Material(name="default")       # OpenGL's
 PREVIEW_DIFFUSE = (0.18, 0.18, 0.18)              # UsdPreviewSurface's fallback diffuseColor
@@ -30,98 +31,62 @@ class PrimvarColor:
     scale: float               # (1 - metallic) of the metallic workflow
 
 
-def read_texture_mean(rd: Reader, shader, file_input) -> np.ndarray | None:
-    """Mean colour (RGBA in [0, 1], not yet decoded) of a UsdUVTexture's image; None (with a
-    warning naming the file) where it cannot be read."""
-    asset = file_input.Get(rd.time)
-    path = getattr(asset, "resolvedPath", "") or ""
-    name = getattr(asset, "path", "") or str(asset)
-    return image_mean(rd, shader.GetPrim(), path, name)
-
-
 class Inputs:
-    """Reads a surface shader's inputs through whatever produces each one."""
+    """Reads a surface shader's inputs as constants, through whatever produces each one
+    (sources.py): its value, a texture's mean (until textures are sampled per pixel), a primvar
+    reader's or another node's fallback. ``sources`` keeps every input not authored as a
+    constant, as plain records, for the texture stage."""
 
     def __init__(self, rd: Reader, material_prim):
         self.rd, self.material = rd, material_prim
-
-    def producer(self, shader, name):
-        """The attribute that produces input ``name``: an input's value or a node's output."""
-        inp = shader.GetInput(name)
-        if not inp:
-            return None
-        producers = inp.GetValueProducingAttributes()
-        return producers[0] if producers else None
+        self.sources: dict = {}
 
     def value(self, shader, name, default):
-        """A constant for the input: its value, a texture's mean, a primvar reader's fallback."""
-        attr = self.producer(shader, name)
-        if attr is None:
+        src = resolve(self.rd, shader, name, kind_of(default))
+        if src is None:
             return default
-        if UsdShade.Output.IsOutput(attr):
-            return self._node_value(UsdShade.Shader(attr.GetPrim()), attr, name, default)
-        v = attr.Get(self.rd.time)
-        if v is None:
-            return default
-        if kind_of(default) is not None:                   # a float, colour, int: checked, or refused
-            v = self.rd.coerce(attr.GetPrim(), attr.GetName(), v, kind_of(default))
-        self.rd.check_finite(attr.GetPrim(), attr.GetName(), v)
-        return v
-
-    def primvar_reader(self, shader, name):
-        """(primvar name, fallback) where input ``name`` comes from a UsdPrimvarReader, else None."""
-        attr = self.producer(shader, name)
-        if attr is None or not UsdShade.Output.IsOutput(attr):
-            return None
-        node = UsdShade.Shader(attr.GetPrim())
-        if not str(node.GetIdAttr().Get() or "").startswith("UsdPrimvarReader"):
-            return None
-        varname = self.value(node, "varname", None)
-        return (str(varname) if varname else None), self._fallback(node)
-
-    def _fallback(self, node):
-        inp = node.GetInput("fallback")
-        v = inp.Get(self.rd.time) if inp else None
-        return None if v is None else np.atleast_1d(np.asarray(v, np.float64))
-
-    def _node_value(self, node, output, name, default):
-        rd, ident = self.rd, str(node.GetIdAttr().Get() or "")
+        if isinstance(src, Constant):
+            return src.value
+        self.sources[name] = src
         v = None
-        if ident == "UsdUVTexture":
-            v = self._texture(node)
+        if isinstance(src, TextureSource):
+            v = self._texture_mean(src)
             if v is not None:
-                rd.warn(f"textured {name} inputs (their mean colour used: textures are not sampled yet)",
-                        self.material)
-        elif ident.startswith("UsdPrimvarReader"):
-            v = None                                   # per mesh (diffuseColor), else the fallback
-        else:
-            rd.warn(f"inputs fed by {ident or 'an unknown'} shader nodes (the node's fallback used)", node.GetPrim())
-        if v is None:
-            v = self._fallback(node)
+                self.rd.warn(f"textured {name} inputs (their mean colour used: textures are not sampled yet)",
+                             self.material)
+        elif isinstance(src, OtherNode):
+            self.rd.warn(f"inputs fed by {src.ident or 'an unknown'} shader nodes (the node's fallback used)",
+                         self.material, src.node)
+        if v is None and src.fallback is not None:
+            v = np.asarray(src.fallback, np.float64)
         if v is None:
             return default
-        channel = {"r": 0, "g": 1, "b": 2, "a": 3}.get(UsdShade.Utils.GetBaseNameAndType(output.GetName())[0], 0)
+        channel = {"r": 0, "g": 1, "b": 2, "a": 3}.get(getattr(src, "channel", "r"), 0)
         if isinstance(default, (int, float)):
             return float(v[min(channel, len(v) - 1)])
         rgb = v[:3] if len(v) >= 3 else np.repeat(v[:1], 3)
         return tuple(float(x) for x in rgb)
 
-    def _texture(self, node) -> np.ndarray | None:
-        """A UsdUVTexture's mean value: scale * decoded texel + bias (SPEC section 7)."""
-        file_input = node.GetInput("file")
-        if not file_input or file_input.Get(self.rd.time) is None:
+    def primvar_reader(self, shader, name):
+        """(primvar name, fallback) where input ``name`` comes from a UsdPrimvarReader, else None."""
+        src = resolve(self.rd, shader, name)
+        if not isinstance(src, PrimvarSource):
             return None
-        c = read_texture_mean(self.rd, node, file_input)
+        return src.name, None if src.fallback is None else np.asarray(src.fallback, np.float64)
+
+    def _texture_mean(self, src: TextureSource) -> np.ndarray | None:
+        """The texture's mean value: scale * decoded texel + bias (SPEC section 7)."""
+        c = image_mean(self.rd, self.material, src.resolved, src.asset) if (src.resolved or src.asset) else None
         if c is None:
             return None
-        space = node.GetInput("sourceColorSpace")
-        if not space or str(space.Get(self.rd.time) or "auto") != "raw":
+        if src.color_space == "sRGB" or (src.color_space == "auto" and _eight_bit_rgb(src.resolved)):
             c = np.concatenate([srgb_to_linear(c[:3]), c[3:]])                 # alpha is not decoded
-        for attr, op in (("scale", np.multiply), ("bias", np.add)):
-            inp = node.GetInput(attr)
-            if inp and inp.Get(self.rd.time) is not None:
-                c = op(c, np.resize(np.asarray(inp.Get(self.rd.time), np.float64), 4))
-        return c
+        return c * np.asarray(src.scale) + np.asarray(src.bias)
+
+
+def _eight_bit_rgb(path: str) -> bool:
+    """SPEC section 7: `auto` decodes 8-bit RGB(A) images and leaves other images raw."""
+    return not path.lower().endswith((".exr", ".hdr", ".tif", ".tiff")) or path.lower().endswith("]")
 
 
 def _surface_shader(material):
@@ -133,7 +98,7 @@ def _surface_shader(material):
 
 def material_record(rd: Reader, material) -> tuple:
     """(the Material of a bound material prim or None where it has no surface clshade reads,
-    its PrimvarColor or None). UsdPreviewSurface as Storm reads it (SPEC section 5): with the
+    its PrimvarColor or None, its inputs that are not constants {name: source}). UsdPreviewSurface as Storm reads it (SPEC section 5): with the
     metallic workflow the diffuse colour is scaled by (1 - metallic); clshade: overrides are
     exact."""
     prim = material.GetPrim()
@@ -143,7 +108,8 @@ def material_record(rd: Reader, material) -> tuple:
     if shader is None and all(v is None for v in overrides.values()):
         rd.warn("materials without a UsdPreviewSurface surface (MaterialX or another shader?): "
                 "the default material used", prim)
-        return None, None
+        return None, None, {}
+    sources = {}
     diffuse, emissive, specular, shininess, from_primvar = PREVIEW_DIFFUSE, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 68.0, None
     if shader is not None:
         inputs = Inputs(rd, prim)
@@ -163,13 +129,14 @@ def material_record(rd: Reader, material) -> tuple:
             fallback = diffuse if reader[1] is None else tuple(np.resize(reader[1], 3).astype(float))
             from_primvar = PrimvarColor(reader[0], fallback, kd)
         diffuse = tuple(c * kd for c in diffuse)
+        sources = inputs.sources
     rec = [diffuse, diffuse, specular, emissive, shininess]
     for i, k in enumerate(("ambient", "diffuse", "specular", "emissive", "shininess")):
         if overrides[k] is not None:
             rec[i] = float(overrides[k]) if k == "shininess" else _rgb(rd, prim, f"clshade:{k}", overrides[k])
     if rec[4] < 0:
         rd.error(prim, "clshade:shininess", f"must not be negative, got {rec[4]}")
-    return Material(*rec, vertex_color=from_primvar is not None, name=str(prim.GetPath())), from_primvar
+    return Material(*rec, vertex_color=from_primvar is not None, name=str(prim.GetPath())), from_primvar, sources
 
 
 def _rgb(rd, prim, name, v) -> tuple:
@@ -187,15 +154,19 @@ class Materials:
         self.rd, self.materials, self.index = rd, [], {}
         self.by_path: dict = {}
         self.primvar: dict = {}
+        self.sources: dict = {}          # material index -> {input: source}, where not constant
         self.mtlx = None
 
-    def add(self, material: Material, primvar: PrimvarColor | None = None) -> int:
-        key = (material.values(), primvar)
+    def add(self, material: Material, primvar: PrimvarColor | None = None, sources: dict | None = None) -> int:
+        sources = sources or {}
+        key = (material.values(), primvar, tuple(sorted(sources.items())))
         if key not in self.index:
             self.index[key] = len(self.materials)
             self.materials.append(material)
             if primvar is not None:
                 self.primvar[self.index[key]] = primvar
+            if sources:
+                self.sources[self.index[key]] = dict(sources)
         return self.index[key]
 
     def bound(self, prim) -> int | None:
@@ -205,8 +176,8 @@ class Materials:
             return self._unresolved(prim, rel)
         path = str(mat.GetPath())
         if path not in self.by_path:
-            rec, primvar = material_record(self.rd, mat)
-            self.by_path[path] = None if rec is None else self.add(rec, primvar)
+            rec, primvar, sources = material_record(self.rd, mat)
+            self.by_path[path] = None if rec is None else self.add(rec, primvar, sources)
         return self.by_path[path]
 
     def _unresolved(self, prim, rel) -> int | None:

@@ -43,10 +43,10 @@ class LocalMesh:
     pos: np.ndarray       # (V, 3) float64
     nrm: np.ndarray | None  # (V, 3) float64, unit or zero, in the prim's space; None: smooth
                             # area-weighted normals, computed in world space (MeshOut.finish)
-    col: np.ndarray       # (V, 3) float32
-    vmat: np.ndarray      # (V,) int32
-    tris: np.ndarray      # (T, 3) int64, counter-clockwise = front, in the prim's space
-    tmat: np.ndarray      # (T,) int32
+    col: np.ndarray | None  # (V, 3) float32; None: no vertex colours (zeros)
+    vmat: np.ndarray | int  # (V,) int32, or one material for every vertex (small meshes by the
+    tris: np.ndarray        # million keep memory down); tris (T, 3) int64, counter-clockwise = front
+    tmat: np.ndarray | int  # (T,) int32, or one material for every triangle
     shading: int
     double_sided: bool
     path: str
@@ -261,11 +261,9 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
     if col_idx is None and n_idx is indices and (len(face_mat) == 0 or np.all(face_mat == face_mat[0])):
         # the common case: normals per point (or computed), one material: the points are the
         # vertices, no splitting needed
-        n = len(polys.points)
-        return LocalMesh(pos=polys.points, nrm=n_vals, col=np.zeros((n, 3), np.float32),
-                         vmat=np.full(n, face_mat[0] if len(face_mat) else 0, np.int32), tris=indices[corner_tri],
-                         tmat=face_mat[face_of_tri].astype(np.int32), shading=shading,
-                         double_sided=polys.double_sided, path=str(prim.GetPath()),
+        m = int(face_mat[0]) if len(face_mat) else 0
+        return LocalMesh(pos=polys.points, nrm=n_vals, col=None, vmat=m, tris=indices[corner_tri], tmat=m,
+                         shading=shading, double_sided=polys.double_sided, path=str(prim.GetPath()),
                          n_faces=len(polys.counts), face_of_tri=face_of_tri if n_vals is None else None,
                          corner_vertex=indices if n_vals is None else None,
                          face_of_corner=face_of_corner if n_vals is None else None)

@@ -15,7 +15,7 @@ from ..scene import Display, Fog, FogDistance, FogEvaluation, FogMode, LightMode
 
 
 KIND_WORDS = {"float": "a number", "int": "an integer", "bool": "a boolean", "color": "a colour of 3 numbers",
-              "int2": "two integers", "token": "a token"}
+              "int2": "two integers", "float2": "two numbers", "float4": "four numbers", "token": "a token"}
 
 
 def kind_of(default) -> str | None:
@@ -107,7 +107,7 @@ class Reader:
             if kind == "bool":
                 return bool(x)
             return int(x) if float(x).is_integer() else bad(KIND_WORDS[kind])
-        size = {"color": 3, "int2": 2}[kind]
+        size = {"color": 3, "int2": 2, "float2": 2, "float4": 4}[kind]
         if a.shape != (size,) or a.dtype.kind not in "biuf":
             return bad(KIND_WORDS[kind])
         return tuple(int(x) for x in a) if kind == "int2" else tuple(float(x) for x in a)

@@ -52,9 +52,9 @@ class MeshOut:
             self._smooth_normals(N, pos, tris, deferred, locals_, nt, first_v)
         nrm = unit(N).astype(np.float32)
         return dict(
-            positions=pos, normals=nrm, colors=np.concatenate([lm.col for lm in locals_]).astype(np.float32),
-            vertex_material=np.concatenate([lm.vmat for lm in locals_]).astype(np.int32),
-            triangles=tris.astype(np.int32), tri_material=np.concatenate([lm.tmat for lm in locals_]).astype(np.int32),
+            positions=pos, normals=nrm, colors=_per_vertex_colours(locals_, nv),
+            vertex_material=_per_element(locals_, "vmat", nv),
+            triangles=tris.astype(np.int32), tri_material=_per_element(locals_, "tmat", nt),
             tri_shading=np.repeat(np.array([lm.shading for lm in locals_], np.uint8), nt),
             tri_double_sided=np.repeat(np.array([lm.double_sided for lm in locals_], np.uint8), nt))
 
@@ -77,3 +77,19 @@ class MeshOut:
         face_n = np.zeros((int(n_faces.sum()), 3))
         np.add.at(face_n, tri_face, cross(pos[T[:, 1]] - pos[T[:, 0]], pos[T[:, 2]] - pos[T[:, 0]]))
         np.add.at(N, corner_v, face_n[corner_face])
+
+
+def _per_element(locals_, attr: str, counts: np.ndarray) -> np.ndarray:
+    """(sum counts,) int32 of each mesh's array, or its one value repeated."""
+    values = [getattr(lm, attr) for lm in locals_]
+    if all(isinstance(v, int) for v in values):
+        return np.repeat(np.array(values, np.int32), counts)
+    return np.concatenate([np.full(n, v, np.int32) if isinstance(v, int) else np.asarray(v, np.int32)
+                           for v, n in zip(values, counts)])
+
+
+def _per_vertex_colours(locals_, nv: np.ndarray) -> np.ndarray:
+    if all(lm.col is None for lm in locals_):
+        return np.zeros((int(nv.sum()), 3), np.float32)
+    return np.concatenate([np.zeros((n, 3), np.float32) if lm.col is None else lm.col
+                           for lm, n in zip(locals_, nv)]).astype(np.float32)
