@@ -291,3 +291,12 @@ def Material "M" {
     with pytest.raises(SceneError) as e:
         load(tmp_path, text.replace('"mirror"', '"sideways"'))
     assert e.value.prim == "/M/Tex" and e.value.attribute == "inputs:wrapS"
+
+
+def test_primvar_reader_without_fallback_gives_black(tmp_path):
+    """A UsdPrimvarReader whose primvar the mesh lacks and that authors no fallback gives the
+    node's own fallback, zero (Storm's testPreviewSurfaceFallbackPrimvar: a black quad)."""
+    text = fix_binding((PRIMVAR_MATERIAL % (0, "misspelt")).replace("float3 inputs:fallback = (0.5, 0.5, 0.5)", "")
+                       + quad('rel material:binding = </M>\nprepend apiSchemas = ["MaterialBindingAPI"]'))
+    s = load(tmp_path, text)
+    assert np.allclose(s.colors, 0)

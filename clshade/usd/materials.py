@@ -59,6 +59,8 @@ class Inputs:
                          self.material, src.node)
         if v is None and src.fallback is not None:
             v = np.asarray(src.fallback, np.float64)
+        if v is None and isinstance(src, PrimvarSource):
+            v = np.zeros(4)                   # UsdPrimvarReader_*'s own fallback is zero (as Storm)
         if v is None:
             return default
         channel = {"r": 0, "g": 1, "b": 2, "a": 3}.get(getattr(src, "channel", "r"), 0)
@@ -126,7 +128,7 @@ def material_record(rd: Reader, material) -> tuple:
         shininess = (1 - float(np.clip(roughness, 0.0, 1.0))) * 120 + 8      # Storm's mapping
         reader = inputs.primvar_reader(shader, "diffuseColor")
         if reader is not None and reader[0] and overrides["diffuse"] is None:
-            fallback = diffuse if reader[1] is None else tuple(np.resize(reader[1], 3).astype(float))
+            fallback = (0.0, 0.0, 0.0) if reader[1] is None else tuple(np.resize(reader[1], 3).astype(float))
             from_primvar = PrimvarColor(reader[0], fallback, kd)
         diffuse = tuple(c * kd for c in diffuse)
         sources = inputs.sources

@@ -211,14 +211,21 @@ def scene_of(case: Case, width: int, height: int):
 def run(renderer, case: Case) -> dict:
     """Render the case; its IoU against the baseline's coverage, and each side's coverage."""
     from PIL import Image
+
+    from clshade.scene import Display
     with Image.open(case.baseline) as im:
         width, height = im.size
+        base = np.asarray(im.convert("RGB"), np.float64) / 255
     storm = baseline_coverage(case)
-    scene = scene_of(case, width, height)
+    scene = scene_of(case, width, height).with_settings(display=Display.SRGB)
+    brightness = float("nan")
     if scene.num_triangles == 0:
         ours = np.zeros_like(storm)
     else:
         frame = renderer.render(scene, read_back=True)
         ours = frame.vis_tri >= 0
+        both = ours & storm
+        if both.any():        # colours differ by design (lights, materials): compared loosely, printed only
+            brightness = float(frame.image[..., :3][both].mean() / 255 / max(base[both].mean(), 1e-3))
     return {"case": case.name, "iou": iou(ours, storm), "ours": float(ours.mean()), "storm": float(storm.mean()),
-            "scope": case.scope, "warnings": scene.warnings}
+            "brightness": brightness, "scope": case.scope, "warnings": scene.warnings}

@@ -20,11 +20,12 @@ def results(renderer):
 
 
 def table(results) -> str:
-    lines = [f"{'case':72s} {'IoU':>6s} {'ours':>6s} {'Storm':>6s}  note"]
+    lines = [f"{'case':72s} {'IoU':>6s} {'ours':>6s} {'Storm':>6s} {'bright':>6s}  note   "
+             "(ours, Storm: covered fraction; bright: our mean sRGB value over Storm's, where both cover)"]
     for r in results.values():
         note = (S.OUT_OF_SCOPE.get(r["scope"], "") if r["scope"] else
                 "" if r["iou"] >= THRESHOLD else "MISS: " + (S.known_miss(r["case"]) or "?"))
-        lines.append(f"{r['case'][:72]:72s} {r['iou']:6.3f} {r['ours']:6.3f} {r['storm']:6.3f}  {note}")
+        lines.append(f"{r['case'][:72]:72s} {r['iou']:6.3f} {r['ours']:6.3f} {r['storm']:6.3f} {r['brightness']:6.2f}  {note}")
     in_scope = [r for r in results.values() if not r["scope"]]
     passed = sum(r["iou"] >= THRESHOLD for r in in_scope)
     lines.append(f"{passed} of {len(in_scope)} cases in scope reach IoU {THRESHOLD} "
