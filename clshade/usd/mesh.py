@@ -50,8 +50,8 @@ class LocalMesh:
     shading: int
     double_sided: bool
     path: str
-    # where nrm is None: the polygons, for their normals (face of each triangle; vertex and face
-    # of each face-vertex corner)
+    # where nrm is None and the faces are not all triangles: the polygons, for their normals
+    # (face of each triangle; vertex and face of each face-vertex corner)
     n_faces: int = 0
     face_of_tri: np.ndarray | None = None
     corner_vertex: np.ndarray | None = None
@@ -176,12 +176,16 @@ def _by_interpolation(rd, prim, attr, values, interp, n_points, face_of_corner, 
     return np.arange(n_corners)
 
 
+def _triangles_only(polys: Polys) -> bool:
+    return (polys.holes is None or not len(polys.holes)) and bool(np.all(polys.counts == 3))
+
+
 def _triangulate(polys: Polys):
     """Fan triangulation, holes skipped: (corners of each triangle (T, 3), face of each
     triangle, face of each face-vertex corner)."""
     counts = polys.counts
     n_faces = len(counts)
-    if (polys.holes is None or not len(polys.holes)) and np.all(counts == 3):     # triangles already
+    if _triangles_only(polys):                                                   # triangles already
         corner_tri = np.arange(3 * n_faces, dtype=np.int64).reshape(-1, 3)
         face = np.arange(n_faces)
         return corner_tri, face, np.repeat(face, 3)
@@ -264,9 +268,9 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
         m = int(face_mat[0]) if len(face_mat) else 0
         return LocalMesh(pos=polys.points, nrm=n_vals, col=None, vmat=m, tris=indices[corner_tri], tmat=m,
                          shading=shading, double_sided=polys.double_sided, path=str(prim.GetPath()),
-                         n_faces=len(polys.counts), face_of_tri=face_of_tri if n_vals is None else None,
-                         corner_vertex=indices if n_vals is None else None,
-                         face_of_corner=face_of_corner if n_vals is None else None)
+                         **({} if n_vals is not None or _triangles_only(polys) else
+                            dict(n_faces=len(polys.counts), face_of_tri=face_of_tri, corner_vertex=indices,
+                                 face_of_corner=face_of_corner)))
     if n_vals is None:          # vertices will be split: smooth normals shared across the splits, now
         n_vals, n_idx = _normals(rd, prim, polys, corner_tri, face_of_tri, face_of_corner)
     corner_mat = face_mat[face_of_corner]

@@ -63,6 +63,17 @@ class MeshOut:
         """Smooth normals of every deferred draw at once, in world space with the final winding:
         each polygon's area-weighted normal (its triangles' cross products summed) added to
         every point of the polygon, so the result does not depend on the triangulation."""
+        is_tri = np.zeros(len(locals_), bool)                     # meshes of triangles: each its own face
+        tri_meshes = [d for d in deferred if locals_[d].face_of_tri is None]
+        is_tri[tri_meshes] = True
+        if tri_meshes:
+            T = tris[np.repeat(is_tri, nt)]
+            face_n = cross(pos[T[:, 1]] - pos[T[:, 0]], pos[T[:, 2]] - pos[T[:, 0]])
+            for k in range(3):
+                np.add.at(N, T[:, k], face_n)
+        deferred = [d for d in deferred if not is_tri[d]]
+        if not deferred:
+            return
         dl = [locals_[d] for d in deferred]
         n_faces = np.array([lm.n_faces for lm in dl])
         face_base = np.concatenate([[0], np.cumsum(n_faces)[:-1]]).astype(np.int64)
