@@ -40,21 +40,22 @@ def _non_negative(text):
     return v
 
 
-def _table_size(text):
+def _parse(text, convert, what):
     try:
-        n = int(text)
+        return convert(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+
+
+def _table_size(text):
+    n = _parse(text, int, "an integer")
     if n == 1 or n < 0 or n > fogtables.MAX_TABLE:
         raise argparse.ArgumentTypeError(f"0 (exact) or from 2 to {fogtables.MAX_TABLE}, got {n}")
     return n
 
 
 def _finite(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    v = _parse(text, float, "a number")
     if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
     return v
