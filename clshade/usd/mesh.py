@@ -37,7 +37,7 @@ class Polys:
     authored: frozenset | None = None  # the prim's authored property names, where known
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)          # slots: a million small meshes, no dict each
 class LocalMesh:
     """Triangles of one gprim, in its own space; every per-vertex quantity single-valued."""
     pos: np.ndarray       # (V, 3) float64

@@ -41,12 +41,12 @@ class MeshOut:
         normal_m[invertible] = np.transpose(np.linalg.inv(A[invertible]), (0, 2, 1))
         P = np.concatenate([lm.pos for lm in locals_])
         N = np.concatenate([lm.nrm if lm.nrm is not None else np.zeros_like(lm.pos) for lm in locals_])
-        pos = np.einsum("vi,vij->vj", P, A[draw_of_v]) + t[draw_of_v]
+        pos = _rows_times(P, A, draw_of_v) + t[draw_of_v]
         first_v = np.concatenate([[0], np.cumsum(nv)[:-1]])
         tris = np.concatenate([lm.tris for lm in locals_]) + first_v[draw_of_t][:, None]
         flip = det[draw_of_t] < 0
         tris[flip] = tris[flip][:, [0, 2, 1]]
-        N = np.einsum("vi,vij->vj", N, normal_m[draw_of_v])
+        N = _rows_times(N, normal_m, draw_of_v)
         deferred = [d for d, lm in enumerate(locals_) if lm.nrm is None]
         if deferred:
             self._smooth_normals(N, pos, tris, deferred, locals_, nt, first_v)
@@ -104,3 +104,13 @@ def _per_vertex_colours(locals_, nv: np.ndarray) -> np.ndarray:
         return np.zeros((int(nv.sum()), 3), np.float32)
     return np.concatenate([np.zeros((n, 3), np.float32) if lm.col is None else lm.col
                            for lm, n in zip(locals_, nv)]).astype(np.float32)
+
+
+def _rows_times(rows: np.ndarray, matrices: np.ndarray, which: np.ndarray, chunk: int = 1 << 18) -> np.ndarray:
+    """rows[v] @ matrices[which[v]] for every v, in chunks (the gathered (V, 3, 3) matrices of
+    a million meshes would take more memory than the scene)."""
+    out = np.empty_like(rows)
+    for a in range(0, len(rows), chunk):
+        b = min(a + chunk, len(rows))
+        out[a:b] = np.einsum("vi,vij->vj", rows[a:b], matrices[which[a:b]])
+    return out
