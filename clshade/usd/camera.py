@@ -46,6 +46,20 @@ def usd_camera(rd: Reader, prim, aspect: float, conform: str = "expand") -> Came
                   path=str(prim.GetPath()))
 
 
+def clip_planes(rd: Reader, prim) -> list:
+    """The camera's clippingPlanes in world space: (a, b, c, d) keeping a x + b y + c z + d >= 0
+    (authored in the camera's space; h_world = M^-1 h for row-vector points p M)."""
+    cam = UsdGeom.Camera(prim).GetCamera(rd.time)
+    planes = [np.asarray(h, np.float64) for h in cam.clippingPlanes]
+    if not planes:
+        return []
+    for h in planes:
+        if not np.all(np.isfinite(h)):
+            rd.error(prim, "clippingPlanes", "a plane is not finite")
+    inv = np.linalg.inv(np.array(cam.transform, np.float64))
+    return [inv @ h for h in planes]
+
+
 def default_camera(positions: np.ndarray, up_axis: str, aspect: float) -> Camera:
     """usdview's framing: 45 degrees vertical field of view, looking at the centre of the
     bounding box from the front and a little above, at the distance that frames its sphere."""

@@ -9,7 +9,8 @@ from pxr import Sdf, Usd, UsdGeom, UsdUtils
 
 from ..errors import SceneError
 from ..scene import HEADLIGHT, Light, LightType, SceneBuffers, Settings, material_arrays, light_arrays
-from .camera import default_camera, usd_camera
+from ..clip import clip_geometry
+from .camera import clip_planes, default_camera, usd_camera
 from .lights import read_lights
 from .materials import DEFAULT_MATERIAL, Materials
 from .instancer import instances
@@ -42,6 +43,8 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
     geometry = out.finish()
     positions = geometry["positions"]
     camera, cam_prim = _camera(rd, stage, rs, cameras, camera_path, positions, settings.width / settings.height, conform)
+    if cam_prim is not None:
+        geometry = clip_geometry(geometry, clip_planes(rd, cam_prim))   # the camera's clippingPlanes
     if cam_prim is not None and not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
         settings = Settings(**{**settings.__dict__, "exposure": float(rd.value(cam_prim, "exposure", 0.0))})
 
