@@ -270,3 +270,10 @@ def test_authored_normals_on_a_subdivision_surface_are_ignored(tmp_path):
     assert np.allclose(load(tmp_path, body).normals, (1, 0, 0))                     # scheme none: kept
     s = load(tmp_path, body.replace('uniform token subdivisionScheme = "none"', ""))
     assert np.allclose(s.normals, (0, 0, 1)) and len(s.warnings) == 1 and "subdivision" in s.warnings[0]
+
+
+def test_purpose_passes_through_a_prim_that_is_not_imageable(tmp_path):
+    """A typeless prim between a render-purpose Xform and a mesh keeps the mesh render."""
+    body = 'def Xform "G" { uniform token purpose = "render"\ndef "Plain" {\n' + quad() + '}\n}'
+    assert load(tmp_path, body).num_triangles == 0
+    assert load(tmp_path, body, purposes=("render",)).num_triangles == 2

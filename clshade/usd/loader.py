@@ -150,11 +150,14 @@ class Walk:
             if img:
                 own = img.GetPurposeAttr()
                 p = str(own.Get()) if own.HasAuthoredValue() else purpose.get(prim.GetPath().GetParentPath(), "default")
-                purpose[prim.GetPath()] = p
+                if p != "default":                   # only what children inherit (memory: 10^6 prims)
+                    purpose[prim.GetPath()] = p
                 hidden = img.GetVisibilityAttr().Get(rd.time) == UsdGeom.Tokens.invisible
                 if hidden or p not in self.purposes:
                     it.PruneChildren()
                     continue
+            elif prim.GetPath().GetParentPath() in purpose:      # not imageable: passes its parent's on
+                purpose[prim.GetPath()] = purpose[prim.GetPath().GetParentPath()]
             if cameras is not None and prim.IsA(UsdGeom.Camera):
                 cameras.append(prim)
             if prim.IsA(UsdGeom.PointInstancer):
