@@ -55,7 +55,6 @@ def _clip_one(geo: dict, plane: np.ndarray) -> dict:
     e1, e2 = cut_point(o, n1), cut_point(o, n2)               # where the cut crosses the two edges
     tris = [keep]
     fields = {f: [kept[f]] for f in tri_fields}
-    src = cut
     # one corner inside: the triangle (odd, e1, e2)
     tris.append(np.stack([o, e1, e2], axis=1)[one_in])
     # two inside: the quad (e1, n1, n2, e2) as two triangles
@@ -63,7 +62,7 @@ def _clip_one(geo: dict, plane: np.ndarray) -> dict:
     tris.append(np.stack([e1, n1, n2], axis=1)[two])
     tris.append(np.stack([e1, n2, e2], axis=1)[two])
     for f in tri_fields:
-        fields[f] += [geo[f][src][one_in], geo[f][src][two], geo[f][src][two]]
+        fields[f] += [geo[f][cut][one_in], geo[f][cut][two], geo[f][cut][two]]
     out = dict(geo)
     for f in vertex_fields:
         out[f] = np.concatenate(new[f]).astype(geo[f].dtype)

@@ -11,19 +11,12 @@ import math
 import numpy as np
 from pxr import Usd, UsdGeom, UsdLux
 
-from ..scene import Light, LightType
+from ..pack import exposure_scale
+from ..scene import F32_MAX, Light, LightType
 from .reader import Reader
 
 LIGHT_TYPES = {"DistantLight", "SphereLight", "DiskLight", "RectLight", "DomeLight",
                "CylinderLight", "GeometryLight", "PortalLight", "PluginLight", "DomeLight_1"}
-
-
-FLOAT32_MAX = float(np.finfo(np.float32).max)
-
-
-def saturating_exp2(ev: float) -> float:
-    """2^ev, saturated to the largest float32 (SPEC: finite inputs never become Inf)."""
-    return 2.0 ** min(ev, 127.0)
 
 
 def _light_area(rd, prim, typ) -> float:
@@ -62,7 +55,7 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
             kelvin = float(rd.value(prim, "inputs:colorTemperature", 6500.0, names=("colorTemperature",)))
             color = color * np.array(UsdLux.BlackbodyTemperatureAsRgb(kelvin), np.float64)
         with np.errstate(over="ignore", invalid="ignore"):     # saturated below, never Inf
-            radiance = np.nan_to_num(color * intensity * saturating_exp2(exposure), nan=0.0, posinf=FLOAT32_MAX)
+            radiance = np.nan_to_num(color * intensity * exposure_scale(exposure), nan=0.0, posinf=F32_MAX)
         if typ == "DomeLight" or typ == "DomeLight_1":
             dome += radiance
             continue
@@ -72,7 +65,7 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
         if not rd.value(prim, "inputs:normalize", False, names=("normalize",)):
             with np.errstate(over="ignore"):
                 radiance = radiance * _light_area(rd, prim, typ)
-        radiance = np.minimum(np.nan_to_num(radiance, posinf=FLOAT32_MAX) / math.pi, FLOAT32_MAX)  # Storm's Lambert: 1/pi
+        radiance = np.minimum(np.nan_to_num(radiance, posinf=F32_MAX) / math.pi, F32_MAX)  # Storm's Lambert: 1/pi
         lights.append(lecture_light(rd, prim, typ, radiance))
     return lights, tuple(float(x) for x in np.asarray(global_ambient) + dome)
 

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 import numpy as np
 from pxr import Sdf, Usd, UsdGeom, UsdUtils
 
 from ..errors import SceneError
-from ..scene import HEADLIGHT, Light, LightType, SceneBuffers, Settings, material_arrays, light_arrays
+from ..scene import HEADLIGHT, Light, LightType, SceneBuffers, material_arrays, light_arrays
 from ..clip import clip_geometry
 from .camera import clip_planes, default_camera, usd_camera
 from .lights import read_lights
@@ -30,7 +31,7 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
     composition = [c for c in composition if not (".mtlx" in c and _have_materialx())]
     if composition:
         first = composition[0].split(" -- ")[1] if " -- " in composition[0] else composition[0]
-        rd.kinds[f"USD composition warnings: {len(composition)}, the first: {first[:200]}"] = [0, "", ""]
+        rd.summary(f"USD composition warnings: {len(composition)}, the first: {first[:200]}")
     collector = UsdUtils.CoalescingDiagnosticDelegate()     # USD's own warnings: one line in the end
     rs = render_settings_prim(stage)
     settings = read_settings(rd, rs, resolution)
@@ -45,21 +46,21 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
     camera, cam_prim = _camera(rd, stage, rs, cameras, camera_path, positions, settings.width / settings.height, conform)
     if cam_prim is not None:
         geometry = clip_geometry(geometry, clip_planes(rd, cam_prim))   # the camera's clippingPlanes
-    if cam_prim is not None and not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
-        settings = Settings(**{**settings.__dict__, "exposure": float(rd.value(cam_prim, "exposure", 0.0))})
+        if not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
+            settings = dataclasses.replace(settings, exposure=float(rd.value(cam_prim, "exposure", 0.0)))
 
     lights, global_ambient = read_lights(rd, stage, settings.global_ambient)
     if not lights and headlight:
         lights = [Light(LightType.POINT, position=tuple(camera.eye), direction=tuple(camera.forward),
                         path=HEADLIGHT)]
     lights.sort(key=lambda light: int(light.type))
-    settings = Settings(**{**settings.__dict__, "global_ambient": global_ambient})
+    settings = dataclasses.replace(settings, global_ambient=global_ambient)
     materials = mats.materials or [DEFAULT_MATERIAL]
 
     diagnostics = [" ".join(d.commentary.split()) for d in collector.TakeUncoalescedDiagnostics()]
     del collector
     if diagnostics:
-        rd.kinds[f"USD warnings while reading: {len(diagnostics)}, the first: {diagnostics[0][:200]}"] = [0, "", ""]
+        rd.summary(f"USD warnings while reading: {len(diagnostics)}, the first: {diagnostics[0][:200]}")
     if not any(m.vertex_color for m in materials):
         geometry["colors"] = np.zeros((0, 3), np.float32)
     return SceneBuffers(

@@ -69,9 +69,10 @@ class Inputs:
         rgb = v[:3] if len(v) >= 3 else np.repeat(v[:1], 3)
         return tuple(float(x) for x in rgb)
 
-    def primvar_reader(self, shader, name):
-        """(primvar name, fallback) where input ``name`` comes from a UsdPrimvarReader, else None."""
-        src = resolve(self.rd, shader, name)
+    def primvar_reader(self, name):
+        """(primvar name, fallback) where input ``name``, already read by ``value``, comes from a
+        UsdPrimvarReader, else None."""
+        src = self.sources.get(name)
         if not isinstance(src, PrimvarSource):
             return None
         return src.name, None if src.fallback is None else np.asarray(src.fallback, np.float64)
@@ -87,8 +88,10 @@ class Inputs:
 
 
 def _eight_bit_rgb(path: str) -> bool:
-    """SPEC section 7: `auto` decodes 8-bit RGB(A) images and leaves other images raw."""
-    return not path.lower().endswith((".exr", ".hdr", ".tif", ".tiff")) or path.lower().endswith("]")
+    """SPEC section 7: `auto` decodes 8-bit RGB(A) images and leaves other images raw (a
+    package member, `pkg.usdz[tex.exr]`, by the member's name)."""
+    name = path[:-1] if path.endswith("]") else path
+    return not name.lower().endswith((".exr", ".hdr", ".tif", ".tiff"))
 
 
 def _surface_shader(material):
@@ -126,7 +129,7 @@ def material_record(rd: Reader, material) -> tuple:
             specular = tuple(0.04 * (1 - metallic) + c * metallic for c in diffuse)
             kd = 1.0 - metallic                                  # Storm: d *= 1 - metallic
         shininess = (1 - float(np.clip(roughness, 0.0, 1.0))) * 120 + 8      # Storm's mapping
-        reader = inputs.primvar_reader(shader, "diffuseColor")
+        reader = inputs.primvar_reader("diffuseColor")
         if reader is not None and reader[0] and overrides["diffuse"] is None:
             fallback = (0.0, 0.0, 0.0) if reader[1] is None else tuple(np.resize(reader[1], 3).astype(float))
             from_primvar = PrimvarColor(reader[0], fallback, kd)
@@ -135,17 +138,10 @@ def material_record(rd: Reader, material) -> tuple:
     rec = [diffuse, diffuse, specular, emissive, shininess]
     for i, k in enumerate(("ambient", "diffuse", "specular", "emissive", "shininess")):
         if overrides[k] is not None:
-            rec[i] = float(overrides[k]) if k == "shininess" else _rgb(rd, prim, f"clshade:{k}", overrides[k])
+            rec[i] = overrides[k]                  # read as a float or a colour of 3: checked already
     if rec[4] < 0:
         rd.error(prim, "clshade:shininess", f"must not be negative, got {rec[4]}")
     return Material(*rec, vertex_color=from_primvar is not None, name=str(prim.GetPath())), from_primvar, sources
-
-
-def _rgb(rd, prim, name, v) -> tuple:
-    a = np.atleast_1d(np.asarray(v, np.float64))
-    if a.shape != (3,):
-        rd.error(prim, name, f"must be a colour of 3 components, got {len(a)}")
-    return tuple(float(x) for x in a)
 
 
 class Materials:

@@ -33,8 +33,8 @@ class Polys:
     smooth: bool = True             # computed normals: smooth (subdivision) or per face
     holes: np.ndarray | None = None
     double_sided: bool = False
-    has_display_color: bool = True  # False: known to author no primvars:displayColor (skip the lookup)
-    authored: frozenset | None = None  # the prim's authored property names, where known
+    authored: frozenset | None = None  # the prim's authored property names, where known (None:
+                                       # look each attribute up)
 
 
 @dataclass(frozen=True, slots=True)          # slots: a million small meshes, no dict each
@@ -152,7 +152,7 @@ def _mesh_polys(rd: Reader, prim) -> Polys | None:
                  smooth=smooth,
                  holes=None if holes is None else np.asarray(holes, np.int64),
                  double_sided="doubleSided" in authored and bool(mesh.GetDoubleSidedAttr().Get(t)),
-                 has_display_color="primvars:displayColor" in authored, authored=frozenset(authored))
+                 authored=frozenset(authored))
 
 
 def _by_interpolation(rd, prim, attr, values, interp, n_points, face_of_corner, point_of_corner):
@@ -254,7 +254,8 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
     else:
         n_vals, n_idx = _normals(rd, prim, polys, corner_tri, face_of_tri, face_of_corner)
     face_mat, corner_col = _face_materials(rd, prim, mats, len(polys.points), polys.indices,
-                                           face_of_corner, len(polys.counts), polys.has_display_color)
+                                           face_of_corner, len(polys.counts),
+                                           polys.authored is None or "primvars:displayColor" in polys.authored)
     col_idx = None
     if corner_col is not None:
         col_vals, col_idx = np.unique(corner_col, axis=0, return_inverse=True)

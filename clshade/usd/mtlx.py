@@ -136,6 +136,5 @@ class MtlxMaterials:
         if value is None:
             return default
         a = np.atleast_1d(np.asarray(list(value) if hasattr(value, "__len__") else value, np.float64))
-        if not np.all(np.isfinite(a)):
-            self.rd.error(prim, f"{os.path.basename(file)}:{shader.getName()}.{name}", "value is not finite (NaN or Inf)")
+        self.rd.check_finite(prim, f"{os.path.basename(file)}:{shader.getName()}.{name}", a)
         return tuple(a[:3]) if isinstance(default, tuple) else float(a[0])

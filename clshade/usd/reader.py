@@ -57,6 +57,10 @@ class Reader:
         entry = self.kinds.setdefault(kind, [0, str(prim.GetPath()) if prim else "", detail])
         entry[0] += 1
 
+    def summary(self, line: str):
+        """A warning line of its own (a summary of USD's diagnostics), printed as it is."""
+        self.kinds[line] = [0, "", ""]
+
     @property
     def warnings(self) -> list:
         lines = []

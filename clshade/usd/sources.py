@@ -68,15 +68,8 @@ def _producer(shader, name):
 
 def _node_input(rd: Reader, node, name, default, kind):
     """A node's own input, through its producer (interface connections included), checked."""
-    attr = _producer(node, name)
-    if attr is None or UsdShade.Output.IsOutput(attr):
-        return default
-    v = attr.Get(rd.time)
-    if v is None:
-        return default
-    v = rd.coerce(attr.GetPrim(), attr.GetName(), v, kind)
-    rd.check_finite(attr.GetPrim(), attr.GetName(), v)
-    return v
+    src = resolve(rd, node, name, kind)
+    return src.value if isinstance(src, Constant) else default
 
 
 def _fallback(rd: Reader, node):
