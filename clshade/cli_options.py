@@ -4,9 +4,11 @@ one line), the options shared by render, info, report and preview, and the scene
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 
 from . import fogtables
+from .textures import TextureFilter, mean_slot_warnings
 from .scene import (CullStyle, Display, FogDistance, FogEvaluation, FogMode, LightModel, SceneBuffers,
                     ShadingMode, check_resolution, cull_style_from_name, enum_from_name)
 
@@ -65,6 +67,13 @@ def _time(text):
     return "default" if text == "default" else _finite(text)
 
 
+def _variant(text):
+    name, sep, value = text.partition("=")
+    if not sep or not name or not value:
+        raise argparse.ArgumentTypeError(f"{text!r} is not SET=NAME")
+    return name, value
+
+
 def _purposes(text):
     names = tuple(p.strip() for p in text.split(",") if p.strip())
     bad = [p for p in names if p not in ("render", "proxy", "guide", "default")]
@@ -107,6 +116,10 @@ def add_scene_options(p: argparse.ArgumentParser):
     p.add_argument("--exposure", type=_finite, help="exposure in EV: i_tot times 2^EV before the clamp "
                                                     "(default: the scene's, else the camera's, else 0)")
     p.add_argument("--display", type=_enum(Display), help="display transform: none (the equation's value) | srgb")
+    p.add_argument("--texture-filter", type=_enum(TextureFilter),
+                   help="nearest | bilinear | trilinear (default: trilinear, with mipmaps)")
+    p.add_argument("--variant", type=_variant, action="append", default=[], metavar="SET=NAME",
+                   help="select variant NAME of variant set SET wherever it appears (repeatable)")
     p.add_argument("--purposes", type=_purposes, default=("proxy",),
                    help="purposes drawn besides default, comma-separated (default: proxy, as usdrecord)")
     p.add_argument("--cull-style", type=_cull_style, default=CullStyle.BACK_UNLESS_DOUBLE_SIDED,
@@ -116,7 +129,7 @@ def add_scene_options(p: argparse.ArgumentParser):
 def load_scene(args) -> SceneBuffers:
     from . import usd
     scene = usd.load(args.scene, time=args.time, camera_path=args.camera, resolution=args.resolution,
-                     headlight=not args.no_headlight, purposes=args.purposes)
+                     headlight=not args.no_headlight, purposes=args.purposes, variants=args.variant)
     return apply_overrides(scene, args)
 
 
@@ -139,9 +152,10 @@ def apply_overrides(scene: SceneBuffers, args) -> SceneBuffers:
     if "mode" in fog and f.mode != FogMode.NONE and not params_given and not f.authored:
         # fog switched on from the command line with no parameters anywhere: fitted to the scene
         scene = scene.with_settings(fog=fogtables.fitted_fog(f, scene.camera, scene.positions))
-    for opt in ("exposure", "display"):
+    for opt in ("exposure", "display", "texture_filter"):
         if getattr(args, opt, None) is not None:
             scene = scene.with_settings(**{opt: getattr(args, opt)})
     if getattr(args, "cull_style", None) is not None:
         scene = scene.with_cull_style(args.cull_style)
-    return scene
+    extra = mean_slot_warnings(scene)
+    return dataclasses.replace(scene, warnings=scene.warnings + extra) if extra else scene

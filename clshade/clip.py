@@ -35,7 +35,8 @@ def _clip_one(geo: dict, plane: np.ndarray) -> dict:
     odd = np.where(one_in, np.argmax(inside[cut], axis=1), np.argmin(inside[cut], axis=1))
     order = (odd[:, None] + np.arange(3)[None, :]) % 3
     C = np.take_along_axis(T[cut], order, axis=1)             # (K, 3): odd, next, next
-    vertex_fields = [f for f in ("positions", "normals", "colors", "vertex_material") if len(geo[f]) == len(P)]
+    vertex_fields = [f for f in ("positions", "normals", "colors", "uv", "vertex_material")
+                     if f in geo and len(geo[f]) == len(P)]
     new = {f: [geo[f]] for f in vertex_fields}
     base = len(P)
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .fogtables import resolved_table_size
+from .textures import TextureFilter, TextureSlot
 from .scene import (Display, FogEvaluation, FogMode, LightModel, LightType, Projection, SceneBuffers,
                     ShadingMode)
 
@@ -21,7 +22,7 @@ TILE = 16  # rasterizer tile edge in pixels (work-group of TILE x TILE)
 
 # The runtime fields of `rt` (kernels/defs.h RT_*), in order.
 RT_FIELDS = ("num_directional", "num_point", "num_spot", "light_model", "fog_mode",
-             "fog_distance", "fog_evaluation", "fog_table", "projection", "display")
+             "fog_distance", "fog_evaluation", "fog_table", "projection", "display", "texture_filter")
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,24 @@ class FeatureSet:
     display: Display
     double: bool
     specialized: bool = True
+    texture_slots: frozenset = frozenset()     # TextureSlot values that a texture feeds
+    texture_filter: int = 0                    # TextureFilter, 0 = no textures
+
+    @property
+    def textures(self) -> bool:
+        return bool(self.texture_slots) and self.texture_filter > 0
+
+    @property
+    def cutouts(self) -> bool:
+        """Opacity cut-outs: the visibility is peeled where a cut-out pixel won (render.py)."""
+        return not self.specialized or (self.textures and TextureSlot.OPACITY in self.texture_slots)
+
+    @property
+    def modulate(self) -> bool:
+        """Gouraud and flat shading keep E + S and A apart for a textured diffuse colour."""
+        diffuse = TextureSlot.DIFFUSE in self.texture_slots if self.specialized else True
+        return (self.textures or not self.specialized) and diffuse and bool(
+            self.shading_modes & {ShadingMode.GOURAUD, ShadingMode.FLAT} or not self.specialized)
 
     # --- which stages and buffers the frame needs --------------------------------------------
     @property
@@ -80,7 +99,9 @@ class FeatureSet:
                  "global_ambient": self.global_ambient, "vertex_color": self.vertex_color,
                  "two_sided": self.two_sided, "fog_table": self.needs_fog_table,
                  "vertex_fog": self.needs_vertex_fog, "fog": self.fog_mode != FogMode.NONE,
-                 "exposure": self.exposure}
+                 "exposure": self.exposure, "textures": self.textures}
+        for slot in TextureSlot:
+            flags[f"texture_{slot.name.lower()}"] = self.textures and slot in self.texture_slots
         for m in ShadingMode:
             flags[f"shading_{m.name.lower()}"] = m in self.shading_modes
         for t, n in (("directional", self.num_directional), ("point", self.num_point),
@@ -96,6 +117,7 @@ class FeatureSet:
                     "distance": ["depth", "radial"][int(self.fog_distance)],
                     "evaluation": ["pixel", "vertex"][int(self.fog_evaluation)],
                     "table": self.fog_table},
+            "texture_filter": TextureFilter(self.texture_filter).name.lower() if self.textures else "none",
             "compiled_in": sorted(k for k, v in flags.items() if v or not self.specialized),
             "left_out": sorted(k for k, v in flags.items() if not v and self.specialized),
         }
@@ -112,14 +134,16 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         return bool(len(a) and np.any(a != 0))
 
     vertex_color = bool(np.any(scene.mat_vertex_color[used])) and len(scene.colors) > 0
-    mat_ambient = any_nonzero(scene.mat_ambient[used]) or vertex_color
+    slots = scene.textures.slots_used(used) if scene.textures is not None and len(scene.uv) else frozenset()
+    mat_ambient = any_nonzero(scene.mat_ambient[used]) or vertex_color or TextureSlot.DIFFUSE in slots
     fog = s.fog
     return FeatureSet(
         num_directional=counts["directional"], num_point=counts["point"], num_spot=counts["spot"],
         attenuation=bool(len(atten) and np.any(atten != np.array([1, 0, 0], np.float32))),
         light_ambient=any_nonzero(scene.light_ambient) and mat_ambient,
-        specular=any_nonzero(scene.mat_specular[used]) and any_nonzero(scene.light_specular),
-        emission=any_nonzero(scene.mat_emissive[used]),
+        specular=(any_nonzero(scene.mat_specular[used]) or TextureSlot.SPECULAR in slots)
+        and any_nonzero(scene.light_specular),
+        emission=any_nonzero(scene.mat_emissive[used]) or TextureSlot.EMISSIVE in slots,
         global_ambient=any(c != 0 for c in s.global_ambient) and mat_ambient,
         vertex_color=vertex_color,
         two_sided=bool(np.any(scene.tri_double_sided)),
@@ -131,6 +155,7 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         projection=Projection(scene.camera.projection),
         exposure=float(s.exposure) != 0.0, display=Display(s.display),
         double=precision == "double", specialized=specialize,
+        texture_slots=slots, texture_filter=int(s.texture_filter) if slots else 0,
     )
 
 
@@ -163,25 +188,32 @@ def defines(fs: FeatureSet) -> dict:
             "FOG_TABLE": b(fs.fog_table), "PROJECTION": str(int(fs.projection)),
             "HAS_EXPOSURE": b(fs.exposure), "DISPLAY": str(int(fs.display)),
         })
+        d["CUTOUT"] = b(fs.cutouts)
+        if fs.textures:
+            d.update({"HAS_TEXTURES": "1", "TEX_FILTER": str(fs.texture_filter)})
+            d.update({f"TEX_{slot.name}": b(slot in fs.texture_slots) for slot in TextureSlot})
     else:
         d.update({k: "1" for k in ("HAS_ATTENUATION", "HAS_LIGHT_AMBIENT", "HAS_SPECULAR",
                                    "HAS_EMISSION", "HAS_GLOBAL_AMBIENT", "VERTEX_COLOR",
-                                   "TWO_SIDED", "HAS_FLAT", "HAS_GOURAUD", "HAS_PHONG", "HAS_EXPOSURE")})
+                                   "TWO_SIDED", "HAS_FLAT", "HAS_GOURAUD", "HAS_PHONG", "HAS_EXPOSURE",
+                                   "HAS_TEXTURES", "CUTOUT")})
+        d.update({f"TEX_{slot.name}": "1" for slot in TextureSlot})
         d.update({"NUM_DIRECTIONAL": "rt.RT_NUM_DIRECTIONAL", "NUM_POINT": "rt.RT_NUM_POINT",
                   "NUM_SPOT": "rt.RT_NUM_SPOT", "LIGHT_MODEL": "rt.RT_LIGHT_MODEL",
                   "FOG_MODE": "rt.RT_FOG_MODE", "FOG_DISTANCE": "rt.RT_FOG_DISTANCE",
                   "FOG_EVALUATION": "rt.RT_FOG_EVALUATION", "FOG_TABLE": "rt.RT_FOG_TABLE",
-                  "PROJECTION": "rt.RT_PROJECTION", "DISPLAY": "rt.RT_DISPLAY"})
+                  "PROJECTION": "rt.RT_PROJECTION", "DISPLAY": "rt.RT_DISPLAY",
+                  "TEX_FILTER": "rt.RT_TEXTURE_FILTER"})
     return d
 
 
 # Which defines each stage reads: a stage is rebuilt only when one of its own changes.
-GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED")
+GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED", "CUTOUT")
 STAGE_DEFINES = {
     "transform": ("CLS_DOUBLE",),
     "setup": GEOMETRY_DEFINES,
     "bin": ("TILE",),
-    "raster": ("TILE", "CLS_DOUBLE", "PROJECTION"),
+    "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
     "resolve": ("CLS_DOUBLE", "DISPLAY"),
 }
 

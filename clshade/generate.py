@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scene import (Camera, Material, SceneBuffers, Settings, ShadingMode, _f64, light_arrays, make_camera,
+from .scene import (Camera, Material, SceneBuffers, Settings, ShadingMode, light_arrays, make_camera,
                     material_arrays)
 
 
@@ -77,9 +77,10 @@ def quad_scene(lights, material=None, size=(64, 48), z=0.0, eye_z=3.0, **kw):
 
 def make_scene(positions, triangles, normals=None, *, camera: Camera, lights=(), materials=None,
                tri_material=None, shading=ShadingMode.PHONG, double_sided=False, colors=None,
-               settings: Settings | None = None, source="<memory>") -> SceneBuffers:
-    """Build SceneBuffers from plain lists (one mesh). Lights are sorted by type."""
-    positions = _f64(positions, 3)
+               settings: Settings | None = None, source="<memory>", uv=None, textures=None) -> SceneBuffers:
+    """Build SceneBuffers from plain lists (one mesh). Lights are sorted by type. ``uv``: (V, 2)
+    texture coordinates; ``textures``: a textures.Textures whose mat_slots cover ``materials``."""
+    positions = np.ascontiguousarray(positions, np.float64).reshape(-1, 3)
     triangles = np.ascontiguousarray(triangles, dtype=np.int32).reshape(-1, 3)
     if normals is None:
         normals = vertex_normals(positions, triangles)
@@ -102,6 +103,8 @@ def make_scene(positions, triangles, normals=None, *, camera: Camera, lights=(),
         camera=camera, settings=settings, source=source, mesh_paths=("/mesh",),
         light_paths=tuple(l.path or f"/light{i}" for i, l in enumerate(lights)),
         material_names=tuple(m.name or f"material{i}" for i, m in enumerate(materials)),
+        uv=np.zeros((0, 2), np.float32) if uv is None else np.ascontiguousarray(uv, np.float32).reshape(-1, 2),
+        textures=textures,
     )
 
 
@@ -115,3 +118,44 @@ def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
         np.add.at(n, tri[:, k], face)
     length = np.linalg.norm(n, axis=1, keepdims=True)
     return np.where(length > 0, n / np.where(length > 0, length, 1), 0.0)
+
+
+# ------------------------------------------------------------------------------------------------
+# Textured scenes (tests, benchmarks, the textured demo)
+# ------------------------------------------------------------------------------------------------
+
+def checkerboard(size: int = 64, squares: int = 8, dark=(30, 30, 30), light=(230, 230, 230)) -> np.ndarray:
+    """(size, size, 4) uint8 RGBA: squares x squares checks, opaque, first row the top."""
+    i = np.arange(size) * squares // size
+    odd = (i[:, None] + i[None, :]) % 2 == 1
+    img = np.empty((size, size, 4), np.uint8)
+    img[..., :3] = np.where(odd[..., None], np.array(light, np.uint8), np.array(dark, np.uint8))
+    img[..., 3] = 255
+    return img
+
+
+def single_texture(image: np.ndarray, n_materials: int = 1, *, slot=None, decode=True, wrap=None,
+                   channel=None, transform=None, scale=(1.0, 1.0, 1.0), bias=(0.0, 0.0, 0.0), threshold=0.0):
+    """Textures in which every material's ``slot`` (default: the diffuse colour) reads one image."""
+    from .textures import NUM_SLOTS, Channel, TextureBuilder, TextureSlot, Wrap
+    tb = TextureBuilder()
+    b = tb.binding(tb.image("image", image, decode), channel=Channel.RGB if channel is None else channel,
+                   wrap=wrap or (Wrap.REPEAT, Wrap.REPEAT), scale=scale, bias=bias, decode=decode,
+                   transform=transform, threshold=threshold, name="image")
+    slots = np.full((n_materials, NUM_SLOTS), -1, np.int32)
+    slots[:, TextureSlot.DIFFUSE if slot is None else slot] = b
+    return tb.build(slots)
+
+
+def floor_scene(lights, textures=None, *, size=(96, 72), repeats=8.0, extent=(8.0, 24.0), eye=(0.0, 1.5, 2.0),
+                material=None, shading=ShadingMode.PHONG, settings=None, cells=(1, 1)):
+    """A floor (y = 0) of extent (width, depth) receding from z = 2 to the horizon, st from 0 to
+    ``repeats`` across it, seen from ``eye`` looking down the -z axis."""
+    w, d = extent
+    pos, tri, nrm = grid((w, d), cells, center=(0.0, 0.0, -d / 2 + 2.0), axis="y")
+    uv = np.c_[(pos[:, 0] + w / 2) / w, (pos[:, 2] + d - 2.0) / d] * repeats
+    cam = make_camera(eye, (0.0, 0.0, -6.0), fovy=50, aspect=size[0] / size[1], near=0.1, far=60)
+    settings = settings or Settings(width=size[0], height=size[1])
+    return make_scene(pos, tri, nrm, camera=cam, lights=lights, shading=shading, settings=settings,
+                      materials=[material or Material(ambient=(0.8, 0.8, 0.8), diffuse=(0.8, 0.8, 0.8))],
+                      uv=uv, textures=textures)

@@ -6,6 +6,8 @@ the two agree. ``ops.py`` packs SceneBuffers into them.
 
 from __future__ import annotations
 
+from .textures import BindingRecord
+
 
 class LightRecord:
     """One light; lights are stored directional, then point, then spot."""
@@ -50,7 +52,8 @@ class FrameParams:
 
 
 # the kernels' prefix of each record's defines
-PREFIXES = {LightRecord: "LIGHT_", MaterialRecord: "MAT_", FogRecord: "FOG_", FrameParams: "PARAM_"}
+PREFIXES = {LightRecord: "LIGHT_", MaterialRecord: "MAT_", FogRecord: "FOG_", FrameParams: "PARAM_",
+            BindingRecord: "BIND_"}
 
 
 def fields(record: type) -> dict:

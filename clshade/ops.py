@@ -15,8 +15,9 @@ import pyopencl.cltypes as cltypes
 
 from .features import TILE, FeatureSet, runtime_vector, stage_options
 from .kernels import Kernels
-from .pack import pack_fog, pack_lights, pack_materials, pack_params
+from .pack import pack_fog, pack_lights, pack_materials, pack_params, saturate
 from .scene import FogMode, Projection, SceneBuffers
+from .textures import NUM_SLOTS, decode_lut
 
 LOCAL_1D = 64
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
@@ -121,6 +122,7 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
     fog_rec, fog_n = pack_fog(scene, real)
     if fs.fog_mode != FogMode.NONE:
         put("fog", fog_rec)
+    _upload_textures(put, scene, fs, real)
 
     key_min = 1.0 / cam.far if cam.projection == Projection.PERSPECTIVE else 0.0
     uploaded = sum(x.size for x in b.values())
@@ -128,6 +130,23 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
                        height=s.height, buffers=b, rt=runtime_vector(fs),
                        view_proj=cam.clip_matrix().astype(np.float32).ravel(), key_min=key_min, fog_n=fog_n, lanes=lanes,
                        uploaded_bytes=uploaded, dummy=_buf(ctx, np.zeros(16, np.float64)))
+
+
+def _upload_textures(put, scene: SceneBuffers, fs: FeatureSet, real):
+    """Texels, levels, bindings and the code table where the build samples textures (the
+    generic build reads st and the slots of every material, so it gets them always)."""
+    tex = scene.textures
+    if not (fs.textures or not fs.specialized):
+        return
+    n_mat = len(scene.mat_diffuse)
+    uv = scene.uv if len(scene.uv) == scene.num_vertices else np.zeros((scene.num_vertices, 2))
+    put("uv", uv.astype(real))
+    put("mat_slots", tex.mat_slots if tex is not None else np.full((n_mat, NUM_SLOTS), -1, np.int32))
+    if tex is not None and tex.num_bindings:
+        put("texels", tex.texels)
+        put("levels", tex.levels)
+        put("bindings", saturate(tex.bindings, real))
+        put("lut", decode_lut().astype(real))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -177,7 +196,7 @@ def setup_size(k: Kernels, q, fs: FeatureSet, lanes: int) -> int:
 
 
 def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.Buffer,
-                    record_size: int, vis: cl.Buffer, cap: int = 0) -> tuple[cl.Buffer, int, int]:
+                    record_size: int, vis: cl.Buffer, cap: int = 0, floor=None) -> tuple[cl.Buffer, int, int]:
     """Clip, cull and set up every triangle; the small ones are rasterized into ``vis`` at
     once. ``cap``: room for the larger pieces that the last frame needed (0: a guess). Returns
     (buffer of the larger pieces, their number, the room used) for the tiles."""
@@ -189,7 +208,7 @@ def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.B
         n_large = fb.get("n_large", 4)
         cl.enqueue_fill_buffer(q, n_large, np.int32(0), 0, 4)
         kern(q, (_round_up(ds.nt, LOCAL_1D),), (LOCAL_1D,), ds.get("tris"), clip,
-             ds.get("tri_double_sided"), large, n_large, vis, np.int32(cap), np.int32(ds.nt),
+             ds.get("tri_double_sided"), large, n_large, vis, floor or ds.dummy, np.int32(cap), np.int32(ds.nt),
              np.int32(ds.width), np.int32(ds.height), np.float32(ds.key_min), _rt(ds))
         cl.enqueue_copy(q, count, n_large)
         if count[0] <= cap:
@@ -221,8 +240,31 @@ def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: c
     return vis_tri, vis_bary
 
 
+def peel_floor(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+    """The cut-outs' floor words, all ones: the first pass takes every word."""
+    npix = ds.width * ds.height
+    floor = fb.get("floor", 8 * npix)
+    cl.enqueue_fill_buffer(q, floor, np.uint64(0xFFFFFFFFFFFFFFFF), 0, 8 * npix)
+    return floor
+
+
+def cutout(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, clip, packed, floor) -> int:
+    """Clear the packed words of the pixels whose surface is cut out (their old words become
+    the floor of the next pass); returns how many."""
+    npix = ds.width * ds.height
+    n_cut = fb.get("n_cut", 4)
+    cl.enqueue_fill_buffer(q, n_cut, np.int32(0), 0, 4)
+    kern = k.kernel("cutout", "cutout", _options(ds, "cutout"))
+    kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), vis[0], vis[1], ds.get("tris"), clip, ds.get("tri_material"),
+         *(ds.get(n) for n in ("uv", "texels", "levels", "bindings", "mat_slots", "lut")), packed, floor, n_cut,
+         np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
+    count = np.zeros(1, np.int32)
+    cl.enqueue_copy(q, count, n_cut)
+    return int(count[0])
+
+
 def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: cl.Buffer,
-                      n_setup: int, vis: cl.Buffer) -> dict:
+                      n_setup: int, vis: cl.Buffer, floor=None) -> dict:
     """Bin the larger set-up pieces into tiles and rasterize them per pixel into the packed
     visibility words (the small triangles are in them already, from setup_triangles).
 
@@ -269,29 +311,34 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
             fill_k(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), setup, tile_start, tile_fill,
                    tile_list, np.int32(first), np.int32(n), np.int32(tiles_x))
             tiles_k(q, (tiles_x * per_row, tiles_y * TILE), (per_row, TILE), setup, tile_start,
-                    tile_list, vis, np.int32(ds.width), np.int32(ds.height),
+                    tile_list, vis, floor or ds.dummy, np.int32(ds.width), np.int32(ds.height),
                     np.int32(tiles_x), np.float32(ds.key_min))
         stats["pairs"] += total
         stats["chunks"] += 1
     return stats
 
 
+def vertex_color_parts(fs: FeatureSet) -> int:
+    """Colours per vertex (face) side: 2 where a textured diffuse colour keeps E + S and A apart."""
+    return 2 if fs.modulate else 1
+
+
 def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     sides = 2 if ds.fs.two_sided or not ds.fs.specialized else 1
-    vcolor = fb.get("vcolor", 3 * sides * _real_size(ds.fs) * ds.nv)
+    vcolor = fb.get("vcolor", 3 * sides * vertex_color_parts(ds.fs) * _real_size(ds.fs) * ds.nv)
     kern = k.kernel("light", "light_vertices", _options(ds, "light"))
     kern(q, _lanes(ds.nv, ds.lanes), (LOCAL_1D,), ds.get("pos"), ds.get("nrm"),
          ds.get("colors"), ds.get("vertex_material"), ds.get("materials"), ds.get("lights"),
-         ds.get("params"), vcolor, np.int32(ds.nv), _rt(ds))
+         ds.get("params"), ds.get("mat_slots"), vcolor, np.int32(ds.nv), _rt(ds))
     return vcolor
 
 
 def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
-    fcolor = fb.get("fcolor", 3 * _real_size(ds.fs) * ds.nt)
+    fcolor = fb.get("fcolor", 3 * vertex_color_parts(ds.fs) * _real_size(ds.fs) * ds.nt)
     kern = k.kernel("light", "light_faces", _options(ds, "light"))
     kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
          ds.get("colors"), ds.get("tri_material"), ds.get("materials"), ds.get("lights"),
-         ds.get("params"), fcolor, np.int32(ds.nt), _rt(ds))
+         ds.get("params"), ds.get("mat_slots"), fcolor, np.int32(ds.nt), _rt(ds))
     return fcolor
 
 
@@ -312,7 +359,8 @@ def vertex_fog(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, table) -> cl.Bu
     return vfog
 
 
-def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor, table, vfog) -> cl.Buffer:
+def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor, table, vfog,
+          clip=None) -> cl.Buffer:
     npix = ds.width * ds.height
     color = fb.get("color", 4 * _real_size(ds.fs) * npix)
     d = ds.dummy
@@ -322,7 +370,8 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor,
          ds.get("tri_shading"), ds.get("materials"), ds.get("lights"), ds.get("params"),
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
          table if table is not None else d, np.int32(ds.fog_n), vfog if vfog is not None else d,
-         color, np.int32(npix), _rt(ds))
+         clip if clip is not None else d, *(ds.get(n) for n in ("uv", "texels", "levels", "bindings", "mat_slots", "lut")),
+         color, np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     return color
 
 

@@ -17,10 +17,13 @@ import numpy as np
 
 from .fogtables import table_range
 from .reference_raster import rasterize
+from .reference_texture import slot_values
+from .textures import TextureSlot
 from .scene import (Display, FogDistance, FogEvaluation, FogMode, LightModel, LightType, Projection,
                     SceneBuffers, ShadingMode)
 
 BIG = np.finfo(np.float64).max
+A_CAP = 1e30                 # the factor A of textured Gouraud and flat shading saturates here
 
 
 def _unit(x: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -45,11 +48,13 @@ def _power(base, exponent):
 # ------------------------------------------------------------------------------------------------
 
 def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
-             model: LightModel | None = None) -> np.ndarray:
-    """i_tot at points p (world space) with unit normals n and unit view vectors v, clamped.
+             model: LightModel | None = None, clamp: bool = True) -> np.ndarray:
+    """i_tot at points p (world space) with unit normals n and unit view vectors v, clamped
+    (``clamp=False``: the factor A of SPEC section 7, each light's term capped at A_CAP).
 
     All arguments are arrays over the same points: p, n, v, m_* of shape (N, 3); m_shi (N,).
     """
+    cap = 2.0 if clamp else A_CAP
     if model is None:
         model = scene.settings.light_model
     a_glob = np.asarray(scene.settings.global_ambient, np.float64)
@@ -103,11 +108,13 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
         ambient = m_amb * s_amb
         with np.errstate(over="ignore", invalid="ignore"):
             if model == LightModel.LECTURE:
-                term = ambient + np.minimum(d[:, None] * (diffuse + specular), 2.0)
+                term = ambient + np.minimum(d[:, None] * (diffuse + specular), cap)
             else:
-                term = np.minimum(d[:, None] * (ambient + diffuse + specular), 2.0)
+                term = np.minimum(d[:, None] * (ambient + diffuse + specular), cap)
         i_tot = i_tot + c_spot[:, None] * term
     exposure = 2.0 ** float(np.clip(scene.settings.exposure, -149.0, 127.0))   # 2^EV, before the clamp
+    if not clamp:
+        return np.minimum(i_tot * exposure, A_CAP)
     return np.clip(i_tot * exposure, 0.0, 1.0)
 
 
@@ -193,12 +200,42 @@ def _vertex_colors(scene, idx):
     return scene.colors[idx].astype(np.float64) if len(scene.colors) else None
 
 
+def _textured(mats, tex: dict, sel):
+    """Materials (amb, diff, spec, emi, shi) of the pixels ``sel`` with their textured slots."""
+    amb, diff, spec, emi, shi = (m.copy() for m in mats)
+    for slot, (values, has) in tex.items():
+        v, h = values[sel], has[sel]
+        if slot == TextureSlot.DIFFUSE:
+            amb[h], diff[h] = v[h], v[h]
+        elif slot == TextureSlot.EMISSIVE:
+            emi[h] = v[h]
+        elif slot == TextureSlot.SPECULAR:
+            spec[h] = v[h]
+        elif slot == TextureSlot.SHININESS:
+            shi[h] = np.maximum(v[h, 0], 0.0)
+    return amb, diff, spec, emi, shi
+
+
+def _separate(p, n, v, mats, t_has, scene):
+    """SPEC section 7 for Gouraud and flat: (E + S clamped, A) where the diffuse colour is
+    textured (t_has), (the colour, 0) elsewhere."""
+    amb, diff, spec, emi, shi = mats
+    zero, one = np.zeros_like(amb), np.ones_like(amb)
+    h = t_has[:, None]
+    es = lighting(p, n, v, np.where(h, 0, amb), np.where(h, 0, diff), spec, emi, shi, scene)
+    a = lighting(p, n, v, one, one, zero, zero, shi, scene, clamp=False)
+    return es, np.where(h, a, 0.0)
+
+
 def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndarray,
-                     shading: ShadingMode | None = None, fog_table_n: int = 0) -> np.ndarray:
+                     shading: ShadingMode | None = None, fog_table_n: int = 0,
+                     texture_filter=None) -> np.ndarray:
     """The float64 image (H, W, 3) for a visibility buffer (tri id, b1, b2 per pixel).
 
     ``shading`` forces one mode for every triangle (the report's exact image is Phong);
-    ``fog_table_n`` >= 2 models table fog instead of exact fog.
+    ``fog_table_n`` >= 2 models table fog instead of exact fog; ``texture_filter``: a
+    TextureFilter, or reference_texture.FOOTPRINT for the exact footprint mean (None: the
+    scene's filter).
     """
     h, w = vis_tri.shape
     image = np.empty((h * w, 3))
@@ -216,6 +253,9 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
     side, g = _facing(scene, t)
     modes = (np.full(len(t), int(shading)) if shading is not None else scene.tri_shading[t].astype(int))
     color = np.zeros((len(t), 3))
+    tex = slot_values(scene, t, covered % w, covered // w,
+                      scene.settings.texture_filter if texture_filter is None else texture_filter)
+    t_diff, t_has = tex.get(TextureSlot.DIFFUSE, (np.ones((len(t), 3)), np.zeros(len(t), bool)))
 
     sel = modes == ShadingMode.PHONG
     if np.any(sel):
@@ -225,7 +265,7 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
         vc = None
         if len(scene.colors):
             vc = np.einsum("nk,nkc->nc", bary[sel], scene.colors[corners[sel]].astype(np.float64))
-        color[sel] = lighting(p[sel], n, v, *_materials(scene, scene.tri_material[t[sel]], vc), scene)
+        color[sel] = lighting(p[sel], n, v, *_textured(_materials(scene, scene.tri_material[t[sel]], vc), tex, sel), scene)
 
     sel = modes == ShadingMode.GOURAUD
     if np.any(sel):
@@ -236,8 +276,9 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
             v = _view(scene, pv)
             n = _unit(side[sel, None] * scene.normals[idx].astype(np.float64), v)
             mats = _materials(scene, scene.vertex_material[idx], _vertex_colors(scene, idx))
-            c_sum += bary[sel, k:k + 1] * lighting(pv, n, v, *mats, scene)   # clamped, then interpolated
-        color[sel] = c_sum
+            es, a = _separate(pv, n, v, mats, t_has[sel], scene)            # clamped, then interpolated
+            c_sum += bary[sel, k:k + 1] * (es + t_diff[sel] * a)
+        color[sel] = np.clip(c_sum, 0.0, 1.0)                               # E + S + t A (SPEC 7)
 
     sel = modes == ShadingMode.FLAT
     if np.any(sel):
@@ -247,7 +288,8 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
         vc = None
         if len(scene.colors):
             vc = scene.colors[corners[sel]].astype(np.float64).mean(axis=1)
-        color[sel] = lighting(centroid, n, v, *_materials(scene, scene.tri_material[t[sel]], vc), scene)
+        es, a = _separate(centroid, n, v, _materials(scene, scene.tri_material[t[sel]], vc), t_has[sel], scene)
+        color[sel] = np.clip(es + t_diff[sel] * a, 0.0, 1.0)
 
     fog = scene.settings.fog
     if fog.mode != FogMode.NONE:

@@ -24,6 +24,8 @@ from .features import FeatureSet, features_of
 from .kernels import Kernels
 from .scene import SceneBuffers, ShadingMode
 
+MAX_PEELS = 8          # opacity cut-outs seen through: at most this many layers per pixel
+
 
 @dataclass
 class Frame:
@@ -171,18 +173,27 @@ class Renderer:
         if visibility is None:
             clip = stage("transform", ops.transform, k, q, ds, fb)
             packed = stage("clear", ops.clear_visibility, q, ds, fb)
-            # setup rasterizes the small triangles too; the tiles take the larger pieces
-            large, n_large, state.large_cap = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
-                                                    self._setup_size[fs.double], packed, state.large_cap)
-            stats = stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, packed)
-            vis = stage("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, clip, packed)
+            floor = ops.peel_floor(q, ds, fb) if fs.cutouts else None
+            for peel in range(MAX_PEELS + 1):
+                # setup rasterizes the small triangles too; the tiles take the larger pieces
+                large, n_large, state.large_cap = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
+                                                        self._setup_size[fs.double], packed, state.large_cap, floor)
+                stats = stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, packed, floor)
+                vis = stage("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, clip, packed)
+                n_cut = stage("cutout", ops.cutout, k, q, ds, fb, vis, clip, packed, floor) if fs.cutouts else 0
+                stats["peels"] = peel
+                if n_cut == 0:
+                    break
+            if n_cut:                     # still cut out after MAX_PEELS passes: the background
+                vis = stage("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, clip, packed)
         else:
             vis = stage("clear", self._upload_visibility, ds, visibility)
+            clip = stage("transform", ops.transform, k, q, ds, fb) if fs.textures or not fs.specialized else None
         table = stage("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None
         vfog = stage("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
         vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb) if fs.needs_vertex_lighting else None
         fcolor = stage("light_faces", ops.light_faces, k, q, ds, fb) if fs.needs_face_lighting else None
-        color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog)
+        color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip)
         image = stage("resolve", ops.resolve, k, q, ds, fb, color)
         return image, markers, stats, vis, color
 

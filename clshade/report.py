@@ -1,9 +1,10 @@
 """`clshade report SCENE -o DIR`: error against run time for every approximation (promise 1).
 
-For each configuration (shading mode, fog evaluation and table, precision, specialised or
-generic kernels) clshade renders the scene, times it warm, and measures its 8-bit image against
-the exact image: float64 (``reference.shade_visibility``), Phong, exact per-pixel fog, shading
-the configuration's own visibility buffer, so that the error is the shading's and not the
+For each configuration (shading mode, fog evaluation and table, texture filter, precision,
+specialised or generic kernels) clshade renders the scene, times it warm, and measures its 8-bit
+image against the exact image: float64 (``reference.shade_visibility``), Phong, exact per-pixel
+fog, textures as the mean over each pixel's footprint (SPEC section 7), shading the
+configuration's own visibility buffer, so that the error is the shading's and not the
 coverage's.
 
     rows = run(scene, renderer)                   # one dict per configuration
@@ -30,7 +31,9 @@ from . import fogtables
 from . import reference
 from .generate import sphere_scene
 from .output import write_atomic
+from .reference_texture import FOOTPRINT
 from .scene import FogEvaluation, FogMode, Light, LightType, Material, SceneBuffers, Settings, ShadingMode
+from .textures import TextureFilter
 
 TABLE_SIZES = (8, 32, 128)                 # plus the size a half-step tolerance picks
 
@@ -54,16 +57,20 @@ class Config:
     table: int = 0
     precision: str = "single"
     specialize: bool = True
+    texture: TextureFilter | None = None   # None: the scene's filter (trilinear unless set)
 
     @property
     def name(self) -> str:
         shading = self.shading.name.lower() if self.shading is not None else "as authored"
         fog = {"exact": "", "vertex": ", vertex fog", "table": f", fog table {self.table}"}[self.fog]
-        return (f"{shading}{fog}, {self.precision}" + ("" if self.specialize else ", generic"))
+        tex = f", {self.texture.name.lower()} textures" if self.texture is not None else ""
+        return (f"{shading}{fog}{tex}, {self.precision}" + ("" if self.specialize else ", generic"))
 
     def apply(self, scene: SceneBuffers) -> SceneBuffers:
         if self.shading is not None:
             scene = scene.with_shading(self.shading)
+        if self.texture is not None:
+            scene = scene.with_settings(texture_filter=self.texture)
         if scene.settings.fog.mode != FogMode.NONE:
             evaluation = FogEvaluation.VERTEX if self.fog == "vertex" else FogEvaluation.PIXEL
             scene = scene.with_fog(evaluation=evaluation, table_size=self.table, tolerance=0.0)
@@ -88,7 +95,13 @@ def configurations(scene: SceneBuffers, fp64: bool) -> list[Config]:
     out = [Config(s, f, n) for s in shadings for f, n in fogs]
     out += [Config(s, precision="double") for s in shadings if fp64]
     out += [Config(s, specialize=False) for s in shadings]
+    if has_textures(scene):           # the filters, in the reference mode (trilinear is its row above)
+        out += [Config(ShadingMode.PHONG, texture=f) for f in (TextureFilter.NEAREST, TextureFilter.BILINEAR)]
     return out
+
+
+def has_textures(scene: SceneBuffers) -> bool:
+    return scene.textures is not None and scene.textures.num_bindings > 0 and len(scene.uv) > 0
 
 
 def exact_scene(scene: SceneBuffers) -> SceneBuffers:
@@ -117,7 +130,8 @@ class _Exact:
     def __call__(self, vis_tri, vis_bary) -> np.ndarray:
         key = hashlib.sha1(vis_tri.tobytes() + vis_bary.astype(np.float64).tobytes()).hexdigest()
         if key not in self.cache:
-            self.cache[key] = reference.shade_visibility(self.scene, vis_tri, vis_bary, ShadingMode.PHONG)
+            self.cache[key] = reference.shade_visibility(self.scene, vis_tri, vis_bary, ShadingMode.PHONG,
+                                                         texture_filter=FOOTPRINT)
         return self.cache[key]
 
 
@@ -133,6 +147,7 @@ def measure(renderer, scene: SceneBuffers, config: Config, exact: _Exact, timing
     row = {"config": config.name, "shading": config.shading.name.lower() if config.shading is not None else "authored",
            "fog": config.fog, "table": frame.stats["fog_table_size"] if config.fog == "table" else 0,
            "precision": config.precision, "specialize": config.specialize,
+           "texture": s.settings.texture_filter.name.lower() if has_textures(s) else "",
            "frame_median_ms": frame.frame_median_s * 1e3, "frame_best_ms": frame.frame_s * 1e3,
            "repeats": repeats, "compile_s": first.compile_s,
            "stages_ms": {k: v * 1e3 for k, v in frame.stages.items()},
@@ -256,7 +271,9 @@ def write(result: dict, scene: SceneBuffers, out_dir: str, renderer) -> list[str
             "fog": s.fog.mode.name.lower(), "seconds": result["seconds"],
             "repeats": f"{result['timing'].min_frames}..{result['timing'].max_frames} warm frames per configuration, "
                        f"about {result['timing'].seconds:g} s of them; the median is reported",
-            "exact": "float64 reference, Phong, exact per-pixel fog, on each configuration's own visibility buffer"}
+            "exact": "float64 reference, Phong, exact per-pixel fog" + (
+                ", textures as their footprint mean (16x16 bilinear lookups per pixel)" if has_textures(scene) else "")
+            + ", on each configuration's own visibility buffer"}
     clean = lambda r: {k: v for k, v in r.items() if not k.startswith("_")}  # noqa: E731
     doc = {**meta, "configurations": [clean(r) | {"pareto": r["config"] in front} for r in rows],
            "tessellation_sweep": [clean(r) for r in result["sweep"]]}

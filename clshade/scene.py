@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .textures import TextureFilter, Textures
+
 
 class LightType(enum.IntEnum):
     DIRECTIONAL = 0
@@ -80,19 +82,12 @@ class Display(enum.IntEnum):
 
 
 def enum_from_name(kind: type[enum.IntEnum], name: str) -> enum.IntEnum:
-    """``enum_from_name(FogMode, "exp2") -> FogMode.EXP2``; raises ValueError on a bad name."""
+    """enum_from_name(FogMode, "exp2") -> FogMode.EXP2; ValueError on a bad name."""
     try:
         return kind[name.upper()]
     except KeyError:
         choices = ", ".join(m.name.lower() for m in kind)
         raise ValueError(f"{name!r} is not one of {choices}") from None
-
-
-def _f64(a, cols=None) -> np.ndarray:
-    a = np.ascontiguousarray(a, dtype=np.float64)
-    if cols is not None:
-        a = a.reshape(-1, cols)
-    return a
 
 
 @dataclass(frozen=True)
@@ -164,6 +159,7 @@ class Settings:
     fog: Fog = field(default_factory=Fog)
     exposure: float = 0.0        # EV: i_tot is multiplied by 2^EV before the clamp
     display: Display = Display.NONE
+    texture_filter: TextureFilter = TextureFilter.TRILINEAR
 
 
 F32_MAX = float(np.finfo(np.float32).max)
@@ -220,6 +216,9 @@ class SceneBuffers:
     # --- view and settings --------------------------------------------------------------------
     camera: Camera
     settings: Settings = field(default_factory=Settings)
+    # --- textures (SPEC section 7) ------------------------------------------------------------
+    uv: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.float32))  # (V, 2) float32 st, or (0, 2)
+    textures: Textures | None = None   # images, mip chains and bindings; None: no textures
     # --- names, for messages and `clshade info` -------------------------------------------------
     source: str = "<memory>"
     mesh_paths: tuple = ()

@@ -1,5 +1,6 @@
 /* common.h: what every stage includes: defs.h (enums, record layouts), lanes.h (precision,
- * lanes, stable helpers), lighting.h (lighting and fog), raster.h (the rasterizer's records).
+ * lanes, stable helpers), lighting.h (lighting and fog), raster.h (the rasterizer's records),
+ * texture.h (texture sampling).
  *
  * Specialisation: every feature below is a -D define built by clshade/features.py. In a
  * specialised build they are literals, so a term the scene does not use is folded away and
@@ -14,5 +15,6 @@
 #include "lanes.h"
 #include "lighting.h"
 #include "raster.h"
+#include "texture.h"
 
 #endif

@@ -34,6 +34,26 @@
 #define DISPLAY_NONE 0
 #define DISPLAY_SRGB 1
 
+/* textures (clshade/textures.py) */
+#define FILTER_NEAREST 1
+#define FILTER_BILINEAR 2
+#define FILTER_TRILINEAR 3
+#define WRAP_REPEAT 0
+#define WRAP_MIRROR 1
+#define WRAP_CLAMP 2
+#define WRAP_BLACK 3
+#define CHANNEL_R 0
+#define CHANNEL_G 1
+#define CHANNEL_B 2
+#define CHANNEL_A 3
+#define CHANNEL_RGB 4
+#define SLOT_DIFFUSE 0            /* m_diff and m_amb */
+#define SLOT_EMISSIVE 1
+#define SLOT_SPECULAR 2
+#define SLOT_SHININESS 3
+#define SLOT_OPACITY 4            /* below BIND_THRESHOLD: cut out */
+#define NUM_SLOTS 5
+
 /* ---- record layouts: offsets in reals (of type `real`) --------------------------------- */
 /* light k, at lights + k * LIGHT_STRIDE; lights are stored directional, then point, then spot */
 #define LIGHT_POSITION 0          /* 3: relative to the eye */
@@ -64,6 +84,18 @@
 #define FOG_TABLE_Z1 7
 #define FOG_LINEAR_SCALE 8
 #define FOG_STRIDE 9
+/* texture binding b, at bindings + b * BIND_STRIDE: value = SCALE * texel + BIAS */
+#define BIND_LEVEL0 0             /* index of the image's level 0 in the levels table */
+#define BIND_LEVELS 1             /* its number of levels */
+#define BIND_CHANNEL 2
+#define BIND_WRAP_S 3
+#define BIND_WRAP_T 4
+#define BIND_DECODE 5             /* 1: RGB is sRGB-encoded */
+#define BIND_XFORM 6              /* 6: s' = x0 s + x1 t + x2, t' = x3 s + x4 t + x5 */
+#define BIND_SCALE 12             /* 3 */
+#define BIND_BIAS 15              /* 3 */
+#define BIND_THRESHOLD 18         /* opacityThreshold (the opacity slot) */
+#define BIND_STRIDE 20
 /* frame parameters */
 #define PARAM_GLOBAL_AMBIENT 0    /* 3 */
 #define PARAM_FORWARD 3           /* 3: the camera's viewing direction, world axes */
@@ -83,6 +115,7 @@
 #define RT_FOG_TABLE s7
 #define RT_PROJECTION s8
 #define RT_DISPLAY s9
+#define RT_TEXTURE_FILTER sa
 
 
 #endif

@@ -8,23 +8,62 @@
  *   materials        (M*MAT_STRIDE) real  in
  *   lights           (L*LIGHT_STRIDE)    real  in   eye-relative positions
  *   params           (PARAM_STRIDE) real in   frame parameters (defs.h)
- *   vcolor           (V*3, or V*6 with TWO_SIDED: front then back)  real  out  clamped colours
+ *   mat_slots        (M*NUM_SLOTS) int in  texture bindings (read only with TEX_MODULATE)
+ *   vcolor           (V*VC_STRIDE) real out  clamped colours, front then (TWO_SIDED) back; with
+ *                                       TEX_MODULATE each side is E + S, then A (texture.h)
  *   nv               int
  *   rt               int16         in   runtime modes of the generic build
  *
  * kernel light_faces (one work-item per LANES triangles; launched only when a mesh is flat)
  *   tris (T*3) int in; pos, colors, materials, lights, params as above
  *   tri_material     (T)    int    in
- *   fcolor           (T*3)  real   out  colour at the centroid with the geometric normal,
- *                                       turned towards the viewer
+ *   fcolor           (T*3*VC_PARTS) real out colour at the centroid with the geometric normal,
+ *                                       turned towards the viewer (TEX_MODULATE: E + S, then A)
  */
 #include "common.h"
+
+/* The lanes' colour, or where `textured` (the material's diffuse colour comes from a texture,
+ * SPEC section 7) E + S (clamped: t A >= 0 is added later) and the factor A of the texture
+ * t: A = a_glob + sum_k c_spot (s_amb + d (n.l)⁺ s_diff), capped at A_CAP, 0 elsewhere. */
+INLINE void light_parts(vec3v p, vec3v n, vec3v v, Material m, maskv textured, global const real *lights,
+                        global const real *params, const int16 rt, vec3v *es, vec3v *a)
+{
+    vec3v zero = v3((realv)(0), (realv)(0), (realv)(0)), one = v3((realv)(1), (realv)(1), (realv)(1));
+    Material m0 = m;
+    m0.diffuse = select3(m.diffuse, zero, textured);
+    m0.ambient = select3(m.ambient, zero, textured);
+    *es = lighting(p, n, v, m0, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
+    *a = zero;
+    if (!ANY(textured)) return;
+    Material m1 = m;
+    m1.ambient = m1.diffuse = one;
+    m1.specular = m1.emissive = zero;
+    vec3v A = fmin3v(lighting_sum(p, n, v, m1, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT,
+                                  LIGHT_MODEL, A_CAP), A_CAP);
+    *a = select3(zero, A, textured);
+}
+
+/* the lanes' colours (TEX_MODULATE: E + S, then A) at out[stride * element + offset] */
+INLINE void store_parts(global real *out, vec3v p, vec3v n, vec3v v, Material m, maskv textured,
+                        global const real *lights, global const real *params, const int16 rt,
+                        int first, int n_out, int stride, int offset)
+{
+#if TEX_MODULATE
+    vec3v es, a;
+    light_parts(p, n, v, m, textured, lights, params, rt, &es, &a);
+    scatter3(out, es, first, n_out, stride, offset);
+    scatter3(out, a, first, n_out, stride, offset + 3);
+#else
+    scatter3(out, lighting(p, n, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
+             first, n_out, stride, offset);
+#endif
+}
 
 kernel void light_vertices(global const real *pos, global const real *nrm,
                            global const real *colors, global const int *vertex_material,
                            global const real *materials, global const real *lights,
-                           global const real *params, global real *vcolor, const int nv,
-                           const int16 rt)
+                           global const real *params, global const int *mat_slots,
+                           global real *vcolor, const int nv, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
     if (first >= nv) return;
@@ -37,23 +76,24 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
 #if VERTEX_COLOR
     col = gather3(colors, i);
 #endif
-    Material m = load_material(materials, gather_int(vertex_material, i, 1, 0), col);
+    intv mat = gather_int(vertex_material, i, 1, 0);
+    Material m = load_material(materials, mat, col);
+    maskv textured = 0;
+#if TEX_MODULATE
+    textured = convert_maskv(gather_int(mat_slots, mat, NUM_SLOTS, SLOT_DIFFUSE) >= 0);
+#endif
     vec3v n = safe_normalize(n_raw, v);
-    vec3v c = lighting(p, n, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
+    store_parts(vcolor, p, n, v, m, textured, lights, params, rt, first, nv, VC_STRIDE, 0);
 #if TWO_SIDED
-    scatter3(vcolor, c, first, nv, 6, 0);
     vec3v n_back = safe_normalize(scale3(n_raw, (realv)(-1)), v);   /* the back face sees the flipped normal */
-    scatter3(vcolor, lighting(p, n_back, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
-             first, nv, 6, 3);
-#else
-    scatter3(vcolor, c, first, nv, 3, 0);
+    store_parts(vcolor, p, n_back, v, m, textured, lights, params, rt, first, nv, VC_STRIDE, 3 * VC_PARTS);
 #endif
 }
 
 kernel void light_faces(global const int *tris, global const real *pos, global const real *colors,
                         global const int *tri_material, global const real *materials,
                         global const real *lights, global const real *params,
-                        global real *fcolor, const int nt, const int16 rt)
+                        global const int *mat_slots, global real *fcolor, const int nt, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
     if (first >= nt) return;
@@ -69,7 +109,11 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
 #if VERTEX_COLOR
     col = scale3(add3(add3(gather3(colors, i0), gather3(colors, i1)), gather3(colors, i2)), (realv)(1) / 3);
 #endif
-    Material m = load_material(materials, gather_int(tri_material, t, 1, 0), col);
-    scatter3(fcolor, lighting(centroid, n, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
-             first, nt, 3, 0);
+    intv mat = gather_int(tri_material, t, 1, 0);
+    Material m = load_material(materials, mat, col);
+    maskv textured = 0;
+#if TEX_MODULATE
+    textured = convert_maskv(gather_int(mat_slots, mat, NUM_SLOTS, SLOT_DIFFUSE) >= 0);
+#endif
+    store_parts(fcolor, centroid, n, v, m, textured, lights, params, rt, first, nt, 3 * VC_PARTS, 0);
 }

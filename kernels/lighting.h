@@ -43,9 +43,10 @@ INLINE Material load_material(global const real *materials, intv m, vec3v vertex
 /* One light's contribution at points p (eye-relative world space) with unit normals n and
  * unit view vectors v. `type` is a literal at every call site, so each loop gets its own code.
  * Every term is non-negative and the sum is clamped to [0, 1] afterwards, so clamping a
- * light's contribution at 2 changes nothing, and keeps d = REAL_MAX from producing Inf. */
+ * light's contribution at cap = 2 changes nothing, and keeps d = REAL_MAX from producing Inf
+ * (the factor A of textured Gouraud and flat shading, which is not clamped, caps at A_CAP). */
 INLINE vec3v one_light(const int type, const int model, global const real *L,
-                       vec3v p, vec3v n, vec3v v, Material m)
+                       vec3v p, vec3v n, vec3v v, Material m, const real cap)
 {
     vec3v l;
     realv r = 0;
@@ -95,17 +96,19 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
 
     vec3v c;
     if (model == LIGHT_MODEL_LECTURE)
-        c = add3(ambient, fmin3v(scale3(add3(diffuse, specular), d), 2));
+        c = add3(ambient, fmin3v(scale3(add3(diffuse, specular), d), cap));
     else
-        c = fmin3v(scale3(add3(add3(ambient, diffuse), specular), d), 2);
+        c = fmin3v(scale3(add3(add3(ambient, diffuse), specular), d), cap);
     return scale3(c, c_spot);
 }
 
-/* i_tot = a_glob m_amb + m_emi + sum over lights, times 2^EV (exposure), clamped to [0, 1].
+#define A_CAP ((real)1e30)
+
+/* i_tot = a_glob m_amb + m_emi + sum over lights, times 2^EV (exposure), before the clamp.
  * Lights are stored directional first, then point, then spot. params: the frame record. */
-INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
-                      global const real *params, const int n_dir, const int n_point,
-                      const int n_spot, const int model)
+INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
+                          global const real *params, const int n_dir, const int n_point,
+                          const int n_spot, const int model, const real cap)
 {
     real3 global_ambient = READ3(params, PARAM_GLOBAL_AMBIENT);
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
@@ -116,15 +119,23 @@ INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *
     c = add3(c, tint3(m.ambient, global_ambient));           /* global ambient */
 #endif
     for (int k = 0; k < n_dir; ++k)
-        c = add3(c, one_light(LIGHT_DIRECTIONAL, model, lights + k * LIGHT_STRIDE, p, n, v, m));
+        c = add3(c, one_light(LIGHT_DIRECTIONAL, model, lights + k * LIGHT_STRIDE, p, n, v, m, cap));
     for (int k = 0; k < n_point; ++k)
-        c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m));
+        c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m, cap));
     for (int k = 0; k < n_spot; ++k)
-        c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m));
+        c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m, cap));
 #if HAS_EXPOSURE
     c = scale3(c, (realv)(params[PARAM_EXPOSURE]));          /* exposure: the camera sees all of it */
 #endif
-    return clamp01v(c);
+    return c;
+}
+
+/* i_tot clamped to [0, 1] (SPEC section 1) */
+INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
+                      global const real *params, const int n_dir, const int n_point,
+                      const int n_spot, const int model)
+{
+    return clamp01v(lighting_sum(p, n, v, m, lights, params, n_dir, n_point, n_spot, model, (real)2));
 }
 
 /* View vectors from p (eye-relative) to the eye at the origin. */

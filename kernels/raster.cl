@@ -18,6 +18,7 @@
  *   tile_list   (pairs)    int       in      indices into large, grouped by tile
  *   vis         (H*W)      ulong     in/out  max with the tile's pieces (each pixel has one
  *                                            work-item: no atomics)
+ *   floor       (H*W)      ulong     in      with CUTOUT: only words below it (cutout.cl)
  *   width, height, tiles_x int       in
  *   key_min     float                in      keys below it lie beyond the far plane
  *
@@ -47,10 +48,13 @@
 #ifndef PROJECTION
 #define PROJECTION PROJECTION_PERSPECTIVE
 #endif
+#ifndef CUTOUT
+#define CUTOUT 0
+#endif
 
 kernel void raster_tiles(global const SetupTri *large, global const int *tile_start,
-                         global const int *tile_list, global ulong *vis, const int width,
-                         const int height, const int tiles_x, const float key_min)
+                         global const int *tile_list, global ulong *vis, global const ulong *floor,
+                         const int width, const int height, const int tiles_x, const float key_min)
 {
     /* work-item (gx, y): pixels x0 .. x0 + LANES - 1 of row y, in tile column x0 / TILE */
     int x0 = get_global_id(0) * LANES, y = get_global_id(1);
@@ -60,6 +64,11 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
     union { ulongv v; ulong s[LANES]; } lanes;
     for (int k = 0; k < LANES; ++k) lanes.s[k] = x0 + k < width ? vis[y * width + x0 + k] : 0;
     best = start = lanes.v;
+#if CUTOUT
+    /* peeling (cutout.cl): only words below the floor, behind the surface cut out there */
+    for (int k = 0; k < LANES; ++k) lanes.s[k] = x0 + k < width ? floor[y * width + x0 + k] : 0;
+    ulongv below = lanes.v;
+#endif
     longv px = ((longv)LANE_IOTA + x0) * SUBPIXEL + SUBPIXEL / 2;
     long py = (long)y * SUBPIXEL + SUBPIXEL / 2;
     for (int i = tile_start[tile]; i < tile_start[tile + 1]; ++i) {
@@ -74,6 +83,9 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
                       + long_to_floatv(e2) * t->key[2]) * t->inv_area;
         ulongv word = pack_visibilityv(key, t->tri);
         longv wins = in & CONVERT(long, key >= key_min) & (AS(long, word) > AS(long, best));  /* words < 2^63 */
+#if CUTOUT
+        wins &= word < below;
+#endif
         best = SELECT(best, word, wins);
     }
     lanes.v = best;

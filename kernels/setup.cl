@@ -14,6 +14,8 @@
  *                                           so running twice changes nothing)
  *   vis           (H*W)   ulong     in/out  visibility words (raster.cl): small pieces are
  *                                           rasterized here with an atomic max
+ *   floor         (H*W)   ulong     in      with CUTOUT: only words below it are taken (the
+ *                                           peeling of cut-out pixels, cutout.cl)
  *   cap, nt, width, height   int    in
  *   key_min       float             in      keys below it lie beyond the far plane
  *   rt            int16             in      runtime modes of the generic build (PROJECTION)
@@ -29,6 +31,10 @@
 /* Coverage is exact and the same on every device: no a * b + c is contracted into one rounding
  * here (clshade/reference_raster.py repeats this arithmetic and gets the same pixels). */
 #pragma OPENCL FP_CONTRACT OFF
+
+#ifndef CUTOUT
+#define CUTOUT 0
+#endif
 
 #if SMALL_AREA > 0
 #pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
@@ -101,7 +107,7 @@ INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2, int 
 
 /* Rasterize a small piece now, or hand it to the tiles. */
 INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, const int cap,
-                 volatile global ulong *vis, const int width, const float key_min)
+                 volatile global ulong *vis, global const ulong *floor, const int width, const float key_min)
 {
 #if SMALL_AREA > 0
     if (IS_SMALL(piece)) {
@@ -121,6 +127,9 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
                     if (key >= key_min) {
                         ulong word = pack_visibility(key, piece.tri);
                         volatile global ulong *v = vis + y * width + x;
+#if CUTOUT
+                        if (word >= floor[y * width + x]) word = 0;         /* peeled: behind the cut only */
+#endif
                         if (word > *v) atom_max(v, word);   /* a plain read first: most lose */
                     }
                 }
@@ -137,7 +146,8 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
 
 kernel void setup_triangles(global const int *tris, global const float4 *clip,
                             global const uchar *double_sided, global SetupTri *large,
-                            global int *n_large, volatile global ulong *vis, const int cap,
+                            global int *n_large, volatile global ulong *vis,
+                            global const ulong *floor, const int cap,
                             const int nt, const int width, const int height, const float key_min,
                             const int16 rt)
 {
@@ -164,7 +174,7 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
     SetupTri piece;
     if (!out_any) {                             /* the common case: nothing to clip */
         if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, PROJECTION))
-            emit(piece, large, n_large, cap, vis, width, key_min);
+            emit(piece, large, n_large, cap, vis, floor, width, key_min);
         return;
     }
 
@@ -186,5 +196,5 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
     }
     for (int i = 1; i + 1 < n; ++i)             /* fan the clipped polygon */
         if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, PROJECTION))
-            emit(piece, large, n_large, cap, vis, width, key_min);
+            emit(piece, large, n_large, cap, vis, floor, width, key_min);
 }

@@ -15,26 +15,62 @@
  *   fog          (FOG_STRIDE) real in
  *   fog_tab      (N)      real   in   fog table (FOG_TABLE), N = fog_n
  *   vfog         (V)      real   in   per-vertex fog factors (FOG_VERTEX)
+ *   clip         (V)      float4 in   clip-space positions (read only with textures: st derivatives)
+ *   uv, texels, levels, bindings, mat_slots, lut      in   textures (texture.h; HAS_TEXTURES only)
  *   color        (P)      real4  out  final colour in [0, 1], alpha 1
- *   npix         int
+ *   npix, width, height   int
  *   rt           int16
+ *
+ * With a textured diffuse colour, Gouraud and flat shading keep E + S and A apart (light.cl,
+ * TEX_MODULATE) and the pixel is clamp(E + S + t A), t sampled per pixel (SPEC section 7).
  */
 #include "common.h"
 
 #define N_MODES (HAS_FLAT + HAS_GOURAUD + HAS_PHONG)
 
-/* Gouraud colours of the lanes' corners: vertex k's front (or, with TWO_SIDED, back) colour. */
-INLINE vec3v vertex_colors(global const real *vcolor, intv i, maskv back)
+/* Gouraud colours of the lanes' corners: vertex k's front (or, with TWO_SIDED, back) colour;
+ * `part` 0 is the colour (E + S where the diffuse colour is textured), 1 the factor A. */
+INLINE vec3v vertex_colors(global const real *vcolor, intv i, maskv back, const int part)
 {
+    vec3v front = gather3_record(vcolor, i, VC_STRIDE, 3 * part);
 #if TWO_SIDED
-    vec3v front = v3(gather(vcolor, i, 6, 0), gather(vcolor, i, 6, 1), gather(vcolor, i, 6, 2));
     if (!ANY(back)) return front;
-    vec3v rear = v3(gather(vcolor, i, 6, 3), gather(vcolor, i, 6, 4), gather(vcolor, i, 6, 5));
+    vec3v rear = gather3_record(vcolor, i, VC_STRIDE, 3 * (VC_PARTS + part));
     return select3(front, rear, back);
 #else
-    return gather3(vcolor, i);
+    return front;
 #endif
 }
+
+#if HAS_TEXTURES
+/* The textured inputs of the lanes' materials replace their constants (SPEC section 7). */
+INLINE Material textured(Material m, TexRefs tex, intv mat, StFrame f, const int filter)
+{
+    intv b;
+    maskv has;
+#define SLOT_VALUE(slot) (b = slot_binding(tex, mat, slot), has = convert_maskv(b >= 0), \
+                          ANY(has) ? sample_binding(tex, max(b, 0), f, filter) : m.diffuse)
+#if TEX_DIFFUSE
+    vec3v d = SLOT_VALUE(SLOT_DIFFUSE);
+    m.diffuse = select3(m.diffuse, d, has);
+    m.ambient = select3(m.ambient, d, has);
+#endif
+#if TEX_EMISSIVE
+    vec3v e = SLOT_VALUE(SLOT_EMISSIVE);
+    m.emissive = select3(m.emissive, e, has);
+#endif
+#if TEX_SPECULAR
+    vec3v sp = SLOT_VALUE(SLOT_SPECULAR);
+    m.specular = select3(m.specular, sp, has);
+#endif
+#if TEX_SHININESS
+    vec3v sh = SLOT_VALUE(SLOT_SHININESS);
+    m.shininess = SELECT(m.shininess, fmax(sh.x, (real)0), has);
+#endif
+#undef SLOT_VALUE
+    return m;
+}
+#endif
 
 /* The lanes' triangle ids and barycentrics, from pixels first .. first + LANES - 1 (the last
  * pixel repeated past npix). */
@@ -60,8 +96,8 @@ INLINE void store_colors(global real4 *color, vec3v c, int first, int npix)
 /* Phong: the lighting equation at the pixel, with the interpolated position and normal (and
  * vertex colour), the normal renormalised and turned towards the viewer. */
 INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv i0, intv i1, intv i2,
-                         intv t, global const real *nrm, global const real *colors,
-                         global const int *tri_material, global const real *materials,
+                         intv mat, global const real *nrm, global const real *colors,
+                         global const real *materials, TexRefs tex, StFrame f,
                          global const real *lights, global const real *params, const int16 rt)
 {
     vec3v v = view_vector(p, READ3(params, PARAM_FORWARD));
@@ -73,9 +109,32 @@ INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv
     col = add3(add3(scale3(gather3(colors, i0), b0), scale3(gather3(colors, i1), b1)),
                scale3(gather3(colors, i2), b2));
 #endif
-    Material m = load_material(materials, gather_int(tri_material, t, 1, 0), col);
+    Material m = load_material(materials, mat, col);
+#if HAS_TEXTURES
+    m = textured(m, tex, mat, f, TEX_FILTER);
+#endif
     return lighting(p, n, v, m, lights, params,
                     NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
+}
+
+/* SPEC section 7: clamp(E + S + t A) */
+INLINE vec3v modulated(vec3v es, vec3v a, vec3v t)
+{
+    return clamp01v(add3(es, v3(t.x * a.x, t.y * a.y, t.z * a.z)));
+}
+
+/* Gouraud: the vertex colours interpolated (with TEX_MODULATE E + S and A apart, then t A) */
+INLINE vec3v gouraud_lanes(global const real *vcolor, intv i0, intv i1, intv i2, realv b0, realv b1, realv b2,
+                           maskv back, vec3v t_diff)
+{
+    vec3v c = add3(add3(scale3(vertex_colors(vcolor, i0, back, 0), b0), scale3(vertex_colors(vcolor, i1, back, 0), b1)),
+                   scale3(vertex_colors(vcolor, i2, back, 0), b2));
+#if TEX_MODULATE
+    vec3v a = add3(add3(scale3(vertex_colors(vcolor, i0, back, 1), b0), scale3(vertex_colors(vcolor, i1, back, 1), b1)),
+                   scale3(vertex_colors(vcolor, i2, back, 1), b2));
+    c = modulated(c, a, t_diff);
+#endif
+    return c;
 }
 
 /* fog: c_p = f c_s + (1 - f) c_f, with the fog factor per pixel (exact or from the table) or
@@ -100,7 +159,10 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
                   global const real *lights, global const real *params,
                   global const real *vcolor, global const real *fcolor,
                   global const real *fog, global const real *fog_tab, const int fog_n,
-                  global const real *vfog, global real4 *color, const int npix, const int16 rt)
+                  global const real *vfog, global const float4 *clip, global const real *uv,
+                  global const uchar4 *texels, global const int *levels, global const real *bindings,
+                  global const int *mat_slots, global const real *lut,
+                  global real4 *color, const int npix, const int width, const int height, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
     if (first >= npix) return;
@@ -127,47 +189,50 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
     side = facing(crossv(sub3(p1, p0), sub3(p2, p0)), p0, forward, PROJECTION);
 #endif
 
+    intv mat = gather_int(tri_material, t, 1, 0);
+    TexRefs tex = {texels, levels, bindings, mat_slots, lut};
+    StFrame f = {0, 0, 0, 0, 0, 0};
+#if HAS_TEXTURES
+    f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, (intv)(first) + (intv)LANE_IOTA, width, height, PROJECTION);
+#endif
+    vec3v t_diff = v3((realv)(1), (realv)(1), (realv)(1));  /* Gouraud and flat's textured diffuse */
+#if TEX_MODULATE
+    intv bd = slot_binding(tex, mat, SLOT_DIFFUSE);       /* (1 where there is none: A = 0 there) */
+    if (ANY(bd >= 0)) t_diff = select3(t_diff, sample_binding(tex, max(bd, 0), f, TEX_FILTER), convert_maskv(bd >= 0));
+#endif
+
 #if N_MODES > 1
     /* mixed shading: each mode present among the lanes is computed, and selected per lane */
     intv_lanes mode;
     intv_lanes tl = {t};
     for (int k = 0; k < LANES; ++k) mode.s[k] = tri_shading[tl.s[k]];
 #define MODE_IS(m) (mode.v == (m))
+#define PICK(c, value, m) c = select3(c, value, convert_maskv(mode.v == (m)))
 #else
 #define MODE_IS(m) ((intv)(-1))
+#define PICK(c, value, m) c = value
 #endif
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_PHONG
     if (N_MODES == 1 || ANY(MODE_IS(SHADING_PHONG))) {
-        vec3v phong = phong_lanes(p, side, b0, b1, b2, i0, i1, i2, t, nrm, colors, tri_material,
-                                  materials, lights, params, rt);
-#if N_MODES > 1
-        c = select3(c, phong, convert_maskv(mode.v == SHADING_PHONG));
-#else
-        c = phong;
-#endif
+        vec3v phong = phong_lanes(p, side, b0, b1, b2, i0, i1, i2, mat, nrm, colors, materials,
+                                  tex, f, lights, params, rt);
+        PICK(c, phong, SHADING_PHONG);
     }
 #endif
 #if HAS_GOURAUD
     if (N_MODES == 1 || ANY(MODE_IS(SHADING_GOURAUD))) {
-        maskv back = side < 0;                           /* interpolated vertex colours */
-        vec3v gouraud = add3(add3(scale3(vertex_colors(vcolor, i0, back), b0), scale3(vertex_colors(vcolor, i1, back), b1)),
-                             scale3(vertex_colors(vcolor, i2, back), b2));
-#if N_MODES > 1
-        c = select3(c, gouraud, convert_maskv(mode.v == SHADING_GOURAUD));
-#else
-        c = gouraud;
-#endif
+        vec3v gouraud = gouraud_lanes(vcolor, i0, i1, i2, b0, b1, b2, side < 0, t_diff);
+        PICK(c, gouraud, SHADING_GOURAUD);
     }
 #endif
 #if HAS_FLAT
     if (N_MODES == 1 || ANY(MODE_IS(SHADING_FLAT))) {
-        vec3v flat = gather3(fcolor, t);
-#if N_MODES > 1
-        c = select3(c, flat, convert_maskv(mode.v == SHADING_FLAT));
-#else
-        c = flat;
+        vec3v flat = gather3_record(fcolor, t, VC_PARTS * 3, 0);
+#if TEX_MODULATE
+        flat = modulated(flat, gather3_record(fcolor, t, VC_PARTS * 3, 3), t_diff);
 #endif
+        PICK(c, flat, SHADING_FLAT);
     }
 #endif
 

@@ -232,7 +232,74 @@ def fog_corridor():
     stage.GetRootLayer().Save()
 
 
+def textured_material(stage, path, file, specular=(0.1, 0.1, 0.1), roughness=0.6, wrap="repeat"):
+    """UsdPreviewSurface whose diffuseColor is a UsdUVTexture at the mesh's st."""
+    mat = material(stage, path, (0.5, 0.5, 0.5), specular=specular, roughness=roughness)
+    surface = UsdShade.Shader.Get(stage, f"{path}/Surface")
+    reader = UsdShade.Shader.Define(stage, f"{path}/St")
+    reader.CreateIdAttr("UsdPrimvarReader_float2")
+    reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set("st")
+    tex = UsdShade.Shader.Define(stage, f"{path}/Texture")
+    tex.CreateIdAttr("UsdUVTexture")
+    tex.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(file)
+    tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(reader.ConnectableAPI(), "result")
+    for axis in ("wrapS", "wrapT"):
+        tex.CreateInput(axis, Sdf.ValueTypeNames.Token).Set(wrap)
+    surface.GetInput("diffuseColor").ConnectToSource(tex.ConnectableAPI(), "rgb")
+    return mat
+
+
+def with_st(m, st, interpolation=UsdGeom.Tokens.vertex):
+    pv = UsdGeom.PrimvarsAPI(m.GetPrim()).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, interpolation)
+    pv.Set(Vt.Vec2fArray.FromNumpy(np.asarray(st, np.float32)))
+
+
+def texture_images():
+    """The demo's images: a checkerboard (16 x 16 checks) and a ring target, 8-bit sRGB."""
+    from PIL import Image
+    from clshade.generate import checkerboard
+    (HERE / "textures").mkdir(exist_ok=True)
+    Image.fromarray(checkerboard(512, 16, dark=(25, 25, 30), light=(235, 230, 220))[..., :3]).save(
+        HERE / "textures" / "checker.png")
+    y, x = np.mgrid[0:256, 0:256] / 255.0 - 0.5
+    r = np.hypot(x, y)
+    rings = (np.floor(r * 16) % 2).astype(bool)
+    img = np.where(rings[..., None], [200, 60, 40], [240, 200, 80]).astype(np.uint8)
+    img[np.abs(x) < 0.02] = img[np.abs(y) < 0.02] = (30, 60, 160)
+    Image.fromarray(img).save(HERE / "textures" / "target.png")
+
+
+def textured():
+    """A checkerboard floor receding to the horizon under a spot light, and a textured box:
+    nearest aliases far away, bilinear shimmers there, trilinear does neither
+    (clshade report scenes_usd/textured.usda)."""
+    texture_images()
+    stage, rs = new_stage(HERE / "textured.usda", (640, 360),
+                          globalAmbient=(Sdf.ValueTypeNames.Color3f, Gf.Vec3f(0.25, 0.25, 0.25)))
+    camera(stage, rs, (0, 1.2, 3.0), (0, 0.6, -4.0), focal=28, clipping=(0.1, 200.0))
+    floor_m = textured_material(stage, "/Materials/Checker", "./textures/checker.png")
+    pos, tri, nrm = grid(size=(40, 120), cells=(8, 24), axis="y", center=(0, 0, -56))
+    floor = mesh(stage, "/World/Floor", pos, tri, nrm, floor_m)
+    with_st(floor, np.c_[(pos[:, 0] + 20) / 40, (pos[:, 2] + 116) / 120] * np.array([10, 30]))
+    box_m = textured_material(stage, "/Materials/Target", "./textures/target.png", specular=(0.3, 0.3, 0.3),
+                              roughness=0.3, wrap="clamp")
+    faces = [[(-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1)], [(1, -1, -1), (-1, -1, -1), (-1, 1, -1), (1, 1, -1)],
+             [(1, -1, 1), (1, -1, -1), (1, 1, -1), (1, 1, 1)], [(-1, -1, -1), (-1, -1, 1), (-1, 1, 1), (-1, 1, -1)],
+             [(-1, 1, 1), (1, 1, 1), (1, 1, -1), (-1, 1, -1)]]          # the box's faces, outward, each its st square
+    bpos = np.array(faces, np.float64).reshape(-1, 3) * 0.6
+    btri = np.concatenate([np.array([(0, 1, 2), (0, 2, 3)]) + 4 * f for f in range(len(faces))])
+    box = mesh(stage, "/World/Box", bpos, btri, None, box_m)
+    with_st(box, np.tile([(0, 0), (1, 0), (1, 1), (0, 1)], (len(faces), 1)))
+    UsdGeom.XformCommonAPI(box.GetPrim()).SetTranslate(Gf.Vec3d(1.7, 0.6, -1.6))
+    UsdGeom.XformCommonAPI(box.GetPrim()).SetRotate(Gf.Vec3f(0, 30, 0))
+    spot_light(stage, "/Lights/Spot", (0.0, 4.0, -3.0), (0.0, 0.0, -6.0), (1.0, 0.95, 0.85), cone=40, focus=2,
+               intensity=1.5, attenuation=(1, 0.02, 0.005))
+    distant_light(stage, "/Lights/Sky", (0.2, -1, -0.3), (0.35, 0.38, 0.45))
+    stage.GetRootLayer().Save()
+
+
 if __name__ == "__main__":
+    textured()
     three_shadings()
     spotlight()
     multi_light()

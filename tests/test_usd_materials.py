@@ -171,8 +171,9 @@ def test_texture_read_from_inside_a_usdz_package(tmp_path):
     (tmp_path / "red.png").unlink()                             # only the package holds it now
     from clshade import usd
     s = usd.load(str(tmp_path / "pkg.usdz"))
-    assert np.allclose(s.mat_diffuse[s.tri_material[0]], (1, 0, 0), atol=1e-6)
-    assert len(s.warnings) == 1 and "mean colour" in s.warnings[0]
+    assert np.allclose(s.mat_diffuse[s.tri_material[0]], (1, 0, 0), atol=1e-6)     # its mean
+    assert s.textures.num_bindings == 1 and tuple(s.textures.texels[0]) == (255, 0, 0, 255)  # and its texels
+    assert len(s.warnings) == 1 and "st primvar" in s.warnings[0]                # the quad has no st
 
 
 def test_unreadable_texture_falls_back_with_one_warning(tmp_path):
@@ -218,7 +219,7 @@ MTLX = """<?xml version="1.0"?>
 def test_materialx_materials_that_usd_core_cannot_compose(tmp_path):
     """A Materials scope referencing a .mtlx (as the OpenChessSet does): the binding's target is
     traced to the document, read with the MaterialX library, and mapped as Storm's preview
-    surface (base_color * base, (1 - metalness), roughness), an image by its mean colour."""
+    surface (base_color * base, (1 - metalness), roughness), an image as a texture (its mean the constant)."""
     from PIL import Image
     (tmp_path / "m.mtlx").write_text(MTLX)
     Image.new("RGB", (4, 4), (188, 188, 188)).save(tmp_path / "grey.png")          # sRGB 188 = linear 0.5
@@ -233,7 +234,9 @@ def test_materialx_materials_that_usd_core_cannot_compose(tmp_path):
     assert s.mat_shininess[s.tri_material[0]] == pytest.approx(0.75 * 120 + 8)
     assert np.allclose(textured, 0.5, atol=0.01)
     assert not any("composition" in w for w in s.warnings)
-    assert sum("MaterialX" in w for w in s.warnings) == 1                      # the textured input, once
+    from clshade.textures import TextureSlot
+    assert s.textures.mat_slots[s.tri_material[-1], TextureSlot.DIFFUSE] >= 0     # the image is sampled
+    assert s.textures.mat_slots[s.tri_material[0]].max() < 0
 
 
 def test_every_input_resolves_to_a_constant_primvar_or_texture_record(tmp_path):

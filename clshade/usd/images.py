@@ -1,51 +1,114 @@
-"""Images that materials read (until textures are sampled per pixel: their mean), through
-USD's asset resolver, from regular files or package members only, with bounds on their size."""
+"""Images that materials read, through USD's asset resolver, from regular files or package
+members only, with bounds on their size; decoded once per process (``--frames`` renders every
+frame from the same decoded images and mip chains)."""
 
 from __future__ import annotations
 
 import io
 import os
 import warnings
+from collections import OrderedDict
 
 import numpy as np
 from pxr import Ar
 
+from ..textures import mip_chain, srgb_decode
 from .reader import Reader
 
 MAX_TEXTURE_BYTES = 512 << 20                     # larger files are not read
 MAX_TEXTURE_PIXELS = 1 << 28                      # nor images of more pixels (decompression bombs)
+CACHE_BYTES = 2 << 30                             # decoded images and mip chains kept at most
+
+_cache: OrderedDict = OrderedDict()               # key -> value, least recently used first
 
 
-def image_mean(rd: Reader, prim, path: str, name: str) -> np.ndarray | None:
-    """Mean RGBA in [0, 1] of the image at a resolved path, read through USD's asset resolver
-    from a regular file or a package member, with bounds on its size."""
+def _cached(key, make, nbytes):
+    if key in _cache:
+        _cache.move_to_end(key)
+        return _cache[key]
+    value = make()
+    _cache[key] = value
+    while len(_cache) > 1 and sum(nbytes(v) for v in _cache.values()) > CACHE_BYTES:
+        _cache.popitem(last=False)
+    return value
+
+
+def _stamp(path: str):
+    """What identifies the file's contents: its (package's) modification time and size."""
+    file = path.split("[", 1)[0] if path.endswith("]") else path
+    try:
+        st = os.stat(file)
+        return st.st_mtime_ns, st.st_size
+    except OSError:
+        return None
+
+
+def read_image(rd: Reader, prim, path: str, name: str):
+    """(RGBA uint8 (H, W, 4) with the first row at the top, whether `auto` decodes it: an
+    8-bit RGB(A) image) of the image at a resolved path, or None with a warning."""
+    failed = rd.__dict__.setdefault("failed_images", set())       # each said once per load
+    if (path, name) in failed:
+        return None
+    img = None
+    is_member = path.endswith("]")                                   # a .usdz package member
     if not path:
         rd.warn("textures not found (their fallback used)", prim, name)
-        return None
-    is_member = path.endswith("]")                                   # a .usdz package member
-    if not is_member and (not os.path.isfile(path) or os.path.getsize(path) > MAX_TEXTURE_BYTES):
+    elif not is_member and (not os.path.isfile(path) or os.path.getsize(path) > MAX_TEXTURE_BYTES):
         rd.warn("textures that are not regular files of at most 512 MB (their fallback used)", prim, path)
+    else:
+        try:
+            img = _cached(("image", path, _stamp(path)), lambda: _decode(path), lambda v: v[0].nbytes)
+        except Exception as e:  # noqa: BLE001  any unreadable image falls back, with a warning
+            rd.warn("textures that cannot be read (their fallback used)", prim, f"{name}: {str(e)[:80]}")
+    if img is None:
+        failed.add((path, name))
+    return img
+
+
+def _decode(path: str):
+    from PIL import Image
+    data = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(path))
+    if data is None or data.GetSize() > MAX_TEXTURE_BYTES:
+        raise OSError("cannot be opened")
+    blob = bytes(memoryview(data.GetBuffer())[:data.GetSize()])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", Image.DecompressionBombWarning)
+        with Image.open(io.BytesIO(blob)) as im:
+            if im.width * im.height > MAX_TEXTURE_PIXELS:
+                raise OSError(f"{im.width}x{im.height} is too large")
+            eight_bit_rgb = im.mode in ("RGB", "RGBA", "P", "PA", "CMYK", "YCbCr")
+            if im.mode.startswith("I;16") or im.mode == "I":
+                a = np.asarray(im, np.float64)
+                a = np.rint(np.clip(a / (65535.0 if a.max(initial=0) > 255 else 255.0), 0, 1) * 255).astype(np.uint8)
+                rgba = np.dstack([a, a, a, np.full_like(a, 255)])
+            else:
+                rgba = np.asarray(im.convert("RGBA"), np.uint8)
+    return np.ascontiguousarray(rgba), eight_bit_rgb
+
+
+def decodes(color_space: str, eight_bit_rgb: bool) -> bool:
+    """SPEC section 7: sRGB decodes, raw does not, auto decodes 8-bit RGB(A) images."""
+    return color_space == "sRGB" or (color_space == "auto" and eight_bit_rgb)
+
+
+def mip_levels(path: str, rgba8: np.ndarray, decode: bool) -> list:
+    """The image's mip chain (textures.mip_chain: rows bottom first), built once per process."""
+    return _cached(("levels", path, _stamp(path), decode), lambda: mip_chain(rgba8[::-1], decode),
+                   lambda v: sum(x.nbytes for x in v) if isinstance(v, list) else v[0].nbytes)
+
+
+def image_mean(rd: Reader, prim, path: str, name: str, color_space: str = "raw") -> np.ndarray | None:
+    """Mean RGBA of the image, decoded as ``color_space`` says (alpha never), or None."""
+    img = read_image(rd, prim, path, name)
+    if img is None:
         return None
-    try:
-        from PIL import Image
-        data = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(path))
-        if data is None or data.GetSize() > MAX_TEXTURE_BYTES:
-            raise OSError("cannot be opened")
-        blob = bytes(memoryview(data.GetBuffer())[:data.GetSize()])
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", Image.DecompressionBombWarning)
-            with Image.open(io.BytesIO(blob)) as im:
-                if im.width * im.height > MAX_TEXTURE_PIXELS:
-                    raise OSError(f"{im.width}x{im.height} is too large")
-                im.draft("RGB", (256, 256))
-                im = im.convert("RGBA")
-                im.thumbnail((64, 64))
-                return np.asarray(im, np.float64).reshape(-1, 4).mean(axis=0) / 255.0
-    except Exception as e:  # noqa: BLE001  any unreadable image falls back, with a warning
-        rd.warn("textures that cannot be read (their fallback used)", prim, f"{name}: {str(e)[:80]}")
-        return None
+    rgba, eight = img
+    flat = rgba.reshape(-1, 4)
+    codes = np.arange(256) / 255.0
+    value = [srgb_decode(codes) if decodes(color_space, eight) and ch < 3 else codes for ch in range(4)]
+    # the mean through each channel's histogram: one pass over the texels, no float copy
+    return np.array([np.bincount(flat[:, ch], minlength=256) @ value[ch] for ch in range(4)]) / len(flat)
 
 
 def srgb_to_linear(c):
-    c = np.asarray(c, np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return srgb_decode(c)

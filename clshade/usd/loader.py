@@ -14,19 +14,21 @@ from ..clip import clip_geometry
 from .camera import clip_planes, default_camera, usd_camera
 from .lights import read_lights
 from .materials import DEFAULT_MATERIAL, Materials
+from .texture_slots import build_textures
 from .instancer import instances
 from .mesh import flatten, read_polys
 from .world import MeshOut
-from .reader import Reader, open_stage, read_settings, render_settings_prim, time_code
+from .reader import Reader, open_stage, read_settings, render_settings_prim, select_variants, time_code
 
 
 def load(path: str, *, time=None, camera_path: str | None = None, resolution=None,
-         headlight: bool = True, purposes=("proxy",), conform: str = "expand") -> SceneBuffers:
+         headlight: bool = True, purposes=("proxy",), conform: str = "expand", variants=()) -> SceneBuffers:
     """The stage at ``path`` as SceneBuffers: visible gprims (of purpose ``default`` and those
     in ``purposes``: usdrecord draws ``proxy``), lights, materials, the camera (``camera_path``,
     else the render settings', else the first, else usdview's framing)."""
     path = str(path)
     stage, composition = open_stage(path)
+    select_variants(stage, path, variants)
     rd = Reader(path, time_code(stage, time))
     composition = [c for c in composition if not (".mtlx" in c and _have_materialx())]
     if composition:
@@ -63,13 +65,30 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
         rd.summary(f"USD warnings while reading: {len(diagnostics)}, the first: {diagnostics[0][:200]}")
     if not any(m.vertex_color for m in materials):
         geometry["colors"] = np.zeros((0, 3), np.float32)
+    if mats.cut:
+        geometry = _without_materials(geometry, mats.cut)
+    textures = build_textures(rd, mats.slots, len(materials), mats.prims)
+    for m, (prim, name) in mats.missing_st.items():
+        if textures is not None and textures.mat_slots[m].max() >= 0:
+            rd.warn("textured meshes without their st primvar (st = (0, 0) used)", prim, name)
+    if textures is None:
+        geometry["uv"] = np.zeros((0, 2), np.float32)
     return SceneBuffers(
         **geometry, **material_arrays(materials), **light_arrays(lights),
         camera=camera, settings=settings, source=path, mesh_paths=tuple(out.paths),
         light_paths=tuple(light.path for light in lights), material_names=tuple(m.name for m in materials),
         material_inputs=tuple(mats.sources.get(i, {}) for i in range(len(materials))),
-        warnings=tuple(rd.warnings),
+        warnings=tuple(rd.warnings), textures=textures,
     )
+
+
+def _without_materials(geometry: dict, cut: set) -> dict:
+    """The triangles of materials cut out everywhere (opacity below opacityThreshold) removed."""
+    keep = ~np.isin(geometry["tri_material"], sorted(cut))
+    out = dict(geometry)
+    for f in ("triangles", "tri_material", "tri_shading", "tri_double_sided"):
+        out[f] = geometry[f][keep]
+    return out
 
 
 def _camera(rd: Reader, stage, rs, cameras, camera_path, positions, aspect: float, conform: str):

@@ -14,10 +14,11 @@ import numpy as np
 from pxr import UsdShade
 
 from ..scene import Material
-from .images import image_mean, srgb_to_linear
+from .images import image_mean
 from .mtlx import MtlxMaterials
 from .reader import Reader, kind_of
 from .sources import Constant, OtherNode, PrimvarSource, TextureSource, resolve
+from .texture_slots import preview_slots
 
 DEFAULT_MATERIAL = Material(name="default")       # OpenGL's
 PREVIEW_DIFFUSE = (0.18, 0.18, 0.18)              # UsdPreviewSurface's fallback diffuseColor
@@ -50,10 +51,7 @@ class Inputs:
         self.sources[name] = src
         v = None
         if isinstance(src, TextureSource):
-            v = self._texture_mean(src)
-            if v is not None:
-                self.rd.warn(f"textured {name} inputs (their mean colour used: textures are not sampled yet)",
-                             self.material)
+            v = self._texture_mean(src)              # the constant where the texture is not sampled
         elif isinstance(src, OtherNode):
             self.rd.warn(f"inputs fed by {src.ident or 'an unknown'} shader nodes (the node's fallback used)",
                          self.material, src.node)
@@ -77,21 +75,16 @@ class Inputs:
             return None
         return src.name, None if src.fallback is None else np.asarray(src.fallback, np.float64)
 
+    def textures(self) -> dict:
+        """{input name: TextureSource} of the inputs read so far that a texture feeds."""
+        return {k: v for k, v in self.sources.items() if isinstance(v, TextureSource)}
+
     def _texture_mean(self, src: TextureSource) -> np.ndarray | None:
         """The texture's mean value: scale * decoded texel + bias (SPEC section 7)."""
-        c = image_mean(self.rd, self.material, src.resolved, src.asset) if (src.resolved or src.asset) else None
+        c = image_mean(self.rd, self.material, src.resolved, src.asset, src.color_space) if (src.resolved or src.asset) else None
         if c is None:
             return None
-        if src.color_space == "sRGB" or (src.color_space == "auto" and _eight_bit_rgb(src.resolved)):
-            c = np.concatenate([srgb_to_linear(c[:3]), c[3:]])                 # alpha is not decoded
         return c * np.asarray(src.scale) + np.asarray(src.bias)
-
-
-def _eight_bit_rgb(path: str) -> bool:
-    """SPEC section 7: `auto` decodes 8-bit RGB(A) images and leaves other images raw (a
-    package member, `pkg.usdz[tex.exr]`, by the member's name)."""
-    name = path[:-1] if path.endswith("]") else path
-    return not name.lower().endswith((".exr", ".hdr", ".tif", ".tiff"))
 
 
 def _surface_shader(material):
@@ -101,11 +94,19 @@ def _surface_shader(material):
     return None
 
 
-def material_record(rd: Reader, material) -> tuple:
-    """(the Material of a bound material prim or None where it has no surface clshade reads,
-    its PrimvarColor or None, its inputs that are not constants {name: source}). UsdPreviewSurface as Storm reads it (SPEC section 5): with the
-    metallic workflow the diffuse colour is scaled by (1 - metallic); clshade: overrides are
-    exact."""
+@dataclass(frozen=True)
+class MaterialRecord:
+    material: Material | None           # None: no surface that clshade reads
+    primvar: PrimvarColor | None        # where its diffuse colour comes from a primvar
+    sources: dict                       # its inputs that are not constants {name: source}
+    slots: dict                         # its textured slots {TextureSlot: SlotSpec}
+    cut: bool = False                   # opacity below opacityThreshold everywhere: not drawn
+
+
+def material_record(rd: Reader, material) -> MaterialRecord:
+    """A bound material prim's record. UsdPreviewSurface as Storm reads it (SPEC section 5):
+    with the metallic workflow the diffuse colour is scaled by (1 - metallic); clshade:
+    overrides are exact; textured inputs become slots (texture_slots.py)."""
     prim = material.GetPrim()
     shader = _surface_shader(material)
     overrides = {k: rd.value(prim, f"clshade:{k}", kind="float" if k == "shininess" else "color") for k in
@@ -113,8 +114,8 @@ def material_record(rd: Reader, material) -> tuple:
     if shader is None and all(v is None for v in overrides.values()):
         rd.warn("materials without a UsdPreviewSurface surface (MaterialX or another shader?): "
                 "the default material used", prim)
-        return None, None, {}
-    sources = {}
+        return MaterialRecord(None, None, {}, {})
+    sources, slots, cut = {}, {}, False
     diffuse, emissive, specular, shininess, from_primvar = PREVIEW_DIFFUSE, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 68.0, None
     if shader is not None:
         inputs = Inputs(rd, prim)
@@ -122,7 +123,8 @@ def material_record(rd: Reader, material) -> tuple:
         emissive = tuple(float(x) for x in inputs.value(shader, "emissiveColor", (0.0, 0.0, 0.0)))
         roughness = float(inputs.value(shader, "roughness", 0.5))
         metallic = float(np.clip(inputs.value(shader, "metallic", 0.0), 0.0, 1.0))
-        if int(inputs.value(shader, "useSpecularWorkflow", 0)) == 1:
+        specular_workflow = int(inputs.value(shader, "useSpecularWorkflow", 0)) == 1
+        if specular_workflow:
             specular = tuple(float(x) for x in inputs.value(shader, "specularColor", (0.0, 0.0, 0.0)))
             kd = 1.0
         else:
@@ -133,6 +135,15 @@ def material_record(rd: Reader, material) -> tuple:
         if reader is not None and reader[0] and overrides["diffuse"] is None:
             fallback = (0.0, 0.0, 0.0) if reader[1] is None else tuple(np.resize(reader[1], 3).astype(float))
             from_primvar = PrimvarColor(reader[0], fallback, kd)
+        opacity = float(inputs.value(shader, "opacity", 1.0))
+        threshold = float(inputs.value(shader, "opacityThreshold", 0.0))
+        tex = inputs.textures()
+        if isinstance(resolve(rd, shader, "normal"), TextureSource):
+            tex["normal"] = None                                 # normal maps: warned of, not applied
+        cut = threshold > 0 and opacity < threshold and "opacity" not in tex and "opacity" not in inputs.sources
+        slots = preview_slots(rd, prim, tex, {"diffuseColor": diffuse, "metallic": metallic,
+                                              "opacityThreshold": threshold},
+                              specular_workflow=specular_workflow, overrides=overrides)
         diffuse = tuple(c * kd for c in diffuse)
         sources = inputs.sources
     rec = [diffuse, diffuse, specular, emissive, shininess]
@@ -141,7 +152,8 @@ def material_record(rd: Reader, material) -> tuple:
             rec[i] = overrides[k]                  # read as a float or a colour of 3: checked already
     if rec[4] < 0:
         rd.error(prim, "clshade:shininess", f"must not be negative, got {rec[4]}")
-    return Material(*rec, vertex_color=from_primvar is not None, name=str(prim.GetPath())), from_primvar, sources
+    return MaterialRecord(Material(*rec, vertex_color=from_primvar is not None, name=str(prim.GetPath())),
+                          from_primvar, sources, slots, cut)
 
 
 class Materials:
@@ -153,18 +165,28 @@ class Materials:
         self.by_path: dict = {}
         self.primvar: dict = {}
         self.sources: dict = {}          # material index -> {input: source}, where not constant
+        self.slots: dict = {}            # material index -> {TextureSlot: SlotSpec}, where textured
+        self.prims: dict = {}            # material index -> its prim (for messages)
+        self.cut: set = set()            # material indices that are not drawn (opacity cutout)
+        self.missing_st: dict = {}       # material index -> (a mesh that lacks its st primvar, name)
         self.mtlx = None
 
-    def add(self, material: Material, primvar: PrimvarColor | None = None, sources: dict | None = None) -> int:
-        sources = sources or {}
-        key = (material.values(), primvar, tuple(sorted(sources.items())))
+    def add(self, material: Material, primvar: PrimvarColor | None = None, sources: dict | None = None,
+            slots: dict | None = None, prim=None, cut: bool = False) -> int:
+        sources, slots = sources or {}, slots or {}
+        key = (material.values(), primvar, tuple(sorted(sources.items())), tuple(sorted(slots.items())), cut)
         if key not in self.index:
-            self.index[key] = len(self.materials)
+            i = self.index[key] = len(self.materials)
             self.materials.append(material)
             if primvar is not None:
-                self.primvar[self.index[key]] = primvar
+                self.primvar[i] = primvar
             if sources:
-                self.sources[self.index[key]] = dict(sources)
+                self.sources[i] = dict(sources)
+            if slots:
+                self.slots[i] = dict(slots)
+            if cut:
+                self.cut.add(i)
+            self.prims[i] = prim
         return self.index[key]
 
     def bound(self, prim) -> int | None:
@@ -174,8 +196,9 @@ class Materials:
             return self._unresolved(prim, rel)
         path = str(mat.GetPath())
         if path not in self.by_path:
-            rec, primvar, sources = material_record(self.rd, mat)
-            self.by_path[path] = None if rec is None else self.add(rec, primvar, sources)
+            r = material_record(self.rd, mat)
+            self.by_path[path] = None if r.material is None else self.add(r.material, r.primvar, r.sources, r.slots,
+                                                                           mat.GetPrim(), r.cut)
         return self.by_path[path]
 
     def _unresolved(self, prim, rel) -> int | None:
@@ -187,8 +210,8 @@ class Materials:
         if path not in self.by_path:
             if self.mtlx is None:
                 self.mtlx = MtlxMaterials(self.rd)
-            rec = self.mtlx.material(prim.GetStage(), targets[0], prim)
+            rec, slots = self.mtlx.material(prim.GetStage(), targets[0], prim)
             if rec is None and not prim.GetStage().GetPrimAtPath(targets[0]):
                 self.rd.warn("bindings to materials that do not exist (the default material used)", prim, path)
-            self.by_path[path] = None if rec is None else self.add(rec)
+            self.by_path[path] = None if rec is None else self.add(rec, slots=slots, prim=prim)
         return self.by_path[path]

@@ -17,6 +17,7 @@ from ..scene import Material, ShadingMode
 from . import gprims
 from .materials import DEFAULT_MATERIAL, Materials, PrimvarColor
 from .reader import Reader, token
+from .texture_slots import st_name
 
 BLACK = (0.0, 0.0, 0.0)
 VERTEX_DISPLAY_COLOR = PrimvarColor("displayColor (per vertex)", BLACK, 1.0)   # unbound faces
@@ -56,6 +57,7 @@ class LocalMesh:
     face_of_tri: np.ndarray | None = None
     corner_vertex: np.ndarray | None = None
     face_of_corner: np.ndarray | None = None
+    uv: np.ndarray | None = None  # (V, 2) float32 st where a material of the mesh is textured
 
 
 def primvar(rd, prim, name):
@@ -256,6 +258,11 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
     face_mat, corner_col = _face_materials(rd, prim, mats, len(polys.points), polys.indices,
                                            face_of_corner, len(polys.counts),
                                            polys.authored is None or "primvars:displayColor" in polys.authored)
+    corner_uv = _corner_uv(rd, prim, mats, face_mat, face_of_corner, len(polys.points), polys.indices)
+    uv_idx = None
+    if corner_uv is not None:
+        uv_vals, uv_idx = np.unique(corner_uv, axis=0, return_inverse=True)
+        uv_idx = uv_idx.ravel()
     col_idx = None
     if corner_col is not None:
         col_vals, col_idx = np.unique(corner_col, axis=0, return_inverse=True)
@@ -263,7 +270,7 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
     indices = polys.indices
     shading = int(token(rd, prim, "clshade:shading", ShadingMode, default_shading)
                   if polys.authored is None or "clshade:shading" in polys.authored else default_shading)
-    if col_idx is None and n_idx is indices and (len(face_mat) == 0 or np.all(face_mat == face_mat[0])):
+    if col_idx is None and uv_idx is None and n_idx is indices and (len(face_mat) == 0 or np.all(face_mat == face_mat[0])):
         # the common case: normals per point (or computed), one material: the points are the
         # vertices, no splitting needed
         m = int(face_mat[0]) if len(face_mat) else 0
@@ -275,7 +282,7 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
     if n_vals is None:          # vertices will be split: smooth normals shared across the splits, now
         n_vals, n_idx = _normals(rd, prim, polys, corner_tri, face_of_tri, face_of_corner)
     corner_mat = face_mat[face_of_corner]
-    key_cols = [indices, n_idx] + ([col_idx] if col_idx is not None else []) + [corner_mat]
+    key_cols = [indices, n_idx] + [x for x in (col_idx, uv_idx) if x is not None] + [corner_mat]
     used = np.unique(corner_tri.ravel())
     keys = np.stack([c[used] for c in key_cols], axis=1)
     uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
@@ -290,7 +297,29 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
              else np.zeros((len(uniq), 3), np.float32)),
         vmat=corner_mat[first_corner].astype(np.int32), tris=corner_to_vertex[corner_tri],
         tmat=face_mat[face_of_tri].astype(np.int32), shading=shading,
-        double_sided=polys.double_sided, path=str(prim.GetPath()))
+        double_sided=polys.double_sided, path=str(prim.GetPath()),
+        uv=None if uv_idx is None else uv_vals[uv_idx[first_corner]].astype(np.float32))
+
+
+def _corner_uv(rd: Reader, prim, mats: Materials, face_mat, face_of_corner, n_points, indices):
+    """st per face-vertex corner (C, 2) where a face's material is textured (each material's
+    own st primvar), else None."""
+    textured = [int(m) for m in np.unique(face_mat) if int(m) in mats.slots]
+    if not textured:
+        return None
+    uv = np.zeros((len(indices), 2))
+    for m in textured:
+        name = st_name(mats.slots[m])
+        pv = primvar(rd, prim, name)
+        idx = None if pv is None or not len(pv[0]) else _by_interpolation(
+            rd, prim, f"primvars:{name}", pv[0], pv[1], n_points, face_of_corner, indices)
+        if idx is None:
+            mats.missing_st.setdefault(m, (prim, f"primvars:{name}"))    # said if the texture is read
+            continue
+        vals = pv[0][:, :2] if pv[0].shape[1] >= 2 else np.c_[pv[0][:, :1], np.zeros(len(pv[0]))]
+        sel = (face_mat == m)[face_of_corner]
+        uv[sel] = vals[idx][sel]
+    return uv
 
 
 def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_of_corner, n_faces,

@@ -11,9 +11,9 @@ Material like any other preview surface (materials.py).
 Shaders read: `standard_surface` (base, base_color, metalness, specular_roughness, emission,
 emission_color; transmission, whose surface is taken to show transmission_color, as glass
 looks against a dark ground), `UsdPreviewSurface`, `gltf_pbr` and `open_pbr_surface` (their base colour,
-metalness, roughness and emission); an input fed by an `image` or `tiledimage` node takes the
-image's mean (textures are not sampled per pixel yet), decoded from sRGB where its colour
-space says so. Anything else is its default, as below.
+metalness, roughness and emission); an input fed by an `image` or `tiledimage` node is textured
+(texture_slots.py: sampled at the mesh's `st`, decoded from sRGB where its colour space says
+so; its mean where it is not sampled). Anything else is its default, as below.
 """
 
 from __future__ import annotations
@@ -24,7 +24,9 @@ import numpy as np
 from pxr import Sdf
 
 from ..scene import Material
-from .images import image_mean, srgb_to_linear
+from .images import image_mean
+from .sources import TextureSource
+from .texture_slots import preview_slots
 from .reader import Reader
 
 # shader category -> {UsdPreviewSurface input: (MaterialX input, its default)}
@@ -70,10 +72,11 @@ class MtlxMaterials:
         except ImportError:           # the library is a dependency; without it: the fallback
             self.mx = None
 
-    def material(self, stage, target: Sdf.Path, binding_prim) -> Material | None:
+    def material(self, stage, target: Sdf.Path, binding_prim) -> tuple:
+        """(the Material or None, its textured slots)"""
         src = mtlx_source(stage, target)
         if src is None or self.mx is None:
-            return None
+            return None, {}
         file, name = src
         doc = self._document(file, binding_prim)
         node = doc.getNode(name) if doc is not None else None
@@ -81,13 +84,15 @@ class MtlxMaterials:
         if not shaders:
             self.rd.warn("MaterialX materials not found in their documents (the default material used)",
                          binding_prim, f"{name} in {os.path.basename(file)}")
-            return None
+            return None, {}
         shader = shaders[0]
         spec = SHADERS.get(shader.getCategory())
         if spec is None:
             self.rd.warn(f"MaterialX shaders of kind {shader.getCategory()} (the default material used)", binding_prim)
-            return None
+            return None, {}
+        self.textures = {}
         v = {k: self._input(shader, mx_name, default, file, binding_prim) for k, (mx_name, default) in spec.items()}
+        tex = {k: self.textures[mx] for k, (mx, _) in spec.items() if mx in self.textures}
         diffuse = np.asarray(v["diffuseColor"], np.float64) * float(v.get("diffuseWeight", 1.0))
         t = float(np.clip(v.get("transmission", 0.0), 0, 1))     # glass: seen as its transmission colour
         diffuse = diffuse * (1 - t) + np.asarray(v.get("transmissionColor", (1.0, 1.0, 1.0)), np.float64) * t
@@ -96,8 +101,15 @@ class MtlxMaterials:
         specular = 0.04 * (1 - metallic) + diffuse * metallic
         shininess = (1 - float(np.clip(v["roughness"], 0, 1))) * 120 + 8          # Storm's mapping
         kd = diffuse * (1 - metallic)
+        weight = float(v.get("diffuseWeight", 1.0))
+        slots = preview_slots(self.rd, binding_prim, {k: s for k, s in tex.items() if k != "transmissionColor"},
+                              {"diffuseColor": v["diffuseColor"], "metallic": metallic,
+                               "emissiveWeight": float(v.get("emissiveWeight", 1.0))},
+                              specular_workflow=False, overrides={},
+                              diffuse_k=(weight * (1 - t),) * 3,
+                              diffuse_c=tuple(np.asarray(v.get("transmissionColor", (1.0, 1.0, 1.0)), np.float64) * t))
         return Material(ambient=tuple(kd), diffuse=tuple(kd), specular=tuple(specular), emissive=tuple(emissive),
-                        shininess=shininess, name=f"{target} ({os.path.basename(file)})")
+                        shininess=shininess, name=f"{target} ({os.path.basename(file)})"), slots
 
     def _document(self, file: str, prim):
         if file not in self.docs:
@@ -125,13 +137,15 @@ class MtlxMaterials:
         if node is not None and node.getCategory() in ("image", "tiledimage") and node.getInput("file"):
             f = node.getInput("file")
             path = os.path.join(os.path.dirname(file), f.getResolvedValueString())
-            c = image_mean(self.rd, prim, path, os.path.basename(path))
-            if c is not None:
-                self.rd.warn("textured MaterialX inputs (their mean colour used: textures are not sampled yet)", prim)
-                if "srgb" in (f.getActiveColorSpace() or "").lower():
-                    c = np.concatenate([srgb_to_linear(c[:3]), c[3:]])
-                return c[:3] if isinstance(default, tuple) else float(c[0])
-            return default
+            space = "sRGB" if "srgb" in (f.getActiveColorSpace() or "").lower() else "raw"
+            c = image_mean(self.rd, prim, path, os.path.basename(path), space)
+            if c is None:
+                return default
+            self.textures[name] = TextureSource(
+                node=f"{os.path.basename(file)}:{node.getName()}", asset=path, resolved=path,
+                channel="rgb" if isinstance(default, tuple) else "r", wrap=("repeat", "repeat"),
+                scale=(1.0,) * 4, bias=(0.0,) * 4, color_space=space, fallback=None, st=None, transform=None)
+            return c[:3] if isinstance(default, tuple) else float(c[0])
         value = inp.getValue() if node is None else None
         if value is None:
             return default

@@ -223,3 +223,19 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
         exposure=float(rd.value(prim, "clshade:exposure", s.exposure)),
         display=token(rd, prim, "clshade:display", Display, s.display),
     )
+
+
+def select_variants(stage, path: str, variants) -> None:
+    """--variant SET=NAME: every prim with that variant set shows NAME (in the session layer,
+    as usdview's variant menu); repeated for sets that appear only inside a chosen variant."""
+    with Usd.EditContext(stage, stage.GetSessionLayer()):
+        for name, value in variants:
+            prims = [p for p in stage.Traverse() if p.GetVariantSets().HasVariantSet(name)]
+            if not prims:
+                raise SceneError(path, "", "", f"no prim has a variant set {name!r} (--variant)")
+            for prim in prims:
+                vset = prim.GetVariantSets().GetVariantSet(name)
+                if value not in vset.GetVariantNames():
+                    raise SceneError(path, str(prim.GetPath()), f"variantSet {name}",
+                                     f"has no variant {value!r} (it has {', '.join(vset.GetVariantNames())})")
+                vset.SetVariantSelection(value)

@@ -26,6 +26,7 @@ class MeshOut:
         if not self.items:
             z3 = np.zeros((0, 3))
             return dict(positions=z3, normals=z3.astype(np.float32), colors=z3.astype(np.float32),
+                        uv=np.zeros((0, 2), np.float32),
                         vertex_material=np.zeros(0, np.int32), triangles=np.zeros((0, 3), np.int32),
                         tri_material=np.zeros(0, np.int32), tri_shading=np.zeros(0, np.uint8),
                         tri_double_sided=np.zeros(0, np.uint8))
@@ -52,7 +53,8 @@ class MeshOut:
             self._smooth_normals(N, pos, tris, deferred, locals_, nt, first_v)
         nrm = unit(N).astype(np.float32)
         return dict(
-            positions=pos, normals=nrm, colors=_per_vertex_colours(locals_, nv),
+            positions=pos, normals=nrm, colors=_per_vertex(locals_, "col", nv, 3),
+            uv=_per_vertex(locals_, "uv", nv, 2, empty=True),
             vertex_material=_per_element(locals_, "vmat", nv),
             triangles=tris.astype(np.int32), tri_material=_per_element(locals_, "tmat", nt),
             tri_shading=np.repeat(np.array([lm.shading for lm in locals_], np.uint8), nt),
@@ -99,10 +101,12 @@ def _per_element(locals_, attr: str, counts: np.ndarray) -> np.ndarray:
                            for v, n in zip(values, counts)])
 
 
-def _per_vertex_colours(locals_, nv: np.ndarray) -> np.ndarray:
-    if all(lm.col is None for lm in locals_):
-        return np.zeros((int(nv.sum()), 3), np.float32)
-    return np.concatenate([np.zeros((n, 3), np.float32) if lm.col is None else lm.col
+def _per_vertex(locals_, attr: str, nv: np.ndarray, cols: int, empty: bool = False) -> np.ndarray:
+    """(V, cols) float32 of each mesh's per-vertex array (zeros where it has none); where no
+    mesh has one, zeros, or with ``empty`` (0, cols)."""
+    if all(getattr(lm, attr) is None for lm in locals_):
+        return np.zeros((0 if empty else int(nv.sum()), cols), np.float32)
+    return np.concatenate([np.zeros((n, cols), np.float32) if getattr(lm, attr) is None else getattr(lm, attr)
                            for lm, n in zip(locals_, nv)]).astype(np.float32)
 
 

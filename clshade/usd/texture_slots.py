@@ -1,0 +1,120 @@
+"""Textured shader inputs -> the lecture's material slots, and the slots -> Textures.
+
+A slot is affine in one texture's value v (SPEC sections 5 and 7): ``slot = k * v + c``, so
+that the material's own mapping (Storm's (1 - metallic) on the diffuse colour, the specular
+colour of the metallic workflow, shininess from roughness) folds into the binding, and the
+kernels sample one texture per slot:
+
+| textured input | slot = k v + c |
+|---|---|
+| diffuseColor | diffuse: (1 - metallic) v; specular (metallic workflow): metallic v + 0.04 (1 - metallic) |
+| metallic | diffuse: D - D v; specular: (D - 0.04) v + 0.04 (D the diffuse colour) |
+| specularColor (specular workflow) | specular: v |
+| emissiveColor | emissive: v |
+| roughness | shininess: 128 - 120 v (Storm's (1 - r) 120 + 8) |
+| opacity, with opacityThreshold > 0 | opacity: v (a cutout below the threshold) |
+
+Where two textures would multiply (a textured diffuseColor and metallic), metallic takes its
+mean, with a warning.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..textures import Channel, TextureBuilder, TextureSlot, Textures, Wrap, no_textures
+from .images import decodes, mip_levels, read_image
+from .sources import TextureSource
+
+WRAP = {"repeat": Wrap.REPEAT, "mirror": Wrap.MIRROR, "clamp": Wrap.CLAMP, "black": Wrap.BLACK,
+        "useMetadata": Wrap.REPEAT}
+CHANNEL = {"r": Channel.R, "g": Channel.G, "b": Channel.B, "a": Channel.A, "rgb": Channel.RGB}
+
+
+@dataclass(frozen=True)
+class SlotSpec:
+    src: TextureSource
+    k: tuple                 # 3
+    c: tuple                 # 3
+    threshold: float = 0.0
+
+
+def _t3(x) -> tuple:
+    return tuple(float(v) for v in np.resize(np.asarray(x, np.float64), 3))
+
+
+def preview_slots(rd, prim, tex: dict, const: dict, *, specular_workflow: bool, overrides: dict,
+                  diffuse_k=(1.0, 1.0, 1.0), diffuse_c=(0.0, 0.0, 0.0)) -> dict:
+    """{TextureSlot: SlotSpec} of a surface whose textured inputs are ``tex`` ({input name:
+    TextureSource}); ``const``: every input's constant (a texture's mean where textured);
+    the diffuse colour is ``diffuse_k * diffuseColor + diffuse_c`` (MaterialX's weights)."""
+    D = np.asarray(const["diffuseColor"], np.float64) * diffuse_k + diffuse_c
+    m = float(np.clip(const.get("metallic", 0.0), 0.0, 1.0))
+    dk, dc = np.asarray(diffuse_k, np.float64), np.asarray(diffuse_c, np.float64)
+    out = {}
+    if "diffuseColor" in tex:
+        if "metallic" in tex and not specular_workflow:
+            rd.warn("materials with a textured diffuseColor and metallic (the metallic texture's mean used)", prim)
+        kd = 1.0 if specular_workflow else 1.0 - m
+        out[TextureSlot.DIFFUSE] = SlotSpec(tex["diffuseColor"], _t3(dk * kd), _t3(dc * kd))
+        if not specular_workflow and m > 0:
+            out[TextureSlot.SPECULAR] = SlotSpec(tex["diffuseColor"], _t3(dk * m), _t3(0.04 * (1 - m) + dc * m))
+    elif "metallic" in tex and not specular_workflow:
+        out[TextureSlot.DIFFUSE] = SlotSpec(tex["metallic"], _t3(-D), _t3(D))
+        out[TextureSlot.SPECULAR] = SlotSpec(tex["metallic"], _t3(D - 0.04), _t3(0.04))
+    if specular_workflow and "specularColor" in tex:
+        out[TextureSlot.SPECULAR] = SlotSpec(tex["specularColor"], _t3(1), _t3(0))
+    if "emissiveColor" in tex:
+        out[TextureSlot.EMISSIVE] = SlotSpec(tex["emissiveColor"], _t3(const.get("emissiveWeight", 1.0)), _t3(0))
+    if "roughness" in tex:
+        out[TextureSlot.SHININESS] = SlotSpec(tex["roughness"], _t3(-120), _t3(128))
+    if "opacity" in tex and float(const.get("opacityThreshold", 0.0)) > 0:
+        out[TextureSlot.OPACITY] = SlotSpec(tex["opacity"], _t3(1), _t3(0), float(const["opacityThreshold"]))
+    if "normal" in tex:
+        rd.warn("normal maps (not applied: the mesh's normals used)", prim)
+    overridden = {"diffuse": TextureSlot.DIFFUSE, "ambient": TextureSlot.DIFFUSE, "specular": TextureSlot.SPECULAR,
+                  "emissive": TextureSlot.EMISSIVE, "shininess": TextureSlot.SHININESS}
+    for name, slot in overridden.items():
+        if overrides.get(name) is not None:
+            out.pop(slot, None)                      # clshade: overrides are exact
+    return out
+
+
+def st_name(slots: dict) -> str:
+    """The primvar that a material's textures read their coordinates from (default ``st``)."""
+    for spec in slots.values():
+        if spec.src.st is not None and spec.src.st.name:
+            return spec.src.st.name
+    return "st"
+
+
+def build_textures(rd, slots_by_material: dict, n_materials: int, prims: dict) -> Textures | None:
+    """Textures for ``{material index: {slot: SlotSpec}}``; each image read and uploaded once,
+    whatever the number of bindings. A texture that cannot be read leaves that slot its
+    constant (the fallback), with one warning."""
+    if not slots_by_material:
+        return None
+    tb = TextureBuilder()
+    mat_slots = no_textures(n_materials).mat_slots.copy()
+    for m, slots in slots_by_material.items():
+        for slot, spec in slots.items():
+            src = spec.src
+            img = read_image(rd, prims.get(m), src.resolved, src.asset)
+            if img is None:
+                continue
+            rgba, eight = img
+            decode = decodes(src.color_space, eight)
+            image = tb.image(src.resolved, rgba, decode, mip_levels(src.resolved, rgba, decode))
+            ch = CHANNEL.get(src.channel, Channel.RGB)
+            scale, bias = np.asarray(src.scale, np.float64), np.asarray(src.bias, np.float64)
+            s, b = (scale[:3], bias[:3]) if ch == Channel.RGB else (scale[int(ch)], bias[int(ch)])
+            k, c = np.asarray(spec.k), np.asarray(spec.c)
+            mat_slots[m, slot] = tb.binding(
+                image, channel=ch, wrap=(WRAP[src.wrap[0]], WRAP[src.wrap[1]]), scale=k * s, bias=k * b + c,
+                decode=decode, transform=src.transform, threshold=spec.threshold,
+                name=f"{src.node} ({src.asset})")
+    if not tb.rows:
+        return None
+    return tb.build(mat_slots)

@@ -1,0 +1,67 @@
+/* cutout.cl: opacity cut-outs (opacityThreshold, SPEC sections 5 and 7), by depth peeling.
+ *
+ * kernel cutout (one work-item per LANES consecutive pixels; built only with CUTOUT)
+ *   vis_tri, vis_bary  (P)   int, real2  in   the visibility resolved (raster.cl)
+ *   tris         (T*3)       int    in
+ *   clip         (V)         float4 in   clip-space positions (st derivatives)
+ *   tri_material (T)         int    in
+ *   uv, texels, levels, bindings, mat_slots, lut  in   textures (texture.h)
+ *   vis          (P)         ulong  in/out  the packed words: a cut-out pixel's is cleared
+ *   floor        (P)         ulong  out  a cut-out pixel's old word (the next pass takes only
+ *                                        what lies behind it), 0 elsewhere (nothing changes)
+ *   n_cut        (1)         int    in/out  cut-out pixels, counted
+ *   npix, width, height      int
+ *   rt           int16
+ *
+ * A pixel is cut out where its triangle's material has a textured opacity whose value
+ * (sampled as the shading samples it) is below the binding's threshold. The host then
+ * rasterizes again, taking at each cut-out pixel only the nearest word below its floor, and
+ * repeats while pixels are cut out (at most MAX_PEELS times; what is cut out after that
+ * shows the background).
+ */
+#include "common.h"
+
+kernel void cutout(global const int *vis_tri, global const real2 *vis_bary, global const int *tris,
+                   global const float4 *clip, global const int *tri_material, global const real *uv,
+                   global const uchar4 *texels, global const int *levels, global const real *bindings,
+                   global const int *mat_slots, global const real *lut, global ulong *vis,
+                   global ulong *floor, global int *n_cut, const int npix, const int width,
+                   const int height, const int16 rt)
+{
+    int first = get_global_id(0) * LANES;
+    if (first >= npix) return;
+    intv_lanes tri;
+    realv_lanes B1, B2;
+    for (int k = 0; k < LANES; ++k) {
+        int pix = min(first + k, npix - 1);
+        tri.s[k] = vis_tri[pix];
+        B1.s[k] = vis_bary[pix].x;
+        B2.s[k] = vis_bary[pix].y;
+    }
+    intv covered = tri.v >= 0;
+    intv t = SELECT((intv)(0), tri.v, covered);
+    TexRefs tex = {texels, levels, bindings, mat_slots, lut};
+    intv b = slot_binding(tex, gather_int(tri_material, t, 1, 0), SLOT_OPACITY);
+    intv_lanes bl = {b};
+    realv_lanes op, th;
+    for (int k = 0; k < LANES; ++k) op.s[k] = th.s[k] = 0;
+    if (ANY(covered && b >= 0)) {
+        realv b1 = B1.v, b2 = B2.v, b0 = 1 - b1 - b2;
+        intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
+        StFrame f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, (intv)(first) + (intv)LANE_IOTA, width, height,
+                             PROJECTION);
+        intv bb = max(b, 0);
+        op.v = sample_binding(tex, bb, f, TEX_FILTER).x;                  /* opacity */
+        th.v = gather(bindings, bb, BIND_STRIDE, BIND_THRESHOLD);         /* opacityThreshold */
+    }
+    for (int k = 0; k < LANES && first + k < npix; ++k) {
+        int pix = first + k;
+        if (tri.s[k] >= 0 && bl.s[k] >= 0 && op.s[k] < th.s[k]) {
+            floor[pix] = vis[pix];
+            vis[pix] = 0;
+            atomic_inc(n_cut);
+        } else {
+            floor[pix] = 0;
+        }
+    }
+}
