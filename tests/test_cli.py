@@ -251,3 +251,21 @@ def test_exposure_display_cull_and_purpose_options(tmp_path):
     with pytest.raises(SystemExit):
         p.parse_args([str(path), "--exposure", "inf"])
     assert CullStyle.NOTHING
+
+
+def test_real_textures_are_sampled(tmp_path, renderer):
+    """The Fancy teapot's flowers and the chess board's squares are their textures, not means:
+    the textured image differs from the one whose textures are replaced by their mean."""
+    import dataclasses
+    from clshade import usd
+    cases = [(REAL / "Teapot/Teapot.usd", {"variants": [("modelVariant", "Fancy")]}),
+             (REAL / "OpenChessSet/assets/Chessboard/Chessboard.usd", {})]
+    for path, kw in cases:
+        if not path.exists():
+            pytest.skip("../shared/real_scenes is not beside the checkout")
+        scene = usd.load(str(path), resolution=(160, 120), **kw)
+        assert scene.textures is not None and scene.textures.num_bindings >= 1 and len(scene.uv)
+        textured = renderer.render(scene).image[..., :3].astype(int)
+        mean = renderer.render(dataclasses.replace(scene, textures=None)).image[..., :3].astype(int)
+        lit = textured.max(axis=2) > 20
+        assert np.abs(textured - mean)[lit].mean() > 3, path.name

@@ -7,7 +7,6 @@ from PIL import Image
 from clshade.textures import BindingRecord as R
 from clshade.textures import Channel, TextureSlot, Wrap
 
-from usd_scenes import load
 
 ST = ('texCoord2f[] primvars:st = [(0, 0), (2, 0), (2, 2), (0, 2)] (interpolation = "faceVarying")\n'
       'rel material:binding = </M>')
@@ -165,3 +164,13 @@ def test_normal_maps_warn_once_and_a_missing_st_says_so(checker):
     assert any("normal maps" in w for w in s.warnings)
     assert any("st primvar" in w for w in s.warnings)
     assert len(s.warnings) == 2
+
+
+def test_an_unconnected_st_is_a_constant_point(checker):
+    """A UsdUVTexture whose st is not connected (the car kit's colour swatches) is sampled at
+    its inputs:st, (0, 0) by default: no primvar is read and nothing is warned of."""
+    text = textured().replace('float2 inputs:st.connect = </M/St.outputs:result>', 'float2 inputs:st = (0.75, 0.25)')
+    s = _write(checker, text + quad_with("rel material:binding = </M>"))
+    b = s.textures.bindings[0]
+    assert np.allclose(b[R.XFORM:R.XFORM + 6], [0, 0, 0.75, 0, 0, 0.25])
+    assert s.warnings == ()

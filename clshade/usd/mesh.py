@@ -310,6 +310,8 @@ def _corner_uv(rd: Reader, prim, mats: Materials, face_mat, face_of_corner, n_po
     uv = np.zeros((len(indices), 2))
     for m in textured:
         name = st_name(mats.slots[m])
+        if name is None:                   # its textures' st are constants: no primvar read
+            continue
         pv = primvar(rd, prim, name)
         idx = None if pv is None or not len(pv[0]) else _by_interpolation(
             rd, prim, f"primvars:{name}", pv[0], pv[1], n_points, face_of_corner, indices)

@@ -25,7 +25,7 @@ from pxr import Sdf
 
 from ..scene import Material
 from .images import image_mean
-from .sources import TextureSource
+from .sources import PrimvarSource, TextureSource
 from .texture_slots import preview_slots
 from .reader import Reader
 
@@ -144,7 +144,7 @@ class MtlxMaterials:
             self.textures[name] = TextureSource(
                 node=f"{os.path.basename(file)}:{node.getName()}", asset=path, resolved=path,
                 channel="rgb" if isinstance(default, tuple) else "r", wrap=("repeat", "repeat"),
-                scale=(1.0,) * 4, bias=(0.0,) * 4, color_space=space, fallback=None, st=None, transform=None)
+                scale=(1.0,) * 4, bias=(0.0,) * 4, color_space=space, fallback=None, st=PrimvarSource("st", None, node.getName()), transform=None)
             return c[:3] if isinstance(default, tuple) else float(c[0])
         value = inp.getValue() if node is None else None
         if value is None:

@@ -46,8 +46,9 @@ class TextureSource:
     bias: tuple                     # 4 floats
     color_space: str                # auto | sRGB | raw
     fallback: tuple | None          # 4 floats, where the image cannot be read
-    st: PrimvarSource | None        # where the coordinates come from (None: the default st)
+    st: PrimvarSource | None        # where the coordinates come from (None: st_constant)
     transform: tuple | None         # UsdTransform2d: (scale (2), rotation in degrees, translation (2))
+    st_constant: tuple = (0.0, 0.0)  # inputs:st where nothing is connected (UsdUVTexture: (0, 0))
 
 
 @dataclass(frozen=True)
@@ -127,7 +128,10 @@ def _texture(rd: Reader, node, output: str) -> TextureSource:
         np.asarray(_node_input(rd, node, name, default, "float4"), np.float64), 4))
     st = None
     transform = None
+    st_constant = (0.0, 0.0)
     st_attr = _producer(node, "st")
+    if st_attr is not None and not UsdShade.Output.IsOutput(st_attr):
+        st_constant = tuple(float(x) for x in _node_input(rd, node, "st", (0.0, 0.0), "float2"))
     if st_attr is not None and UsdShade.Output.IsOutput(st_attr):
         st_node = UsdShade.Shader(st_attr.GetPrim())
         if str(st_node.GetIdAttr().Get() or "") == "UsdTransform2d":
@@ -143,4 +147,4 @@ def _texture(rd: Reader, node, output: str) -> TextureSource:
         wrap=(_token(rd, node, "wrapS", "useMetadata", WRAPS), _token(rd, node, "wrapT", "useMetadata", WRAPS)),
         scale=four("scale", (1.0, 1.0, 1.0, 1.0)), bias=four("bias", (0.0, 0.0, 0.0, 0.0)),
         color_space=_token(rd, node, "sourceColorSpace", "auto", COLOR_SPACES),
-        fallback=_fallback(rd, node), st=st, transform=transform)
+        fallback=_fallback(rd, node), st=st, transform=transform, st_constant=st_constant)

@@ -82,12 +82,22 @@ def preview_slots(rd, prim, tex: dict, const: dict, *, specular_workflow: bool, 
     return out
 
 
-def st_name(slots: dict) -> str:
-    """The primvar that a material's textures read their coordinates from (default ``st``)."""
+def st_name(slots: dict) -> str | None:
+    """The primvar that a material's textures read their coordinates from: the primvar
+    reader's varname (``st`` where it names none), or None where no texture has its st
+    connected (each is then sampled at its constant ``inputs:st``)."""
     for spec in slots.values():
-        if spec.src.st is not None and spec.src.st.name:
-            return spec.src.st.name
-    return "st"
+        if spec.src.st is not None:
+            return spec.src.st.name or "st"
+    return None
+
+
+def _transform(src: TextureSource):
+    """The binding's st transform: UsdTransform2d's, or for an unconnected st the constant
+    point (a transform whose linear part is zero)."""
+    if src.st is not None:
+        return src.transform
+    return ((0.0, 0.0), 0.0, tuple(src.st_constant))
 
 
 def build_textures(rd, slots_by_material: dict, n_materials: int, prims: dict) -> Textures | None:
@@ -113,7 +123,7 @@ def build_textures(rd, slots_by_material: dict, n_materials: int, prims: dict) -
             k, c = np.asarray(spec.k), np.asarray(spec.c)
             mat_slots[m, slot] = tb.binding(
                 image, channel=ch, wrap=(WRAP[src.wrap[0]], WRAP[src.wrap[1]]), scale=k * s, bias=k * b + c,
-                decode=decode, transform=src.transform, threshold=spec.threshold,
+                decode=decode, transform=_transform(src), threshold=spec.threshold,
                 name=f"{src.node} ({src.asset})")
     if not tb.rows:
         return None
