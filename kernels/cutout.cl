@@ -14,7 +14,8 @@
  *   rt           int16
  *
  * A pixel is cut out where its triangle's material has a textured opacity whose value
- * (sampled as the shading samples it) is below the binding's threshold. The host then
+ * (sampled as the shading samples it) is below the binding's threshold (by more than a
+ * relative 1e-6, float32's rounding of the filter). The host then
  * rasterizes again, taking at each cut-out pixel only the nearest word below its floor, and
  * repeats while pixels are cut out (at most MAX_PEELS times; what is cut out after that
  * shows the background).
@@ -56,7 +57,9 @@ kernel void cutout(global const int *vis_tri, global const real2 *vis_bary, glob
     }
     for (int k = 0; k < LANES && first + k < npix; ++k) {
         int pix = first + k;
-        if (tri.s[k] >= 0 && bl.s[k] >= 0 && op.s[k] < th.s[k]) {
+        /* below the threshold by more than rounding: a filtered opacity of texels that are all 1
+           may come out one ulp short of a threshold of 1 */
+        if (tri.s[k] >= 0 && bl.s[k] >= 0 && op.s[k] < th.s[k] * (real)(1 - 1e-6)) {
             floor[pix] = vis[pix];
             vis[pix] = 0;
             atomic_inc(n_cut);
