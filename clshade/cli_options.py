@@ -116,6 +116,9 @@ def add_scene_options(p: argparse.ArgumentParser):
     p.add_argument("--exposure", type=_finite, help="exposure in EV: i_tot times 2^EV before the clamp "
                                                     "(default: the scene's, else the camera's, else 0)")
     p.add_argument("--display", type=_enum(Display), help="display transform: none (the equation's value) | srgb")
+    p.add_argument("--light-cull", action=argparse.BooleanOptionalAction, default=None,
+                   help="skip a point or spot light wherever it adds under half an 8-bit step "
+                        "(its attenuation bounds it; also clshade:lightCull)")
     p.add_argument("--texture-filter", type=_enum(TextureFilter),
                    help="nearest | bilinear | trilinear (default: trilinear, with mipmaps)")
     p.add_argument("--variant", type=_variant, action="append", default=[], metavar="SET=NAME",
@@ -152,7 +155,7 @@ def apply_overrides(scene: SceneBuffers, args) -> SceneBuffers:
     if "mode" in fog and f.mode != FogMode.NONE and not params_given and not f.authored:
         # fog switched on from the command line with no parameters anywhere: fitted to the scene
         scene = scene.with_settings(fog=fogtables.fitted_fog(f, scene.camera, scene.positions))
-    for opt in ("exposure", "display", "texture_filter"):
+    for opt in ("exposure", "display", "texture_filter", "light_cull"):
         if getattr(args, opt, None) is not None:
             scene = scene.with_settings(**{opt: getattr(args, opt)})
     if getattr(args, "cull_style", None) is not None:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .fogtables import resolved_table_size
+from .pack import light_ranges
 from .textures import TextureFilter, TextureSlot
 from .scene import (Display, FogEvaluation, FogMode, LightModel, LightType, Projection, SceneBuffers,
                     ShadingMode)
@@ -48,6 +49,7 @@ class FeatureSet:
     display: Display
     double: bool
     specialized: bool = True
+    light_ranges: bool = False                 # light culling: some light has a finite range
     texture_slots: frozenset = frozenset()     # TextureSlot values that a texture feeds
     texture_filter: int = 0                    # TextureFilter, 0 = no textures
 
@@ -99,7 +101,7 @@ class FeatureSet:
                  "global_ambient": self.global_ambient, "vertex_color": self.vertex_color,
                  "two_sided": self.two_sided, "fog_table": self.needs_fog_table,
                  "vertex_fog": self.needs_vertex_fog, "fog": self.fog_mode != FogMode.NONE,
-                 "exposure": self.exposure, "textures": self.textures}
+                 "exposure": self.exposure, "textures": self.textures, "light_culling": self.light_ranges}
         for slot in TextureSlot:
             flags[f"texture_{slot.name.lower()}"] = self.textures and slot in self.texture_slots
         for m in ShadingMode:
@@ -156,6 +158,7 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         exposure=float(s.exposure) != 0.0, display=Display(s.display),
         double=precision == "double", specialized=specialize,
         texture_slots=slots, texture_filter=int(s.texture_filter) if slots else 0,
+        light_ranges=bool(s.light_cull and np.isfinite(light_ranges(scene)).any()),
     )
 
 
@@ -189,6 +192,7 @@ def defines(fs: FeatureSet) -> dict:
             "HAS_EXPOSURE": b(fs.exposure), "DISPLAY": str(int(fs.display)),
         })
         d["CUTOUT"] = b(fs.cutouts)
+        d["HAS_LIGHT_RANGE"] = b(fs.light_ranges)
         if fs.textures:
             d.update({"HAS_TEXTURES": "1", "TEX_FILTER": str(fs.texture_filter)})
             d.update({f"TEX_{slot.name}": b(slot in fs.texture_slots) for slot in TextureSlot})

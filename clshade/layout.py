@@ -19,7 +19,8 @@ class LightRecord:
     ATTENUATION = 15       # 3: constant, linear, quadratic
     SPOT_TMAX = 18         # 1 - cos(cutoff) = 2 sin^2(cutoff / 2)
     SPOT_EXPONENT = 19
-    STRIDE = 20
+    RANGE2 = 20            # r^2 beyond which the light adds under half a step (light culling)
+    STRIDE = 21
 
 
 class MaterialRecord:

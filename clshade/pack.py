@@ -7,7 +7,9 @@ import numpy as np
 
 from . import fogtables
 from .layout import FogRecord, FrameParams, LightRecord, MaterialRecord
-from .scene import SceneBuffers
+from .textures import BindingRecord
+from .scene import LightModel, LightType, SceneBuffers
+from .textures import TextureSlot
 
 
 def saturate(a: np.ndarray, real) -> np.ndarray:
@@ -45,7 +47,62 @@ def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
         half = np.radians(scene.light_spot_cutoff.astype(np.float64)) / 2
         L[:n, R.SPOT_TMAX] = 2 * np.sin(half) ** 2          # 1 - cos(cutoff), without cancellation
         L[:n, R.SPOT_EXPONENT] = scene.light_spot_exponent
+        L[:n, R.RANGE2] = light_ranges(scene) ** 2
     return saturate(L, real)
+
+
+CULL_STEP = 0.5 / 255          # what a culled light may add at most: half an 8-bit step
+
+
+def _material_bound(scene: SceneBuffers, rgb: np.ndarray, slot) -> float:
+    """The largest value of a material colour (its constant, or its texture's k v + c)."""
+    used = np.unique(scene.tri_material) if scene.num_triangles else np.zeros(0, np.int64)
+    top = float(rgb[used].max(initial=0.0))
+    tex = scene.textures
+    if tex is not None and tex.num_bindings and len(used):
+        b = tex.mat_slots[used, slot]
+        for row in tex.bindings[b[b >= 0]]:
+            k, c = row[BindingRecord.SCALE:BindingRecord.SCALE + 3], row[BindingRecord.BIAS:BindingRecord.BIAS + 3]
+            top = max(top, float((np.maximum(k, 0) + c).max()))
+    return top
+
+
+def light_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
+    """(L,) float64: the distance beyond which each light adds less than ``step`` to any
+    channel anywhere (inf: everywhere it may add more; directional lights are never culled).
+
+    Beyond r, d(r) = 1 / (s_c + s_l r + s_q r^2) and a light adds at most
+    2^EV d(r) (s_diff m_diff + s_spec m_spec) (and s_amb m_amb in the opengl model, where d
+    scales the ambient term too), with the maxima over the scene's materials. The range is
+    where that falls to ``step``: the positive root of s_q r^2 + s_l r + s_c = bound / step.
+    In the lecture model a light with ambient adds s_amb m_amb at every distance: never culled."""
+    n = scene.num_lights
+    out = np.full(n, np.inf)
+    if not n or not scene.settings.light_cull:
+        return out
+    vc = float(scene.colors.max(initial=0.0)) if len(scene.colors) else 0.0
+    m_diff = max(_material_bound(scene, scene.mat_diffuse, TextureSlot.DIFFUSE), vc)
+    m_spec = _material_bound(scene, scene.mat_specular, TextureSlot.SPECULAR)
+    m_amb = max(_material_bound(scene, scene.mat_ambient, TextureSlot.DIFFUSE), vc)
+    exposure = exposure_scale(scene.settings.exposure)
+    opengl = scene.settings.light_model == LightModel.OPENGL
+    for k in range(n):
+        if scene.light_type[k] == LightType.DIRECTIONAL:
+            continue
+        amb = float(np.max(scene.light_ambient[k])) * m_amb
+        if amb > 0 and not opengl:
+            continue
+        bound = exposure * (float(np.max(scene.light_diffuse[k])) * m_diff
+                            + float(np.max(scene.light_specular[k])) * m_spec + (amb if opengl else 0.0))
+        s_c, s_l, s_q = (float(x) for x in scene.light_attenuation[k])
+        need = bound / step                      # the denominator at which it adds `step`
+        if s_c >= need:
+            out[k] = 0.0                         # nowhere as much as half a step
+        elif s_q > 0:
+            out[k] = (-s_l + np.sqrt(s_l * s_l + 4 * s_q * (need - s_c))) / (2 * s_q)
+        elif s_l > 0:
+            out[k] = (need - s_c) / s_l
+    return out
 
 
 def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:

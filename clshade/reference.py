@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .fogtables import table_range
+from .pack import light_ranges
 from .reference_raster import rasterize
 from .reference_texture import slot_values
 from .textures import TextureSlot
@@ -59,6 +60,7 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
         model = scene.settings.light_model
     a_glob = np.asarray(scene.settings.global_ambient, np.float64)
     i_tot = a_glob * m_amb + m_emi                          # global ambient, emission
+    ranges = light_ranges(scene) if scene.settings.light_cull else None
     for k in range(scene.num_lights):
         kind = LightType(int(scene.light_type[k]))
         s_pos = scene.light_position[k]
@@ -93,6 +95,8 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
             c_spot = np.where(inside, _power(cos_angle, float(scene.light_spot_exponent[k])), 0.0)
         else:
             c_spot = np.ones(len(p))
+        if ranges is not None:                      # light culling: left out beyond its range
+            c_spot = np.where(r * r < ranges[k] ** 2, c_spot, 0.0)
 
         n_dot_l = _dot(n, l)
         diffuse = np.maximum(n_dot_l, 0.0)[:, None] * m_diff * s_diff          # Lambert

@@ -31,6 +31,7 @@ from . import fogtables
 from . import reference
 from .generate import sphere_scene
 from .output import write_atomic
+from .pack import light_ranges
 from .reference_texture import FOOTPRINT
 from .scene import FogEvaluation, FogMode, Light, LightType, Material, SceneBuffers, Settings, ShadingMode
 from .textures import TextureFilter
@@ -58,19 +59,23 @@ class Config:
     precision: str = "single"
     specialize: bool = True
     texture: TextureFilter | None = None   # None: the scene's filter (trilinear unless set)
+    light_cull: bool | None = None         # None: as the scene says
 
     @property
     def name(self) -> str:
         shading = self.shading.name.lower() if self.shading is not None else "as authored"
         fog = {"exact": "", "vertex": ", vertex fog", "table": f", fog table {self.table}"}[self.fog]
         tex = f", {self.texture.name.lower()} textures" if self.texture is not None else ""
-        return (f"{shading}{fog}{tex}, {self.precision}" + ("" if self.specialize else ", generic"))
+        cull = {None: "", True: ", lights culled", False: ", lights unculled"}[self.light_cull]
+        return (f"{shading}{fog}{tex}{cull}, {self.precision}" + ("" if self.specialize else ", generic"))
 
     def apply(self, scene: SceneBuffers) -> SceneBuffers:
         if self.shading is not None:
             scene = scene.with_shading(self.shading)
         if self.texture is not None:
             scene = scene.with_settings(texture_filter=self.texture)
+        if self.light_cull is not None:
+            scene = scene.with_settings(light_cull=self.light_cull)
         if scene.settings.fog.mode != FogMode.NONE:
             evaluation = FogEvaluation.VERTEX if self.fog == "vertex" else FogEvaluation.PIXEL
             scene = scene.with_fog(evaluation=evaluation, table_size=self.table, tolerance=0.0)
@@ -95,6 +100,8 @@ def configurations(scene: SceneBuffers, fp64: bool) -> list[Config]:
     out = [Config(s, f, n) for s in shadings for f, n in fogs]
     out += [Config(s, precision="double") for s in shadings if fp64]
     out += [Config(s, specialize=False) for s in shadings]
+    if np.isfinite(light_ranges(scene.with_settings(light_cull=True))).any():   # light culling, both ways
+        out += [Config(s, light_cull=not scene.settings.light_cull) for s in (ShadingMode.GOURAUD, ShadingMode.PHONG)]
     if has_textures(scene):           # the filters, in the reference mode (trilinear is its row above)
         out += [Config(ShadingMode.PHONG, texture=f) for f in (TextureFilter.NEAREST, TextureFilter.BILINEAR)]
     return out

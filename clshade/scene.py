@@ -160,6 +160,7 @@ class Settings:
     exposure: float = 0.0        # EV: i_tot is multiplied by 2^EV before the clamp
     display: Display = Display.NONE
     texture_filter: TextureFilter = TextureFilter.TRILINEAR
+    light_cull: bool = False     # skip a positional light where it adds under half a step (pack.py)
 
 
 F32_MAX = float(np.finfo(np.float32).max)

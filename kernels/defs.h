@@ -64,7 +64,8 @@
 #define LIGHT_ATTENUATION 15      /* 3: constant, linear, quadratic */
 #define LIGHT_SPOT_TMAX 18        /* 1 - cos(cutoff) = 2 sin^2(cutoff / 2), without cancellation */
 #define LIGHT_SPOT_EXPONENT 19
-#define LIGHT_STRIDE 20
+#define LIGHT_RANGE2 20           /* r^2 beyond which the light adds under half a step (HAS_LIGHT_RANGE) */
+#define LIGHT_STRIDE 21
 /* material m, at materials + m * MAT_STRIDE */
 #define MAT_AMBIENT 0             /* 3 */
 #define MAT_DIFFUSE 3             /* 3 */

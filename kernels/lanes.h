@@ -150,6 +150,9 @@ typedef intv maskv;
 #ifndef HAS_EXPOSURE
 #define HAS_EXPOSURE 1
 #endif
+#ifndef HAS_LIGHT_RANGE
+#define HAS_LIGHT_RANGE 0
+#endif
 
 typedef struct { realv x, y, z; } vec3v;      /* 3-vectors of lanes: structure of arrays */
 typedef union { realv v; real s[LANES]; } realv_lanes;

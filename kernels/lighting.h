@@ -50,10 +50,17 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
 {
     vec3v l;
     realv r = 0;
+    maskv in_range = (maskv)(-1);
     if (type == LIGHT_DIRECTIONAL) {
         l = v3_uniform(-READ3(L, LIGHT_DIRECTION));
     } else {
         vec3v to_light = sub3(v3_uniform(READ3(L, LIGHT_POSITION)), p);
+#if HAS_LIGHT_RANGE
+        /* light culling: beyond its range the light adds under half a step, and is left out
+           (lane by lane, so the image does not depend on LANES); skipped where every lane is */
+        in_range = dotv(to_light, to_light) < L[LIGHT_RANGE2];
+        if (!ANY(in_range)) return v3((realv)(0), (realv)(0), (realv)(0));
+#endif
         r = lengthv(to_light);
         l = select3(n, scale3(to_light, 1 / r), r > 0);      /* light on the surface: l = n */
     }
@@ -99,6 +106,9 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
         c = add3(ambient, fmin3v(scale3(add3(diffuse, specular), d), cap));
     else
         c = fmin3v(scale3(add3(add3(ambient, diffuse), specular), d), cap);
+#if HAS_LIGHT_RANGE
+    if (type != LIGHT_DIRECTIONAL) c_spot = SELECT((realv)(0), c_spot, in_range);
+#endif
     return scale3(c, c_spot);
 }
 

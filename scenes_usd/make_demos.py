@@ -298,8 +298,44 @@ def textured():
     stage.GetRootLayer().Save()
 
 
+def city_street(lamps_per_side=96, spots=64, length=300.0):
+    """A street at night: 256 lights (two rows of lamps and a row of spots down the middle),
+    each attenuated as 1 / (1 + r^2), so that beyond about 40 units it adds under half an 8-bit
+    step;
+    clshade:lightCull skips it there (clshade report measures what that costs in error)."""
+    stage, rs = new_stage(HERE / "city_street.usda", (960, 540),
+                          globalAmbient=(Sdf.ValueTypeNames.Color3f, Gf.Vec3f(0.02, 0.02, 0.03)),
+                          lightCull=(Sdf.ValueTypeNames.Bool, True))
+    camera(stage, rs, (0.0, 3.0, 6.0), (0.0, 1.0, -30.0), focal=24, clipping=(0.1, 400.0))
+    road = material(stage, "/Materials/Road", (0.35, 0.35, 0.38), specular=(0.3, 0.3, 0.3), shininess=30)
+    wall = material(stage, "/Materials/Wall", (0.6, 0.5, 0.4), specular=(0.1, 0.1, 0.1), shininess=10)
+    pos, tri, nrm = grid(size=(16.0, length), cells=(16, 300), axis="y", center=(0, 0, -length / 2 + 5))
+    mesh(stage, "/World/Street", pos, tri, nrm, road)
+    for side in (-1, 1):                                    # the house fronts: walls facing the street
+        wp, wt, _ = grid(size=(length, 12.0), cells=(300, 12), axis="z")
+        wp = np.c_[np.full(len(wp), side * 8.0), wp[:, 1] + 6.0, -wp[:, 0] - length / 2 + 5]
+        facing = np.array([-side * 1.0, 0.0, 0.0])
+        g = np.cross(wp[wt[0, 1]] - wp[wt[0, 0]], wp[wt[0, 2]] - wp[wt[0, 0]])
+        wt = wt[:, ::-1] if g @ facing < 0 else wt          # counter-clockwise seen from the street
+        mesh(stage, f"/World/Houses{'L' if side < 0 else 'R'}", wp, wt, np.tile(facing, (len(wp), 1)), wall)
+    rng = np.random.default_rng(7)
+    warm = lambda: tuple(float(x) for x in rng.uniform([0.8, 0.6, 0.3], [1.0, 0.8, 0.5]))  # noqa: E731
+    step = length / lamps_per_side
+    for i in range(lamps_per_side):
+        z = 5 - (i + 0.5) * step
+        for side in (-1, 1):
+            sphere_light(stage, f"/Lights/Lamp{'L' if side < 0 else 'R'}{i:03d}", (side * 6.5, 3.0, z), warm(),
+                         intensity=2.0, attenuation=(1.0, 0.0, 1.0))
+    for i in range(spots):
+        z = 5 - (i + 0.5) * length / spots
+        spot_light(stage, f"/Lights/Spot{i:03d}", (0.0, 5.0, z), (0.0, 0.0, z - 1.0), (0.7, 0.8, 1.0), cone=35,
+                   focus=4, intensity=3.0, attenuation=(1.0, 0.0, 1.0))
+    stage.GetRootLayer().Save()
+
+
 if __name__ == "__main__":
     textured()
+    city_street()
     three_shadings()
     spotlight()
     multi_light()

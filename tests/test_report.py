@@ -76,7 +76,8 @@ def test_report_end_to_end(tmp_path):
         assert (out / name).stat().st_size > 0, name
     doc = json.loads((out / "report.json").read_text())
     rows = {r["config"]: r for r in doc["configurations"]}
-    assert len(rows) == len(doc["configurations"]) == 24
+    assert len(rows) == len(doc["configurations"]) == 26                 # 24, and light culling on in two modes
+    assert sum("lights culled" in name for name in rows) == 2
     times = [r["frame_median_ms"] for r in doc["configurations"]]
     assert times == sorted(times)                                       # sorted by time
     # the exact configuration errs only by rounding to 8 bits

@@ -173,7 +173,7 @@ def test_texture_read_from_inside_a_usdz_package(tmp_path):
     s = usd.load(str(tmp_path / "pkg.usdz"))
     assert np.allclose(s.mat_diffuse[s.tri_material[0]], (1, 0, 0), atol=1e-6)     # its mean
     assert s.textures.num_bindings == 1 and tuple(s.textures.texels[0]) == (255, 0, 0, 255)  # and its texels
-    assert len(s.warnings) == 1 and "st primvar" in s.warnings[0]                # the quad has no st
+    assert s.warnings == ()                       # its st is not connected: the constant (0, 0)
 
 
 def test_unreadable_texture_falls_back_with_one_warning(tmp_path):

@@ -222,6 +222,7 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
         fog=fog,
         exposure=float(rd.value(prim, "clshade:exposure", s.exposure)),
         display=token(rd, prim, "clshade:display", Display, s.display),
+        light_cull=bool(rd.value(prim, "clshade:lightCull", s.light_cull)),
     )
 
 

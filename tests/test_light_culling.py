@@ -1,0 +1,71 @@
+"""Light culling (--light-cull): a positional light is skipped where it adds under half an 8-bit
+step, by the range its attenuation bounds; the error against the unculled image is bounded."""
+import numpy as np
+import pytest
+
+from clshade.features import defines, features_of
+from clshade.generate import floor_scene
+from clshade.pack import CULL_STEP, light_ranges
+from clshade.scene import Light, LightModel, LightType, Material
+
+MAT = Material(ambient=(0.3, 0.3, 0.3), diffuse=(0.7, 0.6, 0.5), specular=(0.4, 0.4, 0.4), shininess=20)
+
+
+def lamps(n=48, attenuation=(1.0, 0.2, 3.0), ambient=(0.0, 0.0, 0.0)):
+    rng = np.random.default_rng(3)
+    return [Light(LightType.POINT if k % 3 else LightType.SPOT, position=(rng.uniform(-4, 4), 0.4, rng.uniform(-22, 1)),
+                  direction=(0, -1, 0), spot_cutoff=60, spot_exponent=2, diffuse=tuple(rng.uniform(0.3, 1.0, 3)),
+                  specular=(0.5, 0.5, 0.5), attenuation=attenuation, ambient=ambient) for k in range(n)]
+
+
+def test_the_range_is_where_the_bound_falls_to_half_a_step():
+    scene = floor_scene(lamps(4), material=MAT).with_settings(light_cull=True)
+    R = light_ranges(scene)
+    for k in range(4):
+        s_c, s_l, s_q = scene.light_attenuation[k]
+        bound = scene.light_diffuse[k].max() * 0.7 + scene.light_specular[k].max() * 0.4
+        assert bound / (s_c + s_l * R[k] + s_q * R[k] ** 2) == pytest.approx(CULL_STEP, rel=1e-6)
+
+
+def test_what_is_never_culled():
+    sun = Light(LightType.DIRECTIONAL, direction=(0, -1, 0))
+    scene = floor_scene([sun] + lamps(2, attenuation=(1, 0, 0)) + lamps(1, ambient=(0.1, 0.1, 0.1)),
+                        material=MAT).with_settings(light_cull=True)
+    assert np.all(np.isinf(light_ranges(scene)))      # directional, unattenuated, lecture ambient
+    assert not features_of(scene).light_ranges
+    opengl = scene.with_settings(light_model=LightModel.OPENGL)
+    assert np.isfinite(light_ranges(opengl)[-1])      # the opengl model attenuates ambient too
+    assert np.all(np.isinf(light_ranges(scene.with_settings(light_cull=False))))
+
+
+def test_off_by_default_and_compiled_only_when_asked():
+    scene = floor_scene(lamps(8), material=MAT)
+    assert defines(features_of(scene))["HAS_LIGHT_RANGE"] == "0"
+    assert defines(features_of(scene.with_settings(light_cull=True)))["HAS_LIGHT_RANGE"] == "1"
+
+
+@pytest.mark.parametrize("mode", ["phong", "gouraud"])
+def test_culled_image_within_half_a_step_per_culled_light(renderer, mode):
+    from clshade.scene import ShadingMode
+    scene = floor_scene(lamps(), material=MAT, size=(160, 120), extent=(10.0, 60.0), cells=(10, 60),
+                        shading=ShadingMode[mode.upper()])
+    exact = renderer.render(scene, read_back=True)
+    culled = renderer.render(scene.with_settings(light_cull=True), read_back=True)
+    covered = exact.vis_tri >= 0
+    diff = np.abs(culled.color[..., :3] - exact.color[..., :3])[covered]
+    # at each point at most every light beyond its range is missing, each under half a step
+    assert diff.max() <= scene.num_lights * CULL_STEP
+    assert diff.max() > 0                                  # something was culled
+    assert np.all(culled.color[..., :3][covered] <= exact.color[..., :3][covered] + 1e-6)   # it only removes light
+
+
+def test_kernels_and_reference_cull_alike(renderer):
+    """Culling is per point (lane by lane): the reference leaves out the same lights, so the
+    two agree as closely as without culling, up to points within rounding of a range."""
+    from clshade import reference
+    scene = floor_scene(lamps(), material=MAT, size=(160, 120), extent=(10.0, 60.0)).with_settings(light_cull=True)
+    frame = renderer.render(scene, read_back=True)
+    ref = reference.shade_visibility(scene, frame.vis_tri, frame.vis_bary)
+    covered = frame.vis_tri >= 0
+    err = np.abs(frame.color[..., :3][covered] - ref[covered]).max(axis=1)
+    assert np.mean(err > 1e-5) < 0.01 and err.max() <= CULL_STEP + 1e-5
