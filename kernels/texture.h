@@ -102,13 +102,17 @@ INLINE StFrame st_frame(global const float4 *clip, global const real *uv, intv i
     return f;
 }
 
-/* texel index along an axis of n texels, wrapped (black: clamped here, zeroed by the caller) */
+/* texel index along an axis of n texels, wrapped (black: clamped here, zeroed by the caller).
+ * The coordinates were reduced first (reduce_coord), so x lies within one period of the
+ * range: [-1, n] for repeat, [-1, 2n] for mirror; a select or two wraps it, with no integer
+ * division (which vector units do not have). */
 INLINE intv wrap_index(intv x, intv n, intv mode)
 {
-    intv r = x % n;
-    r = SELECT(r, r + n, r < 0);                                    /* repeat */
-    intv n2 = 2 * n, m = x % n2;
-    m = SELECT(m, m + n2, m < 0);
+    intv r = SELECT(x, x + n, x < 0);
+    r = SELECT(r, r - n, r >= n);                                   /* repeat */
+    intv n2 = 2 * n;
+    intv m = SELECT(x, x + n2, x < 0);
+    m = SELECT(m, m - n2, m >= n2);
     intv mirror = SELECT(m, n2 - 1 - m, m >= n);                    /* mirror: period 2n */
     intv edge = clamp(x, (intv)(0), n - 1);                         /* clamp and black */
     intv out = SELECT(r, mirror, mode == WRAP_MIRROR);
@@ -128,6 +132,10 @@ INLINE realv reduce_coord(realv s, intv mode)
 
 typedef struct { realv r, g, b, a; } rgbav;
 
+/* which channels a sample needs (all lanes' bindings together): RGB, alpha or both */
+#define NEED_RGB 1
+#define NEED_A 2
+
 INLINE rgbav rgba_scale(rgbav x, realv w)
 {
     rgbav o = {x.r * w, x.g * w, x.b * w, x.a * w};
@@ -141,25 +149,29 @@ INLINE rgbav rgba_add(rgbav x, rgbav y)
 
 /* lane k's texel (x_k, y_k) of the level at texel offset base_k, width w_k: decoded (RGB through
  * the code table at decode_k = 0 or 256; alpha raw), zero where `keep` is false (black wrap) */
-INLINE rgbav fetch(TexRefs tex, intv base, intv w, intv x, intv y, intv decode, intv keep)
+INLINE rgbav fetch(TexRefs tex, intv base, intv w, intv x, intv y, intv decode, intv keep, const int need)
 {
     intv_lanes i = {base + y * w + x}, d = {decode}, kp = {keep};
     realv_lanes r, g, b, a;
     for (int k = 0; k < LANES; ++k) {
         uchar4 t = tex.texels[i.s[k]];
         real on = kp.s[k] ? (real)1 : (real)0;
-        r.s[k] = tex.lut[d.s[k] + t.x] * on;
-        g.s[k] = tex.lut[d.s[k] + t.y] * on;
-        b.s[k] = tex.lut[d.s[k] + t.z] * on;
-        a.s[k] = tex.lut[t.w] * on;
+        if (need & NEED_RGB) {
+            r.s[k] = tex.lut[d.s[k] + t.x] * on;
+            g.s[k] = tex.lut[d.s[k] + t.y] * on;
+            b.s[k] = tex.lut[d.s[k] + t.z] * on;
+        }
+        if (need & NEED_A) a.s[k] = tex.lut[t.w] * on;
     }
+    if (!(need & NEED_RGB)) r.v = g.v = b.v = 0;
+    if (!(need & NEED_A)) a.v = 0;
     rgbav o = {r.v, g.v, b.v, a.v};
     return o;
 }
 
 /* one level (index lv per lane): nearest, or bilinear with texel centres at half-integers */
 INLINE rgbav sample_level(TexRefs tex, intv lv, realv s, realv t, intv wrap_s, intv wrap_t, intv decode,
-                          const int nearest)
+                          const int nearest, const int need)
 {
     intv base = gather_int(tex.levels, lv, 4, 0), w = gather_int(tex.levels, lv, 4, 1),
          h = gather_int(tex.levels, lv, 4, 2);
@@ -168,7 +180,7 @@ INLINE rgbav sample_level(TexRefs tex, intv lv, realv s, realv t, intv wrap_s, i
     if (nearest) {
         intv xi = CONVERT(int, floor(x)), yi = CONVERT(int, floor(y));
         intv keep = (!black_s || (xi >= 0 && xi < w)) && (!black_t || (yi >= 0 && yi < h));
-        return fetch(tex, base, w, wrap_index(xi, w, wrap_s), wrap_index(yi, h, wrap_t), decode, keep);
+        return fetch(tex, base, w, wrap_index(xi, w, wrap_s), wrap_index(yi, h, wrap_t), decode, keep, need);
     }
     x -= (real)0.5;
     y -= (real)0.5;
@@ -182,7 +194,7 @@ INLINE rgbav sample_level(TexRefs tex, intv lv, realv s, realv t, intv wrap_s, i
             intv keep = (!black_s || (xi >= 0 && xi < w)) && (!black_t || (yi >= 0 && yi < h));
             realv weight = (i ? fx : 1 - fx) * (j ? fy : 1 - fy);
             sum = rgba_add(sum, rgba_scale(fetch(tex, base, w, wrap_index(xi, w, wrap_s), wrap_index(yi, h, wrap_t),
-                                                 decode, keep), weight));
+                                                 decode, keep, need), weight));
         }
     return sum;
 }
@@ -203,6 +215,8 @@ INLINE vec3v sample_binding(TexRefs tex, intv b, StFrame f, const int filter)
     for (int i = 0; i < 6; ++i) x[i] = gather(B, b, BIND_STRIDE, BIND_XFORM + i);
     /* UsdTransform2d: st' = A st + t; derivatives by A alone */
     realv s = x[0] * f.s + x[1] * f.t + x[2], t = x[3] * f.s + x[4] * f.t + x[5];
+    const int need = ALL(channel == CHANNEL_RGB) ? NEED_RGB : ANY(channel == CHANNEL_RGB) ? NEED_RGB | NEED_A
+                   : ALL(channel == CHANNEL_A) ? NEED_A : NEED_RGB | NEED_A;
     rgbav c;
     if (filter == FILTER_TRILINEAR) {
         realv w0 = convert_realv(gather_int(tex.levels, level0, 4, 1));
@@ -219,15 +233,15 @@ INLINE vec3v sample_binding(TexRefs tex, intv b, StFrame f, const int filter)
         intv l1 = min(l0 + 1, n_levels - 1);
         s = reduce_coord(s, wrap_s);
         t = reduce_coord(t, wrap_t);
-        c = sample_level(tex, level0 + l0, s, t, wrap_s, wrap_t, decode, 0);
+        c = sample_level(tex, level0 + l0, s, t, wrap_s, wrap_t, decode, 0, need);
         if (ANY(frac > 0)) {
-            rgbav c1 = sample_level(tex, level0 + l1, s, t, wrap_s, wrap_t, decode, 0);
+            rgbav c1 = sample_level(tex, level0 + l1, s, t, wrap_s, wrap_t, decode, 0, need);
             c = rgba_add(rgba_scale(c, 1 - frac), rgba_scale(c1, frac));
         }
     } else {
         s = reduce_coord(s, wrap_s);
         t = reduce_coord(t, wrap_t);
-        c = sample_level(tex, level0, s, t, wrap_s, wrap_t, decode, filter == FILTER_NEAREST);
+        c = sample_level(tex, level0, s, t, wrap_s, wrap_t, decode, filter == FILTER_NEAREST, need);
     }
     /* the output connected: rgb, or one channel for all three */
     maskv one = convert_maskv(channel != CHANNEL_RGB);
