@@ -49,7 +49,7 @@ kernel void cutout(global const int *vis_tri, global const real2 *vis_bary, glob
     if (ANY(covered && b >= 0)) {
         realv b1 = B1.v, b2 = B2.v, b0 = 1 - b1 - b2;
         intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
-        StFrame f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, (intv)(first) + (intv)LANE_IOTA, width, height,
+        StFrame f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, first, width, height,
                              PROJECTION);
         intv bb = max(b, 0);
         op.v = sample_binding(tex, bb, f, TEX_FILTER).x;                  /* opacity */

@@ -102,12 +102,21 @@ kernel void resolve_visibility(global const ulong *vis, global const int *tris,
     int first = get_global_id(0) * LANES;        /* LANES consecutive pixels per work-item */
     if (first >= npix) return;
     intv_lanes tri, px_lanes, py_lanes;
+    int py = first / width, px = first - py * width;      /* one division per work-item, then steps */
     for (int k = 0; k < LANES; ++k) {
         int pix = min(first + k, npix - 1);
         ulong word = vis[pix];
         tri.s[k] = word == 0 ? -1 : (int)(0xffffffffu - (uint)word);
-        px_lanes.s[k] = pix % width;
-        py_lanes.s[k] = pix / width;
+        if (first + k >= npix) {                          /* past the end: the last pixel again */
+            px = (npix - 1) % width;
+            py = (npix - 1) / width;
+        }
+        px_lanes.s[k] = px;
+        py_lanes.s[k] = py;
+        if (++px == width) {
+            px = 0;
+            ++py;
+        }
     }
     intv covered = tri.v >= 0;
     realv b1 = 0, b2 = 0;
