@@ -28,7 +28,9 @@ def describe_scene(scene: SceneBuffers) -> str:
         f"{cam.projection.name.lower()}, clipping [{cam.near:g}, {cam.far:g}]",
         f"image      {s.width}x{s.height}, background {s.background}",
         f"lighting   model {s.light_model.name.lower()}, global ambient {tuple(round(x, 4) for x in s.global_ambient)}, "
-        f"exposure {s.exposure:g} EV, display {s.display.name.lower()}",
+        f"exposure {s.exposure:g} EV, display {s.display.name.lower()}"
+        + (", lights culled beyond their half-step range" if s.light_cull else ""),
+        _textures_line(scene),
     ]
     if fog.mode == FogMode.NONE:
         lines.append("fog        none")
@@ -46,3 +48,12 @@ def describe_scene(scene: SceneBuffers) -> str:
     for w in scene.warnings:
         lines.append(f"warning    {w}")
     return "\n".join(lines)
+
+
+def _textures_line(scene) -> str:
+    tex = scene.textures
+    if tex is None or not tex.num_bindings:
+        return "textures   none"
+    images = len({int(b[0]) for b in tex.bindings})
+    return (f"textures   {images} images, {tex.num_bindings} bindings, {tex.texels.nbytes / 2**20:.1f} MiB "
+            f"(8-bit RGBA with mip chains), filter {scene.settings.texture_filter.name.lower()}")
