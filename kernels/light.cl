@@ -43,6 +43,16 @@ INLINE void light_parts(vec3v p, vec3v n, vec3v v, Material m, maskv textured, g
     *a = select3(zero, A, textured);
 }
 
+/* where the lanes' materials have a textured diffuse colour (only with TEX_MODULATE) */
+INLINE maskv diffuse_textured(global const int *mat_slots, intv mat)
+{
+#if TEX_MODULATE
+    return convert_maskv(gather_int(mat_slots, mat, NUM_SLOTS, SLOT_DIFFUSE) >= 0);
+#else
+    return 0;
+#endif
+}
+
 /* the lanes' colours (TEX_MODULATE: E + S, then A) at out[stride * element + offset] */
 INLINE void store_parts(global real *out, vec3v p, vec3v n, vec3v v, Material m, maskv textured,
                         global const real *lights, global const real *params, const int16 rt,
@@ -78,10 +88,7 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
 #endif
     intv mat = gather_int(vertex_material, i, 1, 0);
     Material m = load_material(materials, mat, col);
-    maskv textured = 0;
-#if TEX_MODULATE
-    textured = convert_maskv(gather_int(mat_slots, mat, NUM_SLOTS, SLOT_DIFFUSE) >= 0);
-#endif
+    maskv textured = diffuse_textured(mat_slots, mat);
     vec3v n = safe_normalize(n_raw, v);
     store_parts(vcolor, p, n, v, m, textured, lights, params, rt, first, nv, VC_STRIDE, 0);
 #if TWO_SIDED
@@ -111,9 +118,6 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
 #endif
     intv mat = gather_int(tri_material, t, 1, 0);
     Material m = load_material(materials, mat, col);
-    maskv textured = 0;
-#if TEX_MODULATE
-    textured = convert_maskv(gather_int(mat_slots, mat, NUM_SLOTS, SLOT_DIFFUSE) >= 0);
-#endif
+    maskv textured = diffuse_textured(mat_slots, mat);
     store_parts(fcolor, centroid, n, v, m, textured, lights, params, rt, first, nt, 3 * VC_PARTS, 0);
 }
