@@ -55,5 +55,5 @@ def _textures_line(scene) -> str:
     if tex is None or not tex.num_bindings:
         return "textures   none"
     images = len({int(b[0]) for b in tex.bindings})
-    return (f"textures   {images} images, {tex.num_bindings} bindings, {tex.texels.nbytes / 2**20:.1f} MiB "
+    return (f"textures   {images} images, {tex.num_bindings} bindings, {tex.nbytes / 2**20:.1f} MiB "
             f"(8-bit RGBA with mip chains), filter {scene.settings.texture_filter.name.lower()}")

@@ -132,6 +132,13 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
                        uploaded_bytes=uploaded, dummy=_buf(ctx, np.zeros(16, np.float64)))
 
 
+TEXTURE_BUFFERS = ("uv", "texels", "levels", "bindings", "mat_slots", "lut")     # texture.h's order
+
+
+def _texture_args(ds: "DeviceScene") -> list:
+    return [ds.get(name) for name in TEXTURE_BUFFERS]
+
+
 def _upload_textures(put, scene: SceneBuffers, fs: FeatureSet, real):
     """Texels, levels, bindings and the code table where the build samples textures (the
     generic build reads st and the slots of every material, so it gets them always)."""
@@ -256,7 +263,7 @@ def cutout(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, clip, packed, 
     cl.enqueue_fill_buffer(q, n_cut, np.int32(0), 0, 4)
     kern = k.kernel("cutout", "cutout", _options(ds, "cutout"))
     kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), vis[0], vis[1], ds.get("tris"), clip, ds.get("tri_material"),
-         *(ds.get(n) for n in ("uv", "texels", "levels", "bindings", "mat_slots", "lut")), packed, floor, n_cut,
+         *_texture_args(ds), packed, floor, n_cut,
          np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     count = np.zeros(1, np.int32)
     cl.enqueue_copy(q, count, n_cut)
@@ -370,7 +377,7 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor,
          ds.get("tri_shading"), ds.get("materials"), ds.get("lights"), ds.get("params"),
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
          table if table is not None else d, np.int32(ds.fog_n), vfog if vfog is not None else d,
-         clip if clip is not None else d, *(ds.get(n) for n in ("uv", "texels", "levels", "bindings", "mat_slots", "lut")),
+         clip if clip is not None else d, *_texture_args(ds),
          color, np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     return color
 

@@ -54,9 +54,9 @@ def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
 CULL_STEP = 0.5 / 255          # what a culled light may add at most: half an 8-bit step
 
 
-def _material_bound(scene: SceneBuffers, rgb: np.ndarray, slot) -> float:
-    """The largest value of a material colour (its constant, or its texture's k v + c)."""
-    used = np.unique(scene.tri_material) if scene.num_triangles else np.zeros(0, np.int64)
+def _material_bound(scene: SceneBuffers, used: np.ndarray, rgb: np.ndarray, slot) -> float:
+    """The largest value of a material colour among the ``used`` materials (its constant, or
+    its texture's k v + c)."""
     top = float(rgb[used].max(initial=0.0))
     tex = scene.textures
     if tex is not None and tex.num_bindings and len(used):
@@ -81,9 +81,10 @@ def light_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
     if not n or not scene.settings.light_cull:
         return out
     vc = float(scene.colors.max(initial=0.0)) if len(scene.colors) else 0.0
-    m_diff = max(_material_bound(scene, scene.mat_diffuse, TextureSlot.DIFFUSE), vc)
-    m_spec = _material_bound(scene, scene.mat_specular, TextureSlot.SPECULAR)
-    m_amb = max(_material_bound(scene, scene.mat_ambient, TextureSlot.DIFFUSE), vc)
+    used = np.unique(scene.tri_material) if scene.num_triangles else np.zeros(0, np.int64)
+    m_diff = max(_material_bound(scene, used, scene.mat_diffuse, TextureSlot.DIFFUSE), vc)
+    m_spec = _material_bound(scene, used, scene.mat_specular, TextureSlot.SPECULAR)
+    m_amb = max(_material_bound(scene, used, scene.mat_ambient, TextureSlot.DIFFUSE), vc)
     exposure = exposure_scale(scene.settings.exposure)
     opengl = scene.settings.light_model == LightModel.OPENGL
     for k in range(n):

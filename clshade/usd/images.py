@@ -19,16 +19,17 @@ MAX_TEXTURE_BYTES = 512 << 20                     # larger files are not read
 MAX_TEXTURE_PIXELS = 1 << 28                      # nor images of more pixels (decompression bombs)
 CACHE_BYTES = 2 << 30                             # decoded images and mip chains kept at most
 
-_cache: OrderedDict = OrderedDict()               # key -> value, least recently used first
+_cache: OrderedDict = OrderedDict()               # key -> (value, bytes), least recently used first
 
 
 def _cached(key, make, nbytes):
+    """make(), kept under ``key`` while the cache holds at most CACHE_BYTES (by ``nbytes``)."""
     if key in _cache:
         _cache.move_to_end(key)
-        return _cache[key]
+        return _cache[key][0]
     value = make()
-    _cache[key] = value
-    while len(_cache) > 1 and sum(nbytes(v) for v in _cache.values()) > CACHE_BYTES:
+    _cache[key] = (value, nbytes(value))
+    while len(_cache) > 1 and sum(size for _, size in _cache.values()) > CACHE_BYTES:
         _cache.popitem(last=False)
     return value
 
@@ -94,7 +95,7 @@ def decodes(color_space: str, eight_bit_rgb: bool) -> bool:
 def mip_levels(path: str, rgba8: np.ndarray, decode: bool) -> list:
     """The image's mip chain (textures.mip_chain: rows bottom first), built once per process."""
     return _cached(("levels", path, _stamp(path), decode), lambda: mip_chain(rgba8[::-1], decode),
-                   lambda v: sum(x.nbytes for x in v) if isinstance(v, list) else v[0].nbytes)
+                   lambda levels: sum(x.nbytes for x in levels))
 
 
 def image_mean(rd: Reader, prim, path: str, name: str, color_space: str = "raw") -> np.ndarray | None:
@@ -108,7 +109,3 @@ def image_mean(rd: Reader, prim, path: str, name: str, color_space: str = "raw")
     value = [srgb_decode(codes) if decodes(color_space, eight) and ch < 3 else codes for ch in range(4)]
     # the mean through each channel's histogram: one pass over the texels, no float copy
     return np.array([np.bincount(flat[:, ch], minlength=256) @ value[ch] for ch in range(4)]) / len(flat)
-
-
-def srgb_to_linear(c):
-    return srgb_decode(c)

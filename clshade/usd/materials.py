@@ -138,12 +138,11 @@ def material_record(rd: Reader, material) -> MaterialRecord:
         opacity = float(inputs.value(shader, "opacity", 1.0))
         threshold = float(inputs.value(shader, "opacityThreshold", 0.0))
         tex = inputs.textures()
-        if isinstance(resolve(rd, shader, "normal"), TextureSource):
-            tex["normal"] = None                                 # normal maps: warned of, not applied
         cut = threshold > 0 and opacity < threshold and "opacity" not in tex and "opacity" not in inputs.sources
         slots = preview_slots(rd, prim, tex, {"diffuseColor": diffuse, "metallic": metallic,
                                               "opacityThreshold": threshold},
-                              specular_workflow=specular_workflow, overrides=overrides)
+                              specular_workflow=specular_workflow, overrides=overrides,
+                              normal_map=isinstance(resolve(rd, shader, "normal"), TextureSource))
         diffuse = tuple(c * kd for c in diffuse)
         sources = inputs.sources
     rec = [diffuse, diffuse, specular, emissive, shininess]

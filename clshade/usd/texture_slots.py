@@ -46,10 +46,11 @@ def _t3(x) -> tuple:
 
 
 def preview_slots(rd, prim, tex: dict, const: dict, *, specular_workflow: bool, overrides: dict,
-                  diffuse_k=(1.0, 1.0, 1.0), diffuse_c=(0.0, 0.0, 0.0)) -> dict:
+                  diffuse_k=(1.0, 1.0, 1.0), diffuse_c=(0.0, 0.0, 0.0), normal_map: bool = False) -> dict:
     """{TextureSlot: SlotSpec} of a surface whose textured inputs are ``tex`` ({input name:
     TextureSource}); ``const``: every input's constant (a texture's mean where textured);
-    the diffuse colour is ``diffuse_k * diffuseColor + diffuse_c`` (MaterialX's weights)."""
+    the diffuse colour is ``diffuse_k * diffuseColor + diffuse_c`` (MaterialX's weights);
+    ``normal_map``: its normal is textured (warned of, not applied)."""
     D = np.asarray(const["diffuseColor"], np.float64) * diffuse_k + diffuse_c
     m = float(np.clip(const.get("metallic", 0.0), 0.0, 1.0))
     dk, dc = np.asarray(diffuse_k, np.float64), np.asarray(diffuse_c, np.float64)
@@ -72,7 +73,7 @@ def preview_slots(rd, prim, tex: dict, const: dict, *, specular_workflow: bool, 
         out[TextureSlot.SHININESS] = SlotSpec(tex["roughness"], _t3(-120), _t3(128))
     if "opacity" in tex and float(const.get("opacityThreshold", 0.0)) > 0:
         out[TextureSlot.OPACITY] = SlotSpec(tex["opacity"], _t3(1), _t3(0), float(const["opacityThreshold"]))
-    if "normal" in tex:
+    if normal_map:
         rd.warn("normal maps (not applied: the mesh's normals used)", prim)
     overridden = {"diffuse": TextureSlot.DIFFUSE, "ambient": TextureSlot.DIFFUSE, "specular": TextureSlot.SPECULAR,
                   "emissive": TextureSlot.EMISSIVE, "shininess": TextureSlot.SHININESS}
