@@ -174,3 +174,17 @@ def test_an_unconnected_st_is_a_constant_point(checker):
     b = s.textures.bindings[0]
     assert np.allclose(b[R.XFORM:R.XFORM + 6], [0, 0, 0.75, 0, 0, 0.25])
     assert s.warnings == ()
+
+
+def test_the_file_connected_to_the_material_interface_wins(checker):
+    """Storm's testPreviewSurfaceTexture: a UsdUVTexture's file connected to the Material's
+    interface reads the interface's asset; its own authored value is ignored."""
+    img = np.zeros((2, 2, 3), np.uint8)
+    img[..., 1] = 255
+    Image.fromarray(img).save(checker / "green.png")
+    text = textured().replace('    string inputs:coords = "st"',
+                              '    string inputs:coords = "st"\n    asset inputs:tex = @./green.png@').replace(
+        'asset inputs:file = @./checker.png@', 'asset inputs:file = @./checker.png@\n        asset inputs:file.connect = </M.inputs:tex>')
+    s = _write(checker, text + quad_with(ST))
+    assert s.textures.levels[0][1:3].tolist() == [2, 2]                     # green.png, not the checker
+    assert tuple(s.textures.texels[0][:3]) == (0, 255, 0)

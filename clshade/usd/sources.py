@@ -120,8 +120,8 @@ def _token(rd, node, name, default, allowed):
 
 
 def _texture(rd: Reader, node, output: str) -> TextureSource:
-    file_input = node.GetInput("file")
-    asset = file_input.Get(rd.time) if file_input else None
+    file_attr = _producer(node, "file")               # the Material's interface input, where connected
+    asset = file_attr.Get(rd.time) if file_attr is not None and not UsdShade.Output.IsOutput(file_attr) else None
     resolved = getattr(asset, "resolvedPath", "") or ""
     authored = getattr(asset, "path", "") or ("" if asset is None else str(asset))
     four = lambda name, default: tuple(float(x) for x in np.resize(  # noqa: E731
