@@ -3,7 +3,8 @@
 Every input is resolved to what produces it (UsdShade's value-producing attributes): its own
 value, the Material interface input it is connected to, a ``UsdPrimvarReader_*`` (a primvar of
 the mesh), or a ``UsdUVTexture`` (read through USD's asset resolver, ``.usdz`` members
-included; until textures are sampled per pixel, by its mean colour).
+included). A textured input's constant is the texture's mean; texture_slots.py turns it into
+the binding that the kernels sample per pixel.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ class PrimvarColor:
 
 class Inputs:
     """Reads a surface shader's inputs as constants, through whatever produces each one
-    (sources.py): its value, a texture's mean (until textures are sampled per pixel), a primvar
+    (sources.py): its value, a texture's mean (the constant where it is not sampled), a primvar
     reader's or another node's fallback. ``sources`` keeps every input not authored as a
     constant, as plain records, for the texture stage."""
 
