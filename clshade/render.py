@@ -143,9 +143,14 @@ class Renderer:
         fs = features_of(scene)
         ds = ops.upload(self.context, self.queue, scene, fs, self.vector_width(False))
         stage = ops.light_vertices if where == "vertices" else ops.light_faces
-        out = np.empty((count, 2 if where == "vertices" and fs.two_sided else 1, 3), np.float32)
+        sides = 2 if where == "vertices" and fs.two_sided else 1
+        out = np.empty((count, sides, ops.vertex_color_parts(fs), 3), np.float32)
         cl.enqueue_copy(self.queue, out, stage(self.kernels, self.queue, ds, self.frame_buffers))
-        return out[:, 0]
+        if not fs.modulate:
+            return out[:, 0, 0]
+        # a textured diffuse colour: E + S and A apart (SPEC section 7), t taken as its mean
+        mean = scene.mat_diffuse[scene.vertex_material if where == "vertices" else scene.tri_material]
+        return np.clip(out[:, 0, 0] + mean * out[:, 0, 1], 0.0, 1.0).astype(np.float32)
 
     # --------------------------------------------------------------------------------------
     def _warm(self, fs: FeatureSet, ds, visibility, state: "FrameState"):

@@ -202,3 +202,14 @@ def test_extreme_st_gives_defined_pixels(renderer, scale, offset):
         assert np.all(np.isfinite(c)) and c.min() >= 0 and c.max() <= 1
         ref = reference.shade_visibility(scene, frame.vis_tri, frame.vis_bary)
         assert np.all(np.isfinite(ref))
+
+
+@pytest.mark.parametrize("where", ["vertices", "faces"])
+def test_the_previews_colours_take_a_textures_mean(renderer, where):
+    """Renderer.light_colors (the preview's 3D pane) shades a textured diffuse colour with the
+    material's constant, the texture's mean: as the untextured scene with that colour."""
+    mat = Material(ambient=(0.4, 0.3, 0.2), diffuse=(0.4, 0.3, 0.2))
+    textured = floor_scene([SUN], single_texture(checkerboard()), material=mat, cells=(4, 4))
+    plain = floor_scene([SUN], None, material=mat, cells=(4, 4))
+    a, b = renderer.light_colors(textured, where), renderer.light_colors(plain, where)
+    assert a.shape == b.shape and np.abs(a - b).max() < 1e-5
