@@ -188,3 +188,16 @@ def test_the_file_connected_to_the_material_interface_wins(checker):
     s = _write(checker, text + quad_with(ST))
     assert s.textures.levels[0][1:3].tolist() == [2, 2]                     # green.png, not the checker
     assert tuple(s.textures.texels[0][:3]) == (0, 255, 0)
+
+
+def test_images_are_decoded_once_across_loads(checker, monkeypatch):
+    """--frames loads the stage once a frame: its images (and mip chains) are decoded once."""
+    from clshade.usd import images
+    calls = []
+    decode = images._decode
+    monkeypatch.setattr(images, "_cache", type(images._cache)())
+    monkeypatch.setattr(images, "_decode", lambda path: calls.append(path) or decode(path))
+    for _ in range(3):
+        s = _write(checker, textured() + quad_with(ST))
+        assert s.textures.num_bindings == 1
+    assert len(calls) == 1
