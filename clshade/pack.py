@@ -7,9 +7,8 @@ import numpy as np
 
 from . import fogtables
 from .layout import FogRecord, FrameParams, LightRecord, MaterialRecord
-from .textures import BindingRecord
 from .scene import LightModel, LightType, SceneBuffers
-from .textures import TextureSlot
+from .textures import BindingRecord, TextureSlot
 
 
 def saturate(a: np.ndarray, real) -> np.ndarray:

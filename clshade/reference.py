@@ -19,7 +19,7 @@ from .fogtables import table_range
 from .pack import light_ranges
 from .reference_raster import rasterize
 from .reference_texture import slot_values
-from .textures import TextureSlot
+from .textures import TextureSlot, srgb_encode
 from .scene import (Display, FogDistance, FogEvaluation, FogMode, LightModel, LightType, Projection,
                     SceneBuffers, ShadingMode)
 
@@ -227,6 +227,8 @@ def _separate(p, n, v, mats, t_has, scene):
     zero, one = np.zeros_like(amb), np.ones_like(amb)
     h = t_has[:, None]
     es = lighting(p, n, v, np.where(h, 0, amb), np.where(h, 0, diff), spec, emi, shi, scene)
+    if not t_has.any():
+        return es, zero                                # no texture here: A is not needed
     a = lighting(p, n, v, one, one, zero, zero, shi, scene, clamp=False)
     return es, np.where(h, a, 0.0)
 
@@ -313,8 +315,7 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
 def display(scene: SceneBuffers, color: np.ndarray) -> np.ndarray:
     """The display transform (SPEC section 5): none, or sRGB's transfer function."""
     if scene.settings.display == Display.SRGB:
-        c = np.clip(color, 0.0, 1.0)
-        return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
+        return srgb_encode(color)
     return color
 
 

@@ -116,7 +116,8 @@ def srgb_decode(c):
 
 
 def srgb_encode(c):
-    c = np.clip(np.asarray(c, np.float64), 0.0, 1.0)
+    """sRGB's transfer function, linear [0, 1] (clamped to it) -> encoded, in c's precision."""
+    c = np.clip(np.asarray(c, np.result_type(c, np.float32)), 0.0, 1.0)
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
 
 
@@ -152,9 +153,7 @@ def mip_chain(rgba8: np.ndarray, decode: bool) -> list:
         lin = _halve(_halve(lin, 0), 1)
         enc = lin.copy()
         if decode:
-            c = np.clip(enc[..., :3], 0.0, 1.0)
-            enc[..., :3] = np.where(c <= 0.0031308, 12.92 * c,
-                                    1.055 * np.power(c, np.float32(1 / 2.4)) - 0.055)   # srgb_encode
+            enc[..., :3] = srgb_encode(enc[..., :3])       # in float32
         levels.append(np.rint(np.clip(enc, 0, 1) * 255).astype(np.uint8))
     return levels
 
