@@ -214,7 +214,7 @@ def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.B
         large = fb.get("large", record_size * cap)
         n_large = fb.get("n_large", 4)
         cl.enqueue_fill_buffer(q, n_large, np.int32(0), 0, 4)
-        kern(q, (_round_up(ds.nt, LOCAL_1D),), (LOCAL_1D,), ds.get("tris"), clip,
+        kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"), clip,
              ds.get("tri_double_sided"), large, n_large, vis, floor or ds.dummy, np.int32(cap), np.int32(ds.nt),
              np.int32(ds.width), np.int32(ds.height), np.float32(ds.key_min), _rt(ds))
         cl.enqueue_copy(q, count, n_large)

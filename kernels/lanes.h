@@ -34,9 +34,11 @@
 #define LANE_IOTA (0)
 #else
 #define VEC(t) CAT(t, LANES)                 /* float8, int8, ... */
-#define ANY(m) any(m)
-#define ALL(m) all(m)
-#define SELECT(a, b, c) select(a, b, c)
+/* inline, not PoCL's out-of-line any(), all() and select(): a fold of the lanes' sign bits,
+   and the vector ?: (which OpenCL defines as select) */
+#define ANY(m) any_lanes(m)
+#define ALL(m) all_lanes(m)
+#define SELECT(a, b, c) ((c) ? (b) : (a))
 #define FIRST_LANE(v) ((v).s0)
 #if LANES == 2
 #define LANE_IOTA (0, 1)
@@ -64,6 +66,23 @@
 #define LOW_INT(x) ((int16)(as_int16((x).lo).even, as_int16((x).hi).even))
 #else
 #define LOW_INT(x) (CAT(as_int, LANES_X2)(x).even)
+#endif
+#if LANES == 2
+#define FOLD_LANES(T, m, op) T f = m.x op m.y;
+#elif LANES == 4
+#define FOLD_LANES(T, m, op) T##2 f2 = m.lo op m.hi; T f = f2.x op f2.y;
+#elif LANES == 8
+#define FOLD_LANES(T, m, op) T##4 f4 = m.lo op m.hi; T##2 f2 = f4.lo op f4.hi; T f = f2.x op f2.y;
+#elif LANES == 16
+#define FOLD_LANES(T, m, op) T##8 f8 = m.lo op m.hi; T##4 f4 = f8.lo op f8.hi; T##2 f2 = f4.lo op f4.hi; \
+                             T f = f2.x op f2.y;
+#endif
+#if LANES > 1
+#define DEF_FOLDS(T) \
+    inline __attribute__((always_inline, overloadable)) int any_lanes(VEC(T) m) { FOLD_LANES(T, m, |) return f < 0; } \
+    inline __attribute__((always_inline, overloadable)) int all_lanes(VEC(T) m) { FOLD_LANES(T, m, &) return f < 0; }
+DEF_FOLDS(int)
+DEF_FOLDS(long)
 #endif
 typedef VEC(float) floatv;
 typedef VEC(int) intv;

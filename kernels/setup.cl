@@ -4,7 +4,7 @@
  * kernel setup_size
  *   out   (1)  int  out  sizeof(SetupTri), so the host can size its buffers
  *
- * kernel setup_triangles (one work-item per input triangle)
+ * kernel setup_triangles (one work-item per LANES consecutive input triangles)
  *   tris          (T*3)   int       in      vertex indices, counter-clockwise = front
  *   clip          (V)     float4    in      clip-space vertex positions
  *   double_sided  (T)     uchar     in      1 = keep back faces (read only with TWO_SIDED)
@@ -144,36 +144,20 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
     if (slot < cap) large[slot] = piece;
 }
 
-kernel void setup_triangles(global const int *tris, global const float4 *clip,
-                            global const uchar *double_sided, global SetupTri *large,
-                            global int *n_large, volatile global ulong *vis,
-                            global const ulong *floor, const int cap,
-                            const int nt, const int width, const int height, const float key_min,
-                            const int16 rt)
+/* Clip, set up and emit one triangle on its own (the scalar path: triangles that cross a
+ * clipping plane, or whose box is too large for the lanes' 32-bit edge functions). */
+INLINE void setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided, global SetupTri *large,
+                         global int *n_large, const int cap, volatile global ulong *vis,
+                         global const ulong *floor, const int width, const int height, const float key_min,
+                         const int projection)
 {
-    int tri = get_global_id(0);
-    if (tri >= nt) return;
-    float4 q0 = clip[tris[3 * tri]], q1 = clip[tris[3 * tri + 1]], q2 = clip[tris[3 * tri + 2]];
-    int two_sided = TWO_SIDED ? double_sided[tri] : 0;
-
-    /* Outcodes: trivially rejected when all three are outside one frustum plane. */
-    int out_all = 0x3f, out_any = 0;
+    int out_any = 0;
     float4 q[3] = {q0, q1, q2};
-    for (int i = 0; i < 3; ++i) {
-        int code = (q[i].x > q[i].w) | (q[i].x < -q[i].w) << 1 | (q[i].y > q[i].w) << 2
-                 | (q[i].y < -q[i].w) << 3 | (q[i].z > q[i].w) << 4 | (q[i].z < -q[i].w) << 5;
-        out_all &= code;
-        int clip_code = 0;
-        for (int k = 0; k < 5; ++k) clip_code |= (plane_distance(k, q[i]) < 0) << k;
-        out_any |= clip_code;
-    }
-    if (out_all) return;
-    for (int i = 0; i < 3; ++i)                 /* NaN or Inf coordinates: nothing to draw */
-        if (!r_isfinite(q[i].x + q[i].y + q[i].z + q[i].w)) return;
-
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 5; ++k) out_any |= (plane_distance(k, q[i]) < 0) << k;
     SetupTri piece;
-    if (!out_any) {                             /* the common case: nothing to clip */
-        if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, PROJECTION))
+    if (!out_any) {                             /* nothing to clip */
+        if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, projection))
             emit(piece, large, n_large, cap, vis, floor, width, key_min);
         return;
     }
@@ -195,6 +179,169 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
         for (int i = 0; i < n; ++i) pq[i] = nq[i];
     }
     for (int i = 1; i + 1 < n; ++i)             /* fan the clipped polygon */
-        if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, PROJECTION))
+        if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, projection))
             emit(piece, large, n_large, cap, vis, floor, width, key_min);
+}
+
+/* rint for lanes, inline (PoCL's is a call): |x| + 2^23 - 2^23 rounds to the nearest integer,
+ * ties to even, below 2^23; from 2^23 on every float is an integer already. */
+INLINE floatv rint_lanes(floatv x)
+{
+    floatv ax = AS(float, AS(int, x) & 0x7fffffff);
+    floatv r = (ax + 8388608.0f) - 8388608.0f;
+    r = SELECT(r, ax, ax >= 8388608.0f);
+    return AS(float, AS(int, r) | (AS(int, x) & (int)0x80000000));
+}
+
+/* floor(a / SUBPIXEL) for lanes, and integer min and max inline */
+#define FLOOR_SUB(a) ((a) >> SUBPIXEL_BITS)
+#define VMIN(a, b) SELECT(a, b, (b) < (a))
+#define VMAX(a, b) SELECT(a, b, (b) > (a))
+
+/* Small triangles in lanes: snap, cull, set up and rasterize LANES of them at once, with the
+ * same arithmetic as setup_one and emit (the same words, bit for bit). Lanes whose triangle
+ * does not fit the 32-bit edge functions (extent of 128 pixels or more) or whose box holds
+ * more than SMALL_AREA pixels are returned in the mask for the scalar path. */
+INLINE intv setup_lanes(intv fast, intv tri, floatv *qx, floatv *qy, floatv *qz, floatv *qw, intv two_sided,
+                        volatile global ulong *vis, global const ulong *floor, const int width,
+                        const int height, const float key_min, const int projection)
+{
+    intv X[3], Y[3];
+    floatv key[3];
+    for (int i = 0; i < 3; ++i) {               /* snap, as raster.h's snap() */
+        floatv iw = 1.0f / (projection == PROJECTION_PERSPECTIVE ? qw[i] : (floatv)(1.0f));
+        floatv sx = (qx[i] * iw * 0.5f + 0.5f) * (float)width;
+        floatv sy = (0.5f - qy[i] * iw * 0.5f) * (float)height;
+        X[i] = CONVERT(int, rint_lanes(sx * (float)SUBPIXEL));
+        Y[i] = CONVERT(int, rint_lanes(sy * (float)SUBPIXEL));
+        key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - qz[i] * iw);
+    }
+    intv minx = VMIN(X[0], VMIN(X[1], X[2])), maxx = VMAX(X[0], VMAX(X[1], X[2]));
+    intv miny = VMIN(Y[0], VMIN(Y[1], Y[2])), maxy = VMAX(Y[0], VMAX(Y[1], Y[2]));
+    intv x0 = VMAX(-FLOOR_SUB(-(minx - SUBPIXEL / 2)), (intv)(0));
+    intv x1 = VMIN(FLOOR_SUB(maxx - SUBPIXEL / 2), (intv)(width - 1));
+    intv y0 = VMAX(-FLOOR_SUB(-(miny - SUBPIXEL / 2)), (intv)(0));
+    intv y1 = VMIN(FLOOR_SUB(maxy - SUBPIXEL / 2), (intv)(height - 1));
+    /* below 2^15 in extent, every product below is under 2^30: exact in 32 bits */
+    intv fits = maxx - minx < (1 << 15) && maxy - miny < (1 << 15)
+                && (x1 - x0 + 1) * (y1 - y0 + 1) <= SMALL_AREA;
+    intv scalar = fast & !fits;
+    fast &= fits;
+    fast &= x0 <= x1 && y0 <= y1;               /* some pixel centre inside the bounds */
+    intv area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
+    fast &= area2 != 0 && (area2 < 0 || two_sided != 0);   /* degenerate, or a culled back face */
+    if (!ANY(fast)) return scalar;
+
+    intv flip = area2 < 0;                      /* make the interior positive: corners 1 and 2 swap */
+    intv X1 = SELECT(X[1], X[2], flip), X2 = SELECT(X[2], X[1], flip);
+    intv Y1 = SELECT(Y[1], Y[2], flip), Y2 = SELECT(Y[2], Y[1], flip);
+    floatv k1 = SELECT(key[1], key[2], flip), k2 = SELECT(key[2], key[1], flip);
+    X[1] = X1; X[2] = X2; Y[1] = Y1; Y[2] = Y2; key[1] = k1; key[2] = k2;
+    area2 = SELECT(area2, -area2, flip);
+    intv A[3], B[3], bias[3], EX[3], EY[3];
+    for (int e = 0; e < 3; ++e) {               /* edge e is opposite vertex e */
+        int ia = (e + 1) % 3, ib = (e + 2) % 3;
+        A[e] = Y[ia] - Y[ib];
+        B[e] = X[ib] - X[ia];
+        intv dy = -A[e], dx = B[e];
+        bias[e] = SELECT((intv)(1), (intv)(0), dy < 0 || (dy == 0 && dx > 0));   /* top-left rule */
+        EX[e] = X[ia];                          /* E_e(P) = A (Px - X[ia]) + B (Py - Y[ia]) - bias */
+        EY[e] = Y[ia];
+    }
+    floatv inv_area = 1.0f / CONVERT(float, area2);
+
+    /* walk the boxes together, one pixel of each lane's box a step */
+    intv n_box = SELECT((intv)(0), (x1 - x0 + 1) * (y1 - y0 + 1), fast);
+    intv_lanes nb = {n_box}, tl = {tri};
+    int steps = 0;
+    for (int k = 0; k < LANES; ++k) steps = max(steps, nb.s[k]);
+    intv x = x0, y = y0;
+    for (int j = 0; j < steps; ++j) {
+        intv px = x * SUBPIXEL + SUBPIXEL / 2, py = y * SUBPIXEL + SUBPIXEL / 2;
+        intv e0 = A[0] * (px - EX[0]) + B[0] * (py - EY[0]) - bias[0];
+        intv e1 = A[1] * (px - EX[1]) + B[1] * (py - EY[1]) - bias[1];
+        intv e2 = A[2] * (px - EX[2]) + B[2] * (py - EY[2]) - bias[2];
+        floatv kv = (CONVERT(float, e0) * key[0] + CONVERT(float, e1) * key[1]
+                     + CONVERT(float, e2) * key[2]) * inv_area;
+        intv hit = j < n_box && (e0 | e1 | e2) >= 0 && kv >= key_min;   /* inside all three edges */
+        if (ANY(hit)) {
+            intv_lanes h = {hit}, xs = {x}, ys = {y};
+            union { floatv v; float s[LANES]; } ks = {kv};
+            for (int k = 0; k < LANES; ++k) {
+                if (!h.s[k]) continue;
+                int pix = ys.s[k] * width + xs.s[k];
+                ulong word = pack_visibility(ks.s[k], tl.s[k]);
+                volatile global ulong *v = vis + pix;
+#if CUTOUT
+                if (word >= floor[pix]) word = 0;                 /* peeled: behind the cut only */
+#endif
+                if (word > *v) atom_max(v, word);                 /* a plain read first: most lose */
+            }
+        }
+        intv wrap = x >= x1;                    /* next pixel of the box, row by row */
+        x = SELECT(x + 1, x0, wrap);
+        y = SELECT(y, y + 1, wrap);
+    }
+    return scalar;
+}
+
+kernel void setup_triangles(global const int *tris, global const float4 *clip,
+                            global const uchar *double_sided, global SetupTri *large,
+                            global int *n_large, volatile global ulong *vis,
+                            global const ulong *floor, const int cap,
+                            const int nt, const int width, const int height, const float key_min,
+                            const int16 rt)
+{
+    /* LANES consecutive triangles per work-item */
+    int first = get_global_id(0) * LANES;
+    if (first >= nt) return;
+    intv tri = lane_index(first, nt);
+    floatv qx[3], qy[3], qz[3], qw[3];
+    for (int i = 0; i < 3; ++i) {
+        intv_lanes v = {gather_int(tris, tri, 3, i)};
+        union { floatv v; float s[LANES]; } x, y, z, w;
+        for (int k = 0; k < LANES; ++k) {
+            float4 q = clip[v.s[k]];
+            x.s[k] = q.x; y.s[k] = q.y; z.s[k] = q.z; w.s[k] = q.w;
+        }
+        qx[i] = x.v; qy[i] = y.v; qz[i] = z.v; qw[i] = w.v;
+    }
+    intv two_sided = 0;
+#if TWO_SIDED
+    intv_lanes ds, tl = {tri};
+    for (int k = 0; k < LANES; ++k) ds.s[k] = double_sided[tl.s[k]];
+    two_sided = ds.v;
+#endif
+
+    /* Outcodes: trivially rejected when all three corners are outside one frustum plane;
+       clipped when a corner is outside the near plane or the guard band. */
+    intv out_xp = -1, out_xn = -1, out_yp = -1, out_yn = -1, out_zp = -1, out_zn = -1;
+    intv clipped = 0, finite = -1;
+    for (int i = 0; i < 3; ++i) {
+        out_xp &= qx[i] > qw[i];  out_xn &= qx[i] < -qw[i];
+        out_yp &= qy[i] > qw[i];  out_yn &= qy[i] < -qw[i];
+        out_zp &= qz[i] > qw[i];  out_zn &= qz[i] < -qw[i];
+        clipped |= qz[i] + qw[i] < 0 || GUARD * qw[i] - qx[i] < 0 || GUARD * qw[i] + qx[i] < 0
+                   || GUARD * qw[i] - qy[i] < 0 || GUARD * qw[i] + qy[i] < 0;
+        floatv sum = qx[i] + qy[i] + qz[i] + qw[i];      /* NaN or Inf coordinates: nothing to draw */
+        finite &= (AS(int, sum) & 0x7fffffff) < 0x7f800000;
+    }
+    intv live = (intv)LANE_IOTA + first < nt && finite
+                && !(out_xp || out_xn || out_yp || out_yn || out_zp || out_zn);
+    intv scalar = live;
+#if SMALL_AREA > 0
+    /* most triangles: not clipped, small, in lanes */
+    scalar = live & clipped;
+    if (ANY(live & !clipped))
+        scalar |= setup_lanes(live & !clipped, tri, qx, qy, qz, qw, two_sided, vis, floor, width, height, key_min,
+                              PROJECTION);
+#endif
+    if (!ANY(scalar)) return;
+    intv_lanes sl = {scalar}, tl2 = {tri}, tw = {two_sided};
+    for (int k = 0; k < LANES; ++k) {
+        if (!sl.s[k]) continue;
+        int t = tl2.s[k];
+        setup_scalar(t, clip[tris[3 * t]], clip[tris[3 * t + 1]], clip[tris[3 * t + 2]], tw.s[k],
+                     large, n_large, cap, vis, floor, width, height, key_min, PROJECTION);
+    }
 }
