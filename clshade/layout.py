@@ -49,7 +49,16 @@ class FrameParams:
     FORWARD = 3
     BACKGROUND = 6
     EXPOSURE = 9
-    STRIDE = 10
+    # the ray through the centre of the pixel at offset (u, v) = (x - (W - 1) / 2, y - (H - 1) / 2)
+    # from the image centre, eye-relative: origin O + u O_DU + v O_DV and direction
+    # D + u D_DU + v D_DV (any length); perspective: origin 0 (pack.py pixel_rays)
+    RAY_ORIGIN = 10        # 3 each
+    RAY_ORIGIN_DU = 13
+    RAY_ORIGIN_DV = 16
+    RAY_DIRECTION = 19
+    RAY_DIRECTION_DU = 22
+    RAY_DIRECTION_DV = 25
+    STRIDE = 28
 
 
 # the kernels' prefix of each record's defines

@@ -235,15 +235,15 @@ def clear_visibility(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     return vis
 
 
-def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.Buffer,
-                       vis: cl.Buffer):
-    """Packed words -> (vis_tri, vis_bary): the triangle id and its barycentrics per pixel."""
+def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer):
+    """For reading back only: the words -> (vis_tri, vis_bary), the triangle id and the
+    barycentrics per pixel that the shading stage computes from them (shade.cl)."""
     npix = ds.width * ds.height
     vis_tri = fb.get("vis_tri", 4 * npix)
     vis_bary = fb.get("vis_bary", 2 * _real_size(ds.fs) * npix)
-    kern = k.kernel("raster", "resolve_visibility", _options(ds, "raster"))
-    kern(q, _lanes(npix, ds.raster_lanes), (LOCAL_1D,), vis, ds.get("tris"), clip, vis_tri, vis_bary,
-         np.int32(ds.width), np.int32(ds.height), np.int32(npix), _rt(ds))
+    kern = k.kernel("shade", "resolve_visibility", _options(ds, "shade"))
+    kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), vis, ds.get("tris"), ds.get("pos"), ds.get("params"),
+         vis_tri, vis_bary, np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     return vis_tri, vis_bary
 
 
@@ -255,14 +255,15 @@ def peel_floor(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     return floor
 
 
-def cutout(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, clip, packed, floor) -> int:
+def cutout(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip, packed, floor) -> int:
     """Clear the packed words of the pixels whose surface is cut out (their old words become
     the floor of the next pass); returns how many."""
     npix = ds.width * ds.height
     n_cut = fb.get("n_cut", 4)
     cl.enqueue_fill_buffer(q, n_cut, np.int32(0), 0, 4)
     kern = k.kernel("cutout", "cutout", _options(ds, "cutout"))
-    kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), vis[0], vis[1], ds.get("tris"), clip, ds.get("tri_material"),
+    kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), ds.get("tris"), ds.get("pos"), ds.get("params"), clip,
+         ds.get("tri_material"),
          *_texture_args(ds), packed, floor, n_cut,
          np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     count = np.zeros(1, np.int32)
@@ -366,15 +367,16 @@ def vertex_fog(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, table) -> cl.Bu
     return vfog
 
 
-def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis, vcolor, fcolor, table, vfog,
+def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcolor, fcolor, table, vfog,
           clip=None) -> cl.Buffer:
+    """The colour per pixel from the visibility words ``vis`` (the barycentrics come from each
+    pixel's ray, shade.cl)."""
     npix = ds.width * ds.height
     color = fb.get("color", 4 * _real_size(ds.fs) * npix)
     d = ds.dummy
     kern = k.kernel("shade", "shade", _options(ds, "shade"))
-    kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), vis[0], vis[1], ds.get("tris"),
-         ds.get("pos"), ds.get("nrm"), ds.get("colors"), ds.get("tri_material"),
-         ds.get("tri_shading"), ds.get("materials"), ds.get("lights"), ds.get("params"),
+    kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), vis, ds.get("tris"), ds.get("pos"), ds.get("nrm"),
+         ds.get("colors"), ds.get("tri_material"), ds.get("tri_shading"), ds.get("materials"), ds.get("lights"), ds.get("params"),
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
          table if table is not None else d, np.int32(ds.fog_n), vfog if vfog is not None else d,
          clip if clip is not None else d, *_texture_args(ds),

@@ -7,7 +7,7 @@ import numpy as np
 
 from . import fogtables
 from .layout import FogRecord, FrameParams, LightRecord, MaterialRecord
-from .scene import LightModel, LightType, SceneBuffers
+from .scene import LightModel, LightType, Projection, SceneBuffers
 from .textures import BindingRecord, TextureSlot
 
 
@@ -125,6 +125,30 @@ def exposure_scale(ev: float) -> float:
     return float(2.0 ** float(np.clip(ev, -149.0, 127.0)))
 
 
+def pixel_rays(camera, width: int, height: int) -> tuple:
+    """The rays through the pixel centres, eye-relative, as affine functions of the pixel's
+    offset (u, v) = (x - (W - 1) / 2, y - (H - 1) / 2) from the image centre:
+    (O, O_du, O_dv, D, D_du, D_dv), float64 3-vectors, origin O + u O_du + v O_dv and
+    direction D + u D_du + v D_dv. The shading stage intersects them with the visible triangle
+    for its barycentrics (kernels/raster.h). Offsets from the centre keep the rays symmetric
+    and the centre ray exact.
+
+    The pixel centre is x_ndc = (x + 0.5) 2 / W - 1 = 2 u / W, y_ndc = 1 - (y + 0.5) 2 / H =
+    -2 v / H. Unprojected from the near plane by the inverse clip matrix, it gives the
+    homogeneous point inv (x_ndc, y_ndc, -1, 1), affine in (u, v). In perspective every ray
+    leaves the eye (the origin), and the point's first three coordinates are its direction up to
+    a scale (the barycentrics do not depend on it); in orthographic projection the point is the
+    origin (w = 1) and every ray has the direction of increasing z_ndc."""
+    inv = np.linalg.inv(camera.clip_matrix())
+    su, sv = 2.0 / width, -2.0 / height                  # d x_ndc / du, d y_ndc / dv
+    centre = inv @ np.array([0.0, 0.0, -1.0, 1.0])
+    zero = np.zeros(3)
+    if camera.projection == Projection.PERSPECTIVE:
+        return zero, zero, zero, centre[:3], inv[:3, 0] * su, inv[:3, 1] * sv
+    w = centre[3]
+    return centre[:3] / w, inv[:3, 0] * su / w, inv[:3, 1] * sv / w, inv[:3, 2], zero, zero
+
+
 def pack_params(scene: SceneBuffers, real) -> np.ndarray:
     """The FrameParams record."""
     R = FrameParams
@@ -133,4 +157,8 @@ def pack_params(scene: SceneBuffers, real) -> np.ndarray:
     p[R.FORWARD:R.FORWARD + 3] = scene.camera.forward
     p[R.BACKGROUND:R.BACKGROUND + 3] = scene.settings.background
     p[R.EXPOSURE] = exposure_scale(scene.settings.exposure)
+    rays = pixel_rays(scene.camera, scene.settings.width, scene.settings.height)
+    for field, value in zip((R.RAY_ORIGIN, R.RAY_ORIGIN_DU, R.RAY_ORIGIN_DV, R.RAY_DIRECTION,
+                             R.RAY_DIRECTION_DU, R.RAY_DIRECTION_DV), rays):
+        p[field:field + 3] = value
     return saturate(p, real)

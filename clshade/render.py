@@ -94,9 +94,9 @@ class Renderer:
         return probe.vector_width(self.device, self.device_info.index, double)
 
     def render(self, scene: SceneBuffers, *, precision: str = "single", specialize: bool = True,
-               repeat: int = 1, read_back: bool = False, visibility=None) -> Frame:
-        """Render ``scene``. ``visibility`` = (vis_tri, vis_bary) from an earlier frame replaces
-        rasterization (the report's exact image uses the visibility of the image it measures)."""
+               repeat: int = 1, read_back: bool = False) -> Frame:
+        """Render ``scene``; ``read_back`` also reads the float colours and the visibility (the
+        triangle and barycentrics per pixel) into the Frame."""
         if precision == "double" and not self.fp64:
             raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
         fs = features_of(scene, precision, specialize)
@@ -107,7 +107,7 @@ class Renderer:
         self.queue.finish()
         upload_s = time.perf_counter() - t0
         state = FrameState()
-        self._warm(fs, ds, visibility, state)      # builds every program before timing
+        self._warm(fs, ds, state)                  # builds every program before timing
         compile_s = self.kernels.compile_s - compile0
 
         # timed frames run the stages back to back and wait once, for the image; the stage
@@ -115,7 +115,7 @@ class Renderer:
         times, best = [], None
         for _ in range(max(1, repeat)):
             t = time.perf_counter()
-            out = self._frame(ds, visibility, state)
+            out = self._frame(ds, state)
             total = time.perf_counter() - t
             times.append(total)
             if best is None or total < best[0]:
@@ -153,15 +153,15 @@ class Renderer:
         return np.clip(out[:, 0, 0] + mean * out[:, 0, 1], 0.0, 1.0).astype(np.float32)
 
     # --------------------------------------------------------------------------------------
-    def _warm(self, fs: FeatureSet, ds, visibility, state: "FrameState"):
+    def _warm(self, fs: FeatureSet, ds, state: "FrameState"):
         """Build what the frame needs: the record size of set-up triangles, then one frame."""
         key = fs.double
         if key not in self._setup_size:
             self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs, ds.lanes)
-        self._frame(ds, visibility, state)
+        self._frame(ds, state)
 
-    def _frame(self, ds, visibility, state: "FrameState"):
-        """One frame: (image, stage markers, statistics, (vis_tri, vis_bary), colour buffer).
+    def _frame(self, ds, state: "FrameState"):
+        """One frame: (image, stage markers, statistics, visibility words, colour buffer).
 
         The stages are enqueued back to back; a marker after each one dates its end on the
         device. The host waits inside two stages, for counts that size what follows (setup's
@@ -175,25 +175,19 @@ class Renderer:
             markers.append((name, cl.enqueue_marker(q)))
             return out
 
-        if visibility is None:
-            clip = stage("transform", ops.transform, k, q, ds, fb)
-            packed = stage("clear", ops.clear_visibility, q, ds, fb)
-            floor = ops.peel_floor(q, ds, fb) if fs.cutouts else None
-            for peel in range(MAX_PEELS + 1):
-                # setup rasterizes the small triangles too; the tiles take the larger pieces
-                large, n_large, state.large_cap = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
-                                                        self._setup_size[fs.double], packed, state.large_cap, floor)
-                stats = stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, packed, floor)
-                vis = stage("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, clip, packed)
-                n_cut = stage("cutout", ops.cutout, k, q, ds, fb, vis, clip, packed, floor) if fs.cutouts else 0
-                stats["peels"] = peel
-                if n_cut == 0:
-                    break
-            if n_cut:                     # still cut out after MAX_PEELS passes: the background
-                vis = stage("resolve_visibility", ops.resolve_visibility, k, q, ds, fb, clip, packed)
-        else:
-            vis = stage("clear", self._upload_visibility, ds, visibility)
-            clip = stage("transform", ops.transform, k, q, ds, fb) if fs.textures or not fs.specialized else None
+        clip = stage("transform", ops.transform, k, q, ds, fb)
+        vis = stage("clear", ops.clear_visibility, q, ds, fb)
+        floor = ops.peel_floor(q, ds, fb) if fs.cutouts else None
+        for peel in range(MAX_PEELS + 1):
+            # setup rasterizes the small triangles too; the tiles take the larger pieces
+            large, n_large, state.large_cap = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
+                                                    self._setup_size[fs.double], vis, state.large_cap, floor)
+            stats = stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, vis, floor)
+            # cut-out pixels lose their word (the background, after the last pass)
+            n_cut = stage("cutout", ops.cutout, k, q, ds, fb, clip, vis, floor) if fs.cutouts else 0
+            stats["peels"] = peel
+            if n_cut == 0:
+                break
         table = stage("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None
         vfog = stage("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
         vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb) if fs.needs_vertex_lighting else None
@@ -202,17 +196,6 @@ class Renderer:
         image = stage("resolve", ops.resolve, k, q, ds, fb, color)
         return image, markers, stats, vis, color
 
-    def _upload_visibility(self, ds, visibility):
-        vis_tri, vis_bary = visibility
-        real = np.float64 if ds.fs.double else np.float32
-        fb = self.frame_buffers
-        npix = ds.width * ds.height
-        t = fb.get("vis_tri", 4 * npix)
-        b = fb.get("vis_bary", 2 * np.dtype(real).itemsize * npix)
-        cl.enqueue_copy(self.queue, t, np.ascontiguousarray(vis_tri, np.int32))
-        cl.enqueue_copy(self.queue, b, np.ascontiguousarray(vis_bary, real))
-        return t, b
-
     def _read_back(self, frame: Frame, ds, fs: FeatureSet, vis, color):
         h, w = ds.height, ds.width
         real = np.float64 if fs.double else np.float32
@@ -220,6 +203,7 @@ class Renderer:
         frame.vis_tri = np.empty((h, w), np.int32)
         frame.vis_bary = np.empty((h, w, 2), real)
         cl.enqueue_copy(self.queue, frame.color, color)
-        cl.enqueue_copy(self.queue, frame.vis_tri, vis[0])
-        cl.enqueue_copy(self.queue, frame.vis_bary, vis[1])
+        vis_tri, vis_bary = ops.resolve_visibility(self.kernels, self.queue, ds, self.frame_buffers, vis)
+        cl.enqueue_copy(self.queue, frame.vis_tri, vis_tri)
+        cl.enqueue_copy(self.queue, frame.vis_bary, vis_bary)
         frame.vis_bary[frame.vis_tri < 0] = 0          # background: no barycentrics were written

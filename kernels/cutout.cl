@@ -1,12 +1,13 @@
 /* cutout.cl: opacity cut-outs (opacityThreshold, SPEC sections 5 and 7), by depth peeling.
  *
  * kernel cutout (one work-item per LANES consecutive pixels; built only with CUTOUT)
- *   vis_tri, vis_bary  (P)   int, real2  in   the visibility resolved (raster.cl)
  *   tris         (T*3)       int    in
+ *   pos          (V*3)       real   in   eye-relative positions (the pixels' barycentrics)
+ *   params       (PARAM_STRIDE) real in  the frame record (the pixels' rays)
  *   clip         (V)         float4 in   clip-space positions (st derivatives)
  *   tri_material (T)         int    in
  *   uv, texels, levels, bindings, mat_slots, lut  in   textures (texture.h)
- *   vis          (P)         ulong  in/out  the packed words: a cut-out pixel's is cleared
+ *   vis          (P)         ulong  in/out  the visibility words: a cut-out pixel's is cleared
  *   floor        (P)         ulong  out  a cut-out pixel's old word (the next pass takes only
  *                                        what lies behind it), 0 elsewhere (nothing changes)
  *   n_cut        (1)         int    in/out  cut-out pixels, counted
@@ -22,7 +23,7 @@
  */
 #include "common.h"
 
-kernel void cutout(global const int *vis_tri, global const real2 *vis_bary, global const int *tris,
+kernel void cutout(global const int *tris, global const real *pos, global const real *params,
                    global const float4 *clip, global const int *tri_material, global const real *uv,
                    global const uchar4 *texels, global const int *levels, global const real *bindings,
                    global const int *mat_slots, global const real *lut, global ulong *vis,
@@ -31,14 +32,7 @@ kernel void cutout(global const int *vis_tri, global const real2 *vis_bary, glob
 {
     int first = get_global_id(0) * LANES;
     if (first >= npix) return;
-    intv_lanes tri;
-    realv_lanes B1, B2;
-    for (int k = 0; k < LANES; ++k) {
-        int pix = min(first + k, npix - 1);
-        tri.s[k] = vis_tri[pix];
-        B1.s[k] = vis_bary[pix].x;
-        B2.s[k] = vis_bary[pix].y;
-    }
+    intv_lanes tri = {pixel_triangles(vis, first, npix)};
     intv covered = tri.v >= 0;
     intv t = SELECT((intv)(0), tri.v, covered);
     TexRefs tex = {texels, levels, bindings, mat_slots, lut};
@@ -47,8 +41,11 @@ kernel void cutout(global const int *vis_tri, global const real2 *vis_bary, glob
     realv_lanes op, th;
     for (int k = 0; k < LANES; ++k) op.s[k] = th.s[k] = 0;
     if (ANY(covered && b >= 0)) {
-        realv b1 = B1.v, b2 = B2.v, b0 = 1 - b1 - b2;
         intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
+        realv b1, b2;
+        pixel_barycentrics(params, first, npix, width, height, PROJECTION, gather3(pos, i0), gather3(pos, i1),
+                           gather3(pos, i2), &b1, &b2);
+        realv b0 = 1 - b1 - b2;
         StFrame f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, first, width, height,
                              PROJECTION);
         intv bb = max(b, 0);

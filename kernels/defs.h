@@ -102,7 +102,16 @@
 #define PARAM_FORWARD 3           /* 3: the camera's viewing direction, world axes */
 #define PARAM_BACKGROUND 6        /* 3 */
 #define PARAM_EXPOSURE 9          /* 2^EV: i_tot is scaled by it before the clamp */
-#define PARAM_STRIDE 10
+/* the ray through the centre of the pixel at offset (u, v) = (x - (W - 1) / 2, y - (H - 1) / 2)
+   from the image centre, eye-relative: origin O + u O_DU + v O_DV, direction D + u D_DU + v D_DV
+   (any length); 3 each; perspective: origin 0 */
+#define PARAM_RAY_ORIGIN 10
+#define PARAM_RAY_ORIGIN_DU 13
+#define PARAM_RAY_ORIGIN_DV 16
+#define PARAM_RAY_DIRECTION 19
+#define PARAM_RAY_DIRECTION_DU 22
+#define PARAM_RAY_DIRECTION_DV 25
+#define PARAM_STRIDE 28
 
 /* Runtime parameters of the generic build: the defines NUM_*, LIGHT_MODEL, FOG_* may name
  * these fields (rt.s0 ...); a specialised build ignores the argument. */

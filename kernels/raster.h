@@ -64,6 +64,82 @@ INLINE ulongv pack_visibilityv(floatv key, int tri)
     return (CONVERT(ulong, AS(uint, key) & 0x7fffffffu) << 32) | (ulongv)(0xffffffffu - (uint)tri);
 }
 
+/* ---- reading the visibility: triangle and barycentrics per pixel -------------------------- */
+
+/* The lanes' triangles at pixels first .. first + LANES - 1 (the last pixel again past npix),
+ * from their visibility words; -1 = background. */
+INLINE intv pixel_triangles(global const ulong *vis, int first, int npix)
+{
+    intv_lanes tri;
+    for (int k = 0; k < LANES; ++k) {
+        ulong word = vis[min(first + k, npix - 1)];
+        tri.s[k] = word == 0 ? -1 : (int)(0xffffffffu - (uint)word);
+    }
+    return tri.v;
+}
+
+/* The rays through the lanes' pixel centres, eye-relative: o + s d. params: the frame record,
+ * whose ray fields are affine in the pixel's offset (u, v) from the image centre
+ * (clshade/pack.py pixel_rays). */
+INLINE void pixel_rays(global const real *params, int first, int npix, int width, int height,
+                       const int projection, vec3v *o, vec3v *d)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    intv_lanes px, py;
+    int last = npix - 1, y = min(first, last) / width, x = min(first, last) - y * width;   /* one division */
+    for (int k = 0; k < LANES; ++k) {
+        px.s[k] = x;
+        py.s[k] = y;
+        if (first + k < last && ++x == width) {
+            x = 0;
+            ++y;
+        }
+    }
+    realv u = convert_realv(px.v) - (real)0.5 * (real)(width - 1);     /* exact */
+    realv v = convert_realv(py.v) - (real)0.5 * (real)(height - 1);
+    *d = add3(add3(v3_uniform(READ3(params, PARAM_RAY_DIRECTION)), scale3(v3_uniform(READ3(params, PARAM_RAY_DIRECTION_DU)), u)),
+              scale3(v3_uniform(READ3(params, PARAM_RAY_DIRECTION_DV)), v));
+    *o = v3((realv)(0), (realv)(0), (realv)(0));
+    if (projection != PROJECTION_PERSPECTIVE)
+        *o = add3(add3(v3_uniform(READ3(params, PARAM_RAY_ORIGIN)), scale3(v3_uniform(READ3(params, PARAM_RAY_ORIGIN_DU)), u)),
+                  scale3(v3_uniform(READ3(params, PARAM_RAY_ORIGIN_DV)), v));
+}
+
+/* Barycentrics (b1, b2) where the rays o + s d meet the planes of the triangles (p0, p1, p2)
+ * (Moeller and Trumbore 1997), with e1 = p1 - p0, e2 = p2 - p0, q = o - p0:
+ *     det = e1 . (d x e2),   b1 = q . (d x e2) / det,   b2 = d . (q x e1) / det.
+ * This is perspective-correct interpolation at the pixel centre, of the triangle as given (not
+ * as snapped to sub-pixels), in either projection and whether or not the triangle was clipped.
+ * A centre covered only through the snapping lies a fraction of a sub-pixel outside; it is
+ * moved onto the triangle (b >= 0, b1 + b2 <= 1), and a ray parallel to the plane (det = 0,
+ * or b1 + b2 beyond the range) takes the centroid: never NaN. */
+INLINE void ray_barycentrics(vec3v p0, vec3v p1, vec3v p2, vec3v o, vec3v d, realv *b1, realv *b2)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    vec3v e1 = sub3(p1, p0), e2 = sub3(p2, p0), q = sub3(o, p0);
+    vec3v h = crossv(d, e2);
+    realv det = dotv(e1, h);
+    realv u = dotv(q, h) / det, v = dotv(d, crossv(q, e1)) / det;
+    u = SELECT((realv)(0), u, u > 0);                  /* NaN and negative: 0 */
+    v = SELECT((realv)(0), v, v > 0);
+    realv sum = u + v;
+    maskv over = sum > 1;
+    u = SELECT(u, u / sum, over);
+    v = SELECT(v, v / sum, over);
+    maskv parallel = sum > REAL_MAX;
+    *b1 = SELECT(u, (realv)(1.0 / 3.0), parallel);
+    *b2 = SELECT(v, (realv)(1.0 / 3.0), parallel);
+}
+
+/* The barycentrics (b1, b2) of the lanes' pixel centres in their triangles (p0, p1, p2). */
+INLINE void pixel_barycentrics(global const real *params, int first, int npix, int width, int height,
+                               const int projection, vec3v p0, vec3v p1, vec3v p2, realv *b1, realv *b2)
+{
+    vec3v o, d;
+    pixel_rays(params, first, npix, width, height, projection, &o, &d);
+    ray_barycentrics(p0, p1, p2, o, d, b1, b2);
+}
+
 
 
 #endif

@@ -1,15 +1,14 @@
 /* shade.cl: one colour per pixel from the visibility buffer.
  *
  * kernel shade (one work-item per LANES consecutive pixels)
- *   vis_tri      (P)      int    in   nearest triangle, -1 = background
- *   vis_bary     (P)      real2  in   barycentrics (b1, b2) in that triangle
+ *   vis          (P)      ulong  in   visibility words (raster.h): the nearest triangle, 0 = background
  *   tris         (T*3)    int    in
  *   pos          (V*3)    real   in   eye-relative positions
  *   nrm          (V*3)    real   in   normals (read only by Phong)
  *   colors       (V*3)    real   in   per-vertex colours (read only with VERTEX_COLOR)
  *   tri_material (T)      int    in   (read only by Phong)
  *   tri_shading  (T)      uchar  in   (read only when the scene mixes shading modes)
- *   materials, lights, params        real  in   as in light.cl
+ *   materials, lights, params        real  in   as in light.cl (params also: the pixels' rays)
  *   vcolor       (V*3 or V*6) real in  Gouraud vertex colours (front, back)
  *   fcolor       (T*3)    real   in   flat face colours
  *   fog          (FOG_STRIDE) real in
@@ -20,6 +19,19 @@
  *   color        (P)      real4  out  final colour in [0, 1], alpha 1
  *   npix, width, height   int
  *   rt           int16
+ *
+ * kernel resolve_visibility (read back only: the triangle and barycentrics that shade uses;
+ *                           one work-item per LANES consecutive pixels)
+ *   vis          (P)      ulong  in
+ *   tris, pos, params            in   as above
+ *   vis_tri      (P)      int    out  nearest triangle, -1 = background
+ *   vis_bary     (P)      real2  out  barycentrics (b1, b2) of the pixel centre in it (0 on background)
+ *   npix, width, height   int
+ *   rt           int16
+ *
+ * The barycentrics are those of the pixel centre's ray in the triangle (raster.h
+ * ray_barycentrics): perspective-correct, from the corners' positions that shading gathers
+ * anyway, so the visibility words need no resolve pass of their own.
  *
  * With a textured diffuse colour, Gouraud and flat shading keep E + S and A apart (light.cl,
  * TEX_MODULATE) and the pixel is clamp(E + S + t A), t sampled per pixel (SPEC section 7).
@@ -71,20 +83,6 @@ INLINE Material textured(Material m, TexRefs tex, intv mat, StFrame f, const int
     return m;
 }
 #endif
-
-/* The lanes' triangle ids and barycentrics, from pixels first .. first + LANES - 1 (the last
- * pixel repeated past npix). */
-INLINE void load_pixels(global const int *vis_tri, global const real2 *vis_bary, int first, int npix,
-                        intv_lanes *tri, realv_lanes *b1, realv_lanes *b2)
-{
-    for (int k = 0; k < LANES; ++k) {
-        int pix = min(first + k, npix - 1);
-        tri->s[k] = vis_tri[pix];
-        real2 b = vis_bary[pix];
-        b1->s[k] = b.x;
-        b2->s[k] = b.y;
-    }
-}
 
 /* color[first + k] = (c_k, 1) for the lanes below npix */
 INLINE void store_colors(global real4 *color, vec3v c, int first, int npix)
@@ -152,8 +150,7 @@ INLINE vec3v fog_mix(vec3v c, vec3v p, real3 forward, realv b0, realv b1, realv 
     return add3(scale3(c, f), scale3(v3_uniform(READ3(fog, FOG_COLOR)), 1 - f));   /* fog_factor mix */
 }
 
-kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
-                  global const int *tris, global const real *pos, global const real *nrm,
+kernel void shade(global const ulong *vis, global const int *tris, global const real *pos, global const real *nrm,
                   global const real *colors, global const int *tri_material,
                   global const uchar *tri_shading, global const real *materials,
                   global const real *lights, global const real *params,
@@ -168,21 +165,21 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
     if (first >= npix) return;
     real3 background = READ3(params, PARAM_BACKGROUND);
 
-    /* the lanes' triangles and barycentrics; background lanes shade triangle 0, then are
-       replaced by the background colour */
-    intv_lanes tri;
-    realv_lanes B1, B2;
-    load_pixels(vis_tri, vis_bary, first, npix, &tri, &B1, &B2);
-    intv covered = tri.v >= 0;
+    /* the lanes' triangles; background lanes shade triangle 0, then are replaced by the
+       background colour */
+    intv tri = pixel_triangles(vis, first, npix);
+    intv covered = tri >= 0;
     if (!ANY(covered)) {
         for (int k = 0; k < LANES && first + k < npix; ++k) color[first + k] = (real4)(background, 1);
         return;
     }
-    intv t = SELECT((intv)(0), tri.v, covered);
+    intv t = SELECT((intv)(0), tri, covered);
     real3 forward = READ3(params, PARAM_FORWARD);
-    realv b1 = B1.v, b2 = B2.v, b0 = 1 - b1 - b2;
     intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
     vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);
+    realv b1, b2;                                        /* where the pixel's ray meets the triangle */
+    pixel_barycentrics(params, first, npix, width, height, PROJECTION, p0, p1, p2, &b1, &b2);
+    realv b0 = 1 - b1 - b2;
     vec3v p = add3(add3(scale3(p0, b0), scale3(p1, b1)), scale3(p2, b2));   /* interpolated position */
     realv side = 1;                                      /* -1 on the back of a two-sided face */
 #if TWO_SIDED
@@ -241,4 +238,24 @@ kernel void shade(global const int *vis_tri, global const real2 *vis_bary,
     c = clamp01v(c);
     c = select3(v3_uniform(background), c, convert_maskv(covered));
     store_colors(color, c, first, npix);
+}
+
+kernel void resolve_visibility(global const ulong *vis, global const int *tris, global const real *pos,
+                               global const real *params, global int *vis_tri, global real2 *vis_bary,
+                               const int npix, const int width, const int height, const int16 rt)
+{
+    int first = get_global_id(0) * LANES;
+    if (first >= npix) return;
+    intv tri = pixel_triangles(vis, first, npix);
+    intv t = SELECT((intv)(0), tri, tri >= 0);
+    realv b1, b2;
+    pixel_barycentrics(params, first, npix, width, height, PROJECTION, gather3(pos, gather_int(tris, t, 3, 0)),
+                       gather3(pos, gather_int(tris, t, 3, 1)), gather3(pos, gather_int(tris, t, 3, 2)), &b1, &b2);
+    maskv cov = convert_maskv(tri >= 0);
+    realv_lanes B1 = {SELECT((realv)(0), b1, cov)}, B2 = {SELECT((realv)(0), b2, cov)};
+    intv_lanes tl = {tri};
+    for (int k = 0; k < LANES && first + k < npix; ++k) {
+        vis_tri[first + k] = tl.s[k];
+        vis_bary[first + k] = (real2)(B1.s[k], B2.s[k]);
+    }
 }
