@@ -193,9 +193,12 @@ INLINE vec3v select3(vec3v a, vec3v b, maskv c)
 {
     return v3(SELECT(a.x, b.x, c), SELECT(a.y, b.y, c), SELECT(a.z, b.z, c));
 }
-INLINE vec3v fmin3v(vec3v a, real b) { return v3(fmin(a.x, b), fmin(a.y, b), fmin(a.z, b)); }
-INLINE vec3v clamp01v(vec3v a) { return v3(clamp(a.x, (real)0, (real)1), clamp(a.y, (real)0, (real)1),
-                                           clamp(a.z, (real)0, (real)1)); }
+/* min(a, b) and clamp(a, 0, 1) inline (PoCL's fmin and clamp are calls); NaN gives b and 0, as
+   fmin and fmax do */
+INLINE realv min_or(realv a, real b) { return SELECT((realv)(b), a, a <= b); }
+INLINE realv clamp01(realv a) { return SELECT((realv)(0), SELECT((realv)(1), a, a < 1), a > 0); }
+INLINE vec3v fmin3v(vec3v a, real b) { return v3(min_or(a.x, b), min_or(a.y, b), min_or(a.z, b)); }
+INLINE vec3v clamp01v(vec3v a) { return v3(clamp01(a.x), clamp01(a.y), clamp01(a.z)); }
 
 /* Gathers: lane k reads p[stride * idx_k + offset] (the lanes' triangles or vertices differ). */
 INLINE realv gather(global const real *p, intv idx, int stride, int offset)
@@ -251,6 +254,69 @@ INLINE realv long_to_realv(longv e)
     return convert_realv(LOW_INT(e >> 24)) * (real)16777216 + convert_realv(LOW_INT(e & 0xffffff));
 }
 
+/* ---- inline elementary functions ----------------------------------------------------------
+ * PoCL's exp, log, fmin, fmax and clamp are out-of-line calls (measured: exp and log were a
+ * third of the Phong shading stage). In single precision these are inline, in IEEE arithmetic
+ * throughout (no relaxed math: Inf and NaN keep their meaning); double precision builds call
+ * the builtins. */
+
+/* rint: |x| + 2^23 - 2^23 rounds to the nearest integer, ties to even, below 2^23; from 2^23 on
+ * every float is an integer already. */
+INLINE floatv rint_lanes(floatv x)
+{
+    floatv ax = AS(float, AS(int, x) & 0x7fffffff);
+    floatv r = (ax + 8388608.0f) - 8388608.0f;
+    r = SELECT(r, ax, ax >= 8388608.0f);
+    return AS(float, AS(int, r) | (AS(int, x) & (int)0x80000000));
+}
+
+#ifdef CLS_DOUBLE
+#define exp_lanes(y) exp(y)
+#define log_lanes(x) log(x)
+#else
+/* e^y = 2^n e^r, n = rint(y / ln 2), r = y - n ln 2 with ln 2 in two parts (Cody and Waite:
+ * n ln2_hi is exact, so r is y's own precision), |r| <= ln 2 / 2. e^r is its Taylor series to
+ * r^7 / 7! (the rest is below 0.35^8 / 8! = 6e-9, a tenth of a float step); 2^n is built in two
+ * halves from exponent bits, so that gradual underflow and overflow to Inf come out of the
+ * product. Below -104 (under the smallest float) 0, above 89 Inf, NaN stays NaN. */
+INLINE floatv exp_lanes(floatv y)
+{
+    floatv yc = SELECT(SELECT(y, -150.0f, y < -150.0f), 150.0f, y > 150.0f);   /* keeps k in range */
+    floatv n = rint_lanes(yc * 1.44269504088896341f);
+    floatv r = (y - n * 0.693359375f) + n * 2.12194440e-4f;
+    floatv p = 1.0f + r * (1.0f + r * (0.5f + r * (1.0f / 6 + r * (1.0f / 24 + r * (1.0f / 120
+               + r * (1.0f / 720 + r * (1.0f / 5040)))))));
+    intv k = CONVERT(int, n), k1 = k >> 1, k2 = k - k1;          /* 2^n = 2^k1 2^k2 */
+    floatv out = p * AS(float, (k1 + 127) << 23) * AS(float, (k2 + 127) << 23);
+    out = SELECT(out, 0.0f, y < -104.0f);
+    out = SELECT(out, INFINITY, y > 89.0f);
+    return SELECT(out, y, y != y);
+}
+
+/* log x = k ln 2 + log m for x = 2^k m, m in [sqrt(1/2), sqrt(2)); with s = (m - 1) / (m + 1)
+ * (m - 1 is exact), log m = 2 atanh s = 2 (s + s^3/3 + s^5/5 + s^7/7 + s^9/9) with the rest
+ * below 2e-9 relative (|s| <= 0.172). Denormal x is scaled by 2^23 first; log 0 = -Inf,
+ * log of a negative or NaN is NaN, log Inf = Inf. */
+INLINE floatv log_lanes(floatv x)
+{
+    intv tiny = x < 1.17549435e-38f;
+    floatv xs = SELECT(x, x * 8388608.0f, tiny);
+    intv bits = AS(int, xs);
+    intv k = ((bits >> 23) & 0xff) - SELECT((intv)(127), (intv)(150), tiny);
+    floatv m = AS(float, (bits & 0x007fffff) | 0x3f800000);      /* [1, 2) */
+    intv high = m > 1.41421356f;
+    m = SELECT(m, m * 0.5f, high);
+    k = SELECT(k, k + 1, high);
+    floatv s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
+    floatv log_m = 2.0f * (s + s * s2 * (1.0f / 3 + s2 * (1.0f / 5 + s2 * (1.0f / 7 + s2 * (1.0f / 9)))));
+    floatv kf = CONVERT(float, k);
+    floatv out = kf * 0.693359375f + (log_m - kf * 2.12194440e-4f);
+    out = SELECT(out, -INFINITY, x == 0.0f);
+    out = SELECT(out, x, x == INFINITY);
+    return SELECT(out, NAN, x < 0.0f || x != x);
+}
+#endif
+
 /* ---- stable helpers ---------------------------------------------------------------------- */
 
 /* |a| without overflow or underflow in the squares (as OpenCL's length): where the sum of
@@ -279,7 +345,7 @@ INLINE vec3v safe_normalize(vec3v n, vec3v fallback)
 INLINE realv log1pv(realv x)
 {
     realv u = 1 + x;
-    return SELECT(log(u) * (x / (u - 1)), x, u == 1);
+    return SELECT(log_lanes(u) * (x / (u - 1)), x, u == 1);
 }
 
 /* (1 - t)⁺ ^ e for t in [0, 2], with 0^0 := 1.
@@ -288,7 +354,7 @@ INLINE realv log1pv(realv x)
  * log(1 - t) accurate for tiny t. */
 INLINE realv pow_one_minus(realv t, realv e)
 {
-    realv r = exp(e * log1pv(-t));
+    realv r = exp_lanes(e * log1pv(-t));
     r = SELECT(r, (realv)(0), t >= 1);       /* base (1 - t) <= 0 */
     return SELECT(r, (realv)(1), e == 0);    /* 0^0 := 1, and x^0 = 1 */
 }

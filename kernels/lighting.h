@@ -81,7 +81,7 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
 #endif
 
     realv n_dot_l = dotv(n, l);
-    vec3v diffuse = scale3(tint3(m.diffuse, READ3(L, LIGHT_DIFFUSE)), fmax(n_dot_l, (real)0));     /* Lambert */
+    vec3v diffuse = scale3(tint3(m.diffuse, READ3(L, LIGHT_DIFFUSE)), SELECT((realv)(0), n_dot_l, n_dot_l > 0));     /* Lambert */
 
     vec3v specular = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_SPECULAR
@@ -178,12 +178,12 @@ INLINE realv fog_factor(const int mode, realv z, global const real *fog)
         if (scale == 0) f = SELECT((realv)(0), (realv)(1), z <= start);   /* start = end: a step */
         else f = (end - z) * scale;                                        /* (end - z) / (end - start) */
     } else if (mode == FOG_EXP) {
-        f = exp(-density * z);
+        f = exp_lanes(-density * z);
     } else if (mode == FOG_EXP2) {
         realv u = density * z;
-        f = exp(-(u * u));
+        f = exp_lanes(-(u * u));
     }
-    return clamp(f, (real)0, (real)1);
+    return clamp01(f);
 }
 
 /* f from a table of n samples evenly spaced over [z0, z1], linearly interpolated; the end

@@ -183,16 +183,6 @@ INLINE void setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided
             emit(piece, large, n_large, cap, vis, floor, width, key_min);
 }
 
-/* rint for lanes, inline (PoCL's is a call): |x| + 2^23 - 2^23 rounds to the nearest integer,
- * ties to even, below 2^23; from 2^23 on every float is an integer already. */
-INLINE floatv rint_lanes(floatv x)
-{
-    floatv ax = AS(float, AS(int, x) & 0x7fffffff);
-    floatv r = (ax + 8388608.0f) - 8388608.0f;
-    r = SELECT(r, ax, ax >= 8388608.0f);
-    return AS(float, AS(int, r) | (AS(int, x) & (int)0x80000000));
-}
-
 /* floor(a / SUBPIXEL) for lanes, and integer min and max inline */
 #define FLOOR_SUB(a) ((a) >> SUBPIXEL_BITS)
 #define VMIN(a, b) SELECT(a, b, (b) < (a))

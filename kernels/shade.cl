@@ -146,7 +146,7 @@ INLINE vec3v fog_mix(vec3v c, vec3v p, real3 forward, realv b0, realv b1, realv 
         f = b0 * gather(vfog, i0, 1, 0) + b1 * gather(vfog, i1, 1, 0) + b2 * gather(vfog, i2, 1, 0);
     else
         f = fog_at(FOG_MODE, FOG_TABLE, fog_distance(FOG_DISTANCE, p, forward), fog, fog_tab, fog_n);
-    f = clamp(f, (real)0, (real)1);
+    f = clamp01(f);
     return add3(scale3(c, f), scale3(v3_uniform(READ3(fog, FOG_COLOR)), 1 - f));   /* fog_factor mix */
 }
 
