@@ -215,7 +215,7 @@ def defines(fs: FeatureSet) -> dict:
 GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED", "CUTOUT")
 STAGE_DEFINES = {
     "transform": ("CLS_DOUBLE",),
-    "setup": GEOMETRY_DEFINES,
+    "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT"),      # which used-marks it writes
     "bin": ("TILE",),
     "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
     "resolve": ("CLS_DOUBLE", "DISPLAY"),

@@ -173,6 +173,15 @@ class FrameBuffers:
             self.sizes[name] = nbytes
         return self.bufs[name]
 
+    def host(self, name: str, shape: tuple, dtype) -> np.ndarray:
+        """A host array reused from frame to frame (a new 8 MB array a frame cost 2-3 ms of
+        page faults at 1080p); the caller copies what it keeps."""
+        key = ("host", name)
+        a = self.bufs.get(key)
+        if a is None or a.shape != tuple(shape) or a.dtype != dtype:
+            a = self.bufs[key] = np.empty(shape, dtype)
+        return a
+
 
 def _rt(ds: DeviceScene):
     return cltypes.make_int16(*[int(x) for x in ds.rt])
@@ -202,11 +211,26 @@ def setup_size(k: Kernels, q, fs: FeatureSet, lanes: int) -> int:
     return int(out[0])
 
 
+def used_marks(q, ds: DeviceScene, fb: FrameBuffers) -> tuple:
+    """(vertex_used, tri_used): zeroed byte masks that setup marks for the lighting stages
+    (None where the frame lights no vertices, or no faces)."""
+    out = []
+    for name, n, needed in (("vertex_used", ds.nv, ds.fs.needs_vertex_lighting),
+                            ("tri_used", ds.nt, ds.fs.needs_face_lighting)):
+        buf = fb.get(name, n) if needed else None
+        if buf is not None:
+            cl.enqueue_fill_buffer(q, buf, np.uint8(0), 0, max(n, 1))
+        out.append(buf)
+    return tuple(out)
+
+
 def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.Buffer,
-                    record_size: int, vis: cl.Buffer, cap: int = 0, floor=None) -> tuple[cl.Buffer, int, int]:
+                    record_size: int, vis: cl.Buffer, cap: int = 0, floor=None,
+                    used=(None, None)) -> tuple[cl.Buffer, int, int]:
     """Clip, cull and set up every triangle; the small ones are rasterized into ``vis`` at
-    once. ``cap``: room for the larger pieces that the last frame needed (0: a guess). Returns
-    (buffer of the larger pieces, their number, the room used) for the tiles."""
+    once, and the drawn ones marked in ``used`` (used_marks). ``cap``: room for the larger
+    pieces that the last frame needed (0: a guess). Returns (buffer of the larger pieces, their
+    number, the room used) for the tiles."""
     kern = k.kernel("setup", "setup_triangles", _setup_options(ds, q))
     cap = cap or (max(1024, ds.nt // 64) if small_area(q.device) else ds.nt + 1024)
     count = np.zeros(1, np.int32)
@@ -215,7 +239,9 @@ def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.B
         n_large = fb.get("n_large", 4)
         cl.enqueue_fill_buffer(q, n_large, np.int32(0), 0, 4)
         kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"), clip,
-             ds.get("tri_double_sided"), large, n_large, vis, floor or ds.dummy, np.int32(cap), np.int32(ds.nt),
+             ds.get("tri_double_sided"), large, n_large, vis, floor or ds.dummy,
+             *(u if u is not None else ds.dummy for u in used),
+             np.int32((used[0] is not None) | (used[1] is not None) << 1), np.int32(cap), np.int32(ds.nt),
              np.int32(ds.width), np.int32(ds.height), np.float32(ds.key_min), _rt(ds))
         cl.enqueue_copy(q, count, n_large)
         if count[0] <= cap:
@@ -331,22 +357,26 @@ def vertex_color_parts(fs: FeatureSet) -> int:
     return 2 if fs.modulate else 1
 
 
-def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, used=None) -> cl.Buffer:
+    """Gouraud's vertex colours; with ``used`` (setup's marks) only where a drawn triangle needs them."""
     sides = 2 if ds.fs.two_sided or not ds.fs.specialized else 1
     vcolor = fb.get("vcolor", 3 * sides * vertex_color_parts(ds.fs) * _real_size(ds.fs) * ds.nv)
     kern = k.kernel("light", "light_vertices", _options(ds, "light"))
     kern(q, _lanes(ds.nv, ds.lanes), (LOCAL_1D,), ds.get("pos"), ds.get("nrm"),
          ds.get("colors"), ds.get("vertex_material"), ds.get("materials"), ds.get("lights"),
-         ds.get("params"), ds.get("mat_slots"), vcolor, np.int32(ds.nv), _rt(ds))
+         ds.get("params"), ds.get("mat_slots"), vcolor, used if used is not None else ds.dummy,
+         np.int32(used is not None), np.int32(ds.nv), _rt(ds))
     return vcolor
 
 
-def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, used=None) -> cl.Buffer:
+    """Flat shading's face colours; with ``used`` (setup's marks) only for drawn triangles."""
     fcolor = fb.get("fcolor", 3 * vertex_color_parts(ds.fs) * _real_size(ds.fs) * ds.nt)
     kern = k.kernel("light", "light_faces", _options(ds, "light"))
     kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
          ds.get("colors"), ds.get("tri_material"), ds.get("materials"), ds.get("lights"),
-         ds.get("params"), ds.get("mat_slots"), fcolor, np.int32(ds.nt), _rt(ds))
+         ds.get("params"), ds.get("mat_slots"), fcolor, used if used is not None else ds.dummy,
+         np.int32(used is not None), np.int32(ds.nt), _rt(ds))
     return fcolor
 
 
@@ -389,6 +419,6 @@ def resolve(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, color: cl.Buffer) 
     rgba = fb.get("rgba", 4 * npix)
     kern = k.kernel("resolve", "resolve", _options(ds, "resolve"))
     kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), color, rgba, np.int32(npix), _rt(ds))
-    out = np.empty((ds.height, ds.width, 4), np.uint8)
+    out = fb.host("image", (ds.height, ds.width, 4), np.uint8)
     cl.enqueue_copy(q, out, rgba)
     return out

@@ -121,6 +121,7 @@ class Renderer:
             if best is None or total < best[0]:
                 best = (total, out)
         image, markers, stats, vis, color = best[1]
+        image = image.copy()            # every frame renders the same image into one host array
         frame = Frame(image=image, frame_s=best[0], frame_median_s=statistics.median(times),
                       frame_times=times, compile_s=compile_s, upload_s=upload_s,
                       stages=stage_times(markers), features=fs, stats=stats)
@@ -178,10 +179,11 @@ class Renderer:
         clip = stage("transform", ops.transform, k, q, ds, fb)
         vis = stage("clear", ops.clear_visibility, q, ds, fb)
         floor = ops.peel_floor(q, ds, fb) if fs.cutouts else None
+        used = ops.used_marks(q, ds, fb)          # what the lighting stages need
         for peel in range(MAX_PEELS + 1):
             # setup rasterizes the small triangles too; the tiles take the larger pieces
             large, n_large, state.large_cap = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
-                                                    self._setup_size[fs.double], vis, state.large_cap, floor)
+                                                    self._setup_size[fs.double], vis, state.large_cap, floor, used)
             stats = stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, vis, floor)
             # cut-out pixels lose their word (the background, after the last pass)
             n_cut = stage("cutout", ops.cutout, k, q, ds, fb, clip, vis, floor) if fs.cutouts else 0
@@ -190,8 +192,8 @@ class Renderer:
                 break
         table = stage("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None
         vfog = stage("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
-        vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb) if fs.needs_vertex_lighting else None
-        fcolor = stage("light_faces", ops.light_faces, k, q, ds, fb) if fs.needs_face_lighting else None
+        vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb, used[0]) if fs.needs_vertex_lighting else None
+        fcolor = stage("light_faces", ops.light_faces, k, q, ds, fb, used[1]) if fs.needs_face_lighting else None
         color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip)
         image = stage("resolve", ops.resolve, k, q, ds, fb, color)
         return image, markers, stats, vis, color

@@ -11,16 +11,27 @@
  *   mat_slots        (M*NUM_SLOTS) int in  texture bindings (read only with TEX_MODULATE)
  *   vcolor           (V*VC_STRIDE) real out  clamped colours, front then (TWO_SIDED) back; with
  *                                       TEX_MODULATE each side is E + S, then A (texture.h)
- *   nv               int
+ *   vertex_used      (V)    uchar  in   read where `masked`: 1 = a drawn triangle's corner (setup.cl);
+ *                                       work-items whose vertices are all 0 write nothing
+ *   masked, nv       int
  *   rt               int16         in   runtime modes of the generic build
  *
  * kernel light_faces (one work-item per LANES triangles; launched only when a mesh is flat)
  *   tris (T*3) int in; pos, colors, materials, lights, params as above
  *   tri_material     (T)    int    in
+ *   tri_used         (T)    uchar  in   read where `masked`: 1 = drawn (setup.cl)
  *   fcolor           (T*3*VC_PARTS) real out colour at the centroid with the geometric normal,
  *                                       turned towards the viewer (TEX_MODULATE: E + S, then A)
  */
 #include "common.h"
+
+/* whether any of elements first .. first + LANES - 1 (below n) is marked used */
+INLINE int any_used(global const uchar *used, int first, int n)
+{
+    int any = 0;
+    for (int k = 0; k < LANES && first + k < n; ++k) any |= used[first + k];
+    return any;
+}
 
 /* The lanes' colour, or where `textured` (the material's diffuse colour comes from a texture,
  * SPEC section 7) E + S (clamped: t A >= 0 is added later) and the factor A of the texture
@@ -73,10 +84,11 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
                            global const real *colors, global const int *vertex_material,
                            global const real *materials, global const real *lights,
                            global const real *params, global const int *mat_slots,
-                           global real *vcolor, const int nv, const int16 rt)
+                           global real *vcolor, global const uchar *vertex_used, const int masked,
+                           const int nv, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
-    if (first >= nv) return;
+    if (first >= nv || (masked && !any_used(vertex_used, first, nv))) return;
     real3 forward = READ3(params, PARAM_FORWARD);
     intv i = lane_index(first, nv);
     vec3v p = gather3(pos, i);
@@ -100,10 +112,11 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
 kernel void light_faces(global const int *tris, global const real *pos, global const real *colors,
                         global const int *tri_material, global const real *materials,
                         global const real *lights, global const real *params,
-                        global const int *mat_slots, global real *fcolor, const int nt, const int16 rt)
+                        global const int *mat_slots, global real *fcolor, global const uchar *tri_used,
+                        const int masked, const int nt, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
-    if (first >= nt) return;
+    if (first >= nt || (masked && !any_used(tri_used, first, nt))) return;
     real3 forward = READ3(params, PARAM_FORWARD);
     intv t = lane_index(first, nt);
     intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);

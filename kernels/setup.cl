@@ -16,6 +16,11 @@
  *                                           rasterized here with an atomic max
  *   floor         (H*W)   ulong     in      with CUTOUT: only words below it are taken (the
  *                                           peeling of cut-out pixels, cutout.cl)
+ *   vertex_used   (V)     uchar     out     with HAS_GOURAUD: 1 at the corners of every triangle
+ *                                           that may cover a pixel (zeroed before; the vertex
+ *                                           lighting skips the rest)
+ *   tri_used      (T)     uchar     out     with HAS_FLAT: 1 at those triangles (face lighting)
+ *   marks         int               in      which of the two to write: 1 vertex_used, 2 tri_used
  *   cap, nt, width, height   int    in
  *   key_min       float             in      keys below it lie beyond the far plane
  *   rt            int16             in      runtime modes of the generic build (PROJECTION)
@@ -34,6 +39,12 @@
 
 #ifndef CUTOUT
 #define CUTOUT 0
+#endif
+#ifndef HAS_GOURAUD
+#define HAS_GOURAUD 0
+#endif
+#ifndef HAS_FLAT
+#define HAS_FLAT 0
 #endif
 
 #if SMALL_AREA > 0
@@ -192,7 +203,7 @@ INLINE void setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided
  * same arithmetic as setup_one and emit (the same words, bit for bit). Lanes whose triangle
  * does not fit the 32-bit edge functions (extent of 128 pixels or more) or whose box holds
  * more than SMALL_AREA pixels are returned in the mask for the scalar path. */
-INLINE intv setup_lanes(intv fast, intv tri, floatv *qx, floatv *qy, floatv *qz, floatv *qw, intv two_sided,
+INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy, floatv *qz, floatv *qw, intv two_sided,
                         volatile global ulong *vis, global const ulong *floor, const int width,
                         const int height, const float key_min, const int projection)
 {
@@ -220,6 +231,7 @@ INLINE intv setup_lanes(intv fast, intv tri, floatv *qx, floatv *qy, floatv *qz,
     fast &= x0 <= x1 && y0 <= y1;               /* some pixel centre inside the bounds */
     intv area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
     fast &= area2 != 0 && (area2 < 0 || two_sided != 0);   /* degenerate, or a culled back face */
+    *drawn = fast;
     if (!ANY(fast)) return scalar;
 
     intv flip = area2 < 0;                      /* make the interior positive: corners 1 and 2 swap */
@@ -278,7 +290,8 @@ INLINE intv setup_lanes(intv fast, intv tri, floatv *qx, floatv *qy, floatv *qz,
 kernel void setup_triangles(global const int *tris, global const float4 *clip,
                             global const uchar *double_sided, global SetupTri *large,
                             global int *n_large, volatile global ulong *vis,
-                            global const ulong *floor, const int cap,
+                            global const ulong *floor, global uchar *vertex_used,
+                            global uchar *tri_used, const int marks, const int cap,
                             const int nt, const int width, const int height, const float key_min,
                             const int16 rt)
 {
@@ -287,8 +300,10 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
     if (first >= nt) return;
     intv tri = lane_index(first, nt);
     floatv qx[3], qy[3], qz[3], qw[3];
+    intv_lanes corner[3];
     for (int i = 0; i < 3; ++i) {
         intv_lanes v = {gather_int(tris, tri, 3, i)};
+        corner[i] = v;
         union { floatv v; float s[LANES]; } x, y, z, w;
         for (int k = 0; k < LANES; ++k) {
             float4 q = clip[v.s[k]];
@@ -318,20 +333,26 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
     }
     intv live = (intv)LANE_IOTA + first < nt && finite
                 && !(out_xp || out_xn || out_yp || out_yn || out_zp || out_zn);
-    intv scalar = live;
+    intv scalar = live, drawn = 0;
 #if SMALL_AREA > 0
     /* most triangles: not clipped, small, in lanes */
     scalar = live & clipped;
     if (ANY(live & !clipped))
-        scalar |= setup_lanes(live & !clipped, tri, qx, qy, qz, qw, two_sided, vis, floor, width, height, key_min,
-                              PROJECTION);
+        scalar |= setup_lanes(&drawn, live & !clipped, tri, qx, qy, qz, qw, two_sided, vis, floor, width, height,
+                              key_min, PROJECTION);
 #endif
-    if (!ANY(scalar)) return;
-    intv_lanes sl = {scalar}, tl2 = {tri}, tw = {two_sided};
+    drawn |= scalar;
+    if (!ANY(drawn)) return;
+    intv_lanes sl = {scalar}, dl = {drawn}, tl2 = {tri}, tw = {two_sided};
     for (int k = 0; k < LANES; ++k) {
-        if (!sl.s[k]) continue;
+        if (!dl.s[k]) continue;
         int t = tl2.s[k];
-        setup_scalar(t, clip[tris[3 * t]], clip[tris[3 * t + 1]], clip[tris[3 * t + 2]], tw.s[k],
-                     large, n_large, cap, vis, floor, width, height, key_min, PROJECTION);
+        /* what the lighting stages need: the corners (Gouraud) or faces (flat) drawn */
+        if (HAS_GOURAUD && (marks & 1))
+            vertex_used[corner[0].s[k]] = vertex_used[corner[1].s[k]] = vertex_used[corner[2].s[k]] = 1;
+        if (HAS_FLAT && (marks & 2)) tri_used[t] = 1;
+        if (sl.s[k])
+            setup_scalar(t, clip[tris[3 * t]], clip[tris[3 * t + 1]], clip[tris[3 * t + 2]], tw.s[k],
+                         large, n_large, cap, vis, floor, width, height, key_min, PROJECTION);
     }
 }
