@@ -170,7 +170,7 @@ def runtime_vector(fs: FeatureSet) -> np.ndarray:
 
 
 def defines(fs: FeatureSet) -> dict:
-    """All -D defines of the shading stages (light, fog, shade, resolve)."""
+    """All -D defines of the shading stages (light, fog, shade)."""
     b = lambda x: "1" if x else "0"  # noqa: E731
     d = {"TILE": str(TILE)}
     if fs.double:
@@ -218,7 +218,6 @@ STAGE_DEFINES = {
     "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT"),      # which used-marks it writes
     "bin": ("TILE",),
     "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
-    "resolve": ("CLS_DOUBLE", "DISPLAY"),
 }
 
 

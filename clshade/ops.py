@@ -398,27 +398,22 @@ def vertex_fog(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, table) -> cl.Bu
 
 
 def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcolor, fcolor, table, vfog,
-          clip=None) -> cl.Buffer:
-    """The colour per pixel from the visibility words ``vis`` (the barycentrics come from each
-    pixel's ray, shade.cl)."""
+          clip=None, store_float: bool = False) -> tuple:
+    """The image from the visibility words ``vis`` (the barycentrics come from each pixel's ray,
+    shade.cl): (the (H, W, 4) uint8 image in a host array reused by the next frame, the float
+    colour buffer, written only with ``store_float``)."""
     npix = ds.width * ds.height
-    color = fb.get("color", 4 * _real_size(ds.fs) * npix)
+    rgba = fb.get("rgba", 4 * npix)
+    color = fb.get("color", 4 * _real_size(ds.fs) * npix) if store_float else ds.dummy
     d = ds.dummy
     kern = k.kernel("shade", "shade", _options(ds, "shade"))
     kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), vis, ds.get("tris"), ds.get("pos"), ds.get("nrm"),
-         ds.get("colors"), ds.get("tri_material"), ds.get("tri_shading"), ds.get("materials"), ds.get("lights"), ds.get("params"),
+         ds.get("colors"), ds.get("tri_material"), ds.get("tri_shading"),
+         ds.get("materials"), ds.get("lights"), ds.get("params"),
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
          table if table is not None else d, np.int32(ds.fog_n), vfog if vfog is not None else d,
          clip if clip is not None else d, *_texture_args(ds),
-         color, np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
-    return color
-
-
-def resolve(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, color: cl.Buffer) -> np.ndarray:
-    npix = ds.width * ds.height
-    rgba = fb.get("rgba", 4 * npix)
-    kern = k.kernel("resolve", "resolve", _options(ds, "resolve"))
-    kern(q, (_round_up(npix, LOCAL_1D),), (LOCAL_1D,), color, rgba, np.int32(npix), _rt(ds))
+         rgba, color, np.int32(store_float), np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     out = fb.host("image", (ds.height, ds.width, 4), np.uint8)
     cl.enqueue_copy(q, out, rgba)
-    return out
+    return out, color

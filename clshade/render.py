@@ -128,7 +128,8 @@ class Renderer:
         frame.stats["uploaded_bytes"] = ds.uploaded_bytes
         frame.stats["fog_table_size"] = ds.fog_n
         frame.stats["vector_width"] = lanes
-        if read_back:
+        if read_back:                   # one more frame that keeps the float colours
+            image, _, _, vis, color = self._frame(ds, state, store_float=True)
             self._read_back(frame, ds, fs, vis, color)
         return frame
 
@@ -161,7 +162,7 @@ class Renderer:
             self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs, ds.lanes)
         self._frame(ds, state)
 
-    def _frame(self, ds, state: "FrameState"):
+    def _frame(self, ds, state: "FrameState", store_float: bool = False):
         """One frame: (image, stage markers, statistics, visibility words, colour buffer).
 
         The stages are enqueued back to back; a marker after each one dates its end on the
@@ -194,8 +195,7 @@ class Renderer:
         vfog = stage("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
         vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb, used[0]) if fs.needs_vertex_lighting else None
         fcolor = stage("light_faces", ops.light_faces, k, q, ds, fb, used[1]) if fs.needs_face_lighting else None
-        color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip)
-        image = stage("resolve", ops.resolve, k, q, ds, fb, color)
+        image, color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip, store_float)
         return image, markers, stats, vis, color
 
     def _read_back(self, frame: Frame, ds, fs: FeatureSet, vis, color):

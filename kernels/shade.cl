@@ -1,4 +1,4 @@
-/* shade.cl: one colour per pixel from the visibility buffer.
+/* shade.cl: the image, one colour per pixel from the visibility buffer.
  *
  * kernel shade (one work-item per LANES consecutive pixels)
  *   vis          (P)      ulong  in   visibility words (raster.h): the nearest triangle, 0 = background
@@ -16,7 +16,10 @@
  *   vfog         (V)      real   in   per-vertex fog factors (FOG_VERTEX)
  *   clip         (V)      float4 in   clip-space positions (read only with textures: st derivatives)
  *   uv, texels, levels, bindings, mat_slots, lut      in   textures (texture.h; HAS_TEXTURES only)
- *   color        (P)      real4  out  final colour in [0, 1], alpha 1
+ *   rgba         (P)      uchar4 out  the image: round(255 c) after the display transform (DISPLAY:
+ *                                     none | srgb)
+ *   color        (P)      real4  out  with store_float (read back): the linear colour in [0, 1], alpha 1
+ *   store_float           int
  *   npix, width, height   int
  *   rt           int16
  *
@@ -84,11 +87,33 @@ INLINE Material textured(Material m, TexRefs tex, intv mat, StFrame f, const int
 }
 #endif
 
-/* color[first + k] = (c_k, 1) for the lanes below npix */
-INLINE void store_colors(global real4 *color, vec3v c, int first, int npix)
+#ifndef DISPLAY
+#define DISPLAY DISPLAY_NONE
+#endif
+
+/* sRGB's transfer function (IEC 61966-2-1): linear [0, 1] -> encoded [0, 1] */
+INLINE realv srgb_encode(realv c)
+{
+    return SELECT((real)1.055 * exp_lanes(log_lanes(c) * (real)(1 / 2.4)) - (real)0.055, (real)12.92 * c,
+                  c <= (real)0.0031308);
+}
+
+/* The lanes' pixels below npix, through the display transform (DISPLAY: none | srgb) to 8 bits:
+ * rgba = round(255 c), alpha 255; with store_float also the linear colour (c, 1). */
+INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int store_float, vec3v c,
+                         int first, int npix, const int16 rt)
 {
     realv_lanes x = {c.x}, y = {c.y}, z = {c.z};
-    for (int k = 0; k < LANES && first + k < npix; ++k) color[first + k] = (real4)(x.s[k], y.s[k], z.s[k], 1);
+    if (store_float)
+        for (int k = 0; k < LANES && first + k < npix; ++k) color[first + k] = (real4)(x.s[k], y.s[k], z.s[k], 1);
+    if (DISPLAY == DISPLAY_SRGB) {                /* c in [0, 1]: so is its encoding, but for rounding */
+        x.v = clamp01(srgb_encode(c.x));
+        y.v = clamp01(srgb_encode(c.y));
+        z.v = clamp01(srgb_encode(c.z));
+    }
+    for (int k = 0; k < LANES && first + k < npix; ++k)      /* round to nearest (even) */
+        rgba[first + k] = (uchar4)((uchar)r_rint(x.s[k] * 255), (uchar)r_rint(y.s[k] * 255),
+                                   (uchar)r_rint(z.s[k] * 255), 255);
 }
 
 /* Phong: the lighting equation at the pixel, with the interpolated position and normal (and
@@ -159,7 +184,8 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
                   global const real *vfog, global const float4 *clip, global const real *uv,
                   global const uchar4 *texels, global const int *levels, global const real *bindings,
                   global const int *mat_slots, global const real *lut,
-                  global real4 *color, const int npix, const int width, const int height, const int16 rt)
+                  global uchar4 *rgba, global real4 *color, const int store_float,
+                  const int npix, const int width, const int height, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
     if (first >= npix) return;
@@ -170,7 +196,7 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     intv tri = pixel_triangles(vis, first, npix);
     intv covered = tri >= 0;
     if (!ANY(covered)) {
-        for (int k = 0; k < LANES && first + k < npix; ++k) color[first + k] = (real4)(background, 1);
+        store_colors(rgba, color, store_float, v3_uniform(background), first, npix, rt);
         return;
     }
     intv t = SELECT((intv)(0), tri, covered);
@@ -237,7 +263,7 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     /* every colour above is a convex mix of values in [0, 1]; the clamp removes rounding only */
     c = clamp01v(c);
     c = select3(v3_uniform(background), c, convert_maskv(covered));
-    store_colors(color, c, first, npix);
+    store_colors(rgba, color, store_float, c, first, npix, rt);
 }
 
 kernel void resolve_visibility(global const ulong *vis, global const int *tris, global const real *pos,

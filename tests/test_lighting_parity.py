@@ -182,8 +182,8 @@ def test_exposure_is_compiled_only_where_used():
 
 
 def test_srgb_display_transform_matches_the_reference(renderer):
-    """--display srgb encodes the clamped colour with sRGB's transfer function in the resolve
-    stage: the 8-bit image is the reference's encoded value, rounded, within one step."""
+    """--display srgb encodes the clamped colour with sRGB's transfer function as the shading
+    stage stores it: the 8-bit image is the reference's encoded value, rounded, within one step."""
     from clshade import reference
     from clshade.scene import Display
     s = sphere_scene([DIR], only(diffuse=(0.8, 0.6, 0.4), ambient=(0.2, 0.2, 0.2))).with_settings(display=Display.SRGB)

@@ -180,7 +180,7 @@ def test_kernel_creation_failure_rebuilds_once_without_the_caches(renderer, monk
     monkeypatch.setattr(kernels.Kernels, "_build", build)
     monkeypatch.setattr(kernels.Kernels, "_programs", {})
     k = kernels.Kernels(renderer.context, renderer.device)
-    k.program("resolve", ("-DLANES=1",))
+    k.program("transform", ("-DLANES=1",))
     assert len(builds) == 2 and k.rebuilds == 1
     assert builds[0][1] is True and builds[1][1] is False            # pyopencl's cache off
     assert any(o.startswith("-DCLS_REBUILD=") for o in builds[1][0])  # a new PoCL cache key
