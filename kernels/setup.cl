@@ -156,8 +156,9 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
 }
 
 /* Clip, set up and emit one triangle on its own (the scalar path: triangles that cross a
- * clipping plane, or whose box is too large for the lanes' 32-bit edge functions). */
-INLINE void setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided, global SetupTri *large,
+ * clipping plane, or whose box is too large for the lanes' 32-bit edge functions); returns
+ * whether any piece of it may cover a pixel. */
+INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided, global SetupTri *large,
                          global int *n_large, const int cap, volatile global ulong *vis,
                          global const ulong *floor, const int width, const int height, const float key_min,
                          const int projection)
@@ -167,10 +168,13 @@ INLINE void setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided
     for (int i = 0; i < 3; ++i)
         for (int k = 0; k < 5; ++k) out_any |= (plane_distance(k, q[i]) < 0) << k;
     SetupTri piece;
+    int drawn = 0;
     if (!out_any) {                             /* nothing to clip */
-        if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, projection))
+        if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, projection)) {
             emit(piece, large, n_large, cap, vis, floor, width, key_min);
-        return;
+            drawn = 1;
+        }
+        return drawn;
     }
 
     /* Sutherland-Hodgman against the planes the triangle crosses. */
@@ -190,8 +194,11 @@ INLINE void setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided
         for (int i = 0; i < n; ++i) pq[i] = nq[i];
     }
     for (int i = 1; i + 1 < n; ++i)             /* fan the clipped polygon */
-        if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, projection))
+        if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, projection)) {
             emit(piece, large, n_large, cap, vis, floor, width, key_min);
+            drawn = 1;
+        }
+    return drawn;
 }
 
 /* floor(a / SUBPIXEL) for lanes, and integer min and max inline */
@@ -341,18 +348,17 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
         scalar |= setup_lanes(&drawn, live & !clipped, tri, qx, qy, qz, qw, two_sided, vis, floor, width, height,
                               key_min, PROJECTION);
 #endif
-    drawn |= scalar;
-    if (!ANY(drawn)) return;
+    if (!ANY(drawn | scalar)) return;
     intv_lanes sl = {scalar}, dl = {drawn}, tl2 = {tri}, tw = {two_sided};
     for (int k = 0; k < LANES; ++k) {
-        if (!dl.s[k]) continue;
-        int t = tl2.s[k];
+        int t = tl2.s[k], d = dl.s[k];
+        if (sl.s[k])
+            d = setup_scalar(t, clip[tris[3 * t]], clip[tris[3 * t + 1]], clip[tris[3 * t + 2]], tw.s[k],
+                             large, n_large, cap, vis, floor, width, height, key_min, PROJECTION);
+        if (!d) continue;
         /* what the lighting stages need: the corners (Gouraud) or faces (flat) drawn */
         if (HAS_GOURAUD && (marks & 1))
             vertex_used[corner[0].s[k]] = vertex_used[corner[1].s[k]] = vertex_used[corner[2].s[k]] = 1;
         if (HAS_FLAT && (marks & 2)) tri_used[t] = 1;
-        if (sl.s[k])
-            setup_scalar(t, clip[tris[3 * t]], clip[tris[3 * t + 1]], clip[tris[3 * t + 2]], tw.s[k],
-                         large, n_large, cap, vis, floor, width, height, key_min, PROJECTION);
     }
 }

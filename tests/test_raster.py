@@ -37,10 +37,19 @@ def test_coverage_and_depth_match_reference(renderer, seed):
     k_tri, k_bary = vis(renderer, s)
     r_tri, r_bary = reference.rasterize(s)
     assert np.array_equal(k_tri, r_tri), f"{int((k_tri != r_tri).sum())} pixels differ"
-    same = k_tri >= 0
-    d = np.abs(k_bary[same] - r_bary[same])
-    # vertices snap to 1/256 pixel: barycentrics move by that over the triangle's size in pixels
-    assert np.median(d) < 2e-4 and d.max() < 1e-2
+    assert_barycentrics_match(k_tri, k_bary, r_bary)
+
+
+def assert_barycentrics_match(k_tri, k_bary, r_bary, tol=1e-4):
+    """The kernels' barycentrics are those of the pixel centre's ray in the triangle as given
+    (not as snapped), so they match the reference's exact float64 ones to float32 rounding;
+    a centre covered only through the snapping is moved onto the triangle (b >= 0, b1 + b2 <= 1)."""
+    covered = k_tri >= 0
+    r = np.clip(r_bary[covered], 0, None)
+    total = r.sum(axis=1)
+    r[total > 1] /= total[total > 1, None]
+    d = np.abs(k_bary[covered] - r)
+    assert np.median(d) < 1e-6 and d.max() < tol, (np.median(d), d.max())
 
 
 def test_depth_order_independent_of_submission(renderer):
@@ -61,11 +70,12 @@ def test_near_plane_clipping_keeps_triangles(renderer):
     """A floor reaching behind the camera is clipped, not dropped."""
     pos = [(-20, -1, 20), (20, -1, 20), (20, -1, -20), (-20, -1, -20)]
     s = scene_of(pos, [(0, 1, 2), (0, 2, 3)], eye=(0, 0, 0), target=(0, 0, -1))
-    k_tri, _ = vis(renderer, s)
-    r_tri, _ = reference.rasterize(s)
+    k_tri, k_bary = vis(renderer, s)
+    r_tri, r_bary = reference.rasterize(s)
     assert (k_tri >= 0).sum() > W * H * 0.3
     assert np.all(k_tri[-1] >= 0)                   # the bottom row, right under the camera
     assert np.array_equal(k_tri, r_tri)
+    assert_barycentrics_match(k_tri, k_bary, r_bary)     # of the whole triangle, behind the eye too
 
 
 def test_shared_edges_neither_gaps_nor_double_hits(renderer):
@@ -111,10 +121,11 @@ def test_coverage_equals_the_reference_rasterizer(renderer, seed, view):
         proj = np.diag([1 / 2.5, 1 / (2.5 * H / W), -2 / 49.9, 1.0])
         proj[2, 3] = -(50 + 0.1) / 49.9
         s = s.with_camera(Camera(cam.eye, cam.rotation, proj, 0.1, 50, Projection.ORTHOGRAPHIC))
-    k_tri, _ = vis(renderer, s)
-    r_tri, _ = reference.rasterize(s)
+    k_tri, k_bary = vis(renderer, s)
+    r_tri, r_bary = reference.rasterize(s)
     assert (k_tri >= 0).sum() > 100
     assert np.array_equal(k_tri, r_tri), f"{int((k_tri != r_tri).sum())} pixels differ"
+    assert_barycentrics_match(k_tri, k_bary, r_bary)
 
 
 def test_back_faces_culled_unless_double_sided(renderer):

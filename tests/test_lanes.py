@@ -1,0 +1,68 @@
+"""kernels/lanes.h's inline elementary functions (single precision) against numpy's float64:
+exp within 1 ulp and log within 2 ulp wherever the result is a normal float, the IEEE special
+values kept, and (1 - t)^e as the lighting evaluates it; at every vector width."""
+import numpy as np
+import pyopencl as cl
+import pytest
+
+from clshade.kernels import kernel_dir
+
+SOURCE = """
+#include "defs.h"
+#include "lanes.h"
+kernel void probe(global const float *x, global const float *t, global const float *e,
+                  global float *exp_out, global float *log_out, global float *pow_out)
+{
+    int i = get_global_id(0) * LANES;
+    union { floatv v; float s[LANES]; } a, tt, ee, r0, r1, r2;
+    for (int k = 0; k < LANES; ++k) { a.s[k] = x[i + k]; tt.s[k] = t[i + k]; ee.s[k] = e[i + k]; }
+    r0.v = exp_lanes(a.v);
+    r1.v = log_lanes(a.v);
+    r2.v = pow_one_minus(tt.v, ee.v);
+    for (int k = 0; k < LANES; ++k) { exp_out[i + k] = r0.s[k]; log_out[i + k] = r1.s[k]; pow_out[i + k] = r2.s[k]; }
+}
+"""
+SPECIAL = [0.0, -0.0, np.inf, -np.inf, np.nan, 1.0, 2.0, 0.5, 1e-45, 1e-40, 1.1754944e-38, 88.7, 88.73,
+           -87.3, -103.0, -104.5, 3.4e38, -1.0]
+
+
+def _inputs(n=64_000):
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.uniform(-120, 100, n), np.exp(rng.uniform(-100, 88, n)), SPECIAL]).astype(np.float32)
+    t = np.concatenate([10 ** rng.uniform(-12, 0.3, 2 * n), np.full(len(SPECIAL), 0.5)]).astype(np.float32)
+    e = np.concatenate([10 ** rng.uniform(-3, 7, 2 * n), np.full(len(SPECIAL), 2.0)]).astype(np.float32)
+    t[:6], e[:6] = [0, 0, 1, 1, 2, 1e-30], [0, 1, 0, 1, 5, 1e6]
+    m = -(-len(x) // 16) * 16
+    return (np.resize(a, m) for a in (x, t, e))
+
+
+def _ulps(got, want):
+    normal = np.isfinite(want) & (np.abs(want) >= 1.2e-38) & (np.abs(want) < 3.4e38)
+    spacing = np.spacing(np.abs(want[normal]).astype(np.float32)).astype(np.float64)
+    return np.abs(got[normal] - want[normal]) / spacing
+
+
+@pytest.mark.parametrize("lanes", [1, 4, 8])
+def test_inline_exp_log_and_power(renderer, lanes):
+    ctx, q = renderer.context, renderer.queue
+    prog = cl.Program(ctx, SOURCE).build(options=[f"-I{kernel_dir()}", f"-DLANES={lanes}"])
+    x, t, e = _inputs()
+    mf = cl.mem_flags
+    ins = [cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a) for a in (x, t, e)]
+    outs = [cl.Buffer(ctx, mf.WRITE_ONLY, x.nbytes) for _ in range(3)]
+    prog.probe(q, (len(x) // lanes,), (16 // lanes,), *ins, *outs)
+    got = [np.empty_like(x) for _ in range(3)]
+    for host, dev in zip(got, outs):
+        cl.enqueue_copy(q, host, dev)
+    with np.errstate(all="ignore"):
+        want_exp, want_log = np.exp(x.astype(np.float64)), np.log(x.astype(np.float64))
+        td = t.astype(np.float64)
+        want_pow = np.where(e == 0, 1.0, np.where(td >= 1, 0.0, np.exp(e * np.log1p(-td))))
+    assert _ulps(got[0], want_exp).max() <= 1.0
+    assert _ulps(got[1], want_log).max() <= 2.0
+    for name, g, w in (("exp", got[0], want_exp), ("log", got[1], want_log)):
+        special = ~np.isfinite(w) | (np.abs(w) < 1.2e-38)       # Inf, NaN, 0 and below the normals
+        same = (np.isnan(g) & np.isnan(w)) | (g == w) | ((np.abs(w) < 1.2e-38) & (np.abs(g) < 1.2e-38))
+        assert same[special].all(), f"{name} of {x[special & ~same][:5]}"
+    assert not np.isnan(got[2]).any()
+    assert np.abs(got[2] - want_pow).max() < 2e-7                # under a thousandth of an 8-bit step
