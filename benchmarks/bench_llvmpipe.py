@@ -14,7 +14,7 @@ Both draw indexed triangles (glDrawElements from buffer objects) with back faces
 clshade culls them. clshade renders the same scene with the `opengl` light model and depth fog
 (fixed-function fog's distance is |z| in eye space). A frame is, on both sides, everything
 from geometry on the device to the finished 8-bit RGBA image in host memory (glReadPixels
-on one side, clshade's resolve and copy on the other); the median of --repeat frames after two
+on one side, clshade's shading stage and copy on the other); the median of --repeat frames after two
 warm-up frames. The images are compared for coverage (pixels one covers and the other does not)
 and colour (over pixels both cover, in 8-bit steps), so that the comparison is of the same work.
 """

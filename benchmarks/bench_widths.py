@@ -61,7 +61,7 @@ def main():
                 compile_s += f.compile_s
             phong, gouraud = cells
             st = phong.stages
-            geo = sum(st.get(k, 0.0) for k in ("transform", "clear", "setup", "raster", "resolve_visibility"))
+            geo = sum(st.get(k, 0.0) for k in ("transform", "clear", "setup", "raster"))
             print(f"| {name} | {tgt} | {width}{mark} | {phong.frame_median_s * 1e3:.0f} | "
                   f"{gouraud.frame_median_s * 1e3:.0f} | {st.get('shade', 0) * 1e3:.0f} | {geo * 1e3:.0f} | "
                   f"{compile_s:.1f} |", flush=True)

@@ -7,17 +7,13 @@ needs. ``render.py`` chains them. Buffers are described in each kernel's header 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import pyopencl as cl
 import pyopencl.cltypes as cltypes
 
-from .features import TILE, FeatureSet, runtime_vector, stage_options
+from .device_scene import DeviceScene, FrameBuffers, texture_args
+from .features import TILE, FeatureSet, stage_options
 from .kernels import Kernels
-from .pack import pack_fog, pack_lights, pack_materials, pack_params, saturate
-from .scene import FogMode, Projection, SceneBuffers
-from .textures import NUM_SLOTS, decode_lut
 
 LOCAL_1D = 64
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
@@ -44,143 +40,10 @@ def _lanes(n: int, lanes: int) -> tuple:
     return (_round_up(-(-n // lanes), LOCAL_1D),)
 
 
-def raster_lanes(lanes: int, double: bool) -> int:
-    """Lanes of the rasterizer's stage (raster.cl), whose edge functions are 64-bit integers:
-    as many as fill the register that ``lanes`` shading lanes fill (half, in single precision)."""
-    return lanes if double else max(1, lanes // 2)
-
-
-def _options(ds: "DeviceScene", stage: str) -> tuple:
+def _options(ds: DeviceScene, stage: str) -> tuple:
     """A stage's build options: the scene's defines and the device's vector width."""
     lanes = ds.raster_lanes if stage == "raster" else ds.lanes
     return stage_options(ds.fs, stage) + (f"-DLANES={lanes}",)
-
-
-def _buf(ctx, array: np.ndarray) -> cl.Buffer:
-    a = np.ascontiguousarray(array)
-    if a.nbytes == 0:
-        a = np.zeros(4, np.uint8)
-    return cl.Buffer(ctx, MF.READ_ONLY | MF.COPY_HOST_PTR, hostbuf=a)
-
-
-# ------------------------------------------------------------------------------------------------
-# Upload: SceneBuffers -> device buffers, only those the features need
-# ------------------------------------------------------------------------------------------------
-
-@dataclass
-class DeviceScene:
-    fs: FeatureSet
-    nv: int
-    nt: int
-    width: int
-    height: int
-    buffers: dict                  # name -> cl.Buffer (absent: not uploaded)
-    rt: np.ndarray                 # int16 runtime vector
-    view_proj: np.ndarray          # (16,) float32 row-major: eye-relative world -> clip
-    key_min: float                 # depth keys below it lie beyond the far plane
-    fog_n: int                     # fog table size (0 = exact)
-    lanes: int                     # elements per work-item of the vector stages (-DLANES)
-    uploaded_bytes: int = 0
-    dummy: cl.Buffer = None
-
-    def get(self, name: str) -> cl.Buffer:
-        return self.buffers.get(name, self.dummy)
-
-    @property
-    def raster_lanes(self) -> int:
-        return raster_lanes(self.lanes, self.fs.double)
-
-
-def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: FeatureSet,
-           lanes: int) -> DeviceScene:
-    real = np.float64 if fs.double else np.float32
-    cam = scene.camera
-    s = scene.settings
-    b = {}
-
-    def put(name, array):
-        b[name] = _buf(ctx, array)
-
-    # positions relative to the eye, subtracted in float64: far from the origin, float32
-    # then keeps the scene's own precision instead of the offset's
-    put("pos", (scene.positions - cam.eye).astype(real))
-    put("tris", scene.triangles)
-    if fs.needs_normals or not fs.specialized:
-        put("nrm", scene.normals.astype(real))
-    if fs.vertex_color or not fs.specialized:
-        put("colors", scene.colors.astype(real) if len(scene.colors) else np.zeros((scene.num_vertices, 3), real))
-    if fs.needs_vertex_lighting:
-        put("vertex_material", scene.vertex_material)
-    put("tri_material", scene.tri_material)
-    if fs.mixed_shading or not fs.specialized:
-        put("tri_shading", scene.tri_shading)
-    if fs.two_sided or not fs.specialized:
-        put("tri_double_sided", scene.tri_double_sided)
-    put("materials", pack_materials(scene, real))
-    put("lights", pack_lights(scene, real))
-    put("params", pack_params(scene, real))
-    fog_rec, fog_n = pack_fog(scene, real)
-    if fs.fog_mode != FogMode.NONE:
-        put("fog", fog_rec)
-    _upload_textures(put, scene, fs, real)
-
-    key_min = 1.0 / cam.far if cam.projection == Projection.PERSPECTIVE else 0.0
-    uploaded = sum(x.size for x in b.values())
-    return DeviceScene(fs=fs, nv=scene.num_vertices, nt=scene.num_triangles, width=s.width,
-                       height=s.height, buffers=b, rt=runtime_vector(fs),
-                       view_proj=cam.clip_matrix().astype(np.float32).ravel(), key_min=key_min, fog_n=fog_n, lanes=lanes,
-                       uploaded_bytes=uploaded, dummy=_buf(ctx, np.zeros(16, np.float64)))
-
-
-TEXTURE_BUFFERS = ("uv", "texels", "levels", "bindings", "mat_slots", "lut")     # texture.h's order
-
-
-def _texture_args(ds: "DeviceScene") -> list:
-    return [ds.get(name) for name in TEXTURE_BUFFERS]
-
-
-def _upload_textures(put, scene: SceneBuffers, fs: FeatureSet, real):
-    """Texels, levels, bindings and the code table where the build samples textures (the
-    generic build reads st and the slots of every material, so it gets them always)."""
-    tex = scene.textures
-    if not (fs.textures or not fs.specialized):
-        return
-    n_mat = len(scene.mat_diffuse)
-    uv = scene.uv if len(scene.uv) == scene.num_vertices else np.zeros((scene.num_vertices, 2))
-    put("uv", uv.astype(real))
-    put("mat_slots", tex.mat_slots if tex is not None else np.full((n_mat, NUM_SLOTS), -1, np.int32))
-    if tex is not None and tex.num_bindings:
-        put("texels", tex.texels)
-        put("levels", tex.levels)
-        put("bindings", saturate(tex.bindings, real))
-        put("lut", decode_lut().astype(real))
-
-
-# ------------------------------------------------------------------------------------------------
-# Frame buffers, reused between frames of the same size
-# ------------------------------------------------------------------------------------------------
-
-@dataclass
-class FrameBuffers:
-    ctx: cl.Context
-    sizes: dict = field(default_factory=dict)
-    bufs: dict = field(default_factory=dict)
-
-    def get(self, name: str, nbytes: int) -> cl.Buffer:
-        nbytes = max(int(nbytes), 16)
-        if self.sizes.get(name, 0) < nbytes:
-            self.bufs[name] = cl.Buffer(self.ctx, MF.READ_WRITE, nbytes)
-            self.sizes[name] = nbytes
-        return self.bufs[name]
-
-    def host(self, name: str, shape: tuple, dtype) -> np.ndarray:
-        """A host array reused from frame to frame (a new 8 MB array a frame cost 2-3 ms of
-        page faults at 1080p); the caller copies what it keeps."""
-        key = ("host", name)
-        a = self.bufs.get(key)
-        if a is None or a.shape != tuple(shape) or a.dtype != dtype:
-            a = self.bufs[key] = np.empty(shape, dtype)
-        return a
 
 
 def _rt(ds: DeviceScene):
@@ -290,7 +153,7 @@ def cutout(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip, packed, floor
     kern = k.kernel("cutout", "cutout", _options(ds, "cutout"))
     kern(q, _lanes(npix, ds.lanes), (LOCAL_1D,), ds.get("tris"), ds.get("pos"), ds.get("params"), clip,
          ds.get("tri_material"),
-         *_texture_args(ds), packed, floor, n_cut,
+         *texture_args(ds), packed, floor, n_cut,
          np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     count = np.zeros(1, np.int32)
     cl.enqueue_copy(q, count, n_cut)
@@ -412,7 +275,7 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcol
          ds.get("materials"), ds.get("lights"), ds.get("params"),
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
          table if table is not None else d, np.int32(ds.fog_n), vfog if vfog is not None else d,
-         clip if clip is not None else d, *_texture_args(ds),
+         clip if clip is not None else d, *texture_args(ds),
          rgba, color, np.int32(store_float), np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     out = fb.host("image", (ds.height, ds.width, 4), np.uint8)
     cl.enqueue_copy(q, out, rgba)

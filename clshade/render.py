@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyopencl as cl
 
-from . import ops, probe
+from . import device_scene, ops, probe
 from .devices import choose_device
 from .features import FeatureSet, features_of
 from .kernels import Kernels
@@ -79,7 +79,7 @@ class Renderer:
         self.context = cl.Context([self.device])
         self.queue = cl.CommandQueue(self.context, properties=cl.command_queue_properties.PROFILING_ENABLE)
         self.kernels = Kernels(self.context, self.device)
-        self.frame_buffers = ops.FrameBuffers(self.context)
+        self.frame_buffers = device_scene.FrameBuffers(self.context)
         self._setup_size: dict = {}
         self._lanes = lanes
 
@@ -103,7 +103,7 @@ class Renderer:
         lanes = self.vector_width(fs.double)
         compile0 = self.kernels.compile_s
         t0 = time.perf_counter()
-        ds = ops.upload(self.context, self.queue, scene, fs, lanes)
+        ds = device_scene.upload(self.context, self.queue, scene, fs, lanes)
         self.queue.finish()
         upload_s = time.perf_counter() - t0
         state = FrameState()
@@ -143,7 +143,7 @@ class Renderer:
             return np.zeros((count, 3), np.float32)
         scene = scene.with_shading(mode)
         fs = features_of(scene)
-        ds = ops.upload(self.context, self.queue, scene, fs, self.vector_width(False))
+        ds = device_scene.upload(self.context, self.queue, scene, fs, self.vector_width(False))
         stage = ops.light_vertices if where == "vertices" else ops.light_faces
         sides = 2 if where == "vertices" and fs.two_sided else 1
         out = np.empty((count, sides, ops.vertex_color_parts(fs), 3), np.float32)

@@ -1,6 +1,6 @@
 """What a scene does not need is not compiled, uploaded or run; programs are cached."""
 
-from clshade import ops
+from clshade import device_scene
 from clshade.features import defines, features_of, stage_options
 from clshade.scene import FogMode, Light, LightType, Material, ShadingMode
 
@@ -26,7 +26,7 @@ def test_stages_and_buffers_left_out(renderer):
     flat = sphere_scene([DIR], shading=ShadingMode.FLAT)
     f = renderer.render(flat)
     assert "light_faces" in f.stages and "light_vertices" not in f.stages and "fog_table" not in f.stages
-    ds = ops.upload(renderer.context, renderer.queue, flat, features_of(flat), renderer.vector_width())
+    ds = device_scene.upload(renderer.context, renderer.queue, flat, features_of(flat), renderer.vector_width())
     assert "nrm" not in ds.buffers and "colors" not in ds.buffers and "tri_shading" not in ds.buffers
     foggy = sphere_scene([DIR]).with_fog(mode=FogMode.EXP, table_size=64)
     f = renderer.render(foggy)
