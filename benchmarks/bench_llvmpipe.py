@@ -15,7 +15,7 @@ clshade culls them. clshade renders the same scene with the `opengl` light model
 (fixed-function fog's distance is |z| in eye space). A frame is, on both sides, everything
 from geometry on the device to the finished 8-bit RGBA image in host memory (glReadPixels
 on one side, clshade's shading stage and copy on the other); the median of --repeat frames after two
-warm-up frames. The images are compared for coverage (pixels one covers and the other does not)
+warm-up frames (clshade: one), in three rounds in which the two take turns, the median round. The images are compared for coverage (pixels one covers and the other does not)
 and colour (over pixels both cover, in 8-bit steps), so that the comparison is of the same work.
 """
 
@@ -239,6 +239,9 @@ def compare_scene(scene: SceneBuffers) -> SceneBuffers:
         distance=FogDistance.DEPTH, evaluation=FogEvaluation.PIXEL, table_size=0, tolerance=0.0)
 
 
+ROUNDS = 3
+
+
 def run(scene_path: Path, resolution, repeat: int, targets: dict, save: Path | None = None):
     w, h = resolution
     scene = compare_scene(usd.load(str(scene_path), resolution=(w, h)))
@@ -254,10 +257,16 @@ def run(scene_path: Path, resolution, repeat: int, targets: dict, save: Path | N
                                        (ShadingMode.PHONG, True, "GLSL per-pixel")):
         s = scene.with_shading(mode)
         gl.use_per_pixel_program(per_pixel)
-        gl_s, gl_image = timed(gl.frame, repeat)
+        # ROUNDS rounds, the two renderers taking turns (each slows the other's first frames
+        # after it: caches, and the cores' clocks); each figure is the median of its rounds' medians
+        gl_times, cl_times = [], []
+        for _ in range(ROUNDS):
+            gl_s, gl_image = timed(gl.frame, repeat)
+            gl_times.append(gl_s)
+            cl_times.append(renderer.render(s, repeat=repeat).frame_median_s)
+        gl_s, cl_s = statistics.median(gl_times), statistics.median(cl_times)
         gl_cov = gl.covered()
-        frame = renderer.render(s, repeat=repeat, read_back=True)
-        cl_s = frame.frame_median_s
+        frame = renderer.render(s, repeat=1, read_back=True)
         cl_cov = frame.vis_tri >= 0
         both = gl_cov & cl_cov
         diff = np.abs(gl_image[..., :3].astype(np.int16) - frame.image[..., :3].astype(np.int16))[both].max(axis=1)
