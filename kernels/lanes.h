@@ -84,6 +84,24 @@
 DEF_FOLDS(int)
 DEF_FOLDS(long)
 #endif
+/* Lane k of a vector as an lvalue or value, and F(k) for every lane k: gathers written with
+   them build vectors in registers (insert and extract), where a union written lane by lane and
+   read as a vector goes through memory and stalls on store forwarding. */
+#if LANES == 1
+#define LANE(v, k) (v)
+#define EACH_LANE(F) F(0)
+#else
+#define LANE(v, k) ((v).s##k)
+#if LANES == 2
+#define EACH_LANE(F) F(0) F(1)
+#elif LANES == 4
+#define EACH_LANE(F) F(0) F(1) F(2) F(3)
+#elif LANES == 8
+#define EACH_LANE(F) F(0) F(1) F(2) F(3) F(4) F(5) F(6) F(7)
+#else
+#define EACH_LANE(F) F(0) F(1) F(2) F(3) F(4) F(5) F(6) F(7) F(8) F(9) F(a) F(b) F(c) F(d) F(e) F(f)
+#endif
+#endif
 typedef VEC(float) floatv;
 typedef VEC(int) intv;
 typedef VEC(long) longv;
@@ -203,10 +221,11 @@ INLINE vec3v clamp01v(vec3v a) { return v3(clamp01(a.x), clamp01(a.y), clamp01(a
 /* Gathers: lane k reads p[stride * idx_k + offset] (the lanes' triangles or vertices differ). */
 INLINE realv gather(global const real *p, intv idx, int stride, int offset)
 {
-    intv_lanes i = {idx};
-    realv_lanes out;
-    for (int k = 0; k < LANES; ++k) out.s[k] = p[stride * i.s[k] + offset];
-    return out.v;
+    realv out;
+#define GATHER_LANE(k) LANE(out, k) = p[stride * LANE(idx, k) + offset];
+    EACH_LANE(GATHER_LANE)
+#undef GATHER_LANE
+    return out;
 }
 /* lane k's 3-vector at p[stride * idx_k + offset] (a field of a record) */
 INLINE vec3v gather3_record(global const real *p, intv idx, int stride, int offset)
@@ -219,16 +238,16 @@ INLINE vec3v gather3(global const real *p, intv idx)
 }
 INLINE intv gather_int(global const int *p, intv idx, int stride, int offset)
 {
-    intv_lanes i = {idx}, out;
-    for (int k = 0; k < LANES; ++k) out.s[k] = p[stride * i.s[k] + offset];
-    return out.v;
+    intv out;
+#define GATHER_LANE(k) LANE(out, k) = p[stride * LANE(idx, k) + offset];
+    EACH_LANE(GATHER_LANE)
+#undef GATHER_LANE
+    return out;
 }
 /* Lanes from consecutive elements first..first+LANES-1; lanes past n read element n - 1. */
 INLINE intv lane_index(int first, int n)
 {
-    intv_lanes out;
-    for (int k = 0; k < LANES; ++k) out.s[k] = min(first + k, n - 1);
-    return out.v;
+    return first + LANES <= n ? first + (intv)LANE_IOTA : min(first + (intv)LANE_IOTA, (intv)(n - 1));
 }
 /* Store lane k's colour to out[stride * (first + k) + offset], for lanes below n. */
 INLINE void scatter3(global real *out, vec3v c, int first, int n, int stride, int offset)

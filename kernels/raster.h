@@ -70,12 +70,12 @@ INLINE ulongv pack_visibilityv(floatv key, int tri)
  * from their visibility words; -1 = background. */
 INLINE intv pixel_triangles(global const ulong *vis, int first, int npix)
 {
-    intv_lanes tri;
-    for (int k = 0; k < LANES; ++k) {
-        ulong word = vis[min(first + k, npix - 1)];
-        tri.s[k] = word == 0 ? -1 : (int)(0xffffffffu - (uint)word);
-    }
-    return tri.v;
+    intv tri;
+#define TRI_LANE(k) { ulong word = vis[MIN_(first + 0x##k, npix - 1)]; \
+                      LANE(tri, k) = word == 0 ? -1 : (int)(0xffffffffu - (uint)word); }
+    EACH_LANE(TRI_LANE)
+#undef TRI_LANE
+    return tri;
 }
 
 /* The rays through the lanes' pixel centres, eye-relative: o + s d. params: the frame record,
@@ -85,18 +85,26 @@ INLINE void pixel_rays(global const real *params, int first, int npix, int width
                        const int projection, vec3v *o, vec3v *d)
 {
 #pragma OPENCL FP_CONTRACT OFF
-    intv_lanes px, py;
     int last = npix - 1, y = min(first, last) / width, x = min(first, last) - y * width;   /* one division */
-    for (int k = 0; k < LANES; ++k) {
-        px.s[k] = x;
-        py.s[k] = y;
-        if (first + k < last && ++x == width) {
-            x = 0;
-            ++y;
+    intv px, py;
+    if (x + LANES <= width && first + LANES - 1 <= last) {      /* the lanes on one row: the common case */
+        px = x + (intv)LANE_IOTA;
+        py = (intv)(y);
+    } else {
+        intv_lanes pl, ql;
+        for (int k = 0; k < LANES; ++k) {
+            pl.s[k] = x;
+            ql.s[k] = y;
+            if (first + k < last && ++x == width) {
+                x = 0;
+                ++y;
+            }
         }
+        px = pl.v;
+        py = ql.v;
     }
-    realv u = convert_realv(px.v) - (real)0.5 * (real)(width - 1);     /* exact */
-    realv v = convert_realv(py.v) - (real)0.5 * (real)(height - 1);
+    realv u = convert_realv(px) - (real)0.5 * (real)(width - 1);     /* exact */
+    realv v = convert_realv(py) - (real)0.5 * (real)(height - 1);
     *d = add3(add3(v3_uniform(READ3(params, PARAM_RAY_DIRECTION)), scale3(v3_uniform(READ3(params, PARAM_RAY_DIRECTION_DU)), u)),
               scale3(v3_uniform(READ3(params, PARAM_RAY_DIRECTION_DV)), v));
     *o = v3((realv)(0), (realv)(0), (realv)(0));

@@ -309,14 +309,13 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
     floatv qx[3], qy[3], qz[3], qw[3];
     intv_lanes corner[3];
     for (int i = 0; i < 3; ++i) {
-        intv_lanes v = {gather_int(tris, tri, 3, i)};
-        corner[i] = v;
-        union { floatv v; float s[LANES]; } x, y, z, w;
-        for (int k = 0; k < LANES; ++k) {
-            float4 q = clip[v.s[k]];
-            x.s[k] = q.x; y.s[k] = q.y; z.s[k] = q.z; w.s[k] = q.w;
-        }
-        qx[i] = x.v; qy[i] = y.v; qz[i] = z.v; qw[i] = w.v;
+        intv v = gather_int(tris, tri, 3, i);
+        corner[i].v = v;
+        floatv x, y, z, w;
+#define CORNER(k) { float4 q = clip[LANE(v, k)]; LANE(x, k) = q.x; LANE(y, k) = q.y; LANE(z, k) = q.z; LANE(w, k) = q.w; }
+        EACH_LANE(CORNER)
+#undef CORNER
+        qx[i] = x; qy[i] = y; qz[i] = z; qw[i] = w;
     }
     intv two_sided = 0;
 #if TWO_SIDED

@@ -68,15 +68,15 @@ INLINE StFrame st_frame(global const float4 *clip, global const real *uv, intv i
     vec3v c[3];
     realv u[3], w[3];
     for (int i = 0; i < 3; ++i) {
-        intv_lanes v = {ids[i]};
-        realv_lanes x, y, q, us, ws;
-        for (int k = 0; k < LANES; ++k) {
-            float4 p = clip[v.s[k]];
-            x.s[k] = p.x; y.s[k] = p.y; q.s[k] = projection == PROJECTION_PERSPECTIVE ? p.w : 1.0f;
-            us.s[k] = uv[2 * v.s[k]]; ws.s[k] = uv[2 * v.s[k] + 1];
-        }
-        c[i] = v3(x.v, y.v, q.v);
-        u[i] = us.v; w[i] = ws.v;
+        intv v = ids[i];
+        realv x, y, q, us, ws;
+#define CORNER_LANE(k) { float4 p = clip[LANE(v, k)]; LANE(x, k) = p.x; LANE(y, k) = p.y; \
+                         LANE(q, k) = projection == PROJECTION_PERSPECTIVE ? p.w : 1.0f; \
+                         LANE(us, k) = uv[2 * LANE(v, k)]; LANE(ws, k) = uv[2 * LANE(v, k) + 1]; }
+        EACH_LANE(CORNER_LANE)
+#undef CORNER_LANE
+        c[i] = v3(x, y, q);
+        u[i] = us; w[i] = ws;
     }
     StFrame f;
     f.s = b0 * u[0] + b1 * u[1] + b2 * u[2];
@@ -162,21 +162,16 @@ INLINE rgbav rgba_add(rgbav x, rgbav y)
  * the code table at decode_k = 0 or 256; alpha raw), zero where `keep` is false (black wrap) */
 INLINE rgbav fetch(TexRefs tex, intv base, intv w, intv x, intv y, intv decode, intv keep, const int need)
 {
-    intv_lanes i = {base + y * w + x}, d = {decode}, kp = {keep};
-    realv_lanes r, g, b, a;
-    for (int k = 0; k < LANES; ++k) {
-        uchar4 t = tex.texels[i.s[k]];
-        real on = kp.s[k] ? (real)1 : (real)0;
-        if (need & NEED_RGB) {
-            r.s[k] = tex.lut[d.s[k] + t.x] * on;
-            g.s[k] = tex.lut[d.s[k] + t.y] * on;
-            b.s[k] = tex.lut[d.s[k] + t.z] * on;
-        }
-        if (need & NEED_A) a.s[k] = tex.lut[t.w] * on;
-    }
-    if (!(need & NEED_RGB)) r.v = g.v = b.v = 0;
-    if (!(need & NEED_A)) a.v = 0;
-    rgbav o = {r.v, g.v, b.v, a.v};
+    intv i = base + y * w + x;
+    realv r = 0, g = 0, b = 0, a = 0;
+#define TEXEL_LANE(k) { uchar4 t = tex.texels[LANE(i, k)]; real on = LANE(keep, k) ? (real)1 : (real)0; \
+                        if (need & NEED_RGB) { LANE(r, k) = tex.lut[LANE(decode, k) + t.x] * on; \
+                                               LANE(g, k) = tex.lut[LANE(decode, k) + t.y] * on; \
+                                               LANE(b, k) = tex.lut[LANE(decode, k) + t.z] * on; } \
+                        if (need & NEED_A) LANE(a, k) = tex.lut[t.w] * on; }
+    EACH_LANE(TEXEL_LANE)
+#undef TEXEL_LANE
+    rgbav o = {r, g, b, a};
     return o;
 }
 
