@@ -207,8 +207,11 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
         if n and total:
             fill_k(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), setup, tile_start, tile_fill,
                    tile_list, np.int32(first), np.int32(n), np.int32(tiles_x))
-            tiles_k(q, (tiles_x * per_row, tiles_y * TILE), (per_row, TILE), setup, tile_start,
-                    tile_list, vis, floor or ds.dummy, np.int32(ds.width), np.int32(ds.height),
+            active = np.flatnonzero(counts).astype(np.int32)        # only the tiles with pieces
+            tile_active = fb.get("tile_active", 4 * n_tiles)
+            cl.enqueue_copy(q, tile_active, active)
+            tiles_k(q, (len(active) * per_row, TILE), (per_row, TILE), setup, tile_start,
+                    tile_list, vis, floor or ds.dummy, tile_active, np.int32(ds.width), np.int32(ds.height),
                     np.int32(tiles_x), np.float32(ds.key_min))
         stats["pairs"] += total
         stats["chunks"] += 1

@@ -12,13 +12,15 @@
  * what PoCL 3.0's LLVM 14 compiles correctly (long8 on an AVX2 target hangs or crashes it).
  *
  * kernel raster_tiles (one work-item per LANES pixels of a tile row, as vectors; work-groups of
- *                      one tile: TILE / LANES x TILE work-items)
+ *                      one tile: TILE / LANES x TILE work-items, one group per tile that some
+ *                      piece touches)
  *   large       (S)        SetupTri  in      the larger set-up pieces
  *   tile_start  (tiles+1)  int       in      where each tile's list begins in tile_list
  *   tile_list   (pairs)    int       in      indices into large, grouped by tile
  *   vis         (H*W)      ulong     in/out  max with the tile's pieces (each pixel has one
  *                                            work-item: no atomics)
  *   floor       (H*W)      ulong     in      with CUTOUT: only words below it (cutout.cl)
+ *   active      (groups)   int       in      the tiles with pieces, one per work-group
  *   width, height, tiles_x int       in
  *   key_min     float                in      keys below it lie beyond the far plane
  *
@@ -40,12 +42,13 @@
 
 kernel void raster_tiles(global const SetupTri *large, global const int *tile_start,
                          global const int *tile_list, global ulong *vis, global const ulong *floor,
-                         const int width, const int height, const int tiles_x, const float key_min)
+                         global const int *active, const int width, const int height, const int tiles_x,
+                         const float key_min)
 {
-    /* work-item (gx, y): pixels x0 .. x0 + LANES - 1 of row y, in tile column x0 / TILE */
-    int x0 = get_global_id(0) * LANES, y = get_global_id(1);
+    /* work-group g: tile active[g]; work-item (lx, ly): pixels x0 .. x0 + LANES - 1 of its row ly */
+    int tile = active[get_group_id(0)];
+    int x0 = (tile % tiles_x) * TILE + get_local_id(0) * LANES, y = (tile / tiles_x) * TILE + get_local_id(1);
     if (y >= height) return;
-    int tile = (y / TILE) * tiles_x + x0 / TILE;
     ulongv best, start;
     union { ulongv v; ulong s[LANES]; } lanes;
     for (int k = 0; k < LANES; ++k) lanes.s[k] = x0 + k < width ? vis[y * width + x0 + k] : 0;
