@@ -268,10 +268,6 @@ INLINE floatv long_to_floatv(longv e)
 {
     return CONVERT(float, LOW_INT(e >> 24)) * 16777216.0f + CONVERT(float, LOW_INT(e & 0xffffff));
 }
-INLINE realv long_to_realv(longv e)
-{
-    return convert_realv(LOW_INT(e >> 24)) * (real)16777216 + convert_realv(LOW_INT(e & 0xffffff));
-}
 
 /* ---- inline elementary functions ----------------------------------------------------------
  * PoCL's exp, log, fmin, fmax and clamp are out-of-line calls (measured: exp and log were a

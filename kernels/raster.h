@@ -44,12 +44,13 @@ INLINE void snap(float4 q, int width, int height, const int projection, long *X,
     *Y = (long)f_rint(sy * (float)SUBPIXEL);
 }
 
-/* snap for lanes of corners, with the same operations in the same order (so the same bits) */
-INLINE void snapv(floatv qx, floatv qy, floatv qw, int width, int height, longv *X, longv *Y)
+/* snap for lanes of corners inside the guard band (so the result fits 32 bits), with the same
+ * operations in the same order (so the same bits) */
+INLINE void snapv(floatv qx, floatv qy, floatv qw, int width, int height, intv *X, intv *Y)
 {
     floatv iw = 1.0f / qw;                         /* qw = 1 for orthographic projection */
-    *X = CONVERT(long, rint((qx * iw * 0.5f + 0.5f) * (float)width * (float)SUBPIXEL));
-    *Y = CONVERT(long, rint((0.5f - qy * iw * 0.5f) * (float)height * (float)SUBPIXEL));
+    *X = CONVERT(int, rint_lanes((qx * iw * 0.5f + 0.5f) * (float)width * (float)SUBPIXEL));
+    *Y = CONVERT(int, rint_lanes((0.5f - qy * iw * 0.5f) * (float)height * (float)SUBPIXEL));
 }
 
 /* Visibility words: the depth key's bits (a non-negative float orders as its bits) over the

@@ -216,13 +216,13 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
 {
     intv X[3], Y[3];
     floatv key[3];
-    for (int i = 0; i < 3; ++i) {               /* snap, as raster.h's snap() */
-        floatv iw = 1.0f / (projection == PROJECTION_PERSPECTIVE ? qw[i] : (floatv)(1.0f));
-        floatv sx = (qx[i] * iw * 0.5f + 0.5f) * (float)width;
-        floatv sy = (0.5f - qy[i] * iw * 0.5f) * (float)height;
-        X[i] = CONVERT(int, rint_lanes(sx * (float)SUBPIXEL));
-        Y[i] = CONVERT(int, rint_lanes(sy * (float)SUBPIXEL));
-        key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - qz[i] * iw);
+    for (int i = 0; i < 3; ++i) {
+        /* the lanes not taken here get a harmless corner (no conversion out of range) */
+        floatv x = SELECT((floatv)(0), qx[i], fast), y = SELECT((floatv)(0), qy[i], fast);
+        floatv w = projection == PROJECTION_PERSPECTIVE ? SELECT((floatv)(1), qw[i], fast) : (floatv)(1);
+        snapv(x, y, w, width, height, X + i, Y + i);
+        floatv iw = 1.0f / w;
+        key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - SELECT((floatv)(0), qz[i], fast) * iw);
     }
     intv minx = VMIN(X[0], VMIN(X[1], X[2])), maxx = VMAX(X[0], VMAX(X[1], X[2]));
     intv miny = VMIN(Y[0], VMIN(Y[1], Y[2])), maxy = VMAX(Y[0], VMAX(Y[1], Y[2]));
@@ -236,6 +236,10 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
     intv scalar = fast & !fits;
     fast &= fits;
     fast &= x0 <= x1 && y0 <= y1;               /* some pixel centre inside the bounds */
+    for (int i = 0; i < 3; ++i) {               /* and no product below overflows in the others */
+        X[i] = SELECT((intv)(0), X[i], fast);
+        Y[i] = SELECT((intv)(0), Y[i], fast);
+    }
     intv area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
     fast &= area2 != 0 && (area2 < 0 || two_sided != 0);   /* degenerate, or a culled back face */
     *drawn = fast;
@@ -287,9 +291,9 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
                 if (word > *v) atom_max(v, word);                 /* a plain read first: most lose */
             }
         }
-        intv wrap = x >= x1;                    /* next pixel of the box, row by row */
-        x = SELECT(x + 1, x0, wrap);
-        y = SELECT(y, y + 1, wrap);
+        intv wrap = x >= x1, more = j + 1 < n_box;  /* next pixel of the box, row by row; none past it */
+        x = SELECT(x, SELECT(x + 1, x0, wrap), more);
+        y = SELECT(y, SELECT(y, y + 1, wrap), more);
     }
     return scalar;
 }
