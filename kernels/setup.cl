@@ -206,6 +206,20 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
 #define VMIN(a, b) SELECT(a, b, (b) < (a))
 #define VMAX(a, b) SELECT(a, b, (b) > (a))
 
+/* The lanes' corners snapped (raster.h snapv) with their depth keys, as setup_one computes
+ * them; the lanes not in `take` get a harmless corner (no conversion out of range). */
+INLINE void snap_corners(intv take, floatv *qx, floatv *qy, floatv *qz, floatv *qw, int width, int height,
+                         const int projection, intv *X, intv *Y, floatv *key)
+{
+    for (int i = 0; i < 3; ++i) {
+        floatv x = SELECT((floatv)(0), qx[i], take), y = SELECT((floatv)(0), qy[i], take);
+        floatv w = projection == PROJECTION_PERSPECTIVE ? SELECT((floatv)(1), qw[i], take) : (floatv)(1);
+        snapv(x, y, w, width, height, X + i, Y + i);
+        floatv iw = 1.0f / w;
+        key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - SELECT((floatv)(0), qz[i], take) * iw);
+    }
+}
+
 /* Small triangles in lanes: snap, cull, set up and rasterize LANES of them at once, with the
  * same arithmetic as setup_one and emit (the same words, bit for bit). Lanes whose triangle
  * does not fit the 32-bit edge functions (extent of 128 pixels or more) or whose box holds
@@ -216,14 +230,7 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
 {
     intv X[3], Y[3];
     floatv key[3];
-    for (int i = 0; i < 3; ++i) {
-        /* the lanes not taken here get a harmless corner (no conversion out of range) */
-        floatv x = SELECT((floatv)(0), qx[i], fast), y = SELECT((floatv)(0), qy[i], fast);
-        floatv w = projection == PROJECTION_PERSPECTIVE ? SELECT((floatv)(1), qw[i], fast) : (floatv)(1);
-        snapv(x, y, w, width, height, X + i, Y + i);
-        floatv iw = 1.0f / w;
-        key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - SELECT((floatv)(0), qz[i], fast) * iw);
-    }
+    snap_corners(fast, qx, qy, qz, qw, width, height, projection, X, Y, key);
     intv minx = VMIN(X[0], VMIN(X[1], X[2])), maxx = VMAX(X[0], VMAX(X[1], X[2]));
     intv miny = VMIN(Y[0], VMIN(Y[1], Y[2])), maxy = VMAX(Y[0], VMAX(Y[1], Y[2]));
     intv x0 = VMAX(-FLOOR_SUB(-(minx - SUBPIXEL / 2)), (intv)(0));
