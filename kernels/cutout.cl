@@ -46,7 +46,7 @@ kernel void cutout(global const int *tris, global const real *pos, global const 
         pixel_barycentrics(params, first, npix, width, height, PROJECTION, gather3(pos, i0), gather3(pos, i1),
                            gather3(pos, i2), &b1, &b2);
         realv b0 = 1 - b1 - b2;
-        StFrame f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, first, width, height,
+        StFrame f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, first, npix, width, height,
                              PROJECTION);
         intv bb = max(b, 0);
         op.v = sample_binding(tex, bb, f, TEX_FILTER).x;                  /* opacity */

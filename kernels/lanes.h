@@ -6,9 +6,8 @@
 
 /* ---- lanes: LANES pixels (vertices, faces) per work-item ----------------------------------
  * The shading stages give each work-item LANES consecutive pixels (or vertices, faces) and
- * compute them as `realv` vectors: PoCL vectorises explicit vector types, and its vector exp,
- * log, sqrt, fmin, fmax and select cost one call for all lanes (measured: exp and log 0.4 ns a
- * lane against 2.5 ns scalar). LANES is a build option that follows the device (clshade/
+ * compute them as `realv` vectors: PoCL vectorises explicit vector types (its builtins on a
+ * vector cost one call for all lanes; the hot ones are inline below). LANES is a build option that follows the device (clshade/
  * probe.py): 16 where the compiler targets AVX-512, 8 on AVX2, 4 on SSE or NEON, 1 on GPUs
  * (one pixel per work-item is their own vector). The host checks each width on each device
  * in a child process first: on a target without AVX-512, PoCL 3.0 breaks on builtins of
@@ -17,9 +16,9 @@
  * selects; a branch on a condition that holds for all lanes (all outside a spot cone) still
  * skips the work.
  *
- * Scalar comparisons give 1 and vector ones -1 for true, and any(), all() and select() read a
- * vector mask's sign bit, so lane code tests and picks through ANY, ALL and SELECT, which
- * mean the same at every width. */
+ * Scalar comparisons give 1 and vector ones -1 for true, and vector tests and picks read a
+ * mask's sign bit, so lane code tests and picks through ANY, ALL and SELECT, which mean the
+ * same at every width. */
 #ifndef LANES
 #error "LANES is a build option: the host passes the device's width (clshade/probe.py)"
 #endif
@@ -270,10 +269,10 @@ INLINE floatv long_to_floatv(longv e)
 }
 
 /* ---- inline elementary functions ----------------------------------------------------------
- * PoCL's exp, log, fmin, fmax and clamp are out-of-line calls (measured: exp and log were a
- * third of the Phong shading stage). In single precision these are inline, in IEEE arithmetic
- * throughout (no relaxed math: Inf and NaN keep their meaning); double precision builds call
- * the builtins. */
+ * PoCL's exp, log, fmin, fmax and clamp are out-of-line calls (exp and log held about a
+ * quarter of the Phong shading stage's profile; inline, the stage gained under 1 ms at 1080p).
+ * In single precision these are inline, in IEEE arithmetic throughout (no relaxed math: Inf and
+ * NaN keep their meaning); double precision builds call the builtins. */
 
 /* rint: |x| + 2^23 - 2^23 rounds to the nearest integer, ties to even, below 2^23; from 2^23 on
  * every float is an integer already. */

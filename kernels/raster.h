@@ -67,6 +67,29 @@ INLINE ulongv pack_visibilityv(floatv key, int tri)
 
 /* ---- reading the visibility: triangle and barycentrics per pixel -------------------------- */
 
+/* The pixel coordinates (x, y) of pixels first .. first + LANES - 1 of an image `width` wide
+ * (the last pixel again past npix): one division for the work-item, then steps along the row. */
+INLINE void pixel_coords(int first, int npix, int width, intv *px, intv *py)
+{
+    int last = npix - 1, y = min(first, last) / width, x = min(first, last) - y * width;
+    if (x + LANES <= width && first + LANES - 1 <= last) {      /* the lanes on one row: the common case */
+        *px = x + (intv)LANE_IOTA;
+        *py = (intv)(y);
+        return;
+    }
+    intv_lanes pl, ql;
+    for (int k = 0; k < LANES; ++k) {
+        pl.s[k] = x;
+        ql.s[k] = y;
+        if (first + k < last && ++x == width) {
+            x = 0;
+            ++y;
+        }
+    }
+    *px = pl.v;
+    *py = ql.v;
+}
+
 /* The lanes' triangles at pixels first .. first + LANES - 1 (the last pixel again past npix),
  * from their visibility words; -1 = background. */
 INLINE intv pixel_triangles(global const ulong *vis, int first, int npix)
@@ -86,24 +109,8 @@ INLINE void pixel_rays(global const real *params, int first, int npix, int width
                        const int projection, vec3v *o, vec3v *d)
 {
 #pragma OPENCL FP_CONTRACT OFF
-    int last = npix - 1, y = min(first, last) / width, x = min(first, last) - y * width;   /* one division */
     intv px, py;
-    if (x + LANES <= width && first + LANES - 1 <= last) {      /* the lanes on one row: the common case */
-        px = x + (intv)LANE_IOTA;
-        py = (intv)(y);
-    } else {
-        intv_lanes pl, ql;
-        for (int k = 0; k < LANES; ++k) {
-            pl.s[k] = x;
-            ql.s[k] = y;
-            if (first + k < last && ++x == width) {
-                x = 0;
-                ++y;
-            }
-        }
-        px = pl.v;
-        py = ql.v;
-    }
+    pixel_coords(first, npix, width, &px, &py);
     realv u = convert_realv(px) - (real)0.5 * (real)(width - 1);     /* exact */
     realv v = convert_realv(py) - (real)0.5 * (real)(height - 1);
     *d = add3(add3(v3_uniform(READ3(params, PARAM_RAY_DIRECTION)), scale3(v3_uniform(READ3(params, PARAM_RAY_DIRECTION_DU)), u)),

@@ -216,7 +216,7 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     TexRefs tex = {texels, levels, bindings, mat_slots, lut};
     StFrame f = {0, 0, 0, 0, 0, 0};
 #if HAS_TEXTURES
-    f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, first, width, height, PROJECTION);
+    f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, first, npix, width, height, PROJECTION);
 #endif
     vec3v t_diff = v3((realv)(1), (realv)(1), (realv)(1));  /* Gouraud and flat's textured diffuse */
 #if TEX_MODULATE

@@ -15,6 +15,7 @@
 
 #include "defs.h"
 #include "lanes.h"
+#include "raster.h"
 
 #ifndef HAS_TEXTURES
 #define HAS_TEXTURES 0
@@ -62,7 +63,8 @@ typedef struct { realv s, t, sx, tx, sy, ty; } StFrame;
  * st = sum E_i st_i / D, so d st / d x_ndc = sum_i g_i.x (st_i - st) / D (and y alike); a
  * pixel step is 2 / width in x_ndc and -2 / height in y_ndc. No finite differences. */
 INLINE StFrame st_frame(global const float4 *clip, global const real *uv, intv i0, intv i1, intv i2,
-                        realv b0, realv b1, realv b2, int first, int width, int height, const int projection)
+                        realv b0, realv b1, realv b2, int first, int npix, int width, int height,
+                        const int projection)
 {
     intv ids[3] = {i0, i1, i2};
     vec3v c[3];
@@ -81,19 +83,10 @@ INLINE StFrame st_frame(global const float4 *clip, global const real *uv, intv i
     StFrame f;
     f.s = b0 * u[0] + b1 * u[1] + b2 * u[2];
     f.t = b0 * w[0] + b1 * w[1] + b2 * w[2];
-    /* lane k's pixel is first + k: one division for the work-item, then steps along the row */
-    intv_lanes px, py;
-    int y = first / width, x = first - y * width;
-    for (int k = 0; k < LANES; ++k) {
-        px.s[k] = x;
-        py.s[k] = y;
-        if (++x == width) {
-            x = 0;
-            ++y;
-        }
-    }
-    realv xn = (convert_realv(px.v) + (real)0.5) / (real)width * 2 - 1;
-    realv yn = 1 - (convert_realv(py.v) + (real)0.5) / (real)height * 2;
+    intv px, py;                                  /* lane k's pixel is first + k */
+    pixel_coords(first, npix, width, &px, &py);
+    realv xn = (convert_realv(px) + (real)0.5) / (real)width * 2 - 1;
+    realv yn = 1 - (convert_realv(py) + (real)0.5) / (real)height * 2;
     vec3v P = v3(xn, yn, (realv)(1));
     vec3v g[3];
     realv D = 0;
