@@ -59,7 +59,8 @@ def device_label(device: cl.Device) -> str:
 
 def device_options(device: cl.Device) -> tuple:
     """Options that follow from the device, not the scene: CLS_BUILTINS on PoCL, whose
-    OpenCL builtins are calls that cost 10-40x their arithmetic (see kernels/lanes.h)."""
+    OpenCL builtins are calls that cost 10-40x their arithmetic (see kernels/lanes.h and
+    kernels/lanes_math.h)."""
     return ("-DCLS_BUILTINS=1",) if is_pocl(device) else ()
 
 

@@ -1,15 +1,15 @@
-/* lanes.h: precision, the lanes (LANES elements per work-item as vectors), and the
- * numerically stable helpers the lighting is written with.
+/* lanes.h: precision, the lanes (LANES elements per work-item as vectors), and their gathers;
+ * lanes_math.h (included at the end) adds the elementary functions and stable helpers.
  */
 #ifndef CLSHADE_LANES_H
 #define CLSHADE_LANES_H
 
 /* ---- lanes: LANES pixels (vertices, faces) per work-item ----------------------------------
  * The shading stages give each work-item LANES consecutive pixels (or vertices, faces) and
- * compute them as `realv` vectors: PoCL vectorises explicit vector types (its builtins on a
- * vector cost one call for all lanes; the hot ones are inline below). LANES is a build option that follows the device (clshade/
- * probe.py): 16 where the compiler targets AVX-512, 8 on AVX2, 4 on SSE or NEON, 1 on GPUs
- * (one pixel per work-item is their own vector). The host checks each width on each device
+ * compute them as `realv` vectors: PoCL vectorises explicit vector types (the elementary
+ * functions of lanes are inline, in lanes_math.h). LANES is a build option that follows the
+ * device (clshade/probe.py): 16 where the compiler targets AVX-512, 8 on AVX2, 4 on SSE or
+ * NEON, 1 on GPUs (one pixel per work-item is their own vector). The host checks each width on each device
  * in a child process first: on a target without AVX-512, PoCL 3.0 breaks on builtins of
  * 16-wide floats, and 8- or 16-wide doubles give wrong results or crash the compiler.
  * 3-vectors of lanes are `vec3v` (x, y, z as realv): structure of arrays. Branches become
@@ -268,119 +268,6 @@ INLINE floatv long_to_floatv(longv e)
     return CONVERT(float, LOW_INT(e >> 24)) * 16777216.0f + CONVERT(float, LOW_INT(e & 0xffffff));
 }
 
-/* ---- inline elementary functions ----------------------------------------------------------
- * PoCL's exp, log, fmin, fmax and clamp are out-of-line calls (exp and log held about a
- * quarter of the Phong shading stage's profile; inline, the stage gained under 1 ms at 1080p).
- * In single precision these are inline, in IEEE arithmetic throughout (no relaxed math: Inf and
- * NaN keep their meaning); double precision builds call the builtins. */
-
-/* rint: |x| + 2^23 - 2^23 rounds to the nearest integer, ties to even, below 2^23; from 2^23 on
- * every float is an integer already. */
-INLINE floatv rint_lanes(floatv x)
-{
-    floatv ax = AS(float, AS(int, x) & 0x7fffffff);
-    floatv r = (ax + 8388608.0f) - 8388608.0f;
-    r = SELECT(r, ax, ax >= 8388608.0f);
-    return AS(float, AS(int, r) | (AS(int, x) & (int)0x80000000));
-}
-
-#ifdef CLS_DOUBLE
-#define exp_lanes(y) exp(y)
-#define log_lanes(x) log(x)
-#else
-/* e^y = 2^n e^r, n = rint(y / ln 2), r = y - n ln 2 with ln 2 in two parts (Cody and Waite:
- * n ln2_hi is exact, so r is y's own precision), |r| <= ln 2 / 2. e^r is its Taylor series to
- * r^7 / 7! (the rest is below 0.35^8 / 8! = 6e-9, a tenth of a float step); 2^n is built in two
- * halves from exponent bits, so that gradual underflow and overflow to Inf come out of the
- * product. Below -104 (under the smallest float) 0, above 89 Inf, NaN stays NaN. */
-INLINE floatv exp_lanes(floatv y)
-{
-    floatv yc = SELECT(SELECT(y, -150.0f, y < -150.0f), 150.0f, y > 150.0f);   /* keeps k in range */
-    floatv n = rint_lanes(yc * 1.44269504088896341f);
-    floatv r = (y - n * 0.693359375f) + n * 2.12194440e-4f;
-    floatv p = 1.0f + r * (1.0f + r * (0.5f + r * (1.0f / 6 + r * (1.0f / 24 + r * (1.0f / 120
-               + r * (1.0f / 720 + r * (1.0f / 5040)))))));
-    intv k = CONVERT(int, n), k1 = k >> 1, k2 = k - k1;          /* 2^n = 2^k1 2^k2 */
-    floatv out = p * AS(float, (k1 + 127) << 23) * AS(float, (k2 + 127) << 23);
-    out = SELECT(out, 0.0f, y < -104.0f);
-    out = SELECT(out, INFINITY, y > 89.0f);
-    return SELECT(out, y, y != y);
-}
-
-/* log x = k ln 2 + log m for x = 2^k m, m in [sqrt(1/2), sqrt(2)); with s = (m - 1) / (m + 1)
- * (m - 1 is exact), log m = 2 atanh s = 2 (s + s^3/3 + s^5/5 + s^7/7 + s^9/9) with the rest
- * below 2e-9 relative (|s| <= 0.172). Denormal x is scaled by 2^23 first; log 0 = -Inf,
- * log of a negative or NaN is NaN, log Inf = Inf. */
-INLINE floatv log_lanes(floatv x)
-{
-    intv tiny = x < 1.17549435e-38f;
-    floatv xs = SELECT(x, x * 8388608.0f, tiny);
-    intv bits = AS(int, xs);
-    intv k = ((bits >> 23) & 0xff) - SELECT((intv)(127), (intv)(150), tiny);
-    floatv m = AS(float, (bits & 0x007fffff) | 0x3f800000);      /* [1, 2) */
-    intv high = m > 1.41421356f;
-    m = SELECT(m, m * 0.5f, high);
-    k = SELECT(k, k + 1, high);
-    floatv s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
-    floatv log_m = 2.0f * (s + s * s2 * (1.0f / 3 + s2 * (1.0f / 5 + s2 * (1.0f / 7 + s2 * (1.0f / 9)))));
-    floatv kf = CONVERT(float, k);
-    floatv out = kf * 0.693359375f + (log_m - kf * 2.12194440e-4f);
-    out = SELECT(out, -INFINITY, x == 0.0f);
-    out = SELECT(out, x, x == INFINITY);
-    return SELECT(out, NAN, x < 0.0f || x != x);
-}
-#endif
-
-/* ---- stable helpers ---------------------------------------------------------------------- */
-
-/* |a| without overflow or underflow in the squares (as OpenCL's length): where the sum of
- * squares leaves the safe range, a is scaled by its largest component first. */
-INLINE realv lengthv(vec3v a)
-{
-    realv s = dotv(a, a);
-    realv plain = sqrt(s);
-    maskv safe = s >= REAL_SAFE_MIN && s <= REAL_MAX;
-    if (ALL(safe)) return plain;                              /* the common case */
-    realv m = fmax(fabs(a.x), fmax(fabs(a.y), fabs(a.z)));
-    vec3v u = scale3(a, 1 / m);
-    realv scaled = SELECT((realv)(0), m * sqrt(dotv(u, u)), m > 0);
-    return SELECT(scaled, plain, safe);
-}
-
-/* n / |n|, or `fallback` for a zero, denormal-length or non-finite vector. */
-INLINE vec3v safe_normalize(vec3v n, vec3v fallback)
-{
-    realv len = lengthv(n);
-    return select3(fallback, scale3(n, 1 / len), len > 0 && len <= REAL_MAX);
-}
-
-/* log(1 + x) from log alone: log(u) x / (u - 1) with u = fl(1 + x) cancels u's rounding
- * (Goldberg), so it stays accurate for tiny x. */
-INLINE realv log1pv(realv x)
-{
-    realv u = 1 + x;
-    return SELECT(log_lanes(u) * (x / (u - 1)), x, u == 1);
-}
-
-/* (1 - t)⁺ ^ e for t in [0, 2], with 0^0 := 1.
- * The caller passes t = 1 - cos directly (as |a - b|^2 / 2), so large exponents see the
- * small quantity t itself instead of the rounding left after subtracting from 1; log1p keeps
- * log(1 - t) accurate for tiny t. */
-INLINE realv pow_one_minus(realv t, realv e)
-{
-    realv r = exp_lanes(e * log1pv(-t));
-    r = SELECT(r, (realv)(0), t >= 1);       /* base (1 - t) <= 0 */
-    return SELECT(r, (realv)(1), e == 0);    /* 0^0 := 1, and x^0 = 1 */
-}
-
-/* d = 1 / (s_c + s_l r + s_q r^2); a zero or underflowing denominator gives the largest
- * finite d, so the clamped result saturates instead of turning into Inf or NaN. */
-INLINE realv attenuation(real3 k, realv r)
-{
-    realv denom = k.x + (k.y + k.z * r) * r;
-    realv d = 1 / denom;
-    return SELECT((realv)(REAL_MAX), d, denom > 0 && d <= REAL_MAX);
-}
-
+#include "lanes_math.h"          /* inline elementary functions and the stable helpers */
 
 #endif

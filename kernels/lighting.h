@@ -11,6 +11,7 @@
 typedef struct {
     vec3v ambient, diffuse, specular, emissive;
     realv shininess;
+    uint int_shininess;      /* the lanes' shared shininess where it is a small integer, else 0 */
 } Material;
 
 /* The lanes' materials; with per-vertex colours the vertex colour replaces ambient and
@@ -25,12 +26,14 @@ INLINE Material load_material(global const real *materials, intv m, vec3v vertex
         mat.specular = v3_uniform(READ3(r, MAT_SPECULAR));
         mat.emissive = v3_uniform(READ3(r, MAT_EMISSIVE));
         mat.shininess = (realv)(r[MAT_SHININESS]);
+        mat.int_shininess = int_exponent(r[MAT_SHININESS]);
     } else {
         mat.ambient = gather3_record(materials, m, MAT_STRIDE, MAT_AMBIENT);
         mat.diffuse = gather3_record(materials, m, MAT_STRIDE, MAT_DIFFUSE);
         mat.specular = gather3_record(materials, m, MAT_STRIDE, MAT_SPECULAR);
         mat.emissive = gather3_record(materials, m, MAT_STRIDE, MAT_EMISSIVE);
         mat.shininess = gather(materials, m, MAT_STRIDE, MAT_SHININESS);
+        mat.int_shininess = 0;
     }
 #if VERTEX_COLOR
     maskv use = gather(materials, m, MAT_STRIDE, MAT_VERTEX_COLOR) != 0;
@@ -72,7 +75,9 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
         realv t = (real)0.5 * dotv(a, a);
         maskv inside = t <= L[LIGHT_SPOT_TMAX];                           /* -l . s_dir >= cos(s_cut) */
         if (!ANY(inside)) return v3((realv)(0), (realv)(0), (realv)(0));
-        c_spot = SELECT((realv)(0), pow_one_minus(t, (realv)(L[LIGHT_SPOT_EXPONENT])), inside);
+        uint e = int_exponent(L[LIGHT_SPOT_EXPONENT]);
+        c_spot = e ? pow_one_minus_int(t, e) : pow_one_minus(t, (realv)(L[LIGHT_SPOT_EXPONENT]));
+        c_spot = SELECT((realv)(0), c_spot, inside);
     }
 
     realv d = 1;
@@ -92,7 +97,8 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
     realv t = (real)0.5 * dotv(n_minus_h, n_minus_h);        /* 1 - n . h */
     maskv lit = len_lv > 0;                                  /* l + v = 0: no highlight */
     if (model == LIGHT_MODEL_OPENGL) lit = lit && n_dot_l > 0;
-    realv s = SELECT((realv)(0), pow_one_minus(t, m.shininess), lit);
+    realv s = m.int_shininess ? pow_one_minus_int(t, m.int_shininess) : pow_one_minus(t, m.shininess);
+    s = SELECT((realv)(0), s, lit);
     specular = scale3(tint3(m.specular, READ3(L, LIGHT_SPECULAR)), s);
 #endif
 
@@ -166,7 +172,7 @@ INLINE realv facing(vec3v g, vec3v p0, real3 forward, const int projection)
 /* Fog distance z_p of eye-relative points p: |z| in eye space, or Euclidean distance. */
 INLINE realv fog_distance(const int distance, vec3v p, real3 forward)
 {
-    return distance == FOG_DEPTH ? fabs(dotv(p, v3_uniform(forward))) : lengthv(p);
+    return distance == FOG_DEPTH ? fabs_lanes(dotv(p, v3_uniform(forward))) : lengthv(p);
 }
 
 /* fog_factor f(z), clamped to [0, 1]. fog: the fog parameter record (defs.h) */

@@ -71,7 +71,7 @@ INLINE ulongv pack_visibilityv(floatv key, int tri)
  * (the last pixel again past npix): one division for the work-item, then steps along the row. */
 INLINE void pixel_coords(int first, int npix, int width, intv *px, intv *py)
 {
-    int last = npix - 1, y = min(first, last) / width, x = min(first, last) - y * width;
+    int last = npix - 1, y = MIN_(first, last) / width, x = MIN_(first, last) - y * width;
     if (x + LANES <= width && first + LANES - 1 <= last) {      /* the lanes on one row: the common case */
         *px = x + (intv)LANE_IOTA;
         *py = (intv)(y);
@@ -94,12 +94,15 @@ INLINE void pixel_coords(int first, int npix, int width, intv *px, intv *py)
  * from their visibility words; -1 = background. */
 INLINE intv pixel_triangles(global const ulong *vis, int first, int npix)
 {
-    intv tri;
-#define TRI_LANE(k) { ulong word = vis[MIN_(first + 0x##k, npix - 1)]; \
-                      LANE(tri, k) = word == 0 ? -1 : (int)(0xffffffffu - (uint)word); }
-    EACH_LANE(TRI_LANE)
-#undef TRI_LANE
-    return tri;
+    ulongv word;
+    if (first + LANES <= npix) {
+        word = *(global const ulongv *)(vis + first);      /* aligned: first is a multiple of LANES */
+    } else {
+#define WORD_LANE(k) LANE(word, k) = vis[MIN_(first + 0x##k, npix - 1)];
+        EACH_LANE(WORD_LANE)
+#undef WORD_LANE
+    }
+    return (intv)(-1) - LOW_INT(AS(long, word));   /* ~(low 32 bits): the id, and -1 for word 0 */
 }
 
 /* The rays through the lanes' pixel centres, eye-relative: o + s d. params: the frame record,

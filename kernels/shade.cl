@@ -80,7 +80,8 @@ INLINE Material textured(Material m, TexRefs tex, intv mat, StFrame f, const int
 #endif
 #if TEX_SHININESS
     vec3v sh = SLOT_VALUE(SLOT_SHININESS);
-    m.shininess = SELECT(m.shininess, fmax(sh.x, (real)0), has);
+    m.shininess = SELECT(m.shininess, fmax_lanes(sh.x, (realv)(0)), has);
+    if (ANY(has)) m.int_shininess = 0;
 #endif
 #undef SLOT_VALUE
     return m;
@@ -98,22 +99,47 @@ INLINE realv srgb_encode(realv c)
                   c <= (real)0.0031308);
 }
 
+/* round(255 c) for c in [0, 1], to nearest (even): below 2^23 (2^52 in double), adding that
+ * and taking it away again leaves the rounded integer. */
+INLINE uintv to_byte(realv c)
+{
+#pragma OPENCL FP_CONTRACT OFF
+#ifdef CLS_DOUBLE
+    const real shift = 4503599627370496.0;
+#else
+    const real shift = 8388608.0f;
+#endif
+    realv x = c * 255;
+    return CONVERT(uint, (x + shift) - shift);
+}
+
 /* The lanes' pixels below npix, through the display transform (DISPLAY: none | srgb) to 8 bits:
  * rgba = round(255 c), alpha 255; with store_float also the linear colour (c, 1). */
 INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int store_float, vec3v c,
                          int first, int npix, const int16 rt)
 {
-    realv_lanes x = {c.x}, y = {c.y}, z = {c.z};
-    if (store_float)
+    if (store_float) {
+        realv_lanes x = {c.x}, y = {c.y}, z = {c.z};
         for (int k = 0; k < LANES && first + k < npix; ++k) color[first + k] = (real4)(x.s[k], y.s[k], z.s[k], 1);
-    if (DISPLAY == DISPLAY_SRGB) {                /* c in [0, 1]: so is its encoding, but for rounding */
-        x.v = clamp01(srgb_encode(c.x));
-        y.v = clamp01(srgb_encode(c.y));
-        z.v = clamp01(srgb_encode(c.z));
     }
-    for (int k = 0; k < LANES && first + k < npix; ++k)      /* round to nearest (even) */
-        rgba[first + k] = (uchar4)((uchar)r_rint(x.s[k] * 255), (uchar)r_rint(y.s[k] * 255),
-                                   (uchar)r_rint(z.s[k] * 255), 255);
+    if (DISPLAY == DISPLAY_SRGB) {                /* c in [0, 1]: so is its encoding, but for rounding */
+        c.x = clamp01(srgb_encode(c.x));
+        c.y = clamp01(srgb_encode(c.y));
+        c.z = clamp01(srgb_encode(c.z));
+    }
+    /* the pixels as little-endian words r | g << 8 | b << 16 | a << 24, stored at once where
+       all lanes are pixels (rgba + first is aligned to the vector: first is a multiple of
+       LANES) */
+    uintv word = to_byte(c.x) | to_byte(c.y) << 8 | to_byte(c.z) << 16 | 0xff000000u;
+#ifdef __ENDIAN_LITTLE__
+    if (first + LANES <= npix) {
+        *(global uintv *)(rgba + first) = word;
+        return;
+    }
+#endif
+    union { uintv v; uint s[LANES]; } w = {word};
+    for (int k = 0; k < LANES && first + k < npix; ++k)
+        rgba[first + k] = (uchar4)(w.s[k] & 0xff, (w.s[k] >> 8) & 0xff, (w.s[k] >> 16) & 0xff, 255);
 }
 
 /* Phong: the lighting equation at the pixel, with the interpolated position and normal (and

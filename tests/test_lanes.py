@@ -1,4 +1,4 @@
-"""kernels/lanes.h's inline elementary functions (single precision) against numpy's float64:
+"""kernels/lanes_math.h's inline elementary functions (single precision) against numpy's float64:
 exp within 1 ulp and log within 2 ulp wherever the result is a normal float, the IEEE special
 values kept, and (1 - t)^e as the lighting evaluates it; at every vector width."""
 import numpy as np
@@ -66,3 +66,47 @@ def test_inline_exp_log_and_power(renderer, lanes):
         assert same[special].all(), f"{name} of {x[special & ~same][:5]}"
     assert not np.isnan(got[2]).any()
     assert np.abs(got[2] - want_pow).max() < 2e-7                # under a thousandth of an 8-bit step
+
+
+INT_SOURCE = """
+#include "defs.h"
+#include "lanes.h"
+kernel void power(global const float *t, global const float *e, global float *out, global uint *ints)
+{
+    int i = get_global_id(0) * LANES;
+    union { floatv v; float s[LANES]; } tt, r;
+    for (int k = 0; k < LANES; ++k) tt.s[k] = t[i + k];
+    uint n = int_exponent(e[0]);
+    r.v = n ? pow_one_minus_int(tt.v, n) : pow_one_minus(tt.v, (floatv)(e[0]));
+    for (int k = 0; k < LANES; ++k) out[i + k] = r.s[k];
+    if (i == 0) ints[0] = n;
+}
+"""
+
+
+@pytest.mark.parametrize("lanes", [1, 8])
+@pytest.mark.parametrize("e", [1.0, 2.0, 3.0, 7.0, 64.0, 127.0, 128.0, 129.0, 1000.0, 55.999996, 0.5])
+def test_integer_powers(renderer, lanes, e):
+    """(1 - t)^e by repeated squaring where e is an integer in [1, 128] (int_exponent says so),
+    within 2e float steps relative as lanes_math.h says; exp and log elsewhere."""
+    ctx, q = renderer.context, renderer.queue
+    prog = cl.Program(ctx, INT_SOURCE).build(options=[f"-I{kernel_dir()}", f"-DLANES={lanes}"])
+    rng = np.random.default_rng(5)
+    t = np.concatenate([10 ** rng.uniform(-9, 0.3, 4096), [0.0, 1.0, 2.0, 0.5, 1e-30, 0.999]]).astype(np.float32)
+    t = np.resize(t, -(-len(t) // 16) * 16)
+    mf = cl.mem_flags
+    tb = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=t)
+    eb = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.array([e], np.float32))
+    ob, ib = cl.Buffer(ctx, mf.WRITE_ONLY, t.nbytes), cl.Buffer(ctx, mf.WRITE_ONLY, 4)
+    prog.power(q, (len(t) // lanes,), (16 // lanes,), tb, eb, ob, ib)
+    got, n = np.empty_like(t), np.zeros(1, np.uint32)
+    cl.enqueue_copy(q, got, ob)
+    cl.enqueue_copy(q, n, ib)
+    e32 = float(np.float32(e))
+    assert n[0] == (int(e32) if e32 == int(e32) and 1 <= e32 <= 128 else 0)
+    td = t.astype(np.float64)
+    want = np.where(td >= 1, 0.0, np.abs(1 - td) ** e32)
+    if n[0]:
+        assert (np.abs(got - want) <= want * (2 * e32 + 2) * 2.0 ** -24 + 1e-37).all()
+    assert np.abs(got - want).max() < 1.5e-5                  # under half a percent of an 8-bit step
+    assert not np.isnan(got).any()
