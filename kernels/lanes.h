@@ -246,7 +246,8 @@ INLINE intv gather_int(global const int *p, intv idx, int stride, int offset)
 /* Lanes from consecutive elements first..first+LANES-1; lanes past n read element n - 1. */
 INLINE intv lane_index(int first, int n)
 {
-    return first + LANES <= n ? first + (intv)LANE_IOTA : min(first + (intv)LANE_IOTA, (intv)(n - 1));
+    intv i = first + (intv)LANE_IOTA;
+    return first + LANES <= n ? i : SELECT(i, (intv)(n - 1), i > n - 1);
 }
 /* Store lane k's colour to out[stride * (first + k) + offset], for lanes below n. */
 INLINE void scatter3(global real *out, vec3v c, int first, int n, int stride, int offset)

@@ -58,7 +58,9 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
     for (int k = 0; k < LANES; ++k) lanes.s[k] = x0 + k < width ? floor[y * width + x0 + k] : 0;
     ulongv below = lanes.v;
 #endif
-    longv px = ((longv)LANE_IOTA + x0) * SUBPIXEL + SUBPIXEL / 2;
+    /* the pixel centres' x as 32-bit values widened: each a * px below is one 32 x 32 -> 64-bit
+       product (a is an int), not a full 64-bit one */
+    longv px = CONVERT(long, ((intv)LANE_IOTA + x0) * SUBPIXEL + SUBPIXEL / 2);
     long py = (long)y * SUBPIXEL + SUBPIXEL / 2;
     for (int i = tile_start[tile]; i < tile_start[tile + 1]; ++i) {
         global const SetupTri *t = large + tile_list[i];

@@ -52,6 +52,14 @@
 #pragma OPENCL EXTENSION cl_khr_int64_extended_atomics : enable
 #endif
 
+/* The 64-bit atomic max of the small triangles' words: PoCL's atom_max is a call (which spills
+ * every live vector around it), clang's builtin the same compare-and-swap loop inline. */
+#if CLS_BUILTINS && __has_builtin(__atomic_fetch_max)
+#define ATOM_MAX(p, w) __atomic_fetch_max(p, w, __ATOMIC_RELAXED)
+#else
+#define ATOM_MAX(p, w) atom_max(p, w)
+#endif
+
 #ifndef PROJECTION
 #define PROJECTION PROJECTION_PERSPECTIVE
 #endif
@@ -141,7 +149,7 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
 #if CUTOUT
                         if (word >= floor[y * width + x]) word = 0;         /* peeled: behind the cut only */
 #endif
-                        if (word > *v) atom_max(v, word);   /* a plain read first: most lose */
+                        if (word > *v) ATOM_MAX(v, word);   /* a plain read first: most lose */
                     }
                 }
                 e0 += step_x[0]; e1 += step_x[1]; e2 += step_x[2];
@@ -274,7 +282,7 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
     intv n_box = SELECT((intv)(0), (x1 - x0 + 1) * (y1 - y0 + 1), fast);
     intv_lanes nb = {n_box}, tl = {tri};
     int steps = 0;
-    for (int k = 0; k < LANES; ++k) steps = max(steps, nb.s[k]);
+    for (int k = 0; k < LANES; ++k) steps = MAX_(steps, nb.s[k]);
     intv x = x0, y = y0;
     for (int j = 0; j < steps; ++j) {
         intv px = x * SUBPIXEL + SUBPIXEL / 2, py = y * SUBPIXEL + SUBPIXEL / 2;
@@ -295,7 +303,7 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
 #if CUTOUT
                 if (word >= floor[pix]) word = 0;                 /* peeled: behind the cut only */
 #endif
-                if (word > *v) atom_max(v, word);                 /* a plain read first: most lose */
+                if (word > *v) ATOM_MAX(v, word);                 /* a plain read first: most lose */
             }
         }
         intv wrap = x >= x1, more = j + 1 < n_box;  /* next pixel of the box, row by row; none past it */
