@@ -9,6 +9,7 @@ compiled in, counts and modes read at run time from the kernel argument ``rt``.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,6 +51,7 @@ class FeatureSet:
     double: bool
     specialized: bool = True
     light_ranges: bool = False                 # light culling: some light has a finite range
+    light_tiles: bool = False                  # and per-tile light lists for Phong (light_tiles.cl)
     texture_slots: frozenset = frozenset()     # TextureSlot values that a texture feeds
     texture_filter: int = 0                    # TextureFilter, 0 = no textures
 
@@ -68,6 +70,11 @@ class FeatureSet:
         diffuse = TextureSlot.DIFFUSE in self.texture_slots if self.specialized else True
         return (self.textures or not self.specialized) and diffuse and bool(
             self.shading_modes & {ShadingMode.GOURAUD, ShadingMode.FLAT} or not self.specialized)
+
+    @property
+    def mask_words(self) -> int:
+        """32-bit words of a tile's light list (light_tiles.cl): a bit for every light."""
+        return max(1, -(-(self.num_directional + self.num_point + self.num_spot) // 32))
 
     # --- which stages and buffers the frame needs --------------------------------------------
     @property
@@ -139,6 +146,8 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
     slots = scene.textures.slots_used(used) if scene.textures is not None and len(scene.uv) else frozenset()
     mat_ambient = any_nonzero(scene.mat_ambient[used]) or vertex_color or TextureSlot.DIFFUSE in slots
     fog = s.fog
+    modes = frozenset(ShadingMode(int(m)) for m in np.unique(scene.tri_shading))
+    culled = bool(s.light_cull and np.isfinite(light_ranges(scene)).any())
     return FeatureSet(
         num_directional=counts["directional"], num_point=counts["point"], num_spot=counts["spot"],
         attenuation=bool(len(atten) and np.any(atten != np.array([1, 0, 0], np.float32))),
@@ -149,7 +158,7 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         global_ambient=any(c != 0 for c in s.global_ambient) and mat_ambient,
         vertex_color=vertex_color,
         two_sided=bool(np.any(scene.tri_double_sided)),
-        shading_modes=frozenset(ShadingMode(int(m)) for m in np.unique(scene.tri_shading)),
+        shading_modes=modes,
         light_model=LightModel(s.light_model),
         fog_mode=FogMode(fog.mode), fog_distance=int(fog.distance),
         fog_evaluation=int(fog.evaluation),
@@ -158,7 +167,9 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         exposure=float(s.exposure) != 0.0, display=Display(s.display),
         double=precision == "double", specialized=specialize,
         texture_slots=slots, texture_filter=int(s.texture_filter) if slots else 0,
-        light_ranges=bool(s.light_cull and np.isfinite(light_ranges(scene)).any()),
+        light_ranges=culled,
+        light_tiles=culled and specialize and ShadingMode.PHONG in modes
+        and scene.camera.projection == Projection.PERSPECTIVE and os.environ.get("CLSHADE_LIGHT_TILES", "1") != "0",
     )
 
 
@@ -193,6 +204,8 @@ def defines(fs: FeatureSet) -> dict:
         })
         d["CUTOUT"] = b(fs.cutouts)
         d["HAS_LIGHT_RANGE"] = b(fs.light_ranges)
+        d["LIGHT_TILES"] = b(fs.light_tiles)
+        d["MASK_WORDS"] = str(fs.mask_words)
         if fs.textures:
             d.update({"HAS_TEXTURES": "1", "TEX_FILTER": str(fs.texture_filter)})
             d.update({f"TEX_{slot.name}": b(slot in fs.texture_slots) for slot in TextureSlot})
@@ -218,6 +231,7 @@ STAGE_DEFINES = {
     "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT"),      # which used-marks it writes
     "bin": ("TILE",),
     "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
+    "light_tiles": ("TILE", "CLS_DOUBLE", "NUM_DIRECTIONAL", "NUM_POINT", "NUM_SPOT", "MASK_WORDS"),
 }
 
 

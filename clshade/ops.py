@@ -263,8 +263,21 @@ def vertex_fog(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, table) -> cl.Bu
     return vfog
 
 
+def light_tiles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer) -> cl.Buffer:
+    """Each screen tile's list of the positional lights that may reach one of its pixels
+    (light_tiles.cl: from the tile's depth range in ``vis``), for Phong's light culling:
+    (tiles, mask_words) uint32 bit masks."""
+    tiles_x, tiles_y = -(-ds.width // TILE), -(-ds.height // TILE)
+    n = tiles_x * tiles_y
+    masks = fb.get("tile_lights", 4 * ds.fs.mask_words * n)
+    kern = k.kernel("light_tiles", "light_tiles", _options(ds, "light_tiles"))
+    kern(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), vis, ds.get("lights"), ds.get("params"), masks,
+         np.int32(ds.width), np.int32(ds.height), np.int32(tiles_x), np.int32(n))
+    return masks
+
+
 def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcolor, fcolor, table, vfog,
-          clip=None, store_float: bool = False) -> tuple:
+          clip=None, store_float: bool = False, tiles=None) -> tuple:
     """The image from the visibility words ``vis`` (the barycentrics come from each pixel's ray,
     shade.cl): (the (H, W, 4) uint8 image in a host array reused by the next frame, the float
     colour buffer, written only with ``store_float``)."""
@@ -279,7 +292,7 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcol
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
          table if table is not None else d, np.int32(ds.fog_n), vfog if vfog is not None else d,
          clip if clip is not None else d, *texture_args(ds),
-         rgba, color, np.int32(store_float), np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
+         tiles if tiles is not None else d, np.int32(-(-ds.width // TILE)), rgba, color, np.int32(store_float), np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     out = fb.host("image", (ds.height, ds.width, 4), np.uint8)
     cl.enqueue_copy(q, out, rgba)
     return out, color

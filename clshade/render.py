@@ -195,7 +195,9 @@ class Renderer:
         vfog = stage("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
         vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb, used[0]) if fs.needs_vertex_lighting else None
         fcolor = stage("light_faces", ops.light_faces, k, q, ds, fb, used[1]) if fs.needs_face_lighting else None
-        image, color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip, store_float)
+        tiles = stage("light_tiles", ops.light_tiles, k, q, ds, fb, vis) if fs.light_tiles else None
+        image, color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip, store_float,
+                             tiles)
         return image, markers, stats, vis, color
 
     def _read_back(self, frame: Frame, ds, fs: FeatureSet, vis, color):

@@ -155,6 +155,12 @@ typedef intv maskv;
 #define f_rint(x) rint(x)
 #define r_isfinite(x) isfinite(x)
 #endif
+/* the index of the lowest bit set in a nonzero uint */
+#if CLS_BUILTINS
+#define CTZ(b) __builtin_ctz(b)
+#else
+#define CTZ(b) popcount(((b) & (0u - (b))) - 1u)
+#endif
 #define MIN_(a, b) ((a) < (b) ? (a) : (b))
 #define MAX_(a, b) ((a) > (b) ? (a) : (b))
 

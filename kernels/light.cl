@@ -43,14 +43,14 @@ INLINE void light_parts(vec3v p, vec3v n, vec3v v, Material m, maskv textured, g
     Material m0 = m;
     m0.diffuse = select3(m.diffuse, zero, textured);
     m0.ambient = select3(m.ambient, zero, textured);
-    *es = lighting(p, n, v, m0, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
+    *es = lighting(p, n, v, m0, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, 0);
     *a = zero;
     if (!ANY(textured)) return;
     Material m1 = m;
     m1.ambient = m1.diffuse = one;
     m1.specular = m1.emissive = zero;
     vec3v A = fmin3v(lighting_sum(p, n, v, m1, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT,
-                                  LIGHT_MODEL, A_CAP), A_CAP);
+                                  LIGHT_MODEL, A_CAP, 0), A_CAP);
     *a = select3(zero, A, textured);
 }
 
@@ -75,7 +75,7 @@ INLINE void store_parts(global real *out, vec3v p, vec3v n, vec3v v, Material m,
     scatter3(out, es, first, n_out, stride, offset);
     scatter3(out, a, first, n_out, stride, offset + 3);
 #else
-    scatter3(out, lighting(p, n, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL),
+    scatter3(out, lighting(p, n, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, 0),
              first, n_out, stride, offset);
 #endif
 }

@@ -6,6 +6,10 @@
 #include "defs.h"
 #include "lanes.h"
 
+#ifndef LIGHT_TILES
+#define LIGHT_TILES 0
+#endif
+
 /* ---- the lighting equation (SPEC section 1 and 2) ------------------------------------------ */
 
 typedef struct {
@@ -121,10 +125,12 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
 #define A_CAP ((real)1e30)
 
 /* i_tot = a_glob m_amb + m_emi + sum over lights, times 2^EV (exposure), before the clamp.
- * Lights are stored directional first, then point, then spot. params: the frame record. */
+ * Lights are stored directional first, then point, then spot. params: the frame record.
+ * tile_mask: with LIGHT_TILES, the positional lights that may reach the lanes' tile
+ * (light_tiles.cl), MASK_WORDS words; 0 = all of them. */
 INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
                           global const real *params, const int n_dir, const int n_point,
-                          const int n_spot, const int model, const real cap)
+                          const int n_spot, const int model, const real cap, const uint *tile_mask)
 {
     real3 global_ambient = READ3(params, PARAM_GLOBAL_AMBIENT);
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
@@ -136,10 +142,24 @@ INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const re
 #endif
     for (int k = 0; k < n_dir; ++k)
         c = add3(c, one_light(LIGHT_DIRECTIONAL, model, lights + k * LIGHT_STRIDE, p, n, v, m, cap));
-    for (int k = 0; k < n_point; ++k)
-        c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m, cap));
-    for (int k = 0; k < n_spot; ++k)
-        c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m, cap));
+#if LIGHT_TILES
+    if (tile_mask) {                                         /* the tile's lights only */
+        for (int w = 0; w < MASK_WORDS; ++w)
+            for (uint bits = tile_mask[w]; bits != 0; bits &= bits - 1) {
+                int k = 32 * w + CTZ(bits);
+                if (k < n_dir + n_point)
+                    c = add3(c, one_light(LIGHT_POINT, model, lights + k * LIGHT_STRIDE, p, n, v, m, cap));
+                else
+                    c = add3(c, one_light(LIGHT_SPOT, model, lights + k * LIGHT_STRIDE, p, n, v, m, cap));
+            }
+    } else
+#endif
+    {
+        for (int k = 0; k < n_point; ++k)
+            c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m, cap));
+        for (int k = 0; k < n_spot; ++k)
+            c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m, cap));
+    }
 #if HAS_EXPOSURE
     c = scale3(c, (realv)(params[PARAM_EXPOSURE]));          /* exposure: the camera sees all of it */
 #endif
@@ -149,9 +169,9 @@ INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const re
 /* i_tot clamped to [0, 1] (SPEC section 1) */
 INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
                       global const real *params, const int n_dir, const int n_point,
-                      const int n_spot, const int model)
+                      const int n_spot, const int model, const uint *tile_mask)
 {
-    return clamp01v(lighting_sum(p, n, v, m, lights, params, n_dir, n_point, n_spot, model, (real)2));
+    return clamp01v(lighting_sum(p, n, v, m, lights, params, n_dir, n_point, n_spot, model, (real)2, tile_mask));
 }
 
 /* View vectors from p (eye-relative) to the eye at the origin. */

@@ -16,6 +16,8 @@
  *   vfog         (V)      real   in   per-vertex fog factors (FOG_VERTEX)
  *   clip         (V)      float4 in   clip-space positions (read only with textures: st derivatives)
  *   uv, texels, levels, bindings, mat_slots, lut      in   textures (texture.h; HAS_TEXTURES only)
+ *   tile_lights  (tiles*MASK_WORDS) uint in  with LIGHT_TILES: each tile's positional lights
+ *                                     (light_tiles.cl); tiles_x tiles a row
  *   rgba         (P)      uchar4 out  the image: round(255 c) after the display transform (DISPLAY:
  *                                     none | srgb)
  *   color        (P)      real4  out  with store_float (read back): the linear colour in [0, 1], alpha 1
@@ -147,7 +149,8 @@ INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int sto
 INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv i0, intv i1, intv i2,
                          intv mat, global const real *nrm, global const real *colors,
                          global const real *materials, TexRefs tex, StFrame f,
-                         global const real *lights, global const real *params, const int16 rt)
+                         global const real *lights, global const real *params, const uint *tile_mask,
+                         const int16 rt)
 {
     vec3v v = view_vector(p, READ3(params, PARAM_FORWARD));
     vec3v n_interp = add3(add3(scale3(gather3(nrm, i0), b0), scale3(gather3(nrm, i1), b1)),
@@ -163,8 +166,25 @@ INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv
     m = textured(m, tex, mat, f, TEX_FILTER);
 #endif
     return lighting(p, n, v, m, lights, params,
-                    NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL);
+                    NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, tile_mask);
 }
+
+#if LIGHT_TILES
+/* The positional lights that may reach any of the lanes' pixels: their tiles' lists, or'ed. */
+INLINE void lanes_tile_mask(global const uint *tile_lights, int first, int npix, int width, int tiles_x,
+                            uint *mask)
+{
+    intv px, py;
+    pixel_coords(first, npix, width, &px, &py);
+    intv tile = py / TILE * tiles_x + px / TILE;
+    int t0 = FIRST_LANE(tile);
+    for (int i = 0; i < MASK_WORDS; ++i) mask[i] = tile_lights[t0 * MASK_WORDS + i];
+    if (ALL(tile == t0)) return;
+    intv_lanes tl = {tile};
+    for (int k = 1; k < LANES; ++k)
+        for (int i = 0; i < MASK_WORDS; ++i) mask[i] |= tile_lights[tl.s[k] * MASK_WORDS + i];
+}
+#endif
 
 /* SPEC section 7: clamp(E + S + t A) */
 INLINE vec3v modulated(vec3v es, vec3v a, vec3v t)
@@ -210,7 +230,7 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
                   global const real *vfog, global const float4 *clip, global const real *uv,
                   global const uchar4 *texels, global const int *levels, global const real *bindings,
                   global const int *mat_slots, global const real *lut,
-                  global uchar4 *rgba, global real4 *color, const int store_float,
+                  global const uint *tile_lights, const int tiles_x, global uchar4 *rgba, global real4 *color, const int store_float,
                   const int npix, const int width, const int height, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
@@ -264,8 +284,14 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_PHONG
     if (N_MODES == 1 || ANY(MODE_IS(SHADING_PHONG))) {
+        const uint *tile_mask = 0;                        /* 0: every light */
+#if LIGHT_TILES
+        uint mask[MASK_WORDS];
+        lanes_tile_mask(tile_lights, first, npix, width, tiles_x, mask);
+        tile_mask = mask;
+#endif
         vec3v phong = phong_lanes(p, side, b0, b1, b2, i0, i1, i2, mat, nrm, colors, materials,
-                                  tex, f, lights, params, rt);
+                                  tex, f, lights, params, tile_mask, rt);
         PICK(c, phong, SHADING_PHONG);
     }
 #endif

@@ -69,3 +69,47 @@ def test_kernels_and_reference_cull_alike(renderer):
     covered = frame.vis_tri >= 0
     err = np.abs(frame.color[..., :3][covered] - ref[covered]).max(axis=1)
     assert np.mean(err > 1e-5) < 0.01 and err.max() <= CULL_STEP + 1e-5
+
+
+def _tile_masks(renderer, scene):
+    """The tile lists of the last frame: (tiles, lights) bool."""
+    import pyopencl as cl
+    fs = features_of(scene)
+    tiles_x, tiles_y = -(-scene.settings.width // 16), -(-scene.settings.height // 16)
+    words = np.empty((tiles_x * tiles_y, fs.mask_words), np.uint32)
+    cl.enqueue_copy(renderer.queue, words, renderer.frame_buffers.get("tile_lights", words.nbytes))
+    bits = np.unpackbits(words.view(np.uint8).reshape(len(words), -1), axis=1, bitorder="little")
+    return bits[:, :scene.num_lights].astype(bool), tiles_x
+
+
+def test_tile_lists_keep_every_light_a_pixel_is_within_range_of(renderer):
+    """Phong's per-tile light lists (light_tiles.cl) are conservative: wherever a covered pixel
+    lies within a light's range, the light is on its tile's list; and they do leave lights out."""
+    scene = floor_scene(lamps(), material=MAT, size=(160, 120), extent=(10.0, 60.0)).with_settings(light_cull=True)
+    assert features_of(scene).light_tiles
+    frame = renderer.render(scene, read_back=True)
+    assert "light_tiles" in frame.stages
+    listed, tiles_x = _tile_masks(renderer, scene)
+    ys, xs = np.nonzero(frame.vis_tri >= 0)
+    t = frame.vis_tri[ys, xs]
+    b1, b2 = frame.vis_bary[ys, xs, 0].astype(np.float64), frame.vis_bary[ys, xs, 1].astype(np.float64)
+    corners = scene.positions[scene.triangles[t]]
+    p = corners[:, 0] * (1 - b1 - b2)[:, None] + corners[:, 1] * b1[:, None] + corners[:, 2] * b2[:, None]
+    d2 = ((p[:, None, :] - scene.light_position[None]) ** 2).sum(-1)
+    reach = d2 < (light_ranges(scene) * (1 - 1e-4))[None] ** 2          # (pixels, lights)
+    tile = ys // 16 * tiles_x + xs // 16
+    assert reach.any() and not (reach & ~listed[tile]).any()
+    assert listed[np.unique(tile)].mean() < 0.9                           # and lights are left out
+
+
+def test_tile_lists_change_no_pixel(renderer, monkeypatch):
+    """With and without the tile lists (CLSHADE_LIGHT_TILES=0 tests every light per vector of
+    pixels) the image is the same, bit for bit."""
+    scene = floor_scene(lamps(), material=MAT, size=(160, 120), extent=(10.0, 60.0)).with_settings(light_cull=True)
+    tiled = renderer.render(scene, read_back=True)
+    monkeypatch.setenv("CLSHADE_LIGHT_TILES", "0")
+    assert not features_of(scene).light_tiles
+    plain = renderer.render(scene, read_back=True)
+    assert "light_tiles" not in plain.stages
+    np.testing.assert_array_equal(tiled.image, plain.image)
+    np.testing.assert_array_equal(tiled.color, plain.color)
