@@ -51,7 +51,7 @@ def _power(base, exponent):
 def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
              model: LightModel | None = None, clamp: bool = True) -> np.ndarray:
     """i_tot at points p (world space) with unit normals n and unit view vectors v, clamped
-    (``clamp=False``: the factor A of SPEC section 7, each light's term capped at A_CAP).
+    (``clamp=False``: the factor A of SPEC section 7, each light's share capped at A_CAP).
 
     All arguments are arrays over the same points: p, n, v, m_* of shape (N, 3); m_shi (N,).
     """
@@ -59,7 +59,8 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
     if model is None:
         model = scene.settings.light_model
     a_glob = np.asarray(scene.settings.global_ambient, np.float64)
-    i_tot = a_glob * m_amb + m_emi                          # global ambient, emission
+    exposure = 2.0 ** float(np.clip(scene.settings.exposure, -149.0, 127.0))   # 2^EV, before the clamp
+    i_tot = (a_glob * m_amb + m_emi) * exposure             # global ambient, emission
     ranges = light_ranges(scene) if scene.settings.light_cull else None
     for k in range(scene.num_lights):
         kind = LightType(int(scene.light_type[k]))
@@ -112,14 +113,15 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
         ambient = m_amb * s_amb
         with np.errstate(over="ignore", invalid="ignore"):
             if model == LightModel.LECTURE:
-                term = ambient + np.minimum(d[:, None] * (diffuse + specular), cap)
+                term = ambient + np.minimum(d[:, None] * (diffuse + specular), A_CAP)
             else:
-                term = np.minimum(d[:, None] * (ambient + diffuse + specular), cap)
-        i_tot = i_tot + c_spot[:, None] * term
-    exposure = 2.0 ** float(np.clip(scene.settings.exposure, -149.0, 127.0))   # 2^EV, before the clamp
+                term = np.minimum(d[:, None] * (ambient + diffuse + specular), A_CAP)
+        # the light's share after its spot factor and the exposure; every share is >= 0 and the
+        # sum is clamped to [0, 1], so capping it at 2 changes nothing (and keeps Inf out)
+        i_tot = i_tot + np.minimum(term * (c_spot * exposure)[:, None], cap)
     if not clamp:
-        return np.minimum(i_tot * exposure, A_CAP)
-    return np.clip(i_tot * exposure, 0.0, 1.0)
+        return np.minimum(i_tot, A_CAP)
+    return np.clip(i_tot, 0.0, 1.0)
 
 
 # ------------------------------------------------------------------------------------------------

@@ -47,13 +47,16 @@ INLINE Material load_material(global const real *materials, intv m, vec3v vertex
     return mat;
 }
 
+#define A_CAP ((real)1e30)
+
 /* One light's contribution at points p (eye-relative world space) with unit normals n and
- * unit view vectors v. `type` is a literal at every call site, so each loop gets its own code.
- * Every term is non-negative and the sum is clamped to [0, 1] afterwards, so clamping a
- * light's contribution at cap = 2 changes nothing, and keeps d = REAL_MAX from producing Inf
+ * unit view vectors v, times the exposure 2^EV. `type` is a literal at every call site, so
+ * each loop gets its own code. Every term is non-negative and the sum is clamped to [0, 1]
+ * afterwards, so capping a light's share (after its spot factor and the exposure) at cap = 2
+ * changes nothing; the attenuated part saturates at A_CAP first, so d = REAL_MAX gives no Inf
  * (the factor A of textured Gouraud and flat shading, which is not clamped, caps at A_CAP). */
 INLINE vec3v one_light(const int type, const int model, global const real *L,
-                       vec3v p, vec3v n, vec3v v, Material m, const real cap)
+                       vec3v p, vec3v n, vec3v v, Material m, const real exposure, const real cap)
 {
     vec3v l;
     realv r = 0;
@@ -113,18 +116,16 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
 
     vec3v c;
     if (model == LIGHT_MODEL_LECTURE)
-        c = add3(ambient, fmin3v(scale3(add3(diffuse, specular), d), cap));
+        c = add3(ambient, fmin3v(scale3(add3(diffuse, specular), d), A_CAP));
     else
-        c = fmin3v(scale3(add3(add3(ambient, diffuse), specular), d), cap);
+        c = fmin3v(scale3(add3(add3(ambient, diffuse), specular), d), A_CAP);
 #if HAS_LIGHT_RANGE
     if (type != LIGHT_DIRECTIONAL) c_spot = SELECT((realv)(0), c_spot, in_range);
 #endif
-    return scale3(c, c_spot);
+    return fmin3v(scale3(c, c_spot * exposure), cap);       /* (c finite, so no 0 Inf) */
 }
 
-#define A_CAP ((real)1e30)
-
-/* i_tot = a_glob m_amb + m_emi + sum over lights, times 2^EV (exposure), before the clamp.
+/* i_tot = (a_glob m_amb + m_emi + sum over lights) 2^EV (exposure), before the clamp.
  * Lights are stored directional first, then point, then spot. params: the frame record.
  * tile_mask: with LIGHT_TILES, the positional lights that may reach the lanes' tile
  * (light_tiles.cl), MASK_WORDS words; 0 = all of them. */
@@ -133,6 +134,10 @@ INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const re
                           const int n_spot, const int model, const real cap, const uint *tile_mask)
 {
     real3 global_ambient = READ3(params, PARAM_GLOBAL_AMBIENT);
+    real exposure = 1;                                       /* 2^EV: the camera sees all of it */
+#if HAS_EXPOSURE
+    exposure = params[PARAM_EXPOSURE];
+#endif
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_EMISSION
     c = add3(c, m.emissive);                                 /* emission */
@@ -140,29 +145,27 @@ INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const re
 #if HAS_GLOBAL_AMBIENT
     c = add3(c, tint3(m.ambient, global_ambient));           /* global ambient */
 #endif
+    c = scale3(c, (realv)(exposure));
     for (int k = 0; k < n_dir; ++k)
-        c = add3(c, one_light(LIGHT_DIRECTIONAL, model, lights + k * LIGHT_STRIDE, p, n, v, m, cap));
+        c = add3(c, one_light(LIGHT_DIRECTIONAL, model, lights + k * LIGHT_STRIDE, p, n, v, m, exposure, cap));
 #if LIGHT_TILES
     if (tile_mask) {                                         /* the tile's lights only */
         for (int w = 0; w < MASK_WORDS; ++w)
             for (uint bits = tile_mask[w]; bits != 0; bits &= bits - 1) {
                 int k = 32 * w + CTZ(bits);
                 if (k < n_dir + n_point)
-                    c = add3(c, one_light(LIGHT_POINT, model, lights + k * LIGHT_STRIDE, p, n, v, m, cap));
+                    c = add3(c, one_light(LIGHT_POINT, model, lights + k * LIGHT_STRIDE, p, n, v, m, exposure, cap));
                 else
-                    c = add3(c, one_light(LIGHT_SPOT, model, lights + k * LIGHT_STRIDE, p, n, v, m, cap));
+                    c = add3(c, one_light(LIGHT_SPOT, model, lights + k * LIGHT_STRIDE, p, n, v, m, exposure, cap));
             }
     } else
 #endif
     {
         for (int k = 0; k < n_point; ++k)
-            c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m, cap));
+            c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m, exposure, cap));
         for (int k = 0; k < n_spot; ++k)
-            c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m, cap));
+            c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m, exposure, cap));
     }
-#if HAS_EXPOSURE
-    c = scale3(c, (realv)(params[PARAM_EXPOSURE]));          /* exposure: the camera sees all of it */
-#endif
     return c;
 }
 

@@ -144,31 +144,6 @@ INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int sto
         rgba[first + k] = (uchar4)(w.s[k] & 0xff, (w.s[k] >> 8) & 0xff, (w.s[k] >> 16) & 0xff, 255);
 }
 
-/* Phong: the lighting equation at the pixel, with the interpolated position and normal (and
- * vertex colour), the normal renormalised and turned towards the viewer. */
-INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv i0, intv i1, intv i2,
-                         intv mat, global const real *nrm, global const real *colors,
-                         global const real *materials, TexRefs tex, StFrame f,
-                         global const real *lights, global const real *params, const uint *tile_mask,
-                         const int16 rt)
-{
-    vec3v v = view_vector(p, READ3(params, PARAM_FORWARD));
-    vec3v n_interp = add3(add3(scale3(gather3(nrm, i0), b0), scale3(gather3(nrm, i1), b1)),
-                          scale3(gather3(nrm, i2), b2));
-    vec3v n = safe_normalize(scale3(n_interp, side), v);   /* renormalised, turned to the viewer */
-    vec3v col = v3((realv)(0), (realv)(0), (realv)(0));
-#if VERTEX_COLOR
-    col = add3(add3(scale3(gather3(colors, i0), b0), scale3(gather3(colors, i1), b1)),
-               scale3(gather3(colors, i2), b2));
-#endif
-    Material m = load_material(materials, mat, col);
-#if HAS_TEXTURES
-    m = textured(m, tex, mat, f, TEX_FILTER);
-#endif
-    return lighting(p, n, v, m, lights, params,
-                    NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, tile_mask);
-}
-
 #if LIGHT_TILES
 /* The positional lights that may reach any of the lanes' pixels: their tiles' lists, or'ed. */
 INLINE void lanes_tile_mask(global const uint *tile_lights, int first, int npix, int width, int tiles_x,
@@ -185,6 +160,38 @@ INLINE void lanes_tile_mask(global const uint *tile_lights, int first, int npix,
         for (int i = 0; i < MASK_WORDS; ++i) mask[i] |= tile_lights[tl.s[k] * MASK_WORDS + i];
 }
 #endif
+
+/* Phong: the lighting equation at the pixel, with the interpolated position and normal (and
+ * vertex colour), the normal renormalised and turned towards the viewer. */
+INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv i0, intv i1, intv i2,
+                         intv mat, global const real *nrm, global const real *colors,
+                         global const real *materials, TexRefs tex, StFrame f,
+                         global const real *lights, global const real *params,
+                         global const uint *tile_lights, int tiles_x, int first, int npix, int width,
+                         const int16 rt)
+{
+    const uint *tile_mask = 0;                           /* 0: every light */
+#if LIGHT_TILES
+    uint mask[MASK_WORDS];                               /* the lanes' tiles' lights only */
+    lanes_tile_mask(tile_lights, first, npix, width, tiles_x, mask);
+    tile_mask = mask;
+#endif
+    vec3v v = view_vector(p, READ3(params, PARAM_FORWARD));
+    vec3v n_interp = add3(add3(scale3(gather3(nrm, i0), b0), scale3(gather3(nrm, i1), b1)),
+                          scale3(gather3(nrm, i2), b2));
+    vec3v n = safe_normalize(scale3(n_interp, side), v);   /* renormalised, turned to the viewer */
+    vec3v col = v3((realv)(0), (realv)(0), (realv)(0));
+#if VERTEX_COLOR
+    col = add3(add3(scale3(gather3(colors, i0), b0), scale3(gather3(colors, i1), b1)),
+               scale3(gather3(colors, i2), b2));
+#endif
+    Material m = load_material(materials, mat, col);
+#if HAS_TEXTURES
+    m = textured(m, tex, mat, f, TEX_FILTER);
+#endif
+    return lighting(p, n, v, m, lights, params,
+                    NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, tile_mask);
+}
 
 /* SPEC section 7: clamp(E + S + t A) */
 INLINE vec3v modulated(vec3v es, vec3v a, vec3v t)
@@ -284,14 +291,8 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_PHONG
     if (N_MODES == 1 || ANY(MODE_IS(SHADING_PHONG))) {
-        const uint *tile_mask = 0;                        /* 0: every light */
-#if LIGHT_TILES
-        uint mask[MASK_WORDS];
-        lanes_tile_mask(tile_lights, first, npix, width, tiles_x, mask);
-        tile_mask = mask;
-#endif
         vec3v phong = phong_lanes(p, side, b0, b1, b2, i0, i1, i2, mat, nrm, colors, materials,
-                                  tex, f, lights, params, tile_mask, rt);
+                                  tex, f, lights, params, tile_lights, tiles_x, first, npix, width, rt);
         PICK(c, phong, SHADING_PHONG);
     }
 #endif

@@ -195,3 +195,22 @@ def test_srgb_display_transform_matches_the_reference(renderer):
     plain = renderer.render(s.with_settings(display=Display.NONE)).image[..., :3].astype(float)
     covered = frame.vis_tri >= 0
     assert got[covered].mean() > plain[covered].mean() + 20          # mid-tones brighter, as usdview shows
+
+
+@pytest.mark.parametrize("kind", ["directional", "spot"])
+def test_a_bright_light_dimmed_by_exposure_or_its_cone_is_not_capped_first(renderer, kind):
+    """A light 8x as bright under EV -3 is the same light at EV 0, also where its term passes 2
+    before the exposure or the spot factor brings it below 1 (each light's share is capped at 2
+    only after both, docs/NOTES.md)."""
+    light = DIR if kind == "directional" else SPOT
+
+    def lit(scale, ev):
+        bright = Light(light.type, position=light.position, direction=light.direction,
+                       diffuse=tuple(scale * c for c in light.diffuse), spot_cutoff=light.spot_cutoff,
+                       spot_exponent=light.spot_exponent, attenuation=light.attenuation)
+        return sphere_scene([bright], only(diffuse=(1, 1, 1)), settings=no_ambient()).with_settings(exposure=ev)
+
+    k8, r8 = check(renderer, lit(8.0, -3.0))
+    k1, r1 = check(renderer, lit(1.0, 0.0))
+    assert np.abs(r8 - r1).max() < 1e-9 and np.abs(k8 - k1).max() < 2e-6
+    assert (r1 > 0.25).mean() > 0.1                # terms above 2 before the exposure: 8 r1 > 2
