@@ -46,6 +46,11 @@ def _options(ds: DeviceScene, stage: str) -> tuple:
     return stage_options(ds.fs, stage) + (f"-DLANES={lanes}",)
 
 
+def _tile_grid(ds: DeviceScene) -> tuple:
+    """(tiles across, tiles down) of TILE x TILE pixels over the image."""
+    return -(-ds.width // TILE), -(-ds.height // TILE)
+
+
 def _rt(ds: DeviceScene):
     return cltypes.make_int16(*[int(x) for x in ds.rt])
 
@@ -169,7 +174,7 @@ def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: c
     rasterized one after the other into the same words (memory stays bounded).
     Returns statistics (pairs, chunks, small_area).
     """
-    tiles_x, tiles_y = -(-ds.width // TILE), -(-ds.height // TILE)
+    tiles_x, tiles_y = _tile_grid(ds)
     n_tiles = tiles_x * tiles_y
     opts_bin = _options(ds, "bin")
     opts_raster = _options(ds, "raster")
@@ -267,7 +272,7 @@ def light_tiles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer
     """Each screen tile's list of the positional lights that may reach one of its pixels
     (light_tiles.cl: from the tile's depth range in ``vis``), for Phong's light culling:
     (tiles, mask_words) uint32 bit masks."""
-    tiles_x, tiles_y = -(-ds.width // TILE), -(-ds.height // TILE)
+    tiles_x, tiles_y = _tile_grid(ds)
     n = tiles_x * tiles_y
     masks = fb.get("tile_lights", 4 * ds.fs.mask_words * n)
     kern = k.kernel("light_tiles", "light_tiles", _options(ds, "light_tiles"))
@@ -292,7 +297,8 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcol
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
          table if table is not None else d, np.int32(ds.fog_n), vfog if vfog is not None else d,
          clip if clip is not None else d, *texture_args(ds),
-         tiles if tiles is not None else d, np.int32(-(-ds.width // TILE)), rgba, color, np.int32(store_float), np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
+         tiles if tiles is not None else d, np.int32(_tile_grid(ds)[0]), rgba, color, np.int32(store_float),
+         np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     out = fb.host("image", (ds.height, ds.width, 4), np.uint8)
     cl.enqueue_copy(q, out, rgba)
     return out, color
