@@ -159,7 +159,8 @@ def cases() -> list[Case]:
 def sensitivity(scene: SceneBuffers, vis_tri, vis_bary, exact, fog_table_n: int = 0) -> np.ndarray:
     """Per pixel, how far the exact value moves when its inputs move by float32's rounding:
     the shading point (barycentrics +- EPS), each light's position (+- EPS times its distance
-    from the eye) and direction (+- EPS), along each axis. (H, W), in colour units."""
+    from the eye) and direction (+- EPS), along each axis, one input at a time and every light at
+    once (two lights that each saturate a pixel can both switch off). (H, W), in colour units."""
     spread = np.zeros(vis_tri.shape)
     bary = vis_bary.astype(np.float64)
 
@@ -182,6 +183,11 @@ def sensitivity(scene: SceneBuffers, vis_tri, vis_bary, exact, fog_table_n: int 
                     d = scene.light_direction + EPS * shift
                     d /= np.linalg.norm(d, axis=1, keepdims=True)
                     widen(dataclasses.replace(scene, light_direction=d), bary)
+                if scene.num_lights > 1:            # every light at once (rounding moves them all)
+                    d = scene.light_direction - EPS * shift      # towards the shift, as the positions
+                    d /= np.linalg.norm(d, axis=1, keepdims=True)
+                    widen(dataclasses.replace(scene, light_position=scene.light_position + scale * shift,
+                                              light_direction=d), bary)
     return spread
 
 

@@ -218,8 +218,12 @@ INLINE vec3v select3(vec3v a, vec3v b, maskv c)
 }
 /* min(a, b) and clamp(a, 0, 1) inline (PoCL's fmin and clamp are calls); NaN gives b and 0, as
    fmin and fmax do */
-INLINE realv min_or(realv a, real b) { return SELECT((realv)(b), a, a <= b); }
-INLINE realv clamp01(realv a) { return SELECT((realv)(0), SELECT((realv)(1), a, a < 1), a > 0); }
+INLINE realv min_or(realv a, real b) { return SELECT((realv)(b), a, a < b); }
+INLINE realv clamp01(realv a)
+{
+    realv m = SELECT((realv)(0), a, a > 0);
+    return SELECT((realv)(1), m, m < 1);
+}
 INLINE vec3v fmin3v(vec3v a, real b) { return v3(min_or(a.x, b), min_or(a.y, b), min_or(a.z, b)); }
 INLINE vec3v clamp01v(vec3v a) { return v3(clamp01(a.x), clamp01(a.y), clamp01(a.z)); }
 

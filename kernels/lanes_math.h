@@ -159,15 +159,16 @@ INLINE uint int_exponent(real e) { return e >= 1 && e <= 128 && e == r_rint(e) ?
  * relative error before it, so the result is within 2e float steps (rounding 1 - t included;
  * measured: 1.3e), at most 1.5e-5 relative at e = 128 against 1e-6 through exp and log: under
  * half a percent of an 8-bit step either way. */
-INLINE realv pow_one_minus_int(realv t, uint e)
+INLINE realv pow_int(realv b, uint e)
 {
-    realv b = 1 - t, r = (e & 1) ? b : (realv)(1);
-    for (uint k = e >> 1; k != 0; k >>= 1) {      /* b = (1 - t)^(2^j), r its product over e's bits */
+    realv r = (e & 1) ? b : (realv)(1);
+    for (uint k = e >> 1; k != 0; k >>= 1) {      /* b = b0^(2^j), r its product over e's bits */
         b = b * b;
         if (k & 1) r = r * b;
     }
-    return SELECT(r, (realv)(0), t >= 1);
+    return r;
 }
+INLINE realv pow_one_minus_int(realv t, uint e) { return SELECT(pow_int(1 - t, e), (realv)(0), t >= 1); }
 
 /* d = 1 / (s_c + s_l r + s_q r^2); a zero or underflowing denominator gives the largest
  * finite d, so the clamped result saturates instead of turning into Inf or NaN. */

@@ -30,6 +30,20 @@ INLINE real3 at_depth(global const real *params, real3 forward, int x, int y, in
     return d * (z / dot(d, forward));
 }
 
+/* Whether a spot light's cone (apex c) may meet the box [lo, hi]: the box's bounding sphere
+ * against the cone (its centre's distance from the cone's surface against its radius). A cone
+ * of 90 degrees or more is kept. */
+INLINE bool in_cone(global const real *L, real3 c, real3 lo, real3 hi)
+{
+    real tmax = L[LIGHT_SPOT_TMAX];                    /* 1 - cos(cutoff) */
+    if (!(tmax < (real)0.999)) return true;
+    real cos_c = 1 - tmax, sin_c = sqrt(tmax * (2 - tmax));
+    real3 m = (real)0.5 * (lo + hi) - c, s = READ3(L, LIGHT_DIRECTION);
+    real radius = (real)0.5 * length(hi - lo) * (real)1.001;
+    real along = dot(m, s), across = sqrt(MAX_(dot(m, m) - along * along, (real)0));
+    return cos_c * across - sin_c * along <= radius * (real)1.001 + (real)1e-3 * length(m);
+}
+
 kernel void light_tiles(global const ulong *vis, global const real *lights, global const real *params,
                         global uint *masks, const int width, const int height, const int tiles_x,
                         const int n_tiles)
@@ -70,8 +84,10 @@ kernel void light_tiles(global const ulong *vis, global const real *lights, glob
             real3 out = (real3)(MAX_(MAX_(lo.x - c.x, c.x - hi.x), (real)0), MAX_(MAX_(lo.y - c.y, c.y - hi.y), (real)0),
                                 MAX_(MAX_(lo.z - c.z, c.z - hi.z), (real)0));
             real range2 = L[LIGHT_RANGE2];                 /* Inf: never culled */
-            if (range2 == INFINITY || out.x * out.x + out.y * out.y + out.z * out.z < range2)
-                mask[k >> 5] |= 1u << (k & 31);
+            bool keep = range2 == INFINITY || out.x * out.x + out.y * out.y + out.z * out.z < range2;
+            if (keep && k >= NUM_DIRECTIONAL + NUM_POINT)
+                keep = in_cone(L, c, lo, hi);
+            if (keep) mask[k >> 5] |= 1u << (k & 31);
         }
     }
     for (int i = 0; i < MASK_WORDS; ++i) masks[tile * MASK_WORDS + i] = mask[i];

@@ -97,14 +97,25 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
 
     vec3v specular = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_SPECULAR
-    vec3v l_plus_v = add3(l, v);
-    realv len_lv = lengthv(l_plus_v);
-    vec3v h = scale3(l_plus_v, 1 / len_lv);                  /* Blinn half vector */
-    vec3v n_minus_h = sub3(n, h);
-    realv t = (real)0.5 * dotv(n_minus_h, n_minus_h);        /* 1 - n . h */
-    maskv lit = len_lv > 0;                                  /* l + v = 0: no highlight */
+    vec3v l_plus_v = add3(l, v);                             /* Blinn: h = (l + v) / |l + v| */
+    realv q = dotv(l_plus_v, l_plus_v);                      /* at most 4: no overflow */
+    maskv lit = q > 0;                                       /* l + v = 0: no highlight */
     if (model == LIGHT_MODEL_OPENGL) lit = lit && n_dot_l > 0;
-    realv s = m.int_shininess ? pow_one_minus_int(t, m.int_shininess) : pow_one_minus(t, m.shininess);
+    realv s;
+    if (m.int_shininess && !(m.int_shininess & 1) && m.int_shininess <= 64) {
+        /* an even exponent up to 64: (n . h)^e = (w (w / q))^(e/2) with w = n . (l + v), no
+           square root; within 6e-6 of the exact value (the t form below: 2.3e-6; above 64 the
+           error of w w / q, a few float steps, grows past 1e-5) */
+        realv w = dotv(n, l_plus_v);
+        realv c2 = w * (w / q);
+        s = pow_int(SELECT(c2, (realv)(1), c2 > 1), m.int_shininess >> 1);
+        lit = lit && w > 0;
+    } else {
+        vec3v h = scale3(l_plus_v, 1 / sqrt_lanes(q));
+        vec3v n_minus_h = sub3(n, h);
+        realv t = (real)0.5 * dotv(n_minus_h, n_minus_h);    /* 1 - n . h */
+        s = m.int_shininess ? pow_one_minus_int(t, m.int_shininess) : pow_one_minus(t, m.shininess);
+    }
     s = SELECT((realv)(0), s, lit);
     specular = scale3(tint3(m.specular, READ3(L, LIGHT_SPECULAR)), s);
 #endif

@@ -2,6 +2,8 @@
 and the naive formulation fails where it should (so the check can tell the two apart)."""
 import json
 
+import numpy as np
+
 import pytest
 
 from clshade import check
@@ -45,6 +47,30 @@ def test_sensitivity_is_zero_where_the_image_is_flat(renderer):
     from clshade import reference
     exact = reference.shade_visibility(case.scene, frame.vis_tri, frame.vis_bary)
     assert check.sensitivity(case.scene, frame.vis_tri, frame.vis_bary, exact).max() == 0
+
+
+def test_two_lights_on_the_surface_at_once_are_ill_conditioned(renderer):
+    """Found by the property tests: a directional and a point light, each just on the lit side
+    of a quad (n . l = 1e-141 and 1e-44), each saturate its specular term alone; float32 puts
+    both on the surface (n . l = 0, unlit in the opengl model). Moving one light at a time the
+    exact value stays 1; moving them together it drops to 0, so the pixels are ill-conditioned."""
+    from clshade import reference
+    from clshade.generate import quad_scene
+    from clshade.scene import Light, LightModel, LightType, Material, Settings, ShadingMode
+    zero = (0.0, 0.0, 0.0)
+    m = Material(ambient=zero, diffuse=zero, specular=(0, 0, 1), emissive=zero, shininess=0.0)
+    lights = [Light(LightType.DIRECTIONAL, direction=(0, 1, -1.7e-141), diffuse=zero, specular=(0, 0, 1),
+                    ambient=zero, attenuation=zero),
+              Light(LightType.POINT, position=(0, 0, 1.2e-44), diffuse=zero, specular=(0, 0, 1), ambient=zero,
+                    attenuation=zero)]
+    scene = quad_scene(lights, m, size=(48, 36), shading=ShadingMode.PHONG,
+                       settings=Settings(48, 36, global_ambient=zero, light_model=LightModel.OPENGL))
+    frame = renderer.render(scene, read_back=True, specialize=False)
+    exact = reference.shade_visibility(scene, frame.vis_tri, frame.vis_bary)
+    covered = frame.vis_tri >= 0
+    assert exact[..., 2][covered].min() == 1 and np.mean(frame.color[..., 2][covered] == 0) > 0.5
+    assert check.sensitivity(scene, frame.vis_tri, frame.vis_bary, exact)[covered].min() == 1
+    assert check.run_case(renderer, check.Case("two on the surface", "property", scene), specialize=False)["pass"]
 
 
 def test_cli_check_writes_its_table(tmp_path, capsys):

@@ -97,9 +97,18 @@ def test_tile_lists_keep_every_light_a_pixel_is_within_range_of(renderer):
     p = corners[:, 0] * (1 - b1 - b2)[:, None] + corners[:, 1] * b1[:, None] + corners[:, 2] * b2[:, None]
     d2 = ((p[:, None, :] - scene.light_position[None]) ** 2).sum(-1)
     reach = d2 < (light_ranges(scene) * (1 - 1e-4))[None] ** 2          # (pixels, lights)
+    # a spot light reaches only the points inside its cone (a margin for the rounding of l)
+    to_p = (p[:, None, :] - scene.light_position[None]) / np.sqrt(d2)[..., None]
+    cos_to_p = (to_p * scene.light_direction[None]).sum(-1)
+    spot = scene.light_type == LightType.SPOT
+    inside = cos_to_p >= np.cos(np.radians(scene.light_spot_cutoff))[None] + 1e-4
+    reach &= ~spot[None] | inside
     tile = ys // 16 * tiles_x + xs // 16
     assert reach.any() and not (reach & ~listed[tile]).any()
     assert listed[np.unique(tile)].mean() < 0.9                           # and lights are left out
+    # the cones leave spot lights out of tiles that are within their range
+    near = (d2 < light_ranges(scene)[None] ** 2)[:, spot]
+    assert (near & ~listed[tile][:, spot]).any()
 
 
 def test_tile_lists_change_no_pixel(renderer, monkeypatch):
