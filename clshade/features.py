@@ -52,6 +52,7 @@ class FeatureSet:
     specialized: bool = True
     light_ranges: bool = False                 # light culling: some light has a finite range
     light_tiles: bool = False                  # and per-tile light lists for Phong (light_tiles.cl)
+    cluster_cull: bool = False                 # back faces culled by cluster before setup (clusters.py)
     texture_slots: frozenset = frozenset()     # TextureSlot values that a texture feeds
     texture_filter: int = 0                    # TextureFilter, 0 = no textures
 
@@ -108,7 +109,8 @@ class FeatureSet:
                  "global_ambient": self.global_ambient, "vertex_color": self.vertex_color,
                  "two_sided": self.two_sided, "fog_table": self.needs_fog_table,
                  "vertex_fog": self.needs_vertex_fog, "fog": self.fog_mode != FogMode.NONE,
-                 "exposure": self.exposure, "textures": self.textures, "light_culling": self.light_ranges}
+                 "exposure": self.exposure, "textures": self.textures, "light_culling": self.light_ranges,
+                 "cluster_culling": self.cluster_cull}
         for slot in TextureSlot:
             flags[f"texture_{slot.name.lower()}"] = self.textures and slot in self.texture_slots
         for m in ShadingMode:
@@ -170,6 +172,8 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         light_ranges=culled,
         light_tiles=culled and specialize and ShadingMode.PHONG in modes
         and scene.camera.projection == Projection.PERSPECTIVE and os.environ.get("CLSHADE_LIGHT_TILES", "1") != "0",
+        cluster_cull=specialize and scene.camera.projection == Projection.PERSPECTIVE
+        and not bool(np.all(scene.tri_double_sided)) and os.environ.get("CLSHADE_CLUSTER_CULL", "1") != "0",
     )
 
 
@@ -205,6 +209,7 @@ def defines(fs: FeatureSet) -> dict:
         d["CUTOUT"] = b(fs.cutouts)
         d["HAS_LIGHT_RANGE"] = b(fs.light_ranges)
         d["LIGHT_TILES"] = b(fs.light_tiles)
+        d["CLUSTER_CULL"] = b(fs.cluster_cull)
         d["MASK_WORDS"] = str(fs.mask_words)
         if fs.textures:
             d.update({"HAS_TEXTURES": "1", "TEX_FILTER": str(fs.texture_filter)})
@@ -228,10 +233,11 @@ def defines(fs: FeatureSet) -> dict:
 GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED", "CUTOUT")
 STAGE_DEFINES = {
     "transform": ("CLS_DOUBLE",),
-    "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT"),      # which used-marks it writes
+    "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT", "CLUSTER_CULL"),   # which used-marks it writes
     "bin": ("TILE",),
     "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
     "light_tiles": ("TILE", "CLS_DOUBLE", "NUM_DIRECTIONAL", "NUM_POINT", "NUM_SPOT", "MASK_WORDS"),
+    "clusters": ("CLS_DOUBLE", "TWO_SIDED"),
 }
 
 

@@ -61,9 +61,18 @@ class FrameParams:
     STRIDE = 28
 
 
+class ClusterRecord:
+    """CLUSTER consecutive triangles (clusters.py), eye-relative, in float32 in every build."""
+    CENTER = 0             # 3: of the corners' bounding sphere
+    RADIUS = 3
+    AXIS = 4               # 3: unit, of the cone of the triangles' normals
+    SIN = 7                # sin of its half-angle plus the margin; >= 1: never culled
+    STRIDE = 8
+
+
 # the kernels' prefix of each record's defines
 PREFIXES = {LightRecord: "LIGHT_", MaterialRecord: "MAT_", FogRecord: "FOG_", FrameParams: "PARAM_",
-            BindingRecord: "BIND_"}
+            BindingRecord: "BIND_", ClusterRecord: "CLUSTER_"}
 
 
 def fields(record: type) -> dict:

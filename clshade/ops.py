@@ -11,9 +11,11 @@ import numpy as np
 import pyopencl as cl
 import pyopencl.cltypes as cltypes
 
+from .clusters import CLUSTER
 from .device_scene import DeviceScene, FrameBuffers, texture_args
 from .features import TILE, FeatureSet, stage_options
 from .kernels import Kernels
+from .layout import ClusterRecord
 
 LOCAL_1D = 64
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
@@ -92,6 +94,18 @@ def used_marks(q, ds: DeviceScene, fb: FrameBuffers) -> tuple:
     return tuple(out)
 
 
+def cluster_bounds(k: Kernels, q, ds: DeviceScene) -> None:
+    """The records of back-face culling by cluster (clusters.cl), once per upload, into
+    ds.buffers["clusters"]."""
+    n_clusters = -(-ds.nt // CLUSTER)
+    buf = cl.Buffer(q.context, cl.mem_flags.READ_WRITE, 4 * ClusterRecord.STRIDE * max(n_clusters, 1))
+    if n_clusters:
+        kern = k.kernel("clusters", "cluster_bounds", _options(ds, "clusters"))
+        kern(q, (_round_up(n_clusters, LOCAL_1D),), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
+             ds.get("tri_double_sided"), buf, np.int32(ds.nt), np.int32(n_clusters))
+    ds.buffers["clusters"] = buf
+
+
 def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.Buffer,
                     record_size: int, vis: cl.Buffer, cap: int = 0, floor=None,
                     used=(None, None)) -> tuple[cl.Buffer, int, int]:
@@ -106,7 +120,8 @@ def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.B
         large = fb.get("large", record_size * cap)
         n_large = fb.get("n_large", 4)
         cl.enqueue_fill_buffer(q, n_large, np.int32(0), 0, 4)
-        kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"), clip,
+        kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"),
+             ds.get("clusters"), clip,
              ds.get("tri_double_sided"), large, n_large, vis, floor or ds.dummy,
              *(u if u is not None else ds.dummy for u in used),
              np.int32((used[0] is not None) | (used[1] is not None) << 1), np.int32(cap), np.int32(ds.nt),

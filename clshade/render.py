@@ -104,8 +104,10 @@ class Renderer:
         compile0 = self.kernels.compile_s
         t0 = time.perf_counter()
         ds = device_scene.upload(self.context, self.queue, scene, fs, lanes)
+        if fs.cluster_cull:
+            ops.cluster_bounds(self.kernels, self.queue, ds)     # once per upload (clusters.cl)
         self.queue.finish()
-        upload_s = time.perf_counter() - t0
+        upload_s = time.perf_counter() - t0 - (self.kernels.compile_s - compile0)
         state = FrameState()
         self._warm(fs, ds, state)                  # builds every program before timing
         compile_s = self.kernels.compile_s - compile0

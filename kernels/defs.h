@@ -97,6 +97,14 @@
 #define BIND_BIAS 15              /* 3 */
 #define BIND_THRESHOLD 18         /* opacityThreshold (the opacity slot) */
 #define BIND_STRIDE 20
+/* cluster c of CLUSTER consecutive triangles, at clusters + c * CLUSTER_STRIDE (floats, eye-
+ * relative; clshade/clusters.py): back-face culling before setup (raster.h cluster_faces_away) */
+#define CLUSTER 8
+#define CLUSTER_CENTER 0          /* 3: the corners' bounding sphere */
+#define CLUSTER_RADIUS 3
+#define CLUSTER_AXIS 4            /* 3: unit, the axis of the normals' cone */
+#define CLUSTER_SIN 7             /* sin(half-angle + margin); >= 1: never culled */
+#define CLUSTER_STRIDE 8
 /* frame parameters */
 #define PARAM_GLOBAL_AMBIENT 0    /* 3 */
 #define PARAM_FORWARD 3           /* 3: the camera's viewing direction, world axes */

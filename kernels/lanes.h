@@ -150,10 +150,19 @@ typedef intv maskv;
 #endif
 #define f_rint(x) __builtin_rintf(x)
 #define r_isfinite(x) __builtin_isfinite(x)
+#ifdef CLS_DOUBLE
+#define r_sqrt(x) __builtin_sqrt(x)
+#define r_fabs(x) __builtin_fabs(x)
+#else
+#define r_sqrt(x) __builtin_sqrtf(x)
+#define r_fabs(x) __builtin_fabsf(x)
+#endif
 #else
 #define r_rint(x) rint(x)
 #define f_rint(x) rint(x)
 #define r_isfinite(x) isfinite(x)
+#define r_sqrt(x) sqrt(x)
+#define r_fabs(x) fabs(x)
 #endif
 /* the index of the lowest bit set in a nonzero uint */
 #if CLS_BUILTINS

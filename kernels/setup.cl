@@ -6,6 +6,9 @@
  *
  * kernel setup_triangles (one work-item per LANES consecutive input triangles)
  *   tris          (T*3)   int       in      vertex indices, counter-clockwise = front
+ *   clusters      (T/CLUSTER*CLUSTER_STRIDE)  float  in  with CLUSTER_CULL: spheres and normal
+ *                                           cones (clusters.py); a work-item whose clusters
+ *                                           all face away from the eye returns at once
  *   clip          (V)     float4    in      clip-space vertex positions
  *   double_sided  (T)     uchar     in      1 = keep back faces (read only with TWO_SIDED)
  *   large         (cap)   SetupTri  out     the pieces too large to rasterize here, in any order
@@ -45,6 +48,9 @@
 #endif
 #ifndef HAS_FLAT
 #define HAS_FLAT 0
+#endif
+#ifndef CLUSTER_CULL
+#define CLUSTER_CULL 0
 #endif
 
 #if SMALL_AREA > 0
@@ -313,7 +319,7 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
     return scalar;
 }
 
-kernel void setup_triangles(global const int *tris, global const float4 *clip,
+kernel void setup_triangles(global const int *tris, global const float *clusters, global const float4 *clip,
                             global const uchar *double_sided, global SetupTri *large,
                             global int *n_large, volatile global ulong *vis,
                             global const ulong *floor, global uchar *vertex_used,
@@ -324,6 +330,9 @@ kernel void setup_triangles(global const int *tris, global const float4 *clip,
     /* LANES consecutive triangles per work-item */
     int first = get_global_id(0) * LANES;
     if (first >= nt) return;
+#if CLUSTER_CULL
+    if (lanes_face_away(clusters, first, nt)) return;         /* seen from behind: no work at all */
+#endif
     intv tri = lane_index(first, nt);
     floatv qx[3], qy[3], qz[3], qw[3];
     intv_lanes corner[3];
