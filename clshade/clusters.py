@@ -31,7 +31,8 @@ NEVER = 2.0                    # CLUSTER_SIN of a cluster that is never culled
 
 def pack_clusters(scene: SceneBuffers) -> np.ndarray:
     """(ceil(T / CLUSTER), ClusterRecord.STRIDE) float32: the clusters' spheres (eye-relative)
-    and normal cones. A cluster with a double-sided or degenerate triangle is never culled."""
+    and normal cones, in float64 (kernels/clusters.cl computes the same per upload; this is its
+    reference). A cluster with a double-sided, degenerate or thin triangle is never culled."""
     R = ClusterRecord
     nt = scene.num_triangles
     n_clusters = -(-nt // CLUSTER)
@@ -48,7 +49,8 @@ def pack_clusters(scene: SceneBuffers) -> np.ndarray:
     n = np.stack([u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1], u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2],
                   u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]], axis=1)      # the face normals
     length = np.sqrt(_dot(n, n))
-    good = np.isfinite(length) & (length > 0) & (scene.tri_double_sided[idx] == 0)
+    thin = _dot(n, n) <= 1e-6 * _dot(u, u) * _dot(v, v)          # a corner angle's sine under 1e-3
+    good = np.isfinite(length) & (length > 0) & ~thin & (scene.tri_double_sided[idx] == 0)
     n = (n / np.where(good, length, 1.0)[:, None]).reshape(n_clusters, CLUSTER, 3)
     good = _fold(good.reshape(n_clusters, CLUSTER), np.logical_and)
     axis = _fold(n, np.add)
