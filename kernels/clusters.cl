@@ -27,11 +27,12 @@ kernel void cluster_bounds(global const int *tris, global const real *pos, globa
 {
     int c = get_global_id(0);
     if (c >= n_clusters) return;
-    real3 normal[CLUSTER], lo = (real3)(INFINITY), hi = (real3)(-INFINITY), axis = (real3)(0);
+    real3 normal[CLUSTER], corner[3 * CLUSTER], lo = (real3)(INFINITY), hi = (real3)(-INFINITY), axis = (real3)(0);
     bool good = true;
     for (int k = 0; k < CLUSTER; ++k) {
         int t = MIN_(c * CLUSTER + k, nt - 1);
-        real3 a = READ3(pos, 3 * tris[3 * t]), b = READ3(pos, 3 * tris[3 * t + 1]), d = READ3(pos, 3 * tris[3 * t + 2]);
+        for (int i = 0; i < 3; ++i) corner[3 * k + i] = READ3(pos, 3 * tris[3 * t + i]);
+        real3 a = corner[3 * k], b = corner[3 * k + 1], d = corner[3 * k + 2];
         real3 u = b - a, v = d - a;
         real3 n = (real3)(u.y * v.z - u.z * v.y, u.z * v.x - u.x * v.z, u.x * v.y - u.y * v.x);
         real n2 = n.x * n.x + n.y * n.y + n.z * n.z;
@@ -52,13 +53,11 @@ kernel void cluster_bounds(global const int *tris, global const real *pos, globa
     axis = axis * ((real)1 / axis_len);
     real3 centre = (real)0.5 * (lo + hi);
     real cos_t = 1, radius2 = 0;
-    for (int k = 0; k < CLUSTER; ++k) {
+    for (int k = 0; k < CLUSTER; ++k)
         cos_t = MIN_(cos_t, normal[k].x * axis.x + normal[k].y * axis.y + normal[k].z * axis.z);
-        int t = MIN_(c * CLUSTER + k, nt - 1);
-        for (int i = 0; i < 3; ++i) {
-            real3 e = READ3(pos, 3 * tris[3 * t + i]) - centre;
-            radius2 = MAX_(radius2, e.x * e.x + e.y * e.y + e.z * e.z);
-        }
+    for (int i = 0; i < 3 * CLUSTER; ++i) {
+        real3 e = corner[i] - centre;
+        radius2 = MAX_(radius2, e.x * e.x + e.y * e.y + e.z * e.z);
     }
     /* the half-angle widened by the margin: sin and cos of theta + delta */
     real sin_t = r_sqrt(MAX_((real)1 - cos_t * cos_t, (real)0)), cos_d = r_sqrt((real)1 - MARGIN * MARGIN);

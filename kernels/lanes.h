@@ -149,6 +149,7 @@ typedef intv maskv;
 #define r_rint(x) __builtin_rintf(x)
 #endif
 #define f_rint(x) __builtin_rintf(x)
+#define f_sqrt(x) __builtin_sqrtf(x)
 #define r_isfinite(x) __builtin_isfinite(x)
 #ifdef CLS_DOUBLE
 #define r_sqrt(x) __builtin_sqrt(x)
@@ -160,6 +161,7 @@ typedef intv maskv;
 #else
 #define r_rint(x) rint(x)
 #define f_rint(x) rint(x)
+#define f_sqrt(x) sqrt(x)
 #define r_isfinite(x) isfinite(x)
 #define r_sqrt(x) sqrt(x)
 #define r_fabs(x) fabs(x)

@@ -37,11 +37,12 @@ INLINE bool in_cone(global const real *L, real3 c, real3 lo, real3 hi)
 {
     real tmax = L[LIGHT_SPOT_TMAX];                    /* 1 - cos(cutoff) */
     if (!(tmax < (real)0.999)) return true;
-    real cos_c = 1 - tmax, sin_c = sqrt(tmax * (2 - tmax));
-    real3 m = (real)0.5 * (lo + hi) - c, s = READ3(L, LIGHT_DIRECTION);
-    real radius = (real)0.5 * length(hi - lo) * (real)1.001;
-    real along = dot(m, s), across = sqrt(MAX_(dot(m, m) - along * along, (real)0));
-    return cos_c * across - sin_c * along <= radius * (real)1.001 + (real)1e-3 * length(m);
+    real cos_c = 1 - tmax, sin_c = r_sqrt(tmax * (2 - tmax));
+    real3 m = (real)0.5 * (lo + hi) - c, s = READ3(L, LIGHT_DIRECTION), e = hi - lo;
+    real radius = (real)0.5 * r_sqrt(e.x * e.x + e.y * e.y + e.z * e.z) * (real)1.001;
+    real along = m.x * s.x + m.y * s.y + m.z * s.z, mm = m.x * m.x + m.y * m.y + m.z * m.z;
+    real across = r_sqrt(MAX_(mm - along * along, (real)0));
+    return cos_c * across - sin_c * along <= radius * (real)1.001 + (real)1e-3 * r_sqrt(mm);
 }
 
 kernel void light_tiles(global const ulong *vis, global const real *lights, global const real *params,

@@ -34,11 +34,6 @@ typedef struct {
 } SetupTri;
 
 /* ---- back-face culling by cluster (clshade/clusters.py derives the test) -------------------- */
-#if CLS_BUILTINS
-#define f_sqrt(x) __builtin_sqrtf(x)
-#else
-#define f_sqrt(x) sqrt(x)
-#endif
 
 /* Whether the eye (the origin) sees every triangle of a cluster record from behind, by the
  * margin: the corners' sphere (m, R) seen under alpha, the normals' cone (axis a, sin s and
