@@ -13,8 +13,9 @@ c = cos(theta + delta) and q = sqrt(|m|^2 - R^2) the test is
 
     m . a >= s q + c R   and   c q > s R     (cos(phi) >= sin(theta + delta + alpha) < 1)
 
-kernels/raster.h (cluster_faces_away) evaluates it per frame in float32; `faces_away` below is
-the same test in float64, for the statistics and the tests.
+kernels/clusters.cl builds the records once per upload and kernels/raster.h
+(cluster_faces_away) evaluates the test per frame in float32; `pack_clusters` and `faces_away`
+below are the same in float64, the reference the tests compare them with.
 """
 
 from __future__ import annotations
@@ -48,8 +49,9 @@ def pack_clusters(scene: SceneBuffers) -> np.ndarray:
     u, v = b - a, c - a
     n = np.stack([u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1], u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2],
                   u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]], axis=1)      # the face normals
-    length = np.sqrt(_dot(n, n))
-    thin = _dot(n, n) <= 1e-6 * _dot(u, u) * _dot(v, v)          # a corner angle's sine under 1e-3
+    n2 = _dot(n, n)
+    length = np.sqrt(n2)
+    thin = n2 <= 1e-6 * _dot(u, u) * _dot(v, v)                   # a corner angle's sine under 1e-3
     good = np.isfinite(length) & (length > 0) & ~thin & (scene.tri_double_sided[idx] == 0)
     n = (n / np.where(good, length, 1.0)[:, None]).reshape(n_clusters, CLUSTER, 3)
     good = _fold(good.reshape(n_clusters, CLUSTER), np.logical_and)

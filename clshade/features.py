@@ -233,7 +233,8 @@ def defines(fs: FeatureSet) -> dict:
 GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED", "CUTOUT")
 STAGE_DEFINES = {
     "transform": ("CLS_DOUBLE",),
-    "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT", "CLUSTER_CULL"),   # which used-marks it writes
+    "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT",      # which used-marks it writes
+                                 "CLUSTER_CULL"),
     "bin": ("TILE",),
     "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
     "light_tiles": ("TILE", "CLS_DOUBLE", "NUM_DIRECTIONAL", "NUM_POINT", "NUM_SPOT", "MASK_WORDS"),

@@ -154,11 +154,9 @@ INLINE realv pow_one_minus(realv t, realv e)
 /* e where it is an integer in [1, 128], else 0 (then (1 - t)^e takes exp and log) */
 INLINE uint int_exponent(real e) { return e >= 1 && e <= 128 && e == r_rint(e) ? (uint)e : 0; }
 
-/* (1 - t)⁺ ^ e for an integer e in [1, 128] and t in [0, 2], by repeated squaring: at most 14
- * products, against the two dozen operations of exp and log. Each squaring doubles the
- * relative error before it, so the result is within 2e float steps (rounding 1 - t included;
- * measured: 1.3e), at most 1.5e-5 relative at e = 128 against 1e-6 through exp and log: under
- * half a percent of an 8-bit step either way. */
+/* b^e for an integer e in [1, 128], by repeated squaring: at most 14 products, against the two
+ * dozen operations of exp and log. Each squaring doubles the relative error before it, so the
+ * result is within 2e float steps of b's own value. */
 INLINE realv pow_int(realv b, uint e)
 {
     realv r = (e & 1) ? b : (realv)(1);
@@ -168,6 +166,9 @@ INLINE realv pow_int(realv b, uint e)
     }
     return r;
 }
+/* (1 - t)⁺ ^ e for such e and t in [0, 2]: within 2e float steps (rounding 1 - t included;
+ * measured: 1.3e), at most 1.5e-5 relative at e = 128 against 1e-6 through exp and log: under
+ * half a percent of an 8-bit step either way. */
 INLINE realv pow_one_minus_int(realv t, uint e) { return SELECT(pow_int(1 - t, e), (realv)(0), t >= 1); }
 
 /* d = 1 / (s_c + s_l r + s_q r^2); a zero or underflowing denominator gives the largest
