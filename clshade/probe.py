@@ -26,13 +26,17 @@ a forced width that the probe rejects on the device is refused with the probe's 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +45,11 @@ import pyopencl as cl
 from .errors import DeviceError
 from .kernels import device_label, kernel_digest
 from .output import write_atomic
+
+try:
+    import fcntl                   # POSIX: the lock between processes (xdist's workers, two clshades)
+except ImportError:                # pragma: no cover
+    fcntl = None
 
 WIDTHS = (16, 8, 4, 2, 1)
 PROBE_VERSION = 2            # raise when the check changes: every device is probed again
@@ -147,10 +156,35 @@ def _store(ident: dict, results: dict) -> None:
 
 
 _MEMO: dict = {}
+_THREAD_LOCKS: dict = {}
+
+
+@contextlib.contextmanager
+def _locked(path: Path):
+    """Hold ``path``'s lock against this process's other threads and other processes: one
+    child probes a width while any other asker of the same width waits for its answer."""
+    with _THREAD_LOCKS.setdefault(str(path), threading.Lock()):
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            f = open(path, "a")
+        except OSError:            # a read-only cache: no lock between processes
+            yield
+            return
+        with f:
+            if fcntl is not None:
+                fcntl.flock(f, fcntl.LOCK_EX)
+            yield
 
 
 def _key(double: bool) -> str:
     return "double" if double else "single"
+
+
+def _known(ident: dict, double: bool, width: int) -> ProbeResult | None:
+    known = _load(ident).get(_key(double), {}).get(str(width))
+    if known is None:
+        return None
+    return ProbeResult(width, double, bool(known["ok"]), known.get("reason", ""), known.get("seconds", 0.0))
 
 
 def probe(device: cl.Device, index: str, double: bool, width: int) -> ProbeResult:
@@ -160,23 +194,36 @@ def probe(device: cl.Device, index: str, double: bool, width: int) -> ProbeResul
     memo_key = (json.dumps(ident, sort_keys=True), double, width)
     if memo_key in _MEMO:
         return _MEMO[memo_key]
-    results = _load(ident)
-    known = results.get(_key(double), {}).get(str(width))
-    if known is not None:
-        r = ProbeResult(width, double, bool(known["ok"]), known.get("reason", ""), known.get("seconds", 0.0))
-    else:
-        r = run_child(index, ident, double, width)
-        results = _load(ident)      # another process may have written meanwhile
-        results.setdefault(_key(double), {})[str(width)] = {"ok": r.ok, "reason": r.reason,
-                                                            "seconds": round(r.seconds, 2)}
-        _store(ident, results)
+    r = _known(ident, double, width)
+    if r is None:
+        record = _record_path(ident)
+        with _locked(record.parent / "locks" / f"{record.stem}.{_key(double)}.{width}"):
+            r = _known(ident, double, width)           # another asker may have probed it meanwhile
+            if r is None:
+                r = run_child(index, ident, double, width)
+                with _locked(record.parent / "locks" / record.stem):
+                    results = _load(ident)             # the answers of other widths, as they are now
+                    results.setdefault(_key(double), {})[str(width)] = {
+                        "ok": r.ok, "reason": r.reason, "seconds": round(r.seconds, 2)}
+                    _store(ident, results)
     _MEMO[memo_key] = r
     return r
 
 
+def probe_widths(device: cl.Device, index: str, double: bool, widths=WIDTHS) -> dict:
+    """{width: ProbeResult} for several widths, the children that are needed running side by
+    side, one per core (each child's compiler is single-threaded): the tests that render at
+    every width ask for all of them."""
+    workers = max(1, min(len(widths), os.cpu_count() or 1))
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return dict(zip(widths, pool.map(lambda w: probe(device, index, double, w), widths)))
+
+
 def run_child(index: str, ident: dict, double: bool, width: int) -> ProbeResult:
     """Try one width in ``python -m clshade.probe_child``, with its own PoCL kernel cache (a crashed
-    build must not leave a bad entry in the user's) and a time limit."""
+    build must not leave a bad entry in the user's) and a time limit. The builds of a width that
+    passes join the user's PoCL cache: the generic build (every term compiled in) is the same
+    for every scene, so ``--no-specialize`` and the report's generic rows then compile nothing."""
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="clshade-probe-") as tmp:
         env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1")
@@ -188,7 +235,14 @@ def run_child(index: str, ident: dict, double: bool, width: int) -> ProbeResult:
         except subprocess.TimeoutExpired:
             return ProbeResult(width, double, False, f"no answer within {TIMEOUT_S:g} s",
                                time.perf_counter() - t0)
-    seconds = time.perf_counter() - t0
+        result = _answer(done, width, double, time.perf_counter() - t0)
+        if result.ok:
+            keep_builds(Path(tmp))
+    return result
+
+
+def _answer(done: subprocess.CompletedProcess, width: int, double: bool, seconds: float) -> ProbeResult:
+    """The child's verdict: its last line of JSON, else how it ended."""
     last = done.stdout.strip().splitlines()[-1:] or [""]
     try:
         answer = json.loads(last[0])
@@ -200,6 +254,35 @@ def run_child(index: str, ident: dict, double: bool, width: int) -> ProbeResult:
             tail = (done.stderr.strip().splitlines() or ["no output"])[-1][:160]
             reason = f"exit status {done.returncode}: {tail}"
         return ProbeResult(width, double, False, reason, seconds)
+
+
+def pocl_cache_dir() -> Path:
+    """Where PoCL keeps its kernel cache: $POCL_CACHE_DIR, else $XDG_CACHE_HOME/pocl/kcache,
+    else ~/.cache/pocl/kcache."""
+    if os.environ.get("POCL_CACHE_DIR"):
+        return Path(os.environ["POCL_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "pocl" / "kcache"
+
+
+def keep_builds(child_cache: Path) -> int:
+    """Move each program of a passing child's PoCL cache (``XX/HASH/``: the bitcode and each
+    kernel's compiled work-group function) into the user's PoCL cache where it is not there yet,
+    whole or not at all (copied beside, then renamed). Returns how many programs joined."""
+    dest, joined = pocl_cache_dir(), 0
+    for entry in sorted(child_cache.glob("*/*")):
+        target = dest / entry.parent.name / entry.name
+        if not entry.is_dir() or target.exists():
+            continue
+        staging = target.with_name(f".{entry.name}.{os.getpid()}.{threading.get_ident()}")
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copytree(entry, staging)
+            os.rename(staging, target)
+            joined += 1
+        except OSError:            # no room, read-only, or another process put it there first
+            shutil.rmtree(staging, ignore_errors=True)
+    return joined
 
 
 # ------------------------------------------------------------------------------------------------

@@ -170,7 +170,10 @@ def test_symlink_target_written_and_device_written_through(capsys, tmp_path):
 
 # --- report and check touch only their own files --------------------------------------------------------
 
-def test_report_keeps_the_users_files(capsys, tmp_path):
+def test_report_keeps_the_users_files(capsys, tmp_path, monkeypatch):
+    from clshade import report
+    every = report.configurations      # which files a report writes does not depend on its rows
+    monkeypatch.setattr(report, "configurations", lambda scene, fp64: every(scene, fp64)[:2])
     mine = tmp_path / "heatmap_mine.png"
     Image.new("RGB", (2, 2)).save(mine)
     rc, _ = run(capsys, "report", scene(tmp_path, QUAD % ""), "-o", tmp_path, "--quick", "--no-sweep", "-q",

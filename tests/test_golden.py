@@ -32,7 +32,8 @@ def configurations():
     """(device index, width) for every device and every width the probe accepts there."""
     out = []
     for info, d in all_devices():
-        out += [(info.index, w) for w in probe.WIDTHS if probe.probe(d, info.index, False, w).ok]
+        results = probe.probe_widths(d, info.index, False)       # the missing widths side by side
+        out += [(info.index, w) for w in probe.WIDTHS if results[w].ok]
     return out
 
 

@@ -3,6 +3,7 @@
 probe's and the build's fallbacks, simulated. test_golden.py renders the demos at every width
 of every device."""
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,8 @@ _RENDERERS: dict = {}
 def at_width(width: int, device: str | None = None, double: bool = False) -> Renderer:
     """A renderer forced to ``width``, or a skip naming the probe's reason."""
     info, d = choose_device(device)
-    r = probe.probe(d, info.index, double, width)
+    widths = probe.candidate_widths(d, True) if double else probe.WIDTHS
+    r = probe.probe_widths(d, info.index, double, widths)[width]     # the first asks for them all at once
     if not r.ok:
         pytest.skip(f"{info.platform} / {info.name}: {r.describe()}")
     key = (info.index, width)
@@ -126,6 +128,39 @@ def test_probe_failure_falls_back_to_a_narrower_width(fresh_probe, monkeypatch):
     assert probe.vector_width(device, info.index, False) == 4
     assert calls == [16, 8, 4]
     assert list((Path(probe.cache_dir()) / "probe").glob("*.json"))
+
+
+def test_widths_probed_side_by_side_are_each_probed_once_and_all_kept(fresh_probe, monkeypatch):
+    info, device, calls = fresh_probe
+    slow_child = probe.run_child
+
+    def child(*args):
+        time.sleep(0.05)          # the children overlap: their answers reach the record together
+        return slow_child(*args)
+    monkeypatch.setattr(probe, "run_child", child)
+    results = probe.probe_widths(device, info.index, False)
+    assert sorted(calls) == sorted(probe.WIDTHS)
+    assert [w for w, r in results.items() if r.ok] == [4, 2, 1]
+    # every answer reached the disk, although the children finished at the same time
+    monkeypatch.setattr(probe, "_MEMO", {})
+    monkeypatch.setattr(probe, "run_child", lambda *a: pytest.fail("asked a child again"))
+    assert {w: r.ok for w, r in probe.probe_widths(device, info.index, False).items()} == \
+        {16: False, 8: False, 4: True, 2: True, 1: True}
+
+
+def test_a_passing_childs_builds_join_the_users_pocl_cache(tmp_path, monkeypatch):
+    child, mine = tmp_path / "child", tmp_path / "mine"
+    for name, text in (("AB/PROGRAM1", "new"), ("AB/PROGRAM2", "child's"), ("CD/PROGRAM3", "new")):
+        (child / name / "shade").mkdir(parents=True)
+        (child / name / "program.bc").write_text(text)
+    (mine / "AB" / "PROGRAM2").mkdir(parents=True)
+    (mine / "AB" / "PROGRAM2" / "program.bc").write_text("mine")
+    monkeypatch.setenv("POCL_CACHE_DIR", str(mine))
+    assert probe.keep_builds(child) == 2
+    assert (mine / "AB" / "PROGRAM1" / "program.bc").read_text() == "new"
+    assert (mine / "CD" / "PROGRAM3" / "shade").is_dir()
+    assert (mine / "AB" / "PROGRAM2" / "program.bc").read_text() == "mine"     # never overwritten
+    assert sorted(p.name for p in (mine / "AB").iterdir()) == ["PROGRAM1", "PROGRAM2"]   # nothing left beside
 
 
 def test_a_forced_width_that_fails_is_refused_with_the_reason(fresh_probe, monkeypatch):
