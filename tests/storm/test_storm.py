@@ -1,6 +1,7 @@
 """Coverage against Storm's own baselines (storm_cases.py): every case is rendered, the table
-is printed (`pytest tests/storm -s`, or benchmarks/storm_coverage.py), and the cases listed in
-passing.txt must keep an IoU of at least 0.95; at least 90 % of the cases in scope must pass."""
+is printed (`pytest tests/storm -s -n0`: in one process, where -s shows it), and the cases
+listed in passing.txt must keep an IoU of at least 0.95; at least 90 % of the cases in scope
+must pass."""
 from pathlib import Path
 
 import pytest
