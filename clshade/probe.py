@@ -266,7 +266,7 @@ def pocl_cache_dir() -> Path:
 
 
 def keep_builds(child_cache: Path) -> int:
-    """Move each program of a passing child's PoCL cache (``XX/HASH/``: the bitcode and each
+    """Copy each program of a passing child's PoCL cache (``XX/HASH/``: the bitcode and each
     kernel's compiled work-group function) into the user's PoCL cache where it is not there yet,
     whole or not at all (copied beside, then renamed). Returns how many programs joined."""
     dest, joined = pocl_cache_dir(), 0
