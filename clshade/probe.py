@@ -126,12 +126,16 @@ def candidate_widths(device: cl.Device, double: bool) -> tuple:
 # The answers on disk
 # ------------------------------------------------------------------------------------------------
 
+def cache_home() -> Path:
+    """$XDG_CACHE_HOME, else ~/.cache: where clshade and PoCL keep their caches by default."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+
+
 def cache_dir() -> Path:
     """$CLSHADE_CACHE_DIR, else $XDG_CACHE_HOME/clshade, else ~/.cache/clshade."""
     if os.environ.get("CLSHADE_CACHE_DIR"):
         return Path(os.environ["CLSHADE_CACHE_DIR"])
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "clshade"
+    return cache_home() / "clshade"
 
 
 def _record_path(ident: dict) -> Path:
@@ -261,8 +265,7 @@ def pocl_cache_dir() -> Path:
     else ~/.cache/pocl/kcache."""
     if os.environ.get("POCL_CACHE_DIR"):
         return Path(os.environ["POCL_CACHE_DIR"])
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "pocl" / "kcache"
+    return cache_home() / "pocl" / "kcache"
 
 
 def keep_builds(child_cache: Path) -> int:
