@@ -55,6 +55,8 @@ class FeatureSet:
     cluster_cull: bool = False                 # back faces culled by cluster before setup (clusters.py)
     texture_slots: frozenset = frozenset()     # TextureSlot values that a texture feeds
     texture_filter: int = 0                    # TextureFilter, 0 = no textures
+    shininess_int: int = 0                     # the integer exponent every material shares, 0 = none
+    spot_exponent_int: int = 0                 # the one every spot light shares, 0 = none
 
     @property
     def textures(self) -> bool:
@@ -129,9 +131,18 @@ class FeatureSet:
                     "evaluation": ["pixel", "vertex"][int(self.fog_evaluation)],
                     "table": self.fog_table},
             "texture_filter": TextureFilter(self.texture_filter).name.lower() if self.textures else "none",
+            "exponents": {"shininess": self.shininess_int or "per material",
+                          "spot": self.spot_exponent_int or "per light"},
             "compiled_in": sorted(k for k, v in flags.items() if v or not self.specialized),
             "left_out": sorted(k for k, v in flags.items() if not v and self.specialized),
         }
+
+
+def shared_int_exponent(values) -> int:
+    """The exponent that every value is, where that is an integer in [1, 128] (the kernels'
+    int_exponent, lanes_math.h), else 0: then the kernels read each value at run time."""
+    v = np.unique(np.asarray(values, np.float64))
+    return int(v[0]) if len(v) == 1 and 1 <= v[0] <= 128 and v[0] == np.rint(v[0]) else 0
 
 
 def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool = True) -> FeatureSet:
@@ -150,6 +161,8 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
     fog = s.fog
     modes = frozenset(ShadingMode(int(m)) for m in np.unique(scene.tri_shading))
     culled = bool(s.light_cull and np.isfinite(light_ranges(scene)).any())
+    lit = np.union1d(used, scene.vertex_material) if ShadingMode.GOURAUD in modes else used
+    shininess = 0 if TextureSlot.SHININESS in slots else shared_int_exponent(scene.mat_shininess[lit])
     return FeatureSet(
         num_directional=counts["directional"], num_point=counts["point"], num_spot=counts["spot"],
         attenuation=bool(len(atten) and np.any(atten != np.array([1, 0, 0], np.float32))),
@@ -170,6 +183,9 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         double=precision == "double", specialized=specialize,
         texture_slots=slots, texture_filter=int(s.texture_filter) if slots else 0,
         light_ranges=culled,
+        shininess_int=shininess if specialize else 0,
+        spot_exponent_int=shared_int_exponent(scene.light_spot_exponent[scene.light_type == LightType.SPOT])
+        if specialize else 0,
         light_tiles=culled and specialize and ShadingMode.PHONG in modes
         and scene.camera.projection == Projection.PERSPECTIVE and os.environ.get("CLSHADE_LIGHT_TILES", "1") != "0",
         cluster_cull=specialize and scene.camera.projection == Projection.PERSPECTIVE
@@ -211,6 +227,8 @@ def defines(fs: FeatureSet) -> dict:
         d["LIGHT_TILES"] = b(fs.light_tiles)
         d["CLUSTER_CULL"] = b(fs.cluster_cull)
         d["MASK_WORDS"] = str(fs.mask_words)
+        d["SHININESS_INT"] = str(fs.shininess_int)
+        d["SPOT_EXPONENT_INT"] = str(fs.spot_exponent_int)
         if fs.textures:
             d.update({"HAS_TEXTURES": "1", "TEX_FILTER": str(fs.texture_filter)})
             d.update({f"TEX_{slot.name}": b(slot in fs.texture_slots) for slot in TextureSlot})

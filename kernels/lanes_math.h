@@ -156,14 +156,15 @@ INLINE uint int_exponent(real e) { return e >= 1 && e <= 128 && e == r_rint(e) ?
 
 /* b^e for an integer e in [1, 128], by repeated squaring: at most 14 products, against the two
  * dozen operations of exp and log. Each squaring doubles the relative error before it, so the
- * result is within 2e float steps of b's own value. */
+ * result is within 2e float steps of b's own value. The steps are written out: where e is a
+ * compile-time constant (SHININESS_INT, SPOT_EXPONENT_INT: lighting.h) every test folds and
+ * only the products are left, with the same products in the same order as for a run-time e. */
 INLINE realv pow_int(realv b, uint e)
 {
     realv r = (e & 1) ? b : (realv)(1);
-    for (uint k = e >> 1; k != 0; k >>= 1) {      /* b = b0^(2^j), r its product over e's bits */
-        b = b * b;
-        if (k & 1) r = r * b;
-    }
+#define POW_STEP(j) if (e >> j) { b = b * b; if ((e >> j) & 1) r = r * b; }   /* b = b0^(2^j) */
+    POW_STEP(1) POW_STEP(2) POW_STEP(3) POW_STEP(4) POW_STEP(5) POW_STEP(6) POW_STEP(7)
+#undef POW_STEP
     return r;
 }
 /* (1 - t)⁺ ^ e for such e and t in [0, 2]: within 2e float steps (rounding 1 - t included;

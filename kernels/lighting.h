@@ -9,13 +9,22 @@
 #ifndef LIGHT_TILES
 #define LIGHT_TILES 0
 #endif
+/* The integer exponents that every material (SHININESS_INT) or every spot light
+ * (SPOT_EXPONENT_INT) of the scene shares, in [1, 128]; 0: read per material or light at run
+ * time. As constants, the repeated squaring of pow_int is only its products (lanes_math.h). */
+#ifndef SHININESS_INT
+#define SHININESS_INT 0
+#endif
+#ifndef SPOT_EXPONENT_INT
+#define SPOT_EXPONENT_INT 0
+#endif
 
 /* ---- the lighting equation (SPEC section 1 and 2) ------------------------------------------ */
 
 typedef struct {
     vec3v ambient, diffuse, specular, emissive;
     realv shininess;
-    uint int_shininess;      /* the lanes' shared shininess where it is a small integer, else 0 */
+    uint int_shininess;      /* the lanes' shared shininess where it is an integer in [1, 128], else 0 */
 } Material;
 
 /* The lanes' materials; with per-vertex colours the vertex colour replaces ambient and
@@ -30,14 +39,14 @@ INLINE Material load_material(global const real *materials, intv m, vec3v vertex
         mat.specular = v3_uniform(READ3(r, MAT_SPECULAR));
         mat.emissive = v3_uniform(READ3(r, MAT_EMISSIVE));
         mat.shininess = (realv)(r[MAT_SHININESS]);
-        mat.int_shininess = int_exponent(r[MAT_SHININESS]);
+        mat.int_shininess = SHININESS_INT ? SHININESS_INT : int_exponent(r[MAT_SHININESS]);
     } else {
         mat.ambient = gather3_record(materials, m, MAT_STRIDE, MAT_AMBIENT);
         mat.diffuse = gather3_record(materials, m, MAT_STRIDE, MAT_DIFFUSE);
         mat.specular = gather3_record(materials, m, MAT_STRIDE, MAT_SPECULAR);
         mat.emissive = gather3_record(materials, m, MAT_STRIDE, MAT_EMISSIVE);
         mat.shininess = gather(materials, m, MAT_STRIDE, MAT_SHININESS);
-        mat.int_shininess = 0;
+        mat.int_shininess = SHININESS_INT;      /* 0 unless every material shares it */
     }
 #if VERTEX_COLOR
     maskv use = gather(materials, m, MAT_STRIDE, MAT_VERTEX_COLOR) != 0;
@@ -82,7 +91,7 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
         realv t = (real)0.5 * dotv(a, a);
         maskv inside = t <= L[LIGHT_SPOT_TMAX];                           /* -l . s_dir >= cos(s_cut) */
         if (!ANY(inside)) return v3((realv)(0), (realv)(0), (realv)(0));
-        uint e = int_exponent(L[LIGHT_SPOT_EXPONENT]);
+        uint e = SPOT_EXPONENT_INT ? SPOT_EXPONENT_INT : int_exponent(L[LIGHT_SPOT_EXPONENT]);
         c_spot = e ? pow_one_minus_int(t, e) : pow_one_minus(t, (realv)(L[LIGHT_SPOT_EXPONENT]));
         c_spot = SELECT((realv)(0), c_spot, inside);
     }

@@ -4,6 +4,8 @@ from clshade import device_scene
 from clshade.features import defines, features_of, stage_options
 from clshade.scene import FogMode, Light, LightType, Material, ShadingMode
 
+from clshade.generate import make_camera, make_scene
+
 from conftest import sphere_scene
 
 DIR = Light(LightType.DIRECTIONAL, direction=(0, 0, -1), specular=(0, 0, 0))
@@ -45,3 +47,23 @@ def test_second_render_compiles_nothing(renderer):
     renderer.render(s)
     again = renderer.render(s)
     assert again.compile_s == 0.0
+
+
+def test_shared_integer_exponents_become_constants():
+    """Every material's shininess and every spot light's exponent, where they share one integer
+    in [1, 128], is a define (its repeated squaring folds); otherwise 0, read at run time."""
+    spot = lambda e: Light(LightType.SPOT, spot_cutoff=20, spot_exponent=e)  # noqa: E731
+    fs = features_of(sphere_scene([DIR, spot(10), spot(10)], Material(shininess=64)))
+    assert (fs.shininess_int, fs.spot_exponent_int) == (64, 10)
+    assert defines(fs)["SHININESS_INT"] == "64" and defines(fs)["SPOT_EXPONENT_INT"] == "10"
+    assert features_of(sphere_scene([spot(10), spot(12)])).spot_exponent_int == 0
+    for shininess in (12.5, 0.0, 129.0):
+        assert features_of(sphere_scene([DIR], Material(shininess=shininess))).shininess_int == 0
+    quad = dict(positions=[(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], triangles=[(0, 1, 2), (0, 2, 3)],
+                camera=make_camera((0, 0, 3), (0, 0, 0)), lights=[DIR])
+    shiny = [Material(shininess=64), Material(shininess=32)]
+    assert features_of(make_scene(**quad, materials=shiny, tri_material=[0, 0])).shininess_int == 64
+    assert features_of(make_scene(**quad, materials=shiny, tri_material=[0, 1])).shininess_int == 0
+    generic = features_of(sphere_scene([spot(10)], Material(shininess=64)), specialize=False)
+    assert generic.shininess_int == generic.spot_exponent_int == 0
+    assert "SHININESS_INT" not in defines(generic)

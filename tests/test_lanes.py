@@ -110,3 +110,37 @@ def test_integer_powers(renderer, lanes, e):
         assert (np.abs(got - want) <= want * (2 * e32 + 2) * 2.0 ** -24 + 1e-37).all()
     assert np.abs(got - want).max() < 1.5e-5                  # under half a percent of an 8-bit step
     assert not np.isnan(got).any()
+
+
+CONST_SOURCE = """
+#include "defs.h"
+#include "lanes.h"
+kernel void power(global const float *t, global float *out, const uint n)
+{
+    int i = get_global_id(0) * LANES;
+    union { floatv v; float s[LANES]; } tt, r, c;
+    for (int k = 0; k < LANES; ++k) tt.s[k] = t[i + k];
+    r.v = pow_one_minus_int(tt.v, n);            /* the exponent at run time */
+    c.v = pow_one_minus_int(tt.v, E_CONST);      /* the same, folded at compile time */
+    for (int k = 0; k < LANES; ++k) out[2 * (i + k)] = r.s[k], out[2 * (i + k) + 1] = c.s[k];
+}
+"""
+
+
+@pytest.mark.parametrize("e", [1, 2, 10, 64, 127, 128])
+def test_a_compile_time_exponent_gives_the_run_time_products(renderer, e):
+    """pow_int with a constant exponent (SHININESS_INT, SPOT_EXPONENT_INT) is the same products
+    in the same order: bit for bit the run-time result."""
+    ctx, q = renderer.context, renderer.queue
+    prog = cl.Program(ctx, CONST_SOURCE).build(options=[f"-I{kernel_dir()}", "-DLANES=8", f"-DE_CONST={e}u"])
+    t = np.random.default_rng(e).uniform(0, 1.2, 4096).astype(np.float32)
+    mf = cl.mem_flags
+    tb = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=t)
+    ob = cl.Buffer(ctx, mf.WRITE_ONLY, 2 * t.nbytes)
+    prog.power(q, (len(t) // 8,), (8,), tb, ob, np.uint32(e))
+    got = np.empty(2 * len(t), np.float32)
+    cl.enqueue_copy(q, got, ob)
+    run_time, folded = got[0::2], got[1::2]
+    assert np.array_equal(run_time.view(np.uint32), folded.view(np.uint32))
+    want = np.where(t >= 1, 0.0, np.abs(1 - t.astype(np.float64)) ** e)
+    assert np.abs(folded - want).max() < 1.5e-5

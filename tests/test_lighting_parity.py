@@ -1,10 +1,13 @@
 """Kernel against the float64 reference, term by term, on PoCL: within 1e-5 before quantisation."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from pathlib import Path
 
 from clshade import usd
+from clshade.features import features_of
 from clshade.scene import Light, LightModel, LightType, Material, ShadingMode, Settings
 
 from conftest import kernel_vs_reference, sphere_scene
@@ -214,3 +217,29 @@ def test_a_bright_light_dimmed_by_exposure_or_its_cone_is_not_capped_first(rende
     k1, r1 = check(renderer, lit(1.0, 0.0))
     assert np.abs(r8 - r1).max() < 1e-9 and np.abs(k8 - k1).max() < 2e-6
     assert (r1 > 0.25).mean() > 0.1                # terms above 2 before the exposure: 8 r1 > 2
+
+
+def _with_hidden_material(scene, shininess):
+    """The scene with a second material, of another shininess, on one triangle facing away."""
+    centroid_z = scene.positions[scene.triangles].mean(axis=1)[:, 2]
+    tri_material = scene.tri_material.copy()
+    tri_material[np.argmin(centroid_z)] = 1
+    extra = {f: np.concatenate([getattr(scene, f), getattr(scene, f)[:1]])
+             for f in ("mat_ambient", "mat_diffuse", "mat_specular", "mat_emissive", "mat_vertex_color")}
+    return dataclasses.replace(scene, **extra, tri_material=tri_material,
+                               mat_shininess=np.append(scene.mat_shininess, np.float32(shininess)))
+
+
+@pytest.mark.parametrize("shininess", [40.0, 7.0])
+def test_shared_exponents_built_in_change_no_pixel(renderer, shininess):
+    """A shininess and a spot exponent that the whole scene shares are compile-time constants
+    (features.py): the same pixels, bit for bit, as the same exponents read at run time."""
+    base = sphere_scene([POINT, SPOT], only(diffuse=(0.5, 0.4, 0.3), specular=(1, 1, 1), shininess=shininess),
+                        settings=no_ambient())
+    dark = Light(LightType.SPOT, position=(0, -2, 1), direction=(0, 1, 0), diffuse=BLACK, specular=BLACK,
+                 spot_cutoff=40, spot_exponent=3)      # adds exact zeros, after the others
+    run_time = _with_hidden_material(base.with_lights([POINT, SPOT, dark]), shininess + 1)
+    assert (features_of(base).shininess_int, features_of(base).spot_exponent_int) == (int(shininess), 8)
+    assert features_of(run_time).shininess_int == features_of(run_time).spot_exponent_int == 0
+    k, r = check(renderer, base)
+    assert np.array_equal(k, kernel_vs_reference(renderer, run_time)[0])
