@@ -29,6 +29,14 @@ def _buf(ctx, array: np.ndarray) -> cl.Buffer:
     return cl.Buffer(ctx, MF.READ_ONLY | MF.COPY_HOST_PTR, hostbuf=a)
 
 
+def rows4(vectors: np.ndarray, real) -> np.ndarray:
+    """(N, 3) -> (N, 4) with a zero 4th column: each lane of a shading kernel then reads its
+    vertex's 3-vector with one vector load (kernels/lanes.h gather3_rows), not three."""
+    out = np.zeros((len(vectors), 4), real)
+    out[:, :3] = vectors
+    return out
+
+
 # ------------------------------------------------------------------------------------------------
 # Upload: SceneBuffers -> device buffers, only those the features need
 # ------------------------------------------------------------------------------------------------
@@ -69,12 +77,12 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
 
     # positions relative to the eye, subtracted in float64: far from the origin, float32
     # then keeps the scene's own precision instead of the offset's
-    put("pos", (scene.positions - cam.eye).astype(real))
+    put("pos", rows4(scene.positions - cam.eye, real))
     put("tris", scene.triangles)
     if fs.needs_normals or not fs.specialized:
-        put("nrm", scene.normals.astype(real))
+        put("nrm", rows4(scene.normals, real))
     if fs.vertex_color or not fs.specialized:
-        put("colors", scene.colors.astype(real) if len(scene.colors) else np.zeros((scene.num_vertices, 3), real))
+        put("colors", rows4(scene.colors if len(scene.colors) else np.zeros((scene.num_vertices, 3)), real))
     if fs.needs_vertex_lighting:
         put("vertex_material", scene.vertex_material)
     put("tri_material", scene.tri_material)

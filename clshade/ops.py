@@ -246,7 +246,7 @@ def vertex_color_parts(fs: FeatureSet) -> int:
 def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, used=None) -> cl.Buffer:
     """Gouraud's vertex colours; with ``used`` (setup's marks) only where a drawn triangle needs them."""
     sides = 2 if ds.fs.two_sided or not ds.fs.specialized else 1
-    vcolor = fb.get("vcolor", 3 * sides * vertex_color_parts(ds.fs) * _real_size(ds.fs) * ds.nv)
+    vcolor = fb.get("vcolor", 4 * sides * vertex_color_parts(ds.fs) * _real_size(ds.fs) * ds.nv)
     kern = k.kernel("light", "light_vertices", _options(ds, "light"))
     kern(q, _lanes(ds.nv, ds.lanes), (LOCAL_1D,), ds.get("pos"), ds.get("nrm"),
          ds.get("colors"), ds.get("vertex_material"), ds.get("materials"), ds.get("lights"),
@@ -257,7 +257,7 @@ def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, used=None) 
 
 def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, used=None) -> cl.Buffer:
     """Flat shading's face colours; with ``used`` (setup's marks) only for drawn triangles."""
-    fcolor = fb.get("fcolor", 3 * vertex_color_parts(ds.fs) * _real_size(ds.fs) * ds.nt)
+    fcolor = fb.get("fcolor", 4 * vertex_color_parts(ds.fs) * _real_size(ds.fs) * ds.nt)
     kern = k.kernel("light", "light_faces", _options(ds, "light"))
     kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
          ds.get("colors"), ds.get("tri_material"), ds.get("materials"), ds.get("lights"),

@@ -148,8 +148,9 @@ class Renderer:
         ds = device_scene.upload(self.context, self.queue, scene, fs, self.vector_width(False))
         stage = ops.light_vertices if where == "vertices" else ops.light_faces
         sides = 2 if where == "vertices" and fs.two_sided else 1
-        out = np.empty((count, sides, ops.vertex_color_parts(fs), 3), np.float32)
+        out = np.empty((count, sides, ops.vertex_color_parts(fs), 4), np.float32)   # rows of 4
         cl.enqueue_copy(self.queue, out, stage(self.kernels, self.queue, ds, self.frame_buffers))
+        out = out[..., :3]
         if not fs.modulate:
             return out[:, 0, 0]
         # a textured diffuse colour: E + S and A apart (SPEC section 7), t taken as its mean

@@ -7,7 +7,7 @@
  *   rt     int16
  *
  * kernel vertex_fog (one work-item per LANES vertices; launched only with per-vertex fog)
- *   pos     (V*3) real  in   eye-relative positions
+ *   pos     (V*4) real  in   eye-relative positions (rows of 4)
  *   params  (PARAM_STRIDE) real in  frame parameters (defs.h)
  *   fog     (FOG_STRIDE) real in
  *   table   (N)   real  in   read only with FOG_TABLE

@@ -114,6 +114,7 @@ typedef double real;
 typedef double2 real2;
 typedef double3 real3;
 typedef double4 real4;
+typedef double16 real16;
 typedef VEC(double) realv;
 typedef VEC(long) maskv;         /* what a comparison of realv gives: -1 true, 0 false */
 #define REAL_MAX DBL_MAX
@@ -125,6 +126,7 @@ typedef float real;
 typedef float2 real2;
 typedef float3 real3;
 typedef float4 real4;
+typedef float16 real16;
 typedef floatv realv;
 typedef intv maskv;
 #define REAL_MAX FLT_MAX
@@ -252,10 +254,61 @@ INLINE vec3v gather3_record(global const real *p, intv idx, int stride, int offs
 {
     return v3(gather(p, idx, stride, offset), gather(p, idx, stride, offset + 1), gather(p, idx, stride, offset + 2));
 }
-INLINE vec3v gather3(global const real *p, intv idx)
+/* Rows of 4 to lanes: ROW(k) is lane k's 4-vector; x, y, z, w get its components. Four rows
+ * make one 16-vector (x0 y0 z0 w0 x1 ... w3), whose .even.even are the x, .odd.even the y,
+ * .even.odd the z and .odd.odd the w: shuffles in registers, after one vector load a lane,
+ * where a gather of each component loads and inserts every element on its own. */
+#if LANES == 4
+#define TRANSPOSE_ROWS(T16, VT, ROW, x, y, z, w) { \
+    T16 g0 = (T16)(ROW(0), ROW(1), ROW(2), ROW(3)); \
+    x = g0.even.even; y = g0.odd.even; z = g0.even.odd; w = g0.odd.odd; }
+#elif LANES == 8
+#define TRANSPOSE_ROWS(T16, VT, ROW, x, y, z, w) { \
+    T16 g0 = (T16)(ROW(0), ROW(1), ROW(2), ROW(3)), g1 = (T16)(ROW(4), ROW(5), ROW(6), ROW(7)); \
+    x = (VT)(g0.even.even, g1.even.even); y = (VT)(g0.odd.even, g1.odd.even); \
+    z = (VT)(g0.even.odd, g1.even.odd); w = (VT)(g0.odd.odd, g1.odd.odd); }
+#elif LANES == 16
+#define TRANSPOSE_ROWS(T16, VT, ROW, x, y, z, w) { \
+    T16 g0 = (T16)(ROW(0), ROW(1), ROW(2), ROW(3)), g1 = (T16)(ROW(4), ROW(5), ROW(6), ROW(7)), \
+        g2 = (T16)(ROW(8), ROW(9), ROW(a), ROW(b)), g3 = (T16)(ROW(c), ROW(d), ROW(e), ROW(f)); \
+    x = (VT)(g0.even.even, g1.even.even, g2.even.even, g3.even.even); \
+    y = (VT)(g0.odd.even, g1.odd.even, g2.odd.even, g3.odd.even); \
+    z = (VT)(g0.even.odd, g1.even.odd, g2.even.odd, g3.even.odd); \
+    w = (VT)(g0.odd.odd, g1.odd.odd, g2.odd.odd, g3.odd.odd); }
+#endif
+
+/* Lane k's 3-vector at p[stride * idx_k + offset .. + 2] where that starts a row of 4 reals
+ * (stride and offset multiples of 4, the 4th real there to read) */
+INLINE vec3v gather3_rows(global const real *p, intv idx, int stride, int offset)
 {
-    return v3(gather(p, idx, 3, 0), gather(p, idx, 3, 1), gather(p, idx, 3, 2));
+#if LANES >= 4
+    realv x, y, z, w;
+#define ROW(k) (*(global const real4 *)(p + stride * LANE(idx, k) + offset))
+    TRANSPOSE_ROWS(real16, realv, ROW, x, y, z, w)
+#undef ROW
+    return v3(x, y, z);
+#else
+    return gather3_record(p, idx, stride, offset);
+#endif
 }
+
+/* lane k's p[idx_k] as components (the clip-space corners of setup.cl) */
+INLINE void gather_float4(global const float4 *p, intv idx, floatv *x, floatv *y, floatv *z, floatv *w)
+{
+#if LANES >= 4
+#define ROW(k) p[LANE(idx, k)]
+    TRANSPOSE_ROWS(float16, floatv, ROW, *x, *y, *z, *w)
+#undef ROW
+#else
+#define ROW_LANE(k) { float4 q = p[LANE(idx, k)]; LANE(*x, k) = q.x; LANE(*y, k) = q.y; LANE(*z, k) = q.z; \
+                      LANE(*w, k) = q.w; }
+    EACH_LANE(ROW_LANE)
+#undef ROW_LANE
+#endif
+}
+/* lane k's 3-vector of a buffer of them padded to rows of 4 (positions, normals, colours:
+   device_scene.py) */
+INLINE vec3v gather3(global const real *p, intv idx) { return gather3_rows(p, idx, 4, 0); }
 INLINE intv gather_int(global const int *p, intv idx, int stride, int offset)
 {
     intv out;

@@ -1,16 +1,16 @@
 /* light.cl: the lighting equation at vertices (Gouraud) and at face centroids (flat).
  *
  * kernel light_vertices (one work-item per LANES vertices; launched only when a mesh is Gouraud)
- *   pos              (V*3)  real   in   eye-relative positions
- *   nrm              (V*3)  real   in   normals (any length; zero allowed)
- *   colors           (V*3)  real   in   per-vertex colours (read only with VERTEX_COLOR)
+ *   pos              (V*4)  real   in   eye-relative positions (rows of 4, the 4th unused)
+ *   nrm              (V*4)  real   in   normals (any length; zero allowed; rows of 4)
+ *   colors           (V*4)  real   in   per-vertex colours (read only with VERTEX_COLOR; rows of 4)
  *   vertex_material  (V)    int    in
  *   materials        (M*MAT_STRIDE) real  in
  *   lights           (L*LIGHT_STRIDE)    real  in   eye-relative positions
  *   params           (PARAM_STRIDE) real in   frame parameters (defs.h)
  *   mat_slots        (M*NUM_SLOTS) int in  texture bindings (read only with TEX_MODULATE)
- *   vcolor           (V*VC_STRIDE) real out  clamped colours, front then (TWO_SIDED) back; with
- *                                       TEX_MODULATE each side is E + S, then A (texture.h)
+ *   vcolor           (V*VC_STRIDE) real out  clamped colours in rows of 4, front then (TWO_SIDED)
+ *                                       back; with TEX_MODULATE each side is E + S, then A (texture.h)
  *   vertex_used      (V)    uchar  in   read where `masked`: 1 = a drawn triangle's corner (setup.cl);
  *                                       work-items whose vertices are all 0 write nothing
  *   masked, nv       int
@@ -20,7 +20,7 @@
  *   tris (T*3) int in; pos, colors, materials, lights, params as above
  *   tri_material     (T)    int    in
  *   tri_used         (T)    uchar  in   read where `masked`: 1 = drawn (setup.cl)
- *   fcolor           (T*3*VC_PARTS) real out colour at the centroid with the geometric normal,
+ *   fcolor           (T*FC_STRIDE) real out colour (rows of 4) at the centroid with the geometric normal,
  *                                       turned towards the viewer (TEX_MODULATE: E + S, then A)
  */
 #include "common.h"
@@ -73,7 +73,7 @@ INLINE void store_parts(global real *out, vec3v p, vec3v n, vec3v v, Material m,
     vec3v es, a;
     light_parts(p, n, v, m, textured, lights, params, rt, &es, &a);
     scatter3(out, es, first, n_out, stride, offset);
-    scatter3(out, a, first, n_out, stride, offset + 3);
+    scatter3(out, a, first, n_out, stride, offset + 4);
 #else
     scatter3(out, lighting(p, n, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, 0),
              first, n_out, stride, offset);
@@ -105,7 +105,7 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
     store_parts(vcolor, p, n, v, m, textured, lights, params, rt, first, nv, VC_STRIDE, 0);
 #if TWO_SIDED
     vec3v n_back = safe_normalize(scale3(n_raw, (realv)(-1)), v);   /* the back face sees the flipped normal */
-    store_parts(vcolor, p, n_back, v, m, textured, lights, params, rt, first, nv, VC_STRIDE, 3 * VC_PARTS);
+    store_parts(vcolor, p, n_back, v, m, textured, lights, params, rt, first, nv, VC_STRIDE, 4 * VC_PARTS);
 #endif
 }
 
@@ -132,5 +132,5 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
     intv mat = gather_int(tri_material, t, 1, 0);
     Material m = load_material(materials, mat, col);
     maskv textured = diffuse_textured(mat_slots, mat);
-    store_parts(fcolor, centroid, n, v, m, textured, lights, params, rt, first, nt, 3 * VC_PARTS, 0);
+    store_parts(fcolor, centroid, n, v, m, textured, lights, params, rt, first, nt, FC_STRIDE, 0);
 }

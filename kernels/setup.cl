@@ -339,11 +339,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     for (int i = 0; i < 3; ++i) {
         intv v = gather_int(tris, tri, 3, i);
         corner[i].v = v;
-        floatv x, y, z, w;
-#define CORNER(k) { float4 q = clip[LANE(v, k)]; LANE(x, k) = q.x; LANE(y, k) = q.y; LANE(z, k) = q.z; LANE(w, k) = q.w; }
-        EACH_LANE(CORNER)
-#undef CORNER
-        qx[i] = x; qy[i] = y; qz[i] = z; qw[i] = w;
+        gather_float4(clip, v, &qx[i], &qy[i], &qz[i], &qw[i]);
     }
     intv two_sided = 0;
 #if TWO_SIDED

@@ -3,14 +3,14 @@
  * kernel shade (one work-item per LANES consecutive pixels)
  *   vis          (P)      ulong  in   visibility words (raster.h): the nearest triangle, 0 = background
  *   tris         (T*3)    int    in
- *   pos          (V*3)    real   in   eye-relative positions
- *   nrm          (V*3)    real   in   normals (read only by Phong)
- *   colors       (V*3)    real   in   per-vertex colours (read only with VERTEX_COLOR)
+ *   pos          (V*4)    real   in   eye-relative positions (rows of 4, the 4th unused)
+ *   nrm          (V*4)    real   in   normals (read only by Phong; rows of 4)
+ *   colors       (V*4)    real   in   per-vertex colours (read only with VERTEX_COLOR; rows of 4)
  *   tri_material (T)      int    in   (read only by Phong)
  *   tri_shading  (T)      uchar  in   (read only when the scene mixes shading modes)
  *   materials, lights, params        real  in   as in light.cl (params also: the pixels' rays)
- *   vcolor       (V*3 or V*6) real in  Gouraud vertex colours (front, back)
- *   fcolor       (T*3)    real   in   flat face colours
+ *   vcolor       (V*VC_STRIDE) real in  Gouraud vertex colours (front, back; texture.h)
+ *   fcolor       (T*FC_STRIDE) real in  flat face colours (texture.h)
  *   fog          (FOG_STRIDE) real in
  *   fog_tab      (N)      real   in   fog table (FOG_TABLE), N = fog_n
  *   vfog         (V)      real   in   per-vertex fog factors (FOG_VERTEX)
@@ -49,10 +49,10 @@
  * `part` 0 is the colour (E + S where the diffuse colour is textured), 1 the factor A. */
 INLINE vec3v vertex_colors(global const real *vcolor, intv i, maskv back, const int part)
 {
-    vec3v front = gather3_record(vcolor, i, VC_STRIDE, 3 * part);
+    vec3v front = gather3_rows(vcolor, i, VC_STRIDE, 4 * part);
 #if TWO_SIDED
     if (!ANY(back)) return front;
-    vec3v rear = gather3_record(vcolor, i, VC_STRIDE, 3 * (VC_PARTS + part));
+    vec3v rear = gather3_rows(vcolor, i, VC_STRIDE, 4 * (VC_PARTS + part));
     return select3(front, rear, back);
 #else
     return front;
@@ -304,9 +304,9 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
 #endif
 #if HAS_FLAT
     if (N_MODES == 1 || ANY(MODE_IS(SHADING_FLAT))) {
-        vec3v flat = gather3_record(fcolor, t, VC_PARTS * 3, 0);
+        vec3v flat = gather3_rows(fcolor, t, FC_STRIDE, 0);
 #if TEX_MODULATE
-        flat = modulated(flat, gather3_record(fcolor, t, VC_PARTS * 3, 3), t_diff);
+        flat = modulated(flat, gather3_rows(fcolor, t, FC_STRIDE, 4), t_diff);
 #endif
         PICK(c, flat, SHADING_FLAT);
     }

@@ -40,10 +40,12 @@
 #endif
 
 /* Gouraud and flat shading of a textured diffuse colour keep E + S and A apart (SPEC section
- * 7): per vertex (face) VC_PARTS colours of 3 reals, per side, in VC_STRIDE reals */
+ * 7): per vertex (face) VC_PARTS colours of 3 reals, each in a row of 4 (shade.cl reads them with
+ * gather3_rows), per side, in VC_STRIDE reals; FC_STRIDE per face */
 #define TEX_MODULATE (HAS_TEXTURES && TEX_DIFFUSE && (HAS_GOURAUD || HAS_FLAT))
 #define VC_PARTS (TEX_MODULATE ? 2 : 1)
-#define VC_STRIDE (3 * VC_PARTS * (TWO_SIDED ? 2 : 1))
+#define VC_STRIDE (4 * VC_PARTS * (TWO_SIDED ? 2 : 1))
+#define FC_STRIDE (4 * VC_PARTS)
 
 /* the buffers above, passed on together */
 typedef struct {

@@ -82,6 +82,53 @@ def test_double_precision_at_every_width(width):
     assert np.abs(frame.color[..., :3][covered] - ref[covered]).max() <= 1e-12
 
 
+ROWS_SOURCE = """
+#include "common.h"
+kernel void rows(global const real *p, global const float4 *q, global const int *idx, global real *out3,
+                 global float *out4)
+{
+    int first = get_global_id(0) * LANES;
+    intv i = gather_int(idx, first + (intv)LANE_IOTA, 1, 0);
+    vec3v a = gather3_rows(p, i, 8, 4);              /* the second row of 4 of records of 8 */
+    floatv x, y, z, w;
+    gather_float4(q, i, &x, &y, &z, &w);
+    scatter3(out3, a, first, 1 << 20, 3, 0);
+    union { floatv v; float s[LANES]; } X = {x}, Y = {y}, Z = {z}, W = {w};
+    for (int k = 0; k < LANES; ++k) {
+        global float *o = out4 + 4 * (first + k);
+        o[0] = X.s[k]; o[1] = Y.s[k]; o[2] = Z.s[k]; o[3] = W.s[k];
+    }
+}
+"""
+
+
+@pytest.mark.parametrize("double", [False, True])
+@pytest.mark.parametrize("width", probe.WIDTHS)
+def test_rows_of_four_reach_the_right_lanes(width, double):
+    """gather3_rows and gather_float4 (a vector load a lane, then a transpose: lanes.h) give
+    each lane its own row's components, at every width in both precisions."""
+    info, d = choose_device(None)
+    if double and width not in probe.candidate_widths(d, True):
+        pytest.skip(f"width {width} is wider than doubles on {probe.target(d) or info.name}")
+    r = at_width(width, double=double)
+    real = np.float64 if double else np.float32
+    rng = np.random.default_rng(width)
+    records = rng.standard_normal((50, 8)).astype(real)
+    corners = rng.standard_normal((50, 4)).astype(np.float32)
+    idx = rng.integers(0, 50, 64).astype(np.int32)
+    opts = [f"-I{kernels.kernel_dir()}", f"-DLANES={width}", *kernels.device_options(r.device)]
+    prog = cl.Program(r.context, ROWS_SOURCE).build(options=opts + (["-DCLS_DOUBLE=1"] if double else []))
+    mf = cl.mem_flags
+    bufs = [cl.Buffer(r.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a) for a in (records, corners, idx)]
+    out3, out4 = np.zeros((64, 3), real), np.zeros((64, 4), np.float32)
+    o3, o4 = cl.Buffer(r.context, mf.WRITE_ONLY, out3.nbytes), cl.Buffer(r.context, mf.WRITE_ONLY, out4.nbytes)
+    prog.rows(r.queue, (64 // width,), (max(1, 8 // width),), *bufs, o3, o4)
+    cl.enqueue_copy(r.queue, out3, o3)
+    cl.enqueue_copy(r.queue, out4, o4)
+    assert np.array_equal(out3, records[idx, 4:7])
+    assert np.array_equal(out4, corners[idx])
+
+
 @pytest.mark.parametrize("width", probe.WIDTHS)
 def test_rasterizer_is_the_same_at_every_width(width, renderer):
     """Coverage and depth order do not depend on the width; barycentrics agree to rounding."""
