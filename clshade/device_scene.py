@@ -29,10 +29,11 @@ def _buf(ctx, array: np.ndarray) -> cl.Buffer:
     return cl.Buffer(ctx, MF.READ_ONLY | MF.COPY_HOST_PTR, hostbuf=a)
 
 
-def rows4(vectors: np.ndarray, real) -> np.ndarray:
-    """(N, 3) -> (N, 4) with a zero 4th column: each lane of a shading kernel then reads its
-    vertex's 3-vector with one vector load (kernels/lanes.h gather3_rows), not three."""
-    out = np.zeros((len(vectors), 4), real)
+def rows4(vectors: np.ndarray, dtype) -> np.ndarray:
+    """(N, 3) -> (N, 4) with a zero 4th column: each lane of a kernel then reads its vertex's
+    3-vector (or triangle's corners) with one vector load (kernels/lanes.h gather3_rows,
+    triangle_corners), not three."""
+    out = np.zeros((len(vectors), 4), dtype)
     out[:, :3] = vectors
     return out
 
@@ -78,7 +79,7 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
     # positions relative to the eye, subtracted in float64: far from the origin, float32
     # then keeps the scene's own precision instead of the offset's
     put("pos", rows4(scene.positions - cam.eye, real))
-    put("tris", scene.triangles)
+    put("tris", rows4(scene.triangles, np.int32))
     if fs.needs_normals or not fs.specialized:
         put("nrm", rows4(scene.normals, real))
     if fs.vertex_color or not fs.specialized:

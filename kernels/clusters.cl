@@ -3,7 +3,7 @@
  *
  * kernel cluster_bounds (one work-item per cluster of CLUSTER consecutive triangles; the last
  *                        cluster repeats its last triangle)
- *   tris          (T*3)                int    in   vertex indices, counter-clockwise = front
+ *   tris          (T*4)                int    in   vertex indices, counter-clockwise = front (rows of 4)
  *   pos           (V*4)                real   in   eye-relative positions (rows of 4)
  *   double_sided  (T)                  uchar  in   1 = never culled (read with TWO_SIDED)
  *   clusters      (C*CLUSTER_STRIDE)   float  out  the corners' bounding sphere and the cone of
@@ -31,7 +31,7 @@ kernel void cluster_bounds(global const int *tris, global const real *pos, globa
     bool good = true;
     for (int k = 0; k < CLUSTER; ++k) {
         int t = MIN_(c * CLUSTER + k, nt - 1);
-        for (int i = 0; i < 3; ++i) corner[3 * k + i] = READ3(pos, 4 * tris[3 * t + i]);
+        for (int i = 0; i < 3; ++i) corner[3 * k + i] = READ3(pos, 4 * tris[4 * t + i]);
         real3 a = corner[3 * k], b = corner[3 * k + 1], d = corner[3 * k + 2];
         real3 u = b - a, v = d - a;
         real3 n = (real3)(u.y * v.z - u.z * v.y, u.z * v.x - u.x * v.z, u.x * v.y - u.y * v.x);

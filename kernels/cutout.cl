@@ -1,7 +1,7 @@
 /* cutout.cl: opacity cut-outs (opacityThreshold, SPEC sections 5 and 7), by depth peeling.
  *
  * kernel cutout (one work-item per LANES consecutive pixels; built only with CUTOUT)
- *   tris         (T*3)       int    in
+ *   tris         (T*4)       int    in   corner indices, rows of 4
  *   pos          (V*4)       real   in   eye-relative positions (rows of 4) (the pixels' barycentrics)
  *   params       (PARAM_STRIDE) real in  the frame record (the pixels' rays)
  *   clip         (V)         float4 in   clip-space positions (st derivatives)
@@ -41,7 +41,8 @@ kernel void cutout(global const int *tris, global const real *pos, global const 
     realv_lanes op, th;
     for (int k = 0; k < LANES; ++k) op.s[k] = th.s[k] = 0;
     if (ANY(covered && b >= 0)) {
-        intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
+        intv i0, i1, i2;
+        triangle_corners(tris, t, &i0, &i1, &i2);
         realv b1, b2;
         pixel_barycentrics(params, first, npix, width, height, PROJECTION, gather3(pos, i0), gather3(pos, i1),
                            gather3(pos, i2), &b1, &b2);

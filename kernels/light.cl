@@ -17,7 +17,7 @@
  *   rt               int16         in   runtime modes of the generic build
  *
  * kernel light_faces (one work-item per LANES triangles; launched only when a mesh is flat)
- *   tris (T*3) int in; pos, colors, materials, lights, params as above
+ *   tris (T*4) int in (rows of 4); pos, colors, materials, lights, params as above
  *   tri_material     (T)    int    in
  *   tri_used         (T)    uchar  in   read where `masked`: 1 = drawn (setup.cl)
  *   fcolor           (T*FC_STRIDE) real out colour (rows of 4) at the centroid with the geometric normal,
@@ -119,7 +119,8 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
     if (first >= nt || (masked && !any_used(tri_used, first, nt))) return;
     real3 forward = READ3(params, PARAM_FORWARD);
     intv t = lane_index(first, nt);
-    intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
+    intv i0, i1, i2;
+    triangle_corners(tris, t, &i0, &i1, &i2);
     vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);
     vec3v centroid = scale3(add3(add3(p0, p1), p2), (realv)(1) / 3);
     vec3v g = crossv(sub3(p1, p0), sub3(p2, p0));                    /* geometric face normal */

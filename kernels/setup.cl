@@ -5,7 +5,7 @@
  *   out   (1)  int  out  sizeof(SetupTri), so the host can size its buffers
  *
  * kernel setup_triangles (one work-item per LANES consecutive input triangles)
- *   tris          (T*3)   int       in      vertex indices, counter-clockwise = front
+ *   tris          (T*4)   int       in      vertex indices, counter-clockwise = front (rows of 4)
  *   clusters      (T/CLUSTER*CLUSTER_STRIDE)  float  in  with CLUSTER_CULL: spheres and normal
  *                                           cones (clusters.py); a work-item whose clusters
  *                                           all face away from the eye returns at once
@@ -336,11 +336,8 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     intv tri = lane_index(first, nt);
     floatv qx[3], qy[3], qz[3], qw[3];
     intv_lanes corner[3];
-    for (int i = 0; i < 3; ++i) {
-        intv v = gather_int(tris, tri, 3, i);
-        corner[i].v = v;
-        gather_float4(clip, v, &qx[i], &qy[i], &qz[i], &qw[i]);
-    }
+    triangle_corners(tris, tri, &corner[0].v, &corner[1].v, &corner[2].v);
+    for (int i = 0; i < 3; ++i) gather_float4(clip, corner[i].v, &qx[i], &qy[i], &qz[i], &qw[i]);
     intv two_sided = 0;
 #if TWO_SIDED
     intv_lanes ds, tl = {tri};
@@ -376,7 +373,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     for (int k = 0; k < LANES; ++k) {
         int t = tl2.s[k], d = dl.s[k];
         if (sl.s[k])
-            d = setup_scalar(t, clip[tris[3 * t]], clip[tris[3 * t + 1]], clip[tris[3 * t + 2]], tw.s[k],
+            d = setup_scalar(t, clip[tris[4 * t]], clip[tris[4 * t + 1]], clip[tris[4 * t + 2]], tw.s[k],
                              large, n_large, cap, vis, floor, width, height, key_min, PROJECTION);
         if (!d) continue;
         /* what the lighting stages need: the corners (Gouraud) or faces (flat) drawn */

@@ -2,7 +2,7 @@
  *
  * kernel shade (one work-item per LANES consecutive pixels)
  *   vis          (P)      ulong  in   visibility words (raster.h): the nearest triangle, 0 = background
- *   tris         (T*3)    int    in
+ *   tris         (T*4)    int    in   corner indices, rows of 4 (the 4th unused)
  *   pos          (V*4)    real   in   eye-relative positions (rows of 4, the 4th unused)
  *   nrm          (V*4)    real   in   normals (read only by Phong; rows of 4)
  *   colors       (V*4)    real   in   per-vertex colours (read only with VERTEX_COLOR; rows of 4)
@@ -254,7 +254,8 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     }
     intv t = SELECT((intv)(0), tri, covered);
     real3 forward = READ3(params, PARAM_FORWARD);
-    intv i0 = gather_int(tris, t, 3, 0), i1 = gather_int(tris, t, 3, 1), i2 = gather_int(tris, t, 3, 2);
+    intv i0, i1, i2;
+    triangle_corners(tris, t, &i0, &i1, &i2);
     vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);
     realv b1, b2;                                        /* where the pixel's ray meets the triangle */
     pixel_barycentrics(params, first, npix, width, height, PROJECTION, p0, p1, p2, &b1, &b2);
@@ -328,8 +329,10 @@ kernel void resolve_visibility(global const ulong *vis, global const int *tris, 
     intv tri = pixel_triangles(vis, first, npix);
     intv t = SELECT((intv)(0), tri, tri >= 0);
     realv b1, b2;
-    pixel_barycentrics(params, first, npix, width, height, PROJECTION, gather3(pos, gather_int(tris, t, 3, 0)),
-                       gather3(pos, gather_int(tris, t, 3, 1)), gather3(pos, gather_int(tris, t, 3, 2)), &b1, &b2);
+    intv i0, i1, i2;
+    triangle_corners(tris, t, &i0, &i1, &i2);
+    pixel_barycentrics(params, first, npix, width, height, PROJECTION, gather3(pos, i0), gather3(pos, i1),
+                       gather3(pos, i2), &b1, &b2);
     maskv cov = convert_maskv(tri >= 0);
     realv_lanes B1 = {SELECT((realv)(0), b1, cov)}, B2 = {SELECT((realv)(0), b2, cov)};
     intv_lanes tl = {tri};
