@@ -6,7 +6,9 @@ only with CLSHADE_VERBOSE=1 (``clshade --verbose``).
 Programs are cached in memory on an explicit key (stage source and header text, options,
 device), so a second frame or render in the same process compiles nothing; pyopencl keeps
 binaries on disk on the same inputs, and PoCL its own cache (POCL_CACHE_DIR), so a new process
-pays only a reload. ``Kernels.compile_s`` adds up the time spent building.
+pays only a reload. ``Kernels.compile_s`` adds up the time spent building. A stage goes to
+the compiler with its headers inlined (``#line`` keeps the messages' files and lines), so no
+build option names where kernels/ sits: a checkout or install elsewhere reuses those caches.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import re
 import sys
 import time
 import warnings
@@ -33,6 +36,26 @@ def kernel_dir() -> Path:
 
 
 _SOURCES: dict = {}
+_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
+
+
+def _with_headers(name: str, seen: set) -> str:
+    """kernels/<name> with each `#include "h"` replaced by h's text, each header once (they
+    have include guards), `#line` keeping the compiler's messages on the right file and line.
+    A build then needs no `-I` naming where kernels/ sits, so pyopencl's and PoCL's caches
+    (keyed on source and options) are shared by every checkout and install of the same
+    kernels, wherever they are."""
+    out = []
+    for n, line in enumerate((kernel_dir() / name).read_text().splitlines(), 1):
+        m = _INCLUDE.match(line)
+        if m is None:
+            out.append(line)
+            continue
+        if m.group(1) not in seen:
+            seen.add(m.group(1))
+            out += [f'#line 1 "{m.group(1)}"', _with_headers(m.group(1), seen)]
+        out.append(f'#line {n + 1} "{name}"')
+    return "\n".join(out)
 
 
 @functools.lru_cache(maxsize=None)
@@ -46,9 +69,9 @@ def kernel_digest() -> str:
 
 
 def source(stage: str) -> tuple[str, str]:
-    """(source text, digest of the kernel sources), the program cache's key."""
+    """(source text with its headers, digest of the kernel sources), the program cache's key."""
     if stage not in _SOURCES:
-        _SOURCES[stage] = ((kernel_dir() / f"{stage}.cl").read_text(), kernel_digest())
+        _SOURCES[stage] = (_with_headers(f"{stage}.cl", set()) + "\n", kernel_digest())
     return _SOURCES[stage]
 
 
@@ -121,7 +144,7 @@ class Kernels:
 
     def _build(self, text: str, options: tuple, cache: bool = True) -> cl.Program:
         """Build and create every kernel (raises cl.Error if either fails)."""
-        opts = list(options) + [f"-I{kernel_dir()}"] + ([] if verbose() else ["-w"])
+        opts = list(options) + ([] if verbose() else ["-w"])
         with warnings.catch_warnings():
             if not verbose():
                 warnings.simplefilter("ignore", cl.CompilerWarning)

@@ -1,0 +1,55 @@
+"""Kernel sources: headers inlined (no include path in the build), so the caches do not depend
+on where kernels/ sits, and the compiler's messages still name the header and line."""
+import shutil
+
+import pyopencl as cl
+import pytest
+
+from clshade import kernels
+
+
+@pytest.fixture
+def kernels_at(tmp_path, monkeypatch):
+    """Point clshade at a copy of kernels/ under tmp_path/<name>."""
+    def at(name):
+        d = tmp_path / name
+        if not d.exists():
+            shutil.copytree(kernels.kernel_dir(), d)
+        monkeypatch.setattr(kernels, "kernel_dir", lambda: d)
+        kernels._SOURCES.clear()
+        kernels.kernel_digest.cache_clear()
+        return d
+    yield at
+    kernels._SOURCES.clear()
+    kernels.kernel_digest.cache_clear()
+
+
+def test_a_stage_source_is_the_same_wherever_the_kernels_are(kernels_at):
+    kernels_at("a")
+    a = kernels.source("shade")
+    kernels_at("elsewhere/b")
+    b = kernels.source("shade")
+    assert a == b
+    assert "#include" not in a[0]
+    assert a[0].count("#define CLSHADE_LANES_H") == 1        # each header once
+
+
+def test_a_build_names_no_path(renderer, kernels_at, monkeypatch):
+    d = kernels_at("c")
+    seen = []
+    build = cl.Program.build
+    monkeypatch.setattr(cl.Program, "build", lambda self, options=(), **kw: seen.append(list(options))
+                        or build(self, options=options, **kw))
+    kernels.Kernels(renderer.context, renderer.device)._build(kernels.source("transform")[0], ("-DLANES=4",))
+    assert seen and not any(str(d) in o or o.startswith("-I") for o in seen[0])
+
+
+def test_a_compile_error_names_the_header_and_its_line(renderer, kernels_at):
+    d = kernels_at("broken")
+    header = d / "lanes_math.h"
+    lines = header.read_text().splitlines()
+    lines.insert(40, "this is not C;")
+    header.write_text("\n".join(lines) + "\n")
+    with pytest.raises(cl.RuntimeError) as e:
+        cl.Program(renderer.context, kernels.source("fog")[0]).build(options=["-DLANES=4"])
+    assert "lanes_math.h:41" in str(e.value)
