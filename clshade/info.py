@@ -45,6 +45,9 @@ def describe_scene(scene: SceneBuffers) -> str:
                      + (" (fitted to the scene's depths)" if fog.fitted else ""))
     lines.append(f"features   in: {', '.join(d['compiled_in'])}")
     lines.append(f"           left out: {', '.join(d['left_out']) or '-'}")
+    e = d["exponents"]
+    lines.append(f"exponents  shininess {e['shininess']}, spot {e['spot']} "
+                 "(a number: built into the kernels, shared by the whole scene)")
     for w in scene.warnings:
         lines.append(f"warning    {w}")
     return "\n".join(lines)

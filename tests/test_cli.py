@@ -137,7 +137,7 @@ def test_info_and_devices(tmp_path):
     scene = write(tmp_path, 'def DistantLight "Sun" {}', settings='token clshade:fog:mode = "exp"\n int clshade:fog:tableSize = 32')
     r = run_cli("info", str(scene))
     assert r.returncode == 0, r.stderr
-    for word in ("triangles  2", "1 directional", "/Cam", "fog        exp", "table of 32", "left out"):
+    for word in ("triangles  2", "1 directional", "/Cam", "fog        exp", "table of 32", "left out", "exponents  shininess"):
         assert word in r.stdout
     r = run_cli("devices")
     assert r.returncode == 0 and "*" in r.stdout
