@@ -2,7 +2,7 @@
  *
  * kernel cutout (one work-item per LANES consecutive pixels; built only with CUTOUT)
  *   tris         (T*4)       int    in   corner indices, rows of 4
- *   pos          (V*4)       real   in   eye-relative positions (rows of 4) (the pixels' barycentrics)
+ *   pos          (V*4)       real   in   eye-relative positions, rows of 4 (the pixels' barycentrics)
  *   params       (PARAM_STRIDE) real in  the frame record (the pixels' rays)
  *   clip         (V)         float4 in   clip-space positions (st derivatives)
  *   tri_material (T)         int    in
