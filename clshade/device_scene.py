@@ -57,6 +57,7 @@ class DeviceScene:
     lanes: int                     # elements per work-item of the vector stages (-DLANES)
     uploaded_bytes: int = 0
     dummy: cl.Buffer = None
+    memo: dict = field(default_factory=dict)   # what the host computes once per upload (ops.py)
 
     def get(self, name: str) -> cl.Buffer:
         return self.buffers.get(name, self.dummy)

@@ -18,6 +18,7 @@ from .kernels import Kernels
 from .layout import ClusterRecord
 
 LOCAL_1D = 64
+TILE_GROUP = 8               # tiles per work-group of the tiles' pass (one work-item each)
 MAX_PAIRS = 1 << 25          # tile-triangle pairs binned at once (128 MiB); more is chunked
 SMALL_AREA = 64              # triangles with at most this many pixels in their box skip the tiles
 MF = cl.mem_flags
@@ -42,10 +43,18 @@ def _lanes(n: int, lanes: int) -> tuple:
     return (_round_up(-(-n // lanes), LOCAL_1D),)
 
 
+def _memo(ds: DeviceScene, key, make):
+    """A value the host needs every frame, made once per upload (the host enqueues the whole
+    frame before the device starts, render.py: its time is frame time)."""
+    if key not in ds.memo:
+        ds.memo[key] = make()
+    return ds.memo[key]
+
+
 def _options(ds: DeviceScene, stage: str) -> tuple:
     """A stage's build options: the scene's defines and the device's vector width."""
     lanes = ds.raster_lanes if stage == "raster" else ds.lanes
-    return stage_options(ds.fs, stage) + (f"-DLANES={lanes}",)
+    return _memo(ds, ("options", stage), lambda: stage_options(ds.fs, stage) + (f"-DLANES={lanes}",))
 
 
 def _tile_grid(ds: DeviceScene) -> tuple:
@@ -54,7 +63,7 @@ def _tile_grid(ds: DeviceScene) -> tuple:
 
 
 def _rt(ds: DeviceScene):
-    return cltypes.make_int16(*[int(x) for x in ds.rt])
+    return _memo(ds, "rt", lambda: cltypes.make_int16(*[int(x) for x in ds.rt]))
 
 
 def _real_size(fs: FeatureSet) -> int:
@@ -69,7 +78,7 @@ def transform(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     clip = fb.get("clip", 16 * ds.nv)
     kern = k.kernel("transform", "transform", _options(ds, "transform"))
     kern(q, (_round_up(ds.nv, LOCAL_1D),), (LOCAL_1D,), ds.get("pos"), clip,
-         cltypes.make_float16(*[float(x) for x in ds.view_proj]), np.int32(ds.nv))
+         _memo(ds, "view_proj", lambda: cltypes.make_float16(*[float(x) for x in ds.view_proj])), np.int32(ds.nv))
     return clip
 
 
@@ -107,33 +116,34 @@ def cluster_bounds(k: Kernels, q, ds: DeviceScene) -> None:
 
 
 def setup_triangles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip: cl.Buffer,
-                    record_size: int, vis: cl.Buffer, cap: int = 0, floor=None,
-                    used=(None, None)) -> tuple[cl.Buffer, int, int]:
+                    record_size: int, vis: cl.Buffer, cap: int, floor=None,
+                    used=(None, None)) -> tuple[cl.Buffer, cl.Buffer]:
     """Clip, cull and set up every triangle; the small ones are rasterized into ``vis`` at
-    once, and the drawn ones marked in ``used`` (used_marks). ``cap``: room for the larger
-    pieces that the last frame needed (0: a guess). Returns (buffer of the larger pieces, their
-    number, the room used) for the tiles."""
+    once, and the drawn ones marked in ``used`` (used_marks). Returns (the buffer of the larger
+    pieces, room for ``cap``; the buffer of their number, which may exceed cap: the frame then
+    runs again with more room, and the small triangles' max is idempotent)."""
     kern = k.kernel("setup", "setup_triangles", _setup_options(ds, q))
-    cap = cap or (max(1024, ds.nt // 64) if small_area(q.device) else ds.nt + 1024)
-    count = np.zeros(1, np.int32)
-    while True:
-        large = fb.get("large", record_size * cap)
-        n_large = fb.get("n_large", 4)
-        cl.enqueue_fill_buffer(q, n_large, np.int32(0), 0, 4)
-        kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"),
-             ds.get("clusters"), clip,
-             ds.get("tri_double_sided"), large, n_large, vis, floor or ds.dummy,
-             *(u if u is not None else ds.dummy for u in used),
-             np.int32((used[0] is not None) | (used[1] is not None) << 1), np.int32(cap), np.int32(ds.nt),
-             np.int32(ds.width), np.int32(ds.height), np.float32(ds.key_min), _rt(ds))
-        cl.enqueue_copy(q, count, n_large)
-        if count[0] <= cap:
-            return large, int(count[0]), cap
-        cap = int(count[0]) * 2          # run again: the small triangles' max is idempotent
+    large = fb.get("large", record_size * cap)
+    n_large = fb.get("n_large", 4)
+    cl.enqueue_fill_buffer(q, n_large, np.int32(0), 0, 4)
+    kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"),
+         ds.get("clusters"), clip,
+         ds.get("tri_double_sided"), large, n_large, vis, floor or ds.dummy,
+         *(u if u is not None else ds.dummy for u in used),
+         np.int32((used[0] is not None) | (used[1] is not None) << 1), np.int32(cap), np.int32(ds.nt),
+         np.int32(ds.width), np.int32(ds.height), np.float32(ds.key_min), _rt(ds))
+    return large, n_large
+
+
+def first_caps(ds: DeviceScene, device: cl.Device) -> tuple[int, int]:
+    """Room for the larger pieces and for the tile-piece pairs before a frame has said how
+    much it needs."""
+    large = max(1024, ds.nt // 64) if small_area(device) else ds.nt + 1024
+    return large, min(4 * large, MAX_PAIRS)
 
 
 def _setup_options(ds: DeviceScene, q) -> tuple:
-    return _options(ds, "setup") + (f"-DSMALL_AREA={small_area(q.device)}",)
+    return _memo(ds, "setup_options", lambda: _options(ds, "setup") + (f"-DSMALL_AREA={small_area(q.device)}",))
 
 
 def clear_visibility(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
@@ -181,58 +191,63 @@ def cutout(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, clip, packed, floor
 
 
 def bin_and_rasterize(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, setup: cl.Buffer,
-                      n_setup: int, vis: cl.Buffer, floor=None) -> dict:
+                      n_setup: cl.Buffer, setup_cap: int, vis: cl.Buffer, floor=None,
+                      pair_cap: int = 0) -> dict:
     """Bin the larger set-up pieces into tiles and rasterize them per pixel into the packed
     visibility words (the small triangles are in them already, from setup_triangles).
 
-    When the tile-triangle pairs would exceed MAX_PAIRS, the triangles are split into chunks
-    rasterized one after the other into the same words (memory stays bounded).
-    Returns statistics (pairs, chunks, small_area).
+    With ``pair_cap``, every count stays on the device (bin.cl) until the frame reads it with
+    the image: the returned statistics' "large_pieces" and "pairs" are (buffer, byte offset)
+    of an int; the frame runs again where they exceed the room. With pair_cap 0 the
+    host reads the counts between the passes and splits the pieces into chunks, rasterized one
+    after the other into the same words, wherever the pairs would exceed MAX_PAIRS (memory
+    stays bounded).
     """
     tiles_x, tiles_y = _tile_grid(ds)
     n_tiles = tiles_x * tiles_y
-    opts_bin = _options(ds, "bin")
-    opts_raster = _options(ds, "raster")
-    count_k = k.kernel("bin", "bin_count", opts_bin)
-    fill_k = k.kernel("bin", "bin_fill", opts_bin)
-    tiles_k = k.kernel("raster", "raster_tiles", opts_raster)
-    per_row = TILE // ds.raster_lanes                         # work-items per tile row
+    opts = _options(ds, "bin")
+    count_k, scan_k, fill_k = (k.kernel("bin", name, opts) for name in ("bin_count", "tile_scan", "bin_fill"))
+    tiles_k = k.kernel("raster", "raster_tiles", _options(ds, "raster"))
     tile_count = fb.get("tile_count", 4 * n_tiles)
     tile_start = fb.get("tile_start", 4 * (n_tiles + 1))
-    counts = np.empty(n_tiles, np.int32)
+    tile_fill = fb.get("tile_fill", 4 * n_tiles)
 
-    def count(first, n):
+    def count(first, n):                 # tile_count: the pairs of pieces first .. first + n - 1
         cl.enqueue_fill_buffer(q, tile_count, np.int32(0), 0, 4 * n_tiles)
-        if n:
-            count_k(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), setup, tile_count,
-                    np.int32(first), np.int32(n), np.int32(tiles_x))
-        cl.enqueue_copy(q, counts, tile_count)
-        return int(counts.sum(dtype=np.int64))
+        count_k(q, (_round_up(max(n, 1), LOCAL_1D),), (LOCAL_1D,), setup, n_setup, tile_count,
+                np.int32(first), np.int32(n), np.int32(tiles_x))
 
-    chunks = [(0, n_setup)]
-    stats = {"pairs": 0, "chunks": 0, "small_area": small_area(q.device), "large_pieces": n_setup}
+    def draw(first, n, cap):             # scan, fill the lists, rasterize the tiles
+        tile_list = fb.get("tile_list", 4 * max(cap, 1))
+        scan_k(q, (1,), (1,), tile_count, tile_start, tile_fill, np.int32(n_tiles))
+        fill_k(q, (_round_up(max(n, 1), LOCAL_1D),), (LOCAL_1D,), setup, n_setup, tile_start, tile_fill,
+               tile_list, np.int32(first), np.int32(n), np.int32(tiles_x), np.int32(cap))
+        tiles_k(q, (_round_up(n_tiles, TILE_GROUP),), (TILE_GROUP,), setup, tile_start, tile_list, vis,
+                floor or ds.dummy, np.int32(n_tiles), np.int32(cap), np.int32(ds.width),
+                np.int32(ds.height), np.int32(tiles_x), np.float32(ds.key_min))
+
+    stats = {"small_area": _memo(ds, "small_area", lambda: small_area(q.device))}
+    if pair_cap:
+        count(0, setup_cap)
+        draw(0, setup_cap, pair_cap)
+        stats.update(large_pieces=(n_setup, 0), pairs=(tile_start, 4 * n_tiles), chunks=1)
+        return stats
+
+    n_large = np.zeros(1, np.int32)
+    cl.enqueue_copy(q, n_large, n_setup)
+    counts = np.empty(n_tiles, np.int32)
+    chunks = [(0, min(int(n_large[0]), setup_cap))]
+    stats.update(pairs=0, chunks=0, large_pieces=int(n_large[0]))
     while chunks:
         first, n = chunks.pop(0)
-        total = count(first, n)
+        count(first, n)
+        cl.enqueue_copy(q, counts, tile_count)
+        total = int(counts.sum(dtype=np.int64))
         if total > MAX_PAIRS and n > 1:
             half = n // 2
             chunks[:0] = [(first, half), (first + half, n - half)]
             continue
-        start = np.zeros(n_tiles + 1, np.int32)
-        np.cumsum(counts, out=start[1:])
-        cl.enqueue_copy(q, tile_start, start)
-        tile_fill = fb.get("tile_fill", 4 * n_tiles)
-        tile_list = fb.get("tile_list", 4 * max(total, 1))
-        cl.enqueue_fill_buffer(q, tile_fill, np.int32(0), 0, 4 * n_tiles)
-        if n and total:
-            fill_k(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), setup, tile_start, tile_fill,
-                   tile_list, np.int32(first), np.int32(n), np.int32(tiles_x))
-            active = np.flatnonzero(counts).astype(np.int32)        # only the tiles with pieces
-            tile_active = fb.get("tile_active", 4 * n_tiles)
-            cl.enqueue_copy(q, tile_active, active)
-            tiles_k(q, (len(active) * per_row, TILE), (per_row, TILE), setup, tile_start,
-                    tile_list, vis, floor or ds.dummy, tile_active, np.int32(ds.width), np.int32(ds.height),
-                    np.int32(tiles_x), np.float32(ds.key_min))
+        draw(first, n, total)
         stats["pairs"] += total
         stats["chunks"] += 1
     return stats
@@ -314,6 +329,4 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcol
          clip if clip is not None else d, *texture_args(ds),
          tiles if tiles is not None else d, np.int32(_tile_grid(ds)[0]), rgba, color, np.int32(store_float),
          np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
-    out = fb.host("image", (ds.height, ds.width, 4), np.uint8)
-    cl.enqueue_copy(q, out, rgba)
-    return out, color
+    return rgba, color

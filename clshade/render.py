@@ -45,9 +45,12 @@ class Frame:
 
 @dataclass
 class FrameState:
-    """What one frame leaves for the next frame of the same render: the room the setup stage's
-    buffer of large pieces needed (0: not known yet)."""
+    """What one frame leaves for the next frame of the same render: the room that the setup
+    stage's larger pieces and the tiles' lists of pairs needed (0: not known yet), and whether
+    the pairs exceed MAX_PAIRS (the host then reads the counts between the passes, ops.py)."""
     large_cap: int = 0
+    pair_cap: int = 0
+    chunked: bool = False
 
 
 def stage_times(markers) -> dict:
@@ -65,6 +68,16 @@ def stage_times(markers) -> dict:
                 out[name] += (end - last) * 1e-9
         if end is not None:
             last = end
+    return out
+
+
+def _read_int(q, count):
+    """An int array to read after the queue's next wait: the int at (buffer, byte offset), or
+    one the host has already."""
+    if not isinstance(count, tuple):
+        return np.array([count], np.int32)
+    out = np.zeros(1, np.int32)
+    cl.enqueue_copy(q, out, count[0], src_offset=count[1], is_blocking=False)
     return out
 
 
@@ -169,9 +182,30 @@ class Renderer:
         """One frame: (image, stage markers, statistics, visibility words, colour buffer).
 
         The stages are enqueued back to back; a marker after each one dates its end on the
-        device. The host waits inside two stages, for counts that size what follows (setup's
-        number of large pieces, the tile counts that size the tile lists), and for the image."""
+        device. The host waits once, for the image; the counts that sized the buffers arrive
+        with it, and where they did not fit, the frame runs again with the room they need."""
+        if not state.large_cap:
+            state.large_cap, state.pair_cap = ops.first_caps(ds, self.queue.device)
+        while True:
+            out = self._frame_once(ds, state, store_float)
+            stats = out[2]
+            large, pairs = (max(int(np.max(n)) for n in stats[name]) for name in ("large_pieces", "pairs"))
+            stats.update(large_pieces=large, pairs=pairs)       # the most of any pass
+            if large <= state.large_cap and (state.chunked or pairs <= state.pair_cap):
+                return out
+            state.large_cap = max(state.large_cap, 2 * large)
+            if pairs > ops.MAX_PAIRS:
+                state.chunked = True
+            state.pair_cap = min(max(state.pair_cap, 2 * pairs), ops.MAX_PAIRS)
+
+    def _frame_once(self, ds, state: "FrameState", store_float: bool):
         k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
+        # The device starts once the whole frame is enqueued: enqueueing while the device runs
+        # (its threads on every core) leaves it waiting for the host between the stages. Cut-outs
+        # and chunked tiles read counts back mid-frame, so they run without the gate.
+        gate = None if fs.cutouts or state.chunked else cl.UserEvent(q.context)
+        if gate is not None:
+            cl.enqueue_barrier(q, wait_for=[gate])
         markers = [("start", cl.enqueue_marker(q))]
         stats = {}
 
@@ -184,23 +218,33 @@ class Renderer:
         vis = stage("clear", ops.clear_visibility, q, ds, fb)
         floor = ops.peel_floor(q, ds, fb) if fs.cutouts else None
         used = ops.used_marks(q, ds, fb)          # what the lighting stages need
+        passes = []
         for peel in range(MAX_PEELS + 1):
             # setup rasterizes the small triangles too; the tiles take the larger pieces
-            large, n_large, state.large_cap = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
-                                                    self._setup_size[fs.double], vis, state.large_cap, floor, used)
-            stats = stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, vis, floor)
+            large, n_large = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
+                                   self._setup_size[fs.double], vis, state.large_cap, floor, used)
+            passes.append(stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, state.large_cap,
+                                vis, floor, 0 if state.chunked else state.pair_cap))
             # cut-out pixels lose their word (the background, after the last pass)
             n_cut = stage("cutout", ops.cutout, k, q, ds, fb, clip, vis, floor) if fs.cutouts else 0
             stats["peels"] = peel
             if n_cut == 0:
                 break
+        stats.update({**passes[-1], **{name: [p[name] for p in passes] for name in ("large_pieces", "pairs")}})
         table = stage("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None
         vfog = stage("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
         vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb, used[0]) if fs.needs_vertex_lighting else None
         fcolor = stage("light_faces", ops.light_faces, k, q, ds, fb, used[1]) if fs.needs_face_lighting else None
         tiles = stage("light_tiles", ops.light_tiles, k, q, ds, fb, vis) if fs.light_tiles else None
-        image, color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip, store_float,
-                             tiles)
+        rgba, color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip, store_float,
+                            tiles)
+        if gate is not None:
+            gate.set_status(cl.command_execution_status.COMPLETE)
+        image = fb.host("image", (ds.height, ds.width, 4), np.uint8)
+        cl.enqueue_copy(q, image, rgba, is_blocking=False)
+        for name in ("large_pieces", "pairs"):       # the counts, read with the image
+            stats[name] = [_read_int(q, n) for n in stats[name]]
+        q.finish()
         return image, markers, stats, vis, color
 
     def _read_back(self, frame: Frame, ds, fs: FeatureSet, vis, color):

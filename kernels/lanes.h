@@ -107,6 +107,21 @@ typedef VEC(long) longv;
 typedef VEC(ulong) ulongv;
 typedef VEC(uint) uintv;
 
+/* bit k set where lane k of mask m is (at most 16 lanes: a uint), for a loop over the lanes
+   that hold something: while (b) { k = CTZ(b); b &= b - 1; ... } */
+#if LANES == 1
+#define LANE_BITS(m) ((uint)((m) != 0))
+#else
+#define LANE_BITS(m) lane_bits(m)
+inline __attribute__((always_inline)) uint lane_bits(intv m)
+{
+    intv bits = (intv)LANE_IOTA;
+    bits = (intv)(1) << bits & m;
+    FOLD_LANES(int, bits, |)
+    return (uint)f;
+}
+#endif
+
 /* ---- precision ---------------------------------------------------------------------------- */
 #ifdef CLS_DOUBLE
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
@@ -121,6 +136,7 @@ typedef VEC(long) maskv;         /* what a comparison of realv gives: -1 true, 0
 #define REAL_MAX DBL_MAX
 #define REAL_SAFE_MIN 1e-290         /* squares above it keep full precision */
 #define convert_realv(x) CONVERT(double, x)
+#define realv_of_floats(x) CONVERT(double, x)   /* floatv lanes as realv */
 #define convert_maskv(m) CONVERT(long, m)  /* an intv mask as a realv mask */
 #else
 typedef float real;
@@ -134,6 +150,7 @@ typedef intv maskv;
 #define REAL_MAX FLT_MAX
 #define REAL_SAFE_MIN 1e-30f
 #define convert_realv(x) CONVERT(float, x)
+#define realv_of_floats(x) (x)
 #define convert_maskv(m) (m)
 #endif
 

@@ -6,21 +6,24 @@
  * every run, launch shape and chunking gives the same image. 0 = background. Small triangles
  * were rasterized into it by setup.cl already.
  *
- * The kernel works on LANES pixels per work-item. Their edge functions are 64-bit integers,
- * so the host builds this stage with half the shading stages' LANES in single precision
- * (clshade/ops.py raster_lanes): 64-bit lanes then fill the same register width, which is
- * what PoCL 3.0's LLVM 14 compiles correctly (long8 on an AVX2 target hangs or crashes it).
+ * One work-item draws one tile: it keeps the tile's words in private memory as two planes of
+ * 32 bits (the key's bits and the complement of the id), walks each piece's rows inside the
+ * tile LANES pixels a step, and writes back the words that changed. Where a row's edge
+ * functions fit 32 bits (every piece but the largest), they are stepped as ints; elsewhere as
+ * 64-bit integers, so the host builds this stage with half the shading stages' LANES in single
+ * precision (clshade/ops.py raster_lanes): 64-bit lanes then fill the same register width,
+ * which is what PoCL 3.0's LLVM 14 compiles correctly (long8 on an AVX2 target hangs or
+ * crashes it). Both give the same integers, so the same words.
  *
- * kernel raster_tiles (one work-item per LANES pixels of a tile row, as vectors; work-groups of
- *                      one tile: TILE / LANES x TILE work-items, one group per tile that some
- *                      piece touches)
+ * kernel raster_tiles (one work-item per tile; those without pieces return at once)
  *   large       (S)        SetupTri  in      the larger set-up pieces
  *   tile_start  (tiles+1)  int       in      where each tile's list begins in tile_list
- *   tile_list   (pairs)    int       in      indices into large, grouped by tile
- *   vis         (H*W)      ulong     in/out  max with the tile's pieces (each pixel has one
+ *   tile_list   (cap)      int       in      indices into large, grouped by tile
+ *   vis         (H*W)      ulong     in/out  max with the tile's pieces (each tile has one
  *                                            work-item: no atomics)
  *   floor       (H*W)      ulong     in      with CUTOUT: only words below it (cutout.cl)
- *   active      (groups)   int       in      the tiles with pieces, one per work-group
+ *   n_tiles, cap           int       in      nothing is drawn where the pairs exceed cap
+ *                                            (bin.cl: the frame runs again)
  *   width, height, tiles_x int       in
  *   key_min     float                in      keys below it lie beyond the far plane
  *
@@ -40,47 +43,86 @@
 #define CUTOUT 0
 #endif
 
+/* The tile's words as two planes of 32 bits: the depth key's bits (hi) and ~triangle (lo). */
+typedef union { uintv v[TILE * TILE / LANES]; uint s[TILE * TILE]; } TilePlane;
+
+/* Edge functions at a row's LANES pixel centres from their values r at the first: r + k a S */
+#define EDGES(T, r, a) ((r) + CONVERT(T, (intv)LANE_IOTA) * ((T)(a) * SUBPIXEL))
+
 kernel void raster_tiles(global const SetupTri *large, global const int *tile_start,
                          global const int *tile_list, global ulong *vis, global const ulong *floor,
-                         global const int *active, const int width, const int height, const int tiles_x,
-                         const float key_min)
+                         const int n_tiles, const int cap, const int width, const int height,
+                         const int tiles_x, const float key_min)
 {
-    /* work-group g: tile active[g]; work-item (lx, ly): pixels x0 .. x0 + LANES - 1 of its row ly */
-    int tile = active[get_group_id(0)];
-    int x0 = (tile % tiles_x) * TILE + get_local_id(0) * LANES, y = (tile / tiles_x) * TILE + get_local_id(1);
-    if (y >= height) return;
-    ulongv best, start;
-    union { ulongv v; ulong s[LANES]; } lanes;
-    for (int k = 0; k < LANES; ++k) lanes.s[k] = x0 + k < width ? vis[y * width + x0 + k] : 0;
-    best = start = lanes.v;
+    int tile = get_global_id(0);
+    if (tile >= n_tiles || tile_start[n_tiles] > cap || tile_start[tile] == tile_start[tile + 1]) return;
+    int tx = (tile % tiles_x) * TILE, ty = (tile / tiles_x) * TILE;
+    int nx = MIN_(TILE, width - tx), ny = MIN_(TILE, height - ty);    /* its pixels in the image */
+    TilePlane hi, lo;
 #if CUTOUT
-    /* peeling (cutout.cl): only words below the floor, behind the surface cut out there */
-    for (int k = 0; k < LANES; ++k) lanes.s[k] = x0 + k < width ? floor[y * width + x0 + k] : 0;
-    ulongv below = lanes.v;
+    TilePlane below_hi, below_lo;       /* peeling (cutout.cl): only words below the floor */
 #endif
-    /* the pixel centres' x as 32-bit values widened: each a * px below is one 32 x 32 -> 64-bit
-       product (a is an int), not a full 64-bit one */
-    longv px = CONVERT(long, ((intv)LANE_IOTA + x0) * SUBPIXEL + SUBPIXEL / 2);
-    long py = (long)y * SUBPIXEL + SUBPIXEL / 2;
+    for (int y = 0; y < TILE; ++y)
+        for (int x = 0; x < TILE; ++x) {
+            bool in = x < nx && y < ny;
+            ulong w = in ? vis[(ty + y) * width + tx + x] : 0;
+            hi.s[y * TILE + x] = (uint)(w >> 32);
+            lo.s[y * TILE + x] = (uint)w;
+#if CUTOUT
+            ulong f = in ? floor[(ty + y) * width + tx + x] : 0;
+            below_hi.s[y * TILE + x] = (uint)(f >> 32);
+            below_lo.s[y * TILE + x] = (uint)f;
+#endif
+        }
+
     for (int i = tile_start[tile]; i < tile_start[tile + 1]; ++i) {
-        global const SetupTri *t = large + tile_list[i];
-        if (y < t->y0 || y > t->y1 || x0 + LANES - 1 < t->x0 || x0 > t->x1) continue;
-        longv e0 = t->a[0] * px + (t->b[0] * py + t->c[0]);
-        longv e1 = t->a[1] * px + (t->b[1] * py + t->c[1]);
-        longv e2 = t->a[2] * px + (t->b[2] * py + t->c[2]);
-        longv in = (e0 | e1 | e2) >= 0;                   /* inside all three edges */
-        if (!ANY(in)) continue;
-        floatv key = (long_to_floatv(e0) * t->key[0] + long_to_floatv(e1) * t->key[1]
-                      + long_to_floatv(e2) * t->key[2]) * t->inv_area;
-        ulongv word = pack_visibilityv(key, t->tri);
-        longv wins = in & CONVERT(long, key >= key_min) & (AS(long, word) > AS(long, best));  /* words < 2^63 */
+        SetupTri t = large[tile_list[i]];
+        uint id = 0xffffffffu - (uint)t.tri;                  /* the word's low half */
+        int y0 = MAX_(t.y0, ty), y1 = MIN_(t.y1, ty + ny - 1);
+        int c0 = (MAX_(t.x0, tx) - tx) / LANES, c1 = (MIN_(t.x1, tx + nx - 1) - tx) / LANES;
+        for (int y = y0; y <= y1; ++y) {
+            long py = (long)y * SUBPIXEL + SUBPIXEL / 2;
+            for (int c = c0; c <= c1; ++c) {
+                long px = (long)(tx + c * LANES) * SUBPIXEL + SUBPIXEL / 2;
+                long r0 = t.a[0] * px + (t.b[0] * py + t.c[0]);
+                long r1 = t.a[1] * px + (t.b[1] * py + t.c[1]);
+                long r2 = t.a[2] * px + (t.b[2] * py + t.c[2]);
+                /* 32 bits hold the row's values where |r| < 2^30 and (LANES - 1) |a| S < 2^30 */
+                long lim = 1L << 30, alim = lim / (SUBPIXEL * LANES);
+                intv in;
+                floatv e0f, e1f, e2f;
+                if (MAX_(MAX_(r0, -r0), MAX_(MAX_(r1, -r1), MAX_(r2, -r2))) < lim
+                    && MAX_(MAX_(t.a[0], -t.a[0]), MAX_(MAX_(t.a[1], -t.a[1]), MAX_(t.a[2], -t.a[2]))) < alim) {
+                    intv e0 = EDGES(int, (int)r0, t.a[0]), e1 = EDGES(int, (int)r1, t.a[1]);
+                    intv e2 = EDGES(int, (int)r2, t.a[2]);
+                    in = (e0 | e1 | e2) >= 0;                         /* inside all three edges */
+                    if (!ANY(in)) continue;
+                    e0f = CONVERT(float, e0); e1f = CONVERT(float, e1); e2f = CONVERT(float, e2);
+                } else {
+                    longv e0 = EDGES(long, r0, t.a[0]), e1 = EDGES(long, r1, t.a[1]);
+                    longv e2 = EDGES(long, r2, t.a[2]);
+                    in = LOW_INT((e0 | e1 | e2) >= 0);
+                    if (!ANY(in)) continue;
+                    e0f = long_to_floatv(e0); e1f = long_to_floatv(e1); e2f = long_to_floatv(e2);
+                }
+                floatv key = (e0f * t.key[0] + e1f * t.key[1] + e2f * t.key[2]) * t.inv_area;
+                uintv kh = AS(uint, key) & 0x7fffffffu;               /* the word's high half */
+                int at = (y - ty) * (TILE / LANES) + c;
+                uintv h = hi.v[at], l = lo.v[at];
+                intv wins = in & (key >= key_min) & (kh > h | (kh == h & id > l));   /* the larger word */
 #if CUTOUT
-        wins &= word < below;
+                wins &= kh < below_hi.v[at] | (kh == below_hi.v[at] & id < below_lo.v[at]);
 #endif
-        best = SELECT(best, word, wins);
+                hi.v[at] = SELECT(h, kh, wins);
+                lo.v[at] = SELECT(l, (uintv)(id), wins);
+            }
+        }
     }
-    lanes.v = best;
-    union { ulongv v; ulong s[LANES]; } before = {start};
-    for (int k = 0; k < LANES && x0 + k < width; ++k)
-        if (lanes.s[k] != before.s[k]) vis[y * width + x0 + k] = lanes.s[k];
+
+    for (int y = 0; y < ny; ++y)
+        for (int x = 0; x < nx; ++x) {
+            ulong w = (ulong)hi.s[y * TILE + x] << 32 | lo.s[y * TILE + x];
+            global ulong *v = vis + (ty + y) * width + tx + x;
+            if (w != *v) *v = w;
+        }
 }

@@ -234,6 +234,29 @@ INLINE void snap_corners(intv take, floatv *qx, floatv *qy, floatv *qz, floatv *
     }
 }
 
+/* The lanes in `lanes_hit` (a bit each) take the max of their word and pixel pix's. */
+INLINE void max_words(uint lanes_hit, intv pix, floatv key, intv tri, volatile global ulong *vis,
+                      global const ulong *floor)
+{
+    intv_lanes pl = {pix}, tl = {tri};
+    union { floatv v; float s[LANES]; } ks = {key};
+    /* the words now first, all loads in flight together (each atomic below waits for the
+       memory operations before it), then the atomics, only where they may win */
+    ulong now[LANES];
+    for (uint b = lanes_hit; b; b &= b - 1) {
+        int k = CTZ(b);
+        now[k] = vis[pl.s[k]];
+    }
+    for (uint b = lanes_hit; b; b &= b - 1) {
+        int k = CTZ(b), p = pl.s[k];
+        ulong word = pack_visibility(ks.s[k], tl.s[k]);
+#if CUTOUT
+        if (word >= floor[p]) word = 0;                       /* peeled: behind the cut only */
+#endif
+        if (word > now[k]) ATOM_MAX(vis + p, word);           /* most that lose skip it */
+    }
+}
+
 /* Small triangles in lanes: snap, cull, set up and rasterize LANES of them at once, with the
  * same arithmetic as setup_one and emit (the same words, bit for bit). Lanes whose triangle
  * does not fit the 32-bit edge functions (extent of 128 pixels or more) or whose box holds
@@ -286,7 +309,7 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
 
     /* walk the boxes together, one pixel of each lane's box a step */
     intv n_box = SELECT((intv)(0), (x1 - x0 + 1) * (y1 - y0 + 1), fast);
-    intv_lanes nb = {n_box}, tl = {tri};
+    intv_lanes nb = {n_box};
     int steps = 0;
     for (int k = 0; k < LANES; ++k) steps = MAX_(steps, nb.s[k]);
     intv x = x0, y = y0;
@@ -298,20 +321,8 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
         floatv kv = (CONVERT(float, e0) * key[0] + CONVERT(float, e1) * key[1]
                      + CONVERT(float, e2) * key[2]) * inv_area;
         intv hit = j < n_box && (e0 | e1 | e2) >= 0 && kv >= key_min;   /* inside all three edges */
-        if (ANY(hit)) {
-            intv_lanes h = {hit}, xs = {x}, ys = {y};
-            union { floatv v; float s[LANES]; } ks = {kv};
-            for (int k = 0; k < LANES; ++k) {
-                if (!h.s[k]) continue;
-                int pix = ys.s[k] * width + xs.s[k];
-                ulong word = pack_visibility(ks.s[k], tl.s[k]);
-                volatile global ulong *v = vis + pix;
-#if CUTOUT
-                if (word >= floor[pix]) word = 0;                 /* peeled: behind the cut only */
-#endif
-                if (word > *v) ATOM_MAX(v, word);                 /* a plain read first: most lose */
-            }
-        }
+        uint lanes_hit = LANE_BITS(hit);
+        if (lanes_hit) max_words(lanes_hit, y * width + x, kv, tri, vis, floor);
         intv wrap = x >= x1, more = j + 1 < n_box;  /* next pixel of the box, row by row; none past it */
         x = SELECT(x, SELECT(x + 1, x0, wrap), more);
         y = SELECT(y, SELECT(y, y + 1, wrap), more);

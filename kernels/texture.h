@@ -73,13 +73,14 @@ INLINE StFrame st_frame(global const float4 *clip, global const real *uv, intv i
     realv u[3], w[3];
     for (int i = 0; i < 3; ++i) {
         intv v = ids[i];
-        realv x, y, q, us, ws;
-#define CORNER_LANE(k) { float4 p = clip[LANE(v, k)]; LANE(x, k) = p.x; LANE(y, k) = p.y; \
-                         LANE(q, k) = projection == PROJECTION_PERSPECTIVE ? p.w : 1.0f; \
-                         LANE(us, k) = uv[2 * LANE(v, k)]; LANE(ws, k) = uv[2 * LANE(v, k) + 1]; }
-        EACH_LANE(CORNER_LANE)
-#undef CORNER_LANE
-        c[i] = v3(x, y, q);
+        floatv x, y, z, q;
+        gather_float4(clip, v, &x, &y, &z, &q);
+        if (projection != PROJECTION_PERSPECTIVE) q = 1.0f;
+        c[i] = v3(realv_of_floats(x), realv_of_floats(y), realv_of_floats(q));
+        realv us, ws;
+#define UV_LANE(k) { LANE(us, k) = uv[2 * LANE(v, k)]; LANE(ws, k) = uv[2 * LANE(v, k) + 1]; }
+        EACH_LANE(UV_LANE)
+#undef UV_LANE
         u[i] = us; w[i] = ws;
     }
     StFrame f;

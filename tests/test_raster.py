@@ -150,6 +150,23 @@ def test_deterministic_across_runs_and_chunks(renderer, monkeypatch):
         assert np.array_equal(a.vis_tri, x.vis_tri) and np.array_equal(a.image, x.image)
 
 
+def test_a_frame_whose_counts_do_not_fit_runs_again(renderer, monkeypatch):
+    """The counts stay on the device and arrive with the image: a frame whose larger pieces or
+    tile pairs exceed the room it guessed runs again with the room they need, same image."""
+    pos, tris = random_triangles(4, n=40)
+    s = scene_of(pos, tris, double_sided=True)
+    a = renderer.render(s, read_back=True)
+    assert a.stats["large_pieces"] > 1 and a.stats["pairs"] > a.stats["large_pieces"]
+    runs = []
+    frame_once = type(renderer)._frame_once
+    monkeypatch.setattr(ops, "first_caps", lambda ds, device: (1, 1))
+    monkeypatch.setattr(type(renderer), "_frame_once", lambda self, *x: runs.append(1) or frame_once(self, *x))
+    b = renderer.render(s, read_back=True)
+    assert len(runs) > 3                # the warm-up frame ran again; the timed one did not
+    assert b.stats["chunks"] == 1 and b.stats["pairs"] == a.stats["pairs"]
+    assert np.array_equal(a.vis_tri, b.vis_tri) and np.array_equal(a.image, b.image)
+
+
 def test_triangles_crossing_the_guard_band(renderer):
     """Huge triangles far outside the image are clipped to the guard band and still cover it."""
     pos = [(-1e4, -1e4, 0), (1e4, -1e4, 0), (0, 1e4, 0)]
