@@ -149,11 +149,19 @@ class FrameBuffers:
             self.sizes[name] = nbytes
         return self.bufs[name]
 
-    def host(self, name: str, shape: tuple, dtype) -> np.ndarray:
+    def host(self, name: str, shape: tuple, dtype) -> tuple[np.ndarray, cl.Buffer]:
         """A host array reused from frame to frame (a new 8 MB array a frame cost 2-3 ms of
-        page faults at 1080p); the caller copies what it keeps."""
+        page faults at 1080p), and a buffer over the same memory (CL_MEM_USE_HOST_PTR): a kernel
+        writing it on a CPU device writes the array itself, and reading the buffer into the
+        array is then no copy at all (PoCL skips it: 1.3 ms less at 1080p); on other devices
+        the read copies as usual. The caller copies what it keeps."""
         key = ("host", name)
-        a = self.bufs.get(key)
+        a, buf = self.bufs.get(key, (None, None))
         if a is None or a.shape != tuple(shape) or a.dtype != dtype:
-            a = self.bufs[key] = np.empty(shape, dtype)
-        return a
+            nbytes = max(int(np.prod(shape)) * np.dtype(dtype).itemsize, 16)
+            raw = np.empty(nbytes + 4096, np.uint8)
+            start = (-raw.ctypes.data) % 4096          # page-aligned, as drivers use it in place
+            a = raw[start:start + nbytes].view(dtype)[:int(np.prod(shape))].reshape(shape)
+            buf = cl.Buffer(self.ctx, MF.READ_WRITE | MF.USE_HOST_PTR, hostbuf=raw[start:start + nbytes])
+            self.bufs[key] = (a, buf)
+        return a, buf

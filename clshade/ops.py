@@ -314,10 +314,11 @@ def light_tiles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer
 def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcolor, fcolor, table, vfog,
           clip=None, store_float: bool = False, tiles=None) -> tuple:
     """The image from the visibility words ``vis`` (the barycentrics come from each pixel's ray,
-    shade.cl): (the (H, W, 4) uint8 image in a host array reused by the next frame, the float
-    colour buffer, written only with ``store_float``)."""
+    shade.cl): ((the (H, W, 4) uint8 image, a host array reused by the next frame, and the
+    buffer over it that the kernel writes: the image is there after the driver reads the
+    buffer into it), the float colour buffer, written only with ``store_float``)."""
     npix = ds.width * ds.height
-    rgba = fb.get("rgba", 4 * npix)
+    image, rgba = fb.host("image", (ds.height, ds.width, 4), np.uint8)
     color = fb.get("color", 4 * _real_size(ds.fs) * npix) if store_float else ds.dummy
     d = ds.dummy
     kern = k.kernel("shade", "shade", _options(ds, "shade"))
@@ -329,4 +330,4 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcol
          clip if clip is not None else d, *texture_args(ds),
          tiles if tiles is not None else d, np.int32(_tile_grid(ds)[0]), rgba, color, np.int32(store_float),
          np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
-    return rgba, color
+    return (image, rgba), color

@@ -240,8 +240,8 @@ class Renderer:
                             tiles)
         if gate is not None:
             gate.set_status(cl.command_execution_status.COMPLETE)
-        image = fb.host("image", (ds.height, ds.width, 4), np.uint8)
-        cl.enqueue_copy(q, image, rgba, is_blocking=False)
+        image, buf = rgba
+        cl.enqueue_copy(q, image, buf, is_blocking=False)     # no copy where buf is image's memory
         for name in ("large_pieces", "pairs"):       # the counts, read with the image
             stats[name] = [_read_int(q, n) for n in stats[name]]
         q.finish()
