@@ -174,6 +174,20 @@ def test_triangles_crossing_the_guard_band(renderer):
     assert np.all(k_tri == 0)
 
 
+def test_large_triangles_whose_edges_need_64_bits_match_the_reference(renderer):
+    """Rows of the tiles' pass step their edge functions as ints where they fit in 32 bits and
+    as 64-bit integers where not (kernels/raster.cl): triangles hundreds of pixels across, in
+    a large image, have both kinds of row, and overlap in depth."""
+    rng = np.random.default_rng(7)
+    pos = np.concatenate([c + rng.normal(scale=1.2, size=(3, 3)) * (1, 1, 0.2)
+                          for c in rng.uniform(-1, 1, (6, 3)) * (1, 1, 0.3)])
+    s = scene_of(pos, np.arange(18).reshape(6, 3), double_sided=True, size=(1280, 960))
+    k_tri, _ = vis(renderer, s)
+    r_tri, _ = reference.rasterize(s)
+    assert (k_tri >= 0).sum() > 200_000
+    assert np.array_equal(k_tri, r_tri), f"{int((k_tri != r_tri).sum())} pixels differ"
+
+
 def test_degenerate_triangles_draw_nothing(renderer):
     pos = [(-1, -1, 0), (1, 1, 0), (0, 0, 0), (2, 2, 0)]
     k_tri, _ = vis(renderer, scene_of(pos, [(0, 1, 2), (0, 0, 3), (1, 1, 1)]))
