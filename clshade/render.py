@@ -199,15 +199,29 @@ class Renderer:
             state.pair_cap = min(max(state.pair_cap, 2 * pairs), ops.MAX_PAIRS)
 
     def _frame_once(self, ds, state: "FrameState", store_float: bool):
-        k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
+        q = self.queue
         # The device starts once the whole frame is enqueued: enqueueing while the device runs
         # (its threads on every core) leaves it waiting for the host between the stages. Cut-outs
         # and chunked tiles read counts back mid-frame, so they run without the gate.
-        gate = None if fs.cutouts or state.chunked else cl.UserEvent(q.context)
+        gate = None if ds.fs.cutouts or state.chunked else cl.UserEvent(q.context)
         if gate is not None:
             cl.enqueue_barrier(q, wait_for=[gate])
-        markers = [("start", cl.enqueue_marker(q))]
-        stats = {}
+        markers, stats = [("start", cl.enqueue_marker(q))], {}
+        try:
+            (image, buf), color, vis = self._enqueue_frame(ds, state, store_float, markers, stats)
+        finally:                                  # opened whatever happened, so the queue drains
+            if gate is not None:
+                gate.set_status(cl.command_execution_status.COMPLETE)
+        cl.enqueue_copy(q, image, buf, is_blocking=False)     # no copy where buf is image's memory
+        for name in ("large_pieces", "pairs"):       # the counts, read with the image
+            stats[name] = [_read_int(q, n) for n in stats[name]]
+        q.finish()
+        return image, markers, stats, vis, color
+
+    def _enqueue_frame(self, ds, state: "FrameState", store_float: bool, markers: list, stats: dict):
+        """Every stage of one frame, a marker after each; returns ((image, its buffer), the float
+        colours, the visibility words)."""
+        k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
 
         def stage(name, fn, *args):
             out = fn(*args)
@@ -238,14 +252,7 @@ class Renderer:
         tiles = stage("light_tiles", ops.light_tiles, k, q, ds, fb, vis) if fs.light_tiles else None
         rgba, color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip, store_float,
                             tiles)
-        if gate is not None:
-            gate.set_status(cl.command_execution_status.COMPLETE)
-        image, buf = rgba
-        cl.enqueue_copy(q, image, buf, is_blocking=False)     # no copy where buf is image's memory
-        for name in ("large_pieces", "pairs"):       # the counts, read with the image
-            stats[name] = [_read_int(q, n) for n in stats[name]]
-        q.finish()
-        return image, markers, stats, vis, color
+        return rgba, color, vis
 
     def _read_back(self, frame: Frame, ds, fs: FeatureSet, vis, color):
         h, w = ds.height, ds.width
