@@ -251,6 +251,7 @@ def defines(fs: FeatureSet) -> dict:
 GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED", "CUTOUT")
 STAGE_DEFINES = {
     "transform": ("CLS_DOUBLE",),
+    "clear": (),
     "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT",      # which used-marks it writes
                                  "CLUSTER_CULL"),
     "bin": ("TILE",),

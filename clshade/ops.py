@@ -146,11 +146,18 @@ def _setup_options(ds: DeviceScene, q) -> tuple:
     return _memo(ds, "setup_options", lambda: _options(ds, "setup") + (f"-DSMALL_AREA={small_area(q.device)}",))
 
 
-def clear_visibility(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+def _clear_words(k: Kernels, q, ds: DeviceScene, words: cl.Buffer, n: int, value: int) -> None:
+    """words[0 .. n) = value (clear.cl: faster than a fill on PoCL)."""
+    kern = k.kernel("clear", "clear_words", _options(ds, "clear"))
+    kern(q, _lanes(n, ds.lanes), (LOCAL_1D,), words, np.int32(n), np.uint32(value & 0xFFFFFFFF),
+         np.uint32(value >> 32))
+
+
+def clear_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     """The packed visibility words (depth key over ~triangle id), all 0 = background."""
     npix = ds.width * ds.height
     vis = fb.get("vis_packed", 8 * npix)
-    cl.enqueue_fill_buffer(q, vis, np.uint64(0), 0, 8 * npix)
+    _clear_words(k, q, ds, vis, npix, 0)
     return vis
 
 
@@ -166,11 +173,11 @@ def resolve_visibility(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl
     return vis_tri, vis_bary
 
 
-def peel_floor(q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
+def peel_floor(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers) -> cl.Buffer:
     """The cut-outs' floor words, all ones: the first pass takes every word."""
     npix = ds.width * ds.height
     floor = fb.get("floor", 8 * npix)
-    cl.enqueue_fill_buffer(q, floor, np.uint64(0xFFFFFFFFFFFFFFFF), 0, 8 * npix)
+    _clear_words(k, q, ds, floor, npix, 0xFFFFFFFFFFFFFFFF)
     return floor
 
 

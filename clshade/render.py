@@ -229,8 +229,8 @@ class Renderer:
             return out
 
         clip = stage("transform", ops.transform, k, q, ds, fb)
-        vis = stage("clear", ops.clear_visibility, q, ds, fb)
-        floor = ops.peel_floor(q, ds, fb) if fs.cutouts else None
+        vis = stage("clear", ops.clear_visibility, k, q, ds, fb)
+        floor = ops.peel_floor(k, q, ds, fb) if fs.cutouts else None
         used = ops.used_marks(q, ds, fb)          # what the lighting stages need
         passes = []
         for peel in range(MAX_PEELS + 1):
