@@ -1,7 +1,7 @@
 """Issue 15's targets, each against its figure, measured in one run (prints figures; asserts
 nothing).
 
-    python benchmarks/bench_targets.py [--repeat 5] [--no-llvmpipe]
+    python benchmarks/bench_targets.py [--repeat 5] [--rounds 2] [--no-llvmpipe]
 
 - the benchmark scene (2.09 M triangles, 8 lights, exp2 fog) at 1920x1080: Phong <= 60 ms,
   Gouraud <= 50 ms, on the width the probe picks and at width 8 (within 1.5x of the widest);
@@ -11,7 +11,9 @@ nothing).
 - specialisation at least 1.5x on the one-light scene;
 - 4K under 2x the 1080p frame per pixel.
 
-Each line says met, or by how much it is missed, with the stage breakdown of the frame.
+Each line says met, or by how much it is missed, with the stage breakdown of the frame. Every
+figure is the best frame of --rounds renders of --repeat frames, the frames of a ratio taking
+turns (this machine's speed wanders by 5-50 % within a minute).
 """
 
 from __future__ import annotations
@@ -41,6 +43,21 @@ def stages(frame) -> str:
     return ", ".join(f"{k} {v * 1e3:.0f}" for k, v in frame.stages.items())
 
 
+ROUNDS = 2
+
+
+def best_frames(jobs: dict) -> dict:
+    """name -> the best frame of ROUNDS renders each, the jobs (name -> zero-argument render)
+    taking turns, so that a slow spell of the machine falls on every job of a ratio alike."""
+    best = {}
+    for _ in range(ROUNDS):
+        for name, job in jobs.items():
+            f = job()
+            if name not in best or f.frame_s < best[name].frame_s:
+                best[name] = f
+    return best
+
+
 def frame_targets(repeat: int):
     scene = benchmark_scene(DEFAULT, (1920, 1080))
     widest = Renderer()
@@ -48,13 +65,16 @@ def frame_targets(repeat: int):
     renderers = {f"width {w} (the probe's)": widest}
     if w != 8 and probe.probe(widest.device, widest.device_info.index, False, 8).ok:
         renderers["width 8"] = Renderer(lanes=8)
-    for label, r in renderers.items():
-        for mode, target in ((ShadingMode.PHONG, 60.0), (ShadingMode.GOURAUD, 50.0)):
-            f = r.render(scene.with_shading(mode), repeat=repeat)
-            verdict(f"1080p {mode.name.lower()}, {label}", f.frame_s * 1e3, target, "ms", note=stages(f))
-    f1080 = widest.render(scene.with_shading(ShadingMode.PHONG), repeat=repeat)
-    f4k = widest.render(benchmark_scene(DEFAULT, (3840, 2160)).with_shading(ShadingMode.PHONG), repeat=max(2, repeat // 2))
-    verdict("4K / 1080p frame, per pixel", f4k.frame_s / f1080.frame_s / 4, 2.0, "x", note=stages(f4k))
+    targets = {ShadingMode.PHONG: 60.0, ShadingMode.GOURAUD: 50.0}
+    best = best_frames({(label, mode): (lambda r=r, mode=mode: r.render(scene.with_shading(mode), repeat=repeat))
+                        for label, r in renderers.items() for mode in targets})
+    for (label, mode), f in best.items():
+        verdict(f"1080p {mode.name.lower()}, {label}", f.frame_s * 1e3, targets[mode], "ms", note=stages(f))
+    scene4k = benchmark_scene(DEFAULT, (3840, 2160)).with_shading(ShadingMode.PHONG)
+    best = best_frames({"1080p": lambda: widest.render(scene.with_shading(ShadingMode.PHONG), repeat=repeat),
+                        "4k": lambda: widest.render(scene4k, repeat=max(2, repeat // 2))})
+    verdict("4K / 1080p frame, per pixel", best["4k"].frame_s / best["1080p"].frame_s / 4, 2.0, "x",
+            note=stages(best["4k"]))
     return widest
 
 
@@ -63,8 +83,9 @@ def specialisation(r: Renderer, repeat: int):
     scene = one_light(benchmark_scene(DEFAULT, (1920, 1080)))
     for mode in (ShadingMode.PHONG, ShadingMode.GOURAUD, ShadingMode.FLAT):
         s = scene.with_shading(mode)
-        spec = r.render(s, repeat=repeat)
-        gen = r.render(s, repeat=repeat, specialize=False)
+        best = best_frames({"spec": lambda: r.render(s, repeat=repeat),
+                            "gen": lambda: r.render(s, repeat=repeat, specialize=False)})
+        spec, gen = best["spec"], best["gen"]
         verdict(f"specialisation, one light, {mode.name.lower()}", gen.frame_s / spec.frame_s, 1.5, "x",
                 lower_is_better=False, note=f"{spec.frame_s * 1e3:.0f} against {gen.frame_s * 1e3:.0f} ms")
 
@@ -73,8 +94,9 @@ def many_lights(r: Renderer, repeat: int):
     street = usd.load(str(HERE.parent / "scenes_usd" / "city_street.usda"), resolution=(1920, 1080))
     eight = street.with_lights(street.lights()[::32])
     for mode in (ShadingMode.PHONG, ShadingMode.GOURAUD):
-        f8 = r.render(eight.with_shading(mode).with_settings(light_cull=False), repeat=repeat)
-        f256 = r.render(street.with_shading(mode).with_settings(light_cull=True), repeat=repeat)
+        best = best_frames({8: lambda: r.render(eight.with_shading(mode).with_settings(light_cull=False), repeat=repeat),
+                            256: lambda: r.render(street.with_shading(mode).with_settings(light_cull=True), repeat=repeat)})
+        f8, f256 = best[8], best[256]
         verdict(f"256 lights culled / 8 lights, {mode.name.lower()}", f256.frame_s / f8.frame_s, 2.0, "x",
                 note=f"{f256.frame_s * 1e3:.0f} against {f8.frame_s * 1e3:.0f} ms")
 
@@ -97,13 +119,15 @@ def against_llvmpipe(repeat: int):
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--repeat", type=int, default=5)
+    p.add_argument("--rounds", type=int, default=ROUNDS, help="renders of each frame, taking turns (best kept)")
     p.add_argument("--no-llvmpipe", action="store_true")
     a = p.parse_args()
+    globals()["ROUNDS"] = max(1, a.rounds)
     if not DEFAULT.exists():
         build(DEFAULT)
     r = frame_targets(a.repeat)
     specialisation(r, a.repeat)
-    many_lights(r, max(2, a.repeat // 2))
+    many_lights(r, max(3, a.repeat // 2))
     if not a.no_llvmpipe:
         against_llvmpipe(a.repeat)
     print(f"\ndevice {r.device_info}\n")
