@@ -71,6 +71,19 @@ def stage_times(markers) -> dict:
     return out
 
 
+class Gate:
+    """A barrier at the queue's end that holds every command after it until open() (a user
+    event); open() again does nothing."""
+    def __init__(self, q):
+        self.event = cl.UserEvent(q.context)
+        cl.enqueue_barrier(q, wait_for=[self.event])
+
+    def open(self):
+        if self.event is not None:
+            self.event.set_status(cl.command_execution_status.COMPLETE)
+            self.event = None
+
+
 def _read_int(q, count):
     """An int array to read after the queue's next wait: the int at (buffer, byte offset), or
     one the host has already."""
@@ -200,27 +213,26 @@ class Renderer:
 
     def _frame_once(self, ds, state: "FrameState", store_float: bool):
         q = self.queue
-        # The device starts once the whole frame is enqueued: enqueueing while the device runs
-        # (its threads on every core) leaves it waiting for the host between the stages. Cut-outs
-        # and chunked tiles read counts back mid-frame, so they run without the gate.
-        gate = None if ds.fs.cutouts or state.chunked else cl.UserEvent(q.context)
-        if gate is not None:
-            cl.enqueue_barrier(q, wait_for=[gate])
+        # The device starts once setup is enqueued, behind the stages before it: enqueueing while
+        # the device runs (its threads on every core) leaves it waiting for the host between
+        # short stages, while setup, the longest, leaves the host time to enqueue the rest.
+        # Cut-outs and chunked tiles read counts back mid-frame, so they run without the gate.
+        gate = None if ds.fs.cutouts or state.chunked else Gate(q)
         markers, stats = [("start", cl.enqueue_marker(q))], {}
         try:
-            (image, buf), color, vis = self._enqueue_frame(ds, state, store_float, markers, stats)
+            (image, buf), color, vis = self._enqueue_frame(ds, state, store_float, markers, stats, gate)
         finally:                                  # opened whatever happened, so the queue drains
             if gate is not None:
-                gate.set_status(cl.command_execution_status.COMPLETE)
+                gate.open()
         cl.enqueue_copy(q, image, buf, is_blocking=False)     # no copy where buf is image's memory
         for name in ("large_pieces", "pairs"):       # the counts, read with the image
             stats[name] = [_read_int(q, n) for n in stats[name]]
         q.finish()
         return image, markers, stats, vis, color
 
-    def _enqueue_frame(self, ds, state: "FrameState", store_float: bool, markers: list, stats: dict):
-        """Every stage of one frame, a marker after each; returns ((image, its buffer), the float
-        colours, the visibility words)."""
+    def _enqueue_frame(self, ds, state: "FrameState", store_float: bool, markers: list, stats: dict, gate):
+        """Every stage of one frame, a marker after each, the gate (if any) opened once setup is
+        enqueued; returns ((image, its buffer), the float colours, the visibility words)."""
         k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
 
         def stage(name, fn, *args):
@@ -237,6 +249,8 @@ class Renderer:
             # setup rasterizes the small triangles too; the tiles take the larger pieces
             large, n_large = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
                                    self._setup_size[fs.double], vis, state.large_cap, floor, used)
+            if gate is not None:
+                gate.open()
             passes.append(stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, state.large_cap,
                                 vis, floor, 0 if state.chunked else state.pair_cap))
             # cut-out pixels lose their word (the background, after the last pass)

@@ -1,4 +1,4 @@
-"""The driver: a frame is enqueued whole before the device starts (render.py's gate)."""
+"""The driver: the device starts a frame once its first stages are enqueued (render.py's gate)."""
 
 import threading
 
@@ -19,11 +19,11 @@ def small_scene():
 
 
 def test_a_stage_that_fails_mid_frame_leaves_the_queue_running(renderer, monkeypatch):
-    """The device waits for the host to open the frame's gate; a stage that raises while the
-    frame is enqueued still opens it, so the queue drains and the next frame renders."""
+    """The device waits for the host to open the frame's gate (once setup is enqueued); a stage
+    that raises before that still opens it, so the queue drains and the next frame renders."""
     scene = small_scene()
     good = renderer.render(scene)
-    monkeypatch.setattr(ops, "shade", lambda *a, **k: (_ for _ in ()).throw(RuntimeError("planted")))
+    monkeypatch.setattr(ops, "setup_triangles", lambda *a, **k: (_ for _ in ()).throw(RuntimeError("planted")))
     with pytest.raises(RuntimeError, match="planted"):
         renderer.render(scene)
     drained = threading.Thread(target=renderer.queue.finish, daemon=True)
