@@ -261,10 +261,18 @@ STAGE_DEFINES = {
 }
 
 
+# The stages that compute colours flush denormal floats to zero (docs/NOTES.md): a term
+# under FLT_MIN (1.2e-38) adds nothing to an image, and on x86 every operation that makes or
+# reads one takes a microcode assist of about a hundred cycles (a specular power b^32 of a
+# small b, a far light's attenuation, dense fog). Coverage stages keep IEEE gradual underflow.
+FLUSH_DENORMALS = frozenset({"light", "shade", "fog", "light_tiles"})
+
+
 def stage_options(fs: FeatureSet, stage: str) -> tuple:
     """Compiler options for one stage, sorted, as a hashable cache key part."""
     d = defines(fs)
     keep = STAGE_DEFINES.get(stage)
     if keep is not None:
         d = {k: v for k, v in d.items() if k in keep}
-    return tuple(f"-D{k}={v}" for k, v in sorted(d.items()))
+    flush = ("-cl-denorms-are-zero",) if stage in FLUSH_DENORMALS else ()
+    return tuple(f"-D{k}={v}" for k, v in sorted(d.items())) + flush

@@ -52,7 +52,7 @@ except ImportError:                # pragma: no cover
     fcntl = None
 
 WIDTHS = (16, 8, 4, 2, 1)
-PROBE_VERSION = 2            # raise when the check changes: every device is probed again
+PROBE_VERSION = 3            # raise when the check or the builds change: every device is probed again
 TIMEOUT_S = float(os.environ.get("CLSHADE_PROBE_TIMEOUT", "120"))
 
 # LLVM CPU names (the end of PoCL's "HSTR:" target string) with and without 512-bit vectors.

@@ -67,3 +67,14 @@ def test_shared_integer_exponents_become_constants():
     generic = features_of(sphere_scene([spot(10)], Material(shininess=64)), specialize=False)
     assert generic.shininess_int == generic.spot_exponent_int == 0
     assert "SHININESS_INT" not in defines(generic)
+
+
+def test_colour_stages_flush_denormals_and_coverage_stages_do_not():
+    """Denormal floats (under 1.2e-38) add nothing to a colour and cost a microcode assist on
+    x86, so the colour stages flush them; the coverage stages keep IEEE arithmetic, which
+    reference_raster.py repeats bit for bit."""
+    fs = features_of(sphere_scene([DIR]))
+    for stage in ("light", "shade", "fog", "light_tiles"):
+        assert "-cl-denorms-are-zero" in stage_options(fs, stage), stage
+    for stage in ("transform", "setup", "raster", "bin", "cutout", "clusters", "clear"):
+        assert "-cl-denorms-are-zero" not in stage_options(fs, stage), stage
