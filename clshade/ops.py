@@ -44,8 +44,8 @@ def _lanes(n: int, lanes: int) -> tuple:
 
 
 def _memo(ds: DeviceScene, key, make):
-    """A value the host needs every frame, made once per upload (the host enqueues the whole
-    frame before the device starts, render.py: its time is frame time)."""
+    """A value the host needs every frame, made once per upload (the device waits for the
+    frame's first stages to be enqueued, render.py: the host's time is frame time)."""
     if key not in ds.memo:
         ds.memo[key] = make()
     return ds.memo[key]

@@ -215,15 +215,14 @@ class Renderer:
         q = self.queue
         # The device starts once setup is enqueued, behind the stages before it: enqueueing while
         # the device runs (its threads on every core) leaves it waiting for the host between
-        # short stages, while setup, the longest, leaves the host time to enqueue the rest.
-        # Cut-outs and chunked tiles read counts back mid-frame, so they run without the gate.
-        gate = None if ds.fs.cutouts or state.chunked else Gate(q)
+        # short stages, while setup, the longest, leaves the host time to enqueue the rest. What
+        # reads counts back mid-frame (chunked tiles, cut-outs) comes after it.
+        gate = Gate(q)
         markers, stats = [("start", cl.enqueue_marker(q))], {}
         try:
             (image, buf), color, vis = self._enqueue_frame(ds, state, store_float, markers, stats, gate)
         finally:                                  # opened whatever happened, so the queue drains
-            if gate is not None:
-                gate.open()
+            gate.open()
         cl.enqueue_copy(q, image, buf, is_blocking=False)     # no copy where buf is image's memory
         for name in ("large_pieces", "pairs"):       # the counts, read with the image
             stats[name] = [_read_int(q, n) for n in stats[name]]
@@ -231,7 +230,7 @@ class Renderer:
         return image, markers, stats, vis, color
 
     def _enqueue_frame(self, ds, state: "FrameState", store_float: bool, markers: list, stats: dict, gate):
-        """Every stage of one frame, a marker after each, the gate (if any) opened once setup is
+        """Every stage of one frame, a marker after each, the gate opened once setup is
         enqueued; returns ((image, its buffer), the float colours, the visibility words)."""
         k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
 
@@ -249,8 +248,7 @@ class Renderer:
             # setup rasterizes the small triangles too; the tiles take the larger pieces
             large, n_large = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
                                    self._setup_size[fs.double], vis, state.large_cap, floor, used)
-            if gate is not None:
-                gate.open()
+            gate.open()
             passes.append(stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, state.large_cap,
                                 vis, floor, 0 if state.chunked else state.pair_cap))
             # cut-out pixels lose their word (the background, after the last pass)
