@@ -16,7 +16,7 @@ kernel void clear_words(global ulong *words, const int n, const uint lo, const u
     if (first >= n) return;
 #if LANES > 1
     if (first + LANES <= n) {
-        /* LANES words as two vectors of 2 LANES / 2 uints each: lo, hi, lo, hi, ... (little-endian) */
+        /* LANES words as two vectors of LANES uints: lo, hi, lo, hi, ... (little-endian) */
         uintv v = SELECT((uintv)(lo), (uintv)(hi), ((intv)LANE_IOTA & 1) != 0);
         global uintv *p = (global uintv *)(words + first);
         p[0] = v;

@@ -85,10 +85,6 @@ INLINE ulong pack_visibility(float key, int tri)
 {
     return ((ulong)(as_uint(key) & 0x7fffffffu) << 32) | (ulong)(0xffffffffu - (uint)tri);
 }
-INLINE ulongv pack_visibilityv(floatv key, int tri)
-{
-    return (CONVERT(ulong, AS(uint, key) & 0x7fffffffu) << 32) | (ulongv)(0xffffffffu - (uint)tri);
-}
 
 /* ---- reading the visibility: triangle and barycentrics per pixel -------------------------- */
 
