@@ -17,8 +17,9 @@ MF = cl.mem_flags
 
 
 def raster_lanes(lanes: int, double: bool) -> int:
-    """Lanes of the rasterizer's stage (raster.cl), whose edge functions are 64-bit integers:
-    as many as fill the register that ``lanes`` shading lanes fill (half, in single precision)."""
+    """Lanes of the rasterizer's stage (raster.cl), which steps a row's edge functions as 64-bit
+    integers where they do not fit 32 bits: as many as fill the register that ``lanes`` shading
+    lanes fill (half, in single precision)."""
     return lanes if double else max(1, lanes // 2)
 
 
