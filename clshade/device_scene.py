@@ -9,7 +9,7 @@ import numpy as np
 import pyopencl as cl
 
 from .features import FeatureSet, runtime_vector
-from .pack import pack_fog, pack_lights, pack_materials, pack_params, saturate
+from .pack import material_ranges, pack_fog, pack_light_bounds, pack_lights, pack_materials, pack_params, saturate
 from .scene import FogMode, Projection, SceneBuffers
 from .textures import NUM_SLOTS, decode_lut
 
@@ -94,7 +94,12 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
     if fs.two_sided or not fs.specialized:
         put("tri_double_sided", scene.tri_double_sided)
     put("materials", pack_materials(scene, real))
-    put("lights", pack_lights(scene, real))
+    lights = pack_lights(scene, real)
+    put("lights", lights)
+    if fs.light_ranges:                       # light culling: each material's ranges; the tiles' bounds
+        put("mat_ranges", saturate(material_ranges(scene) ** 2, real))
+    if fs.light_tiles:
+        put("light_bounds", pack_light_bounds(lights[:scene.num_lights], scene.light_counts(), lanes, real))
     put("params", pack_params(scene, real))
     fog_rec, fog_n = pack_fog(scene, real)
     if fs.fog_mode != FogMode.NONE:

@@ -56,6 +56,7 @@ class FeatureSet:
     texture_slots: frozenset = frozenset()     # TextureSlot values that a texture feeds
     texture_filter: int = 0                    # TextureFilter, 0 = no textures
     shininess_int: int = 0                     # the integer exponent every material shares, 0 = none
+    shininess_set: tuple = ()                  # else the materials' 2-4 integer exponents, each compiled
     spot_exponent_int: int = 0                 # the one every spot light shares, 0 = none
 
     @property
@@ -131,7 +132,7 @@ class FeatureSet:
                     "evaluation": ["pixel", "vertex"][int(self.fog_evaluation)],
                     "table": self.fog_table},
             "texture_filter": TextureFilter(self.texture_filter).name.lower() if self.textures else "none",
-            "exponents": {"shininess": self.shininess_int or "per material",
+            "exponents": {"shininess": self.shininess_int or list(self.shininess_set) or "per material",
                           "spot": self.spot_exponent_int or "per light"},
             "compiled_in": sorted(k for k, v in flags.items() if v or not self.specialized),
             "left_out": sorted(k for k, v in flags.items() if not v and self.specialized),
@@ -143,6 +144,18 @@ def shared_int_exponent(values) -> int:
     int_exponent, lanes_math.h), else 0: then the kernels read each value at run time."""
     v = np.unique(np.asarray(values, np.float64))
     return int(v[0]) if len(v) == 1 and 1 <= v[0] <= 128 and v[0] == np.rint(v[0]) else 0
+
+
+MAX_SHININESS_SET = 4        # kernels/lighting.h SHININESS_SET_0 .. _3
+
+
+def int_exponent_set(values) -> tuple:
+    """The distinct values, sorted, where there are 2 to MAX_SHININESS_SET of them and each is
+    an integer in [1, 128]; else (): one value is shared_int_exponent's, more take the run-time
+    path."""
+    v = np.unique(np.asarray(values, np.float64))
+    ok = 2 <= len(v) <= MAX_SHININESS_SET and bool(np.all((v >= 1) & (v <= 128) & (v == np.rint(v))))
+    return tuple(int(x) for x in v) if ok else ()
 
 
 def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool = True) -> FeatureSet:
@@ -162,7 +175,9 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
     modes = frozenset(ShadingMode(int(m)) for m in np.unique(scene.tri_shading))
     culled = bool(s.light_cull and np.isfinite(light_ranges(scene)).any())
     lit = np.union1d(used, scene.vertex_material) if ShadingMode.GOURAUD in modes else used
-    shininess = 0 if TextureSlot.SHININESS in slots else shared_int_exponent(scene.mat_shininess[lit])
+    textured_shininess = TextureSlot.SHININESS in slots
+    shininess = 0 if textured_shininess else shared_int_exponent(scene.mat_shininess[lit])
+    shininess_set = () if textured_shininess else int_exponent_set(scene.mat_shininess[lit])
     return FeatureSet(
         num_directional=counts["directional"], num_point=counts["point"], num_spot=counts["spot"],
         attenuation=bool(len(atten) and np.any(atten != np.array([1, 0, 0], np.float32))),
@@ -184,6 +199,7 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         texture_slots=slots, texture_filter=int(s.texture_filter) if slots else 0,
         light_ranges=culled,
         shininess_int=shininess if specialize else 0,
+        shininess_set=shininess_set if specialize else (),
         spot_exponent_int=shared_int_exponent(scene.light_spot_exponent[scene.light_type == LightType.SPOT])
         if specialize else 0,
         light_tiles=culled and specialize and ShadingMode.PHONG in modes
@@ -228,6 +244,8 @@ def defines(fs: FeatureSet) -> dict:
         d["CLUSTER_CULL"] = b(fs.cluster_cull)
         d["MASK_WORDS"] = str(fs.mask_words)
         d["SHININESS_INT"] = str(fs.shininess_int)
+        for k, e in enumerate(fs.shininess_set):
+            d[f"SHININESS_SET_{k}"] = str(e)
         d["SPOT_EXPONENT_INT"] = str(fs.spot_exponent_int)
         if fs.textures:
             d.update({"HAS_TEXTURES": "1", "TEX_FILTER": str(fs.texture_filter)})
@@ -256,7 +274,7 @@ STAGE_DEFINES = {
                                  "CLUSTER_CULL"),
     "bin": ("TILE",),
     "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
-    "light_tiles": ("TILE", "CLS_DOUBLE", "NUM_DIRECTIONAL", "NUM_POINT", "NUM_SPOT", "MASK_WORDS"),
+    "light_tiles": ("TILE", "CLS_DOUBLE", "MASK_WORDS"),
     "clusters": ("CLS_DOUBLE", "TWO_SIDED"),
 }
 

@@ -23,6 +23,20 @@ class LightRecord:
     STRIDE = 21
 
 
+class LightBounds:
+    """The lights' culling bounds as structure of arrays for the light tiles (light_tiles.cl):
+    row r holds field r of every light, padded to a multiple of the lanes (pack.py)."""
+    X = 0                  # position relative to the eye
+    Y = 1
+    Z = 2
+    RANGE2 = 3             # as LightRecord's; -1: never kept (directional lights, padding)
+    SPOT_TMAX = 4          # as LightRecord's; 1 (a cone of 90 degrees): not a spot light
+    DIR_X = 5              # the spot light's direction
+    DIR_Y = 6
+    DIR_Z = 7
+    ROWS = 8
+
+
 class MaterialRecord:
     AMBIENT = 0
     DIFFUSE = 3
@@ -72,7 +86,7 @@ class ClusterRecord:
 
 # the kernels' prefix of each record's defines
 PREFIXES = {LightRecord: "LIGHT_", MaterialRecord: "MAT_", FogRecord: "FOG_", FrameParams: "PARAM_",
-            BindingRecord: "BIND_", ClusterRecord: "CLUSTER_"}
+            BindingRecord: "BIND_", ClusterRecord: "CLUSTER_", LightBounds: "BOUND_"}
 
 
 def fields(record: type) -> dict:

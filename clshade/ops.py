@@ -15,7 +15,7 @@ from .clusters import CLUSTER
 from .device_scene import DeviceScene, FrameBuffers, texture_args
 from .features import TILE, FeatureSet, stage_options
 from .kernels import Kernels
-from .layout import ClusterRecord
+from .layout import ClusterRecord, LightBounds
 
 LOCAL_1D = 64
 TILE_GROUP = 8               # tiles per work-group of the tiles' pass (one work-item each)
@@ -272,7 +272,7 @@ def light_vertices(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, used=None) 
     kern = k.kernel("light", "light_vertices", _options(ds, "light"))
     kern(q, _lanes(ds.nv, ds.lanes), (LOCAL_1D,), ds.get("pos"), ds.get("nrm"),
          ds.get("colors"), ds.get("vertex_material"), ds.get("materials"), ds.get("lights"),
-         ds.get("params"), ds.get("mat_slots"), vcolor, used if used is not None else ds.dummy,
+         ds.get("params"), ds.get("mat_slots"), ds.get("mat_ranges"), vcolor, used if used is not None else ds.dummy,
          np.int32(used is not None), np.int32(ds.nv), _rt(ds))
     return vcolor
 
@@ -283,7 +283,7 @@ def light_faces(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, used=None) -> 
     kern = k.kernel("light", "light_faces", _options(ds, "light"))
     kern(q, _lanes(ds.nt, ds.lanes), (LOCAL_1D,), ds.get("tris"), ds.get("pos"),
          ds.get("colors"), ds.get("tri_material"), ds.get("materials"), ds.get("lights"),
-         ds.get("params"), ds.get("mat_slots"), fcolor, used if used is not None else ds.dummy,
+         ds.get("params"), ds.get("mat_slots"), ds.get("mat_ranges"), fcolor, used if used is not None else ds.dummy,
          np.int32(used is not None), np.int32(ds.nt), _rt(ds))
     return fcolor
 
@@ -313,8 +313,10 @@ def light_tiles(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer
     n = tiles_x * tiles_y
     masks = fb.get("tile_lights", 4 * ds.fs.mask_words * n)
     kern = k.kernel("light_tiles", "light_tiles", _options(ds, "light_tiles"))
-    kern(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), vis, ds.get("lights"), ds.get("params"), masks,
-         np.int32(ds.width), np.int32(ds.height), np.int32(tiles_x), np.int32(n))
+    bounds = ds.get("light_bounds")
+    n_bounds = bounds.size // (LightBounds.ROWS * _real_size(ds.fs))
+    kern(q, (_round_up(n, LOCAL_1D),), (LOCAL_1D,), vis, bounds, ds.get("params"), masks,
+         np.int32(ds.width), np.int32(ds.height), np.int32(tiles_x), np.int32(n), np.int32(n_bounds))
     return masks
 
 
@@ -335,6 +337,7 @@ def shade(k: Kernels, q, ds: DeviceScene, fb: FrameBuffers, vis: cl.Buffer, vcol
          *(x if x is not None else d for x in (vcolor, fcolor)), ds.get("fog"),
          table if table is not None else d, np.int32(ds.fog_n), vfog if vfog is not None else d,
          clip if clip is not None else d, *texture_args(ds),
-         tiles if tiles is not None else d, np.int32(_tile_grid(ds)[0]), rgba, color, np.int32(store_float),
+         tiles if tiles is not None else d, np.int32(_tile_grid(ds)[0]), ds.get("mat_ranges"),
+         rgba, color, np.int32(store_float),
          np.int32(npix), np.int32(ds.width), np.int32(ds.height), _rt(ds))
     return (image, rgba), color

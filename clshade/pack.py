@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import fogtables
-from .layout import FogRecord, FrameParams, LightRecord, MaterialRecord
+from .layout import FogRecord, FrameParams, LightBounds, LightRecord, MaterialRecord
 from .scene import LightModel, LightType, Projection, SceneBuffers
 from .textures import BindingRecord, TextureSlot
 
@@ -50,6 +50,25 @@ def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
     return saturate(L, real)
 
 
+def pack_light_bounds(lights: np.ndarray, counts: dict, lanes: int, real) -> np.ndarray:
+    """The positional lights' culling bounds (LightBounds rows) from the packed LightRecord rows
+    ``lights``, each row padded to a multiple of ``lanes``: the light tiles test LANES lights
+    at once (light_tiles.cl)."""
+    R, B = LightRecord, LightBounds
+    n = len(lights)
+    width = -(-n // lanes) * lanes
+    out = np.zeros((B.ROWS, width), lights.dtype)
+    out[B.RANGE2] = -1.0                                  # never kept, unless a positional light
+    out[B.SPOT_TMAX] = 1.0                                # no cone, unless a spot light
+    out[B.X:B.Z + 1, :n] = lights[:, R.POSITION:R.POSITION + 3].T
+    positional = slice(counts["directional"], counts["directional"] + counts["point"] + counts["spot"])
+    out[B.RANGE2, positional] = lights[positional, R.RANGE2]
+    spots = slice(counts["directional"] + counts["point"], n)
+    out[B.SPOT_TMAX, spots] = lights[spots, R.SPOT_TMAX]
+    out[B.DIR_X:B.DIR_Z + 1, spots] = lights[spots, R.DIRECTION:R.DIRECTION + 3].T
+    return np.ascontiguousarray(out, real)
+
+
 CULL_STEP = 0.5 / 255          # what a culled light may add at most: half an 8-bit step
 
 
@@ -68,22 +87,47 @@ def _material_bound(scene: SceneBuffers, used: np.ndarray, rgb: np.ndarray, slot
 
 def light_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
     """(L,) float64: the distance beyond which each light adds less than ``step`` to any
-    channel anywhere (inf: everywhere it may add more; directional lights are never culled).
+    channel of any of the scene's materials (inf: everywhere it may add more; directional
+    lights are never culled). The light tiles list a light by it (light_tiles.cl).
 
     Beyond r, d(r) = 1 / (s_c + s_l r + s_q r^2) and a light adds at most
     2^EV d(r) (s_diff m_diff + s_spec m_spec) (and s_amb m_amb in the opengl model, where d
     scales the ambient term too), with the maxima over the scene's materials. The range is
     where that falls to ``step``: the positive root of s_q r^2 + s_l r + s_c = bound / step.
     In the lecture model a light with ambient adds s_amb m_amb at every distance: never culled."""
-    n = scene.num_lights
-    out = np.full(n, np.inf)
-    if not n or not scene.settings.light_cull:
-        return out
+    if not scene.num_lights or not scene.settings.light_cull:
+        return np.full(scene.num_lights, np.inf)
     vc = float(scene.colors.max(initial=0.0)) if len(scene.colors) else 0.0
     used = np.unique(scene.tri_material) if scene.num_triangles else np.zeros(0, np.int64)
     m_diff = max(_material_bound(scene, used, scene.mat_diffuse, TextureSlot.DIFFUSE), vc)
     m_spec = _material_bound(scene, used, scene.mat_specular, TextureSlot.SPECULAR)
     m_amb = max(_material_bound(scene, used, scene.mat_ambient, TextureSlot.DIFFUSE), vc)
+    return _ranges(scene, m_diff, m_spec, m_amb, step)
+
+
+def material_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
+    """(M, L) float64: light_ranges for each material on its own (its colours, textures and,
+    where it takes them, the vertex colours): the distance beyond which light k adds less than
+    ``step`` to a point of material m. The kernels and the reference cull a light at a point by
+    its material's range, which is at most the scene's."""
+    n_mat = len(scene.mat_diffuse)
+    out = np.full((n_mat, scene.num_lights), np.inf)
+    if not scene.num_lights or not scene.settings.light_cull:
+        return out
+    vc = float(scene.colors.max(initial=0.0)) if len(scene.colors) else 0.0
+    for m in range(n_mat):
+        own = np.array([m])
+        takes_vc = vc if scene.mat_vertex_color[m] else 0.0
+        out[m] = _ranges(scene, max(_material_bound(scene, own, scene.mat_diffuse, TextureSlot.DIFFUSE), takes_vc),
+                         _material_bound(scene, own, scene.mat_specular, TextureSlot.SPECULAR),
+                         max(_material_bound(scene, own, scene.mat_ambient, TextureSlot.DIFFUSE), takes_vc), step)
+    return out
+
+
+def _ranges(scene: SceneBuffers, m_diff: float, m_spec: float, m_amb: float, step: float) -> np.ndarray:
+    """(L,): each light's range for material colours of at most m_diff, m_spec and m_amb."""
+    n = scene.num_lights
+    out = np.full(n, np.inf)
     exposure = exposure_scale(scene.settings.exposure)
     opengl = scene.settings.light_model == LightModel.OPENGL
     for k in range(n):

@@ -25,7 +25,8 @@ from .scene import Fog, FogEvaluation, FogMode, Light, LightType, Material, Sett
 def probe_scenes():
     """Three small scenes that use every stage and term: the three light types, the three
     shading modes in one mesh set, two-sided faces, per-pixel exp2 fog; per-vertex fog from a
-    table; and two large triangles, which the tiles rasterize (the others are small)."""
+    table; and two large triangles, which the tiles rasterize (the others are small), lit by a
+    point and a spot light that are culled by range (the light tiles)."""
     lights = [Light(LightType.DIRECTIONAL, direction=(-0.4, -0.6, -1), diffuse=(0.7, 0.6, 0.5), specular=(1, 1, 1)),
               Light(LightType.POINT, position=(1.5, 1.5, 2), diffuse=(0.8, 0.9, 0.6), specular=(0.7, 0.7, 0.7),
                     ambient=(0.1, 0.1, 0.1), attenuation=(0.3, 0.2, 0.1)),
@@ -40,7 +41,7 @@ def probe_scenes():
     sides = (np.arange(base.num_triangles) % 2).astype(np.uint8)
     first = dataclasses.replace(base, tri_shading=modes.astype(np.uint8), tri_double_sided=sides)
     second = base.with_shading(ShadingMode.GOURAUD).with_fog(evaluation=FogEvaluation.VERTEX, table_size=32)
-    third = quad_scene(lights[1:2], material, size=(40, 30), eye_z=2.2)
+    third = quad_scene(lights[1:3], material, size=(40, 30), eye_z=2.2).with_settings(light_cull=True)
     return first, second, third
 
 

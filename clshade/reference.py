@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .fogtables import table_range
-from .pack import light_ranges
+from .pack import light_ranges, material_ranges
 from .reference_raster import rasterize
 from .reference_texture import slot_values
 from .textures import TextureSlot, srgb_encode
@@ -49,11 +49,12 @@ def _power(base, exponent):
 # ------------------------------------------------------------------------------------------------
 
 def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
-             model: LightModel | None = None, clamp: bool = True) -> np.ndarray:
+             model: LightModel | None = None, clamp: bool = True, mat_index=None) -> np.ndarray:
     """i_tot at points p (world space) with unit normals n and unit view vectors v, clamped
     (``clamp=False``: the factor A of SPEC section 7, each light's share capped at A_CAP).
 
-    All arguments are arrays over the same points: p, n, v, m_* of shape (N, 3); m_shi (N,).
+    All arguments are arrays over the same points: p, n, v, m_* of shape (N, 3); m_shi (N,);
+    mat_index (N,): the points' materials, whose ranges light culling uses (None: the scene's).
     """
     cap = 2.0 if clamp else A_CAP
     if model is None:
@@ -61,7 +62,10 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
     a_glob = np.asarray(scene.settings.global_ambient, np.float64)
     exposure = 2.0 ** float(np.clip(scene.settings.exposure, -149.0, 127.0))   # 2^EV, before the clamp
     i_tot = (a_glob * m_amb + m_emi) * exposure             # global ambient, emission
-    ranges = light_ranges(scene) if scene.settings.light_cull else None
+    ranges = None                                  # (N, L): each point's ranges, by its material
+    if scene.settings.light_cull:
+        ranges = (material_ranges(scene)[mat_index] if mat_index is not None
+                  else np.broadcast_to(light_ranges(scene), (len(p), scene.num_lights)))
     for k in range(scene.num_lights):
         kind = LightType(int(scene.light_type[k]))
         s_pos = scene.light_position[k]
@@ -97,7 +101,7 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
         else:
             c_spot = np.ones(len(p))
         if ranges is not None:                      # light culling: left out beyond its range
-            c_spot = np.where(r * r < ranges[k] ** 2, c_spot, 0.0)
+            c_spot = np.where(r * r < ranges[:, k] ** 2, c_spot, 0.0)
 
         n_dot_l = _dot(n, l)
         diffuse = np.maximum(n_dot_l, 0.0)[:, None] * m_diff * s_diff          # Lambert
@@ -222,16 +226,16 @@ def _textured(mats, tex: dict, sel):
     return amb, diff, spec, emi, shi
 
 
-def _separate(p, n, v, mats, t_has, scene):
+def _separate(p, n, v, mats, t_has, scene, mat_index):
     """SPEC section 7 for Gouraud and flat: (E + S clamped, A) where the diffuse colour is
     textured (t_has), (the colour, 0) elsewhere."""
     amb, diff, spec, emi, shi = mats
     zero, one = np.zeros_like(amb), np.ones_like(amb)
     h = t_has[:, None]
-    es = lighting(p, n, v, np.where(h, 0, amb), np.where(h, 0, diff), spec, emi, shi, scene)
+    es = lighting(p, n, v, np.where(h, 0, amb), np.where(h, 0, diff), spec, emi, shi, scene, mat_index=mat_index)
     if not t_has.any():
         return es, zero                                # no texture here: A is not needed
-    a = lighting(p, n, v, one, one, zero, zero, shi, scene, clamp=False)
+    a = lighting(p, n, v, one, one, zero, zero, shi, scene, clamp=False, mat_index=mat_index)
     return es, np.where(h, a, 0.0)
 
 
@@ -273,7 +277,8 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
         vc = None
         if len(scene.colors):
             vc = np.einsum("nk,nkc->nc", bary[sel], scene.colors[corners[sel]].astype(np.float64))
-        color[sel] = lighting(p[sel], n, v, *_textured(_materials(scene, scene.tri_material[t[sel]], vc), tex, sel), scene)
+        mat = scene.tri_material[t[sel]]
+        color[sel] = lighting(p[sel], n, v, *_textured(_materials(scene, mat, vc), tex, sel), scene, mat_index=mat)
 
     sel = modes == ShadingMode.GOURAUD
     if np.any(sel):
@@ -283,8 +288,9 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
             pv = P[idx]
             v = _view(scene, pv)
             n = _unit(side[sel, None] * scene.normals[idx].astype(np.float64), v)
-            mats = _materials(scene, scene.vertex_material[idx], _vertex_colors(scene, idx))
-            es, a = _separate(pv, n, v, mats, t_has[sel], scene)            # clamped, then interpolated
+            mat = scene.vertex_material[idx]
+            mats = _materials(scene, mat, _vertex_colors(scene, idx))
+            es, a = _separate(pv, n, v, mats, t_has[sel], scene, mat)             # clamped, then interpolated
             c_sum += bary[sel, k:k + 1] * (es + t_diff[sel] * a)
         color[sel] = np.clip(c_sum, 0.0, 1.0)                               # E + S + t A (SPEC 7)
 
@@ -296,7 +302,8 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
         vc = None
         if len(scene.colors):
             vc = scene.colors[corners[sel]].astype(np.float64).mean(axis=1)
-        es, a = _separate(centroid, n, v, _materials(scene, scene.tri_material[t[sel]], vc), t_has[sel], scene)
+        mat = scene.tri_material[t[sel]]
+        es, a = _separate(centroid, n, v, _materials(scene, mat, vc), t_has[sel], scene, mat)
         color[sel] = np.clip(es + t_diff[sel] * a, 0.0, 1.0)
 
     fog = scene.settings.fog

@@ -97,6 +97,18 @@
 #define BIND_BIAS 15              /* 3 */
 #define BIND_THRESHOLD 18         /* opacityThreshold (the opacity slot) */
 #define BIND_STRIDE 20
+/* the lights' culling bounds (light_tiles.cl): field BOUND_f of light k at bounds[BOUND_f * n + k],
+ * n the lights padded to a multiple of LANES */
+#define BOUND_X 0                 /* 3 rows: the position, eye-relative */
+#define BOUND_Y 1
+#define BOUND_Z 2
+#define BOUND_RANGE2 3            /* LIGHT_RANGE2; -1: never kept (directional lights, padding) */
+#define BOUND_SPOT_TMAX 4         /* LIGHT_SPOT_TMAX; 1: no cone (point lights) */
+#define BOUND_DIR_X 5             /* 3 rows: the spot light's direction */
+#define BOUND_DIR_Y 6
+#define BOUND_DIR_Z 7
+#define BOUND_ROWS 8
+
 /* cluster c of CLUSTER consecutive triangles, at clusters + c * CLUSTER_STRIDE (floats, eye-
  * relative; clshade/clusters.py): back-face culling before setup (raster.h cluster_faces_away) */
 #define CLUSTER 8

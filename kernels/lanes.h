@@ -76,12 +76,42 @@
 #define FOLD_LANES(T, m, op) T##8 f8 = m.lo op m.hi; T##4 f4 = f8.lo op f8.hi; T##2 f2 = f4.lo op f4.hi; \
                              T f = f2.x op f2.y;
 #endif
+/* A mask's sign bits as the bits of an integer (bit k: lane k), in one instruction where the
+   target has one: AVX-512's vpmovd2m (and vpmovq2m for 64-bit lanes), AVX's vmovmskps, SSE's
+   movmskps. ANY and ALL are then a test of that integer (kortestw), where the fold below takes
+   a dozen shuffles and ors; a light loop tests two or three masks a light. */
+#ifndef __has_builtin
+#define __has_builtin(x) 0
+#endif
+#if LANES == 16 && defined(__AVX512DQ__) && __has_builtin(__builtin_ia32_cvtd2mask512)
+#define SIGN_BITS_INT(m) ((uint)__builtin_ia32_cvtd2mask512(m))
+#elif LANES == 8 && defined(__AVX__) && __has_builtin(__builtin_ia32_movmskps256)
+#define SIGN_BITS_INT(m) ((uint)__builtin_ia32_movmskps256(as_float8(m)))
+#elif LANES == 4 && defined(__SSE__) && __has_builtin(__builtin_ia32_movmskps)
+#define SIGN_BITS_INT(m) ((uint)__builtin_ia32_movmskps(as_float4(m)))
+#endif
+#if LANES == 8 && defined(__AVX512DQ__) && __has_builtin(__builtin_ia32_cvtq2mask512)
+#define SIGN_BITS_LONG(m) ((uint)__builtin_ia32_cvtq2mask512(m))
+#endif
 #if LANES > 1
-#define DEF_FOLDS(T) \
-    inline __attribute__((always_inline, overloadable)) int any_lanes(VEC(T) m) { FOLD_LANES(T, m, |) return f < 0; } \
-    inline __attribute__((always_inline, overloadable)) int all_lanes(VEC(T) m) { FOLD_LANES(T, m, &) return f < 0; }
-DEF_FOLDS(int)
-DEF_FOLDS(long)
+#define ALL_LANE_BITS ((uint)((1ul << LANES) - 1))
+#define DEF_FOLD(T, name, op) \
+    inline __attribute__((always_inline, overloadable)) int name(VEC(T) m) { FOLD_LANES(T, m, op) return f < 0; }
+#define DEF_SIGN_BITS(T, bits) \
+    inline __attribute__((always_inline, overloadable)) int any_lanes(VEC(T) m) { return bits(m) != 0; } \
+    inline __attribute__((always_inline, overloadable)) int all_lanes(VEC(T) m) { return bits(m) == ALL_LANE_BITS; }
+#ifdef SIGN_BITS_INT
+DEF_SIGN_BITS(int, SIGN_BITS_INT)
+#else
+DEF_FOLD(int, any_lanes, |)
+DEF_FOLD(int, all_lanes, &)
+#endif
+#ifdef SIGN_BITS_LONG
+DEF_SIGN_BITS(long, SIGN_BITS_LONG)
+#else
+DEF_FOLD(long, any_lanes, |)
+DEF_FOLD(long, all_lanes, &)
+#endif
 #endif
 /* Lane k of a vector as an lvalue or value, and F(k) for every lane k: gathers written with
    them build vectors in registers (insert and extract), where a union written lane by lane and
@@ -115,10 +145,14 @@ typedef VEC(uint) uintv;
 #define LANE_BITS(m) lane_bits(m)
 inline __attribute__((always_inline)) uint lane_bits(intv m)
 {
+#ifdef SIGN_BITS_INT
+    return SIGN_BITS_INT(m);                 /* m is a mask: its sign bits are the lanes' bits */
+#else
     intv bits = (intv)LANE_IOTA;
     bits = (intv)(1) << bits & m;
     FOLD_LANES(int, bits, |)
     return (uint)f;
+#endif
 }
 #endif
 
@@ -152,6 +186,13 @@ typedef intv maskv;
 #define convert_realv(x) CONVERT(float, x)
 #define realv_of_floats(x) (x)
 #define convert_maskv(m) (m)
+#endif
+
+/* LANE_BITS of a comparison of realv (a maskv: 64-bit lanes in double precision) */
+#if LANES == 1 || !defined(CLS_DOUBLE)
+#define MASK_BITS(m) LANE_BITS(m)
+#else
+#define MASK_BITS(m) LANE_BITS(LOW_INT(m))
 #endif
 
 /* ---- scalar math without library calls ---------------------------------------------------
@@ -259,117 +300,7 @@ INLINE realv clamp01(realv a)
 INLINE vec3v fmin3v(vec3v a, real b) { return v3(min_or(a.x, b), min_or(a.y, b), min_or(a.z, b)); }
 INLINE vec3v clamp01v(vec3v a) { return v3(clamp01(a.x), clamp01(a.y), clamp01(a.z)); }
 
-/* Gathers: lane k reads p[stride * idx_k + offset] (the lanes' triangles or vertices differ). */
-INLINE realv gather(global const real *p, intv idx, int stride, int offset)
-{
-    realv out;
-#define GATHER_LANE(k) LANE(out, k) = p[stride * LANE(idx, k) + offset];
-    EACH_LANE(GATHER_LANE)
-#undef GATHER_LANE
-    return out;
-}
-/* lane k's 3-vector at p[stride * idx_k + offset] (a field of a record) */
-INLINE vec3v gather3_record(global const real *p, intv idx, int stride, int offset)
-{
-    return v3(gather(p, idx, stride, offset), gather(p, idx, stride, offset + 1), gather(p, idx, stride, offset + 2));
-}
-/* Rows of 4 to lanes: ROW(k) is lane k's 4-vector; x, y, z, w get its components, by shuffles
- * in registers after one vector load a lane (a gather of each component loads and inserts
- * every element on its own). Up to 8 lanes, two rows make an 8-vector h = x0 y0 z0 w0 x1 y1 z1
- * w1; the .even of two such are x0 z0 x1 z1 x2 z2 x3 z3, whose .even are the x and .odd the z
- * (the .odd give y and w). At 16 lanes, four rows make a 16-vector, whose .even.even are the x
- * (.odd.even y, .even.odd z, .odd.odd w). No vector is wider than 8 but at 16 lanes. */
-#define PAIR(T8, ROW, a, b) ((T8)(ROW(a), ROW(b)))
-#if LANES == 4
-#define TRANSPOSE_ROWS(T8, T16, VT, ROW, x, y, z, w) { \
-    T8 h0 = PAIR(T8, ROW, 0, 1), h1 = PAIR(T8, ROW, 2, 3); \
-    T8 e = (T8)(h0.even, h1.even), o = (T8)(h0.odd, h1.odd); \
-    x = e.even; y = o.even; z = e.odd; w = o.odd; }
-#elif LANES == 8
-#define TRANSPOSE_ROWS(T8, T16, VT, ROW, x, y, z, w) { \
-    T8 h0 = PAIR(T8, ROW, 0, 1), h1 = PAIR(T8, ROW, 2, 3), h2 = PAIR(T8, ROW, 4, 5), h3 = PAIR(T8, ROW, 6, 7); \
-    T8 e0 = (T8)(h0.even, h1.even), o0 = (T8)(h0.odd, h1.odd), e1 = (T8)(h2.even, h3.even), \
-       o1 = (T8)(h2.odd, h3.odd); \
-    x = (VT)(e0.even, e1.even); y = (VT)(o0.even, o1.even); z = (VT)(e0.odd, e1.odd); w = (VT)(o0.odd, o1.odd); }
-#elif LANES == 16
-#define TRANSPOSE_ROWS(T8, T16, VT, ROW, x, y, z, w) { \
-    T16 g0 = (T16)(ROW(0), ROW(1), ROW(2), ROW(3)), g1 = (T16)(ROW(4), ROW(5), ROW(6), ROW(7)), \
-        g2 = (T16)(ROW(8), ROW(9), ROW(a), ROW(b)), g3 = (T16)(ROW(c), ROW(d), ROW(e), ROW(f)); \
-    x = (VT)(g0.even.even, g1.even.even, g2.even.even, g3.even.even); \
-    y = (VT)(g0.odd.even, g1.odd.even, g2.odd.even, g3.odd.even); \
-    z = (VT)(g0.even.odd, g1.even.odd, g2.even.odd, g3.even.odd); \
-    w = (VT)(g0.odd.odd, g1.odd.odd, g2.odd.odd, g3.odd.odd); }
-#endif
-
-/* Lane k's 3-vector at p[stride * idx_k + offset .. + 2] where that starts a row of 4 reals
- * (stride and offset multiples of 4, the 4th real there to read) */
-INLINE vec3v gather3_rows(global const real *p, intv idx, int stride, int offset)
-{
-#if LANES >= 4
-    realv x, y, z, w;
-#define ROW(k) (*(global const real4 *)(p + stride * LANE(idx, k) + offset))
-    TRANSPOSE_ROWS(real8, real16, realv, ROW, x, y, z, w)
-#undef ROW
-    return v3(x, y, z);
-#else
-    return gather3_record(p, idx, stride, offset);
-#endif
-}
-
-/* lane k's p[idx_k] as components (the clip-space corners of setup.cl) */
-INLINE void gather_float4(global const float4 *p, intv idx, floatv *x, floatv *y, floatv *z, floatv *w)
-{
-#if LANES >= 4
-#define ROW(k) p[LANE(idx, k)]
-    TRANSPOSE_ROWS(float8, float16, floatv, ROW, *x, *y, *z, *w)
-#undef ROW
-#else
-#define ROW_LANE(k) { float4 q = p[LANE(idx, k)]; LANE(*x, k) = q.x; LANE(*y, k) = q.y; LANE(*z, k) = q.z; \
-                      LANE(*w, k) = q.w; }
-    EACH_LANE(ROW_LANE)
-#undef ROW_LANE
-#endif
-}
-INLINE intv gather_int(global const int *p, intv idx, int stride, int offset)
-{
-    intv out;
-#define GATHER_LANE(k) LANE(out, k) = p[stride * LANE(idx, k) + offset];
-    EACH_LANE(GATHER_LANE)
-#undef GATHER_LANE
-    return out;
-}
-/* lane k's triangle's corners from the index rows of 4 (the 4th unused: device_scene.py) */
-INLINE void triangle_corners(global const int *tris, intv t, intv *i0, intv *i1, intv *i2)
-{
-#if LANES >= 4
-    intv unused;
-#define ROW(k) (*(global const int4 *)(tris + 4 * LANE(t, k)))
-    TRANSPOSE_ROWS(int8, int16, intv, ROW, *i0, *i1, *i2, unused)
-#undef ROW
-#else
-    *i0 = gather_int(tris, t, 4, 0);
-    *i1 = gather_int(tris, t, 4, 1);
-    *i2 = gather_int(tris, t, 4, 2);
-#endif
-}
-/* lane k's 3-vector of a buffer of them padded to rows of 4 (positions, normals, colours:
-   device_scene.py) */
-INLINE vec3v gather3(global const real *p, intv idx) { return gather3_rows(p, idx, 4, 0); }
-/* Lanes from consecutive elements first..first+LANES-1; lanes past n read element n - 1. */
-INLINE intv lane_index(int first, int n)
-{
-    intv i = first + (intv)LANE_IOTA;
-    return first + LANES <= n ? i : SELECT(i, (intv)(n - 1), i > n - 1);
-}
-/* Store lane k's colour to out[stride * (first + k) + offset], for lanes below n. */
-INLINE void scatter3(global real *out, vec3v c, int first, int n, int stride, int offset)
-{
-    realv_lanes x = {c.x}, y = {c.y}, z = {c.z};
-    for (int k = 0; k < LANES && first + k < n; ++k) {
-        global real *o = out + stride * (first + k) + offset;
-        o[0] = x.s[k]; o[1] = y.s[k]; o[2] = z.s[k];
-    }
-}
+#include "gathers.h"            /* gather, gather3, triangle_corners, scatter3 ... */
 
 /* 64-bit integer lanes as floats. LLVM 14 cannot select a vector long -> float conversion on
  * x86 without AVX-512DQ (it aborts: "Cannot select X86ISD::FILD"), so e = hi 2^24 + lo with

@@ -123,6 +123,21 @@ INLINE realv lengthv(vec3v a)
     return SELECT(scaled, plain, safe);
 }
 
+/* a / |a|, or `fallback` where a = 0, and |a| in *len (as lengthv): a product by 1 / |a|
+ * where every lane's square is in the safe range (the common case), else the careful way. */
+INLINE vec3v direction_to(vec3v a, vec3v fallback, realv *len)
+{
+    realv s = dotv(a, a);
+    if (ALL(s >= REAL_SAFE_MIN && s <= REAL_MAX)) {
+        realv r = sqrt_lanes(s);
+        *len = r;
+        return scale3(a, 1 / r);
+    }
+    realv r = lengthv(a);
+    *len = r;
+    return select3(fallback, scale3(a, 1 / r), r > 0);
+}
+
 /* n / |n|, or `fallback` for a zero, denormal-length or non-finite vector. */
 INLINE vec3v safe_normalize(vec3v n, vec3v fallback)
 {

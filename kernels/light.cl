@@ -9,6 +9,8 @@
  *   lights           (L*LIGHT_STRIDE)    real  in   eye-relative positions
  *   params           (PARAM_STRIDE) real in   frame parameters (defs.h)
  *   mat_slots        (M*NUM_SLOTS) int in  texture bindings (read only with TEX_MODULATE)
+ *   mat_ranges       (M*L)  real   in   with HAS_LIGHT_RANGE: light k's squared range for material m at
+ *                                       m * L + k (pack.py material_ranges)
  *   vcolor           (V*VC_STRIDE) real out  clamped colours in rows of 4, front then (TWO_SIDED)
  *                                       back; with TEX_MODULATE each side is E + S, then A (texture.h)
  *   vertex_used      (V)    uchar  in   read where `masked`: 1 = a drawn triangle's corner (setup.cl);
@@ -17,7 +19,7 @@
  *   rt               int16         in   runtime modes of the generic build
  *
  * kernel light_faces (one work-item per LANES triangles; launched only when a mesh is flat)
- *   tris (T*4) int in (rows of 4); pos, colors, materials, lights, params as above
+ *   tris (T*4) int in (rows of 4); pos, colors, materials, lights, params, mat_slots, mat_ranges as above
  *   tri_material     (T)    int    in
  *   tri_used         (T)    uchar  in   read where `masked`: 1 = drawn (setup.cl)
  *   fcolor           (T*FC_STRIDE) real out colour (rows of 4) at the centroid with the geometric normal,
@@ -84,8 +86,8 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
                            global const real *colors, global const int *vertex_material,
                            global const real *materials, global const real *lights,
                            global const real *params, global const int *mat_slots,
-                           global real *vcolor, global const uchar *vertex_used, const int masked,
-                           const int nv, const int16 rt)
+                           global const real *mat_ranges, global real *vcolor,
+                           global const uchar *vertex_used, const int masked, const int nv, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
     if (first >= nv || (masked && !any_used(vertex_used, first, nv))) return;
@@ -99,7 +101,7 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
     col = gather3(colors, i);
 #endif
     intv mat = gather_int(vertex_material, i, 1, 0);
-    Material m = load_material(materials, mat, col);
+    Material m = load_material(materials, mat, col, mat_ranges);
     maskv textured = diffuse_textured(mat_slots, mat);
     vec3v n = safe_normalize(n_raw, v);
     store_parts(vcolor, p, n, v, m, textured, lights, params, rt, first, nv, VC_STRIDE, 0);
@@ -112,8 +114,8 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
 kernel void light_faces(global const int *tris, global const real *pos, global const real *colors,
                         global const int *tri_material, global const real *materials,
                         global const real *lights, global const real *params,
-                        global const int *mat_slots, global real *fcolor, global const uchar *tri_used,
-                        const int masked, const int nt, const int16 rt)
+                        global const int *mat_slots, global const real *mat_ranges, global real *fcolor,
+                        global const uchar *tri_used, const int masked, const int nt, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
     if (first >= nt || (masked && !any_used(tri_used, first, nt))) return;
@@ -131,7 +133,7 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
     col = scale3(add3(add3(gather3(colors, i0), gather3(colors, i1)), gather3(colors, i2)), (realv)(1) / 3);
 #endif
     intv mat = gather_int(tri_material, t, 1, 0);
-    Material m = load_material(materials, mat, col);
+    Material m = load_material(materials, mat, col, mat_ranges);
     maskv textured = diffuse_textured(mat_slots, mat);
     store_parts(fcolor, centroid, n, v, m, textured, lights, params, rt, first, nt, FC_STRIDE, 0);
 }

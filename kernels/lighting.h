@@ -9,6 +9,7 @@
 #ifndef LIGHT_TILES
 #define LIGHT_TILES 0
 #endif
+#define NUM_LIGHTS (NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT)
 /* The integer exponents that every material (SHININESS_INT) or every spot light
  * (SPOT_EXPONENT_INT) of the scene shares, in [1, 128]; 0: read per material or light at run
  * time. As constants, the repeated squaring of pow_int is only its products (lanes_math.h). */
@@ -18,6 +19,32 @@
 #ifndef SPOT_EXPONENT_INT
 #define SPOT_EXPONENT_INT 0
 #endif
+/* Else the 2-4 integer exponents of the scene's materials (SHININESS_SET_k; 0: none), each a
+ * case of its own in pow_shininess. */
+#ifndef SHININESS_SET_0
+#define SHININESS_SET_0 0
+#endif
+#ifndef SHININESS_SET_1
+#define SHININESS_SET_1 0
+#endif
+#ifndef SHININESS_SET_2
+#define SHININESS_SET_2 0
+#endif
+#ifndef SHININESS_SET_3
+#define SHININESS_SET_3 0
+#endif
+
+/* pow_int(b, e >> shift) for a material's exponent e: where e is one of the scene's
+ * SHININESS_SET, the case with that constant is only its products (lanes_math.h), against the
+ * tests and branches of a run-time e. */
+INLINE realv pow_shininess(realv b, uint e, const int shift)
+{
+#define SHININESS_CASE(c) if ((c) && e == (c)) return pow_int(b, (uint)(c) >> shift);
+    SHININESS_CASE(SHININESS_SET_0) SHININESS_CASE(SHININESS_SET_1)
+    SHININESS_CASE(SHININESS_SET_2) SHININESS_CASE(SHININESS_SET_3)
+#undef SHININESS_CASE
+    return pow_int(b, e >> shift);
+}
 
 /* ---- the lighting equation (SPEC section 1 and 2) ------------------------------------------ */
 
@@ -25,14 +52,23 @@ typedef struct {
     vec3v ambient, diffuse, specular, emissive;
     realv shininess;
     uint int_shininess;      /* the lanes' shared shininess where it is an integer in [1, 128], else 0 */
+    intv index;              /* the lanes' materials */
+    int shared;              /* the one they share, or -1 */
+    global const real *ranges;   /* with HAS_LIGHT_RANGE: (M, NUM_LIGHTS) squared ranges (mat_ranges) */
 } Material;
 
 /* The lanes' materials; with per-vertex colours the vertex colour replaces ambient and
- * diffuse. One load for all lanes where they share a material (the common case). */
-INLINE Material load_material(global const real *materials, intv m, vec3v vertex_color)
+ * diffuse. One load for all lanes where they share a material (the common case).
+ * mat_ranges: with HAS_LIGHT_RANGE, each material's squared light ranges (pack.py
+ * material_ranges), (M, NUM_LIGHTS). */
+INLINE Material load_material(global const real *materials, intv m, vec3v vertex_color,
+                              global const real *mat_ranges)
 {
     Material mat;
-    if (ALL(m == FIRST_LANE(m))) {
+    mat.index = m;
+    mat.shared = ALL(m == FIRST_LANE(m)) ? FIRST_LANE(m) : -1;
+    mat.ranges = mat_ranges;
+    if (mat.shared >= 0) {
         global const real *r = materials + FIRST_LANE(m) * MAT_STRIDE;
         mat.ambient = v3_uniform(READ3(r, MAT_AMBIENT));
         mat.diffuse = v3_uniform(READ3(r, MAT_DIFFUSE));
@@ -58,15 +94,31 @@ INLINE Material load_material(global const real *materials, intv m, vec3v vertex
 
 #define A_CAP ((real)1e30)
 
-/* One light's contribution at points p (eye-relative world space) with unit normals n and
- * unit view vectors v, times the exposure 2^EV. `type` is a literal at every call site, so
- * each loop gets its own code. Every term is non-negative and the sum is clamped to [0, 1]
- * afterwards, so capping a light's share (after its spot factor and the exposure) at cap = 2
- * changes nothing; the attenuated part saturates at A_CAP first, so d = REAL_MAX gives no Inf
- * (the factor A of textured Gouraud and flat shading, which is not clamped, caps at A_CAP). */
-INLINE vec3v one_light(const int type, const int model, global const real *L,
-                       vec3v p, vec3v n, vec3v v, Material m, const real exposure, const real cap)
+/* The lanes' sums over the lights of each light's colours times its factors at the point
+ * (SPEC section 2): with c_spot the spot factor and d the attenuation,
+ *   ambient  += c_spot s_amb             (c_spot d s_amb in the OpenGL light model)
+ *   diffuse  += c_spot d (n . l)⁺ s_diff
+ *   specular += c_spot d (n . h)^shi s_spec.
+ * The material's colours multiply the sums once, after the loop over the lights (lighting_sum):
+ * per light only the factors and three products a sum are left. */
+typedef struct { vec3v ambient, diffuse, specular; } LightSums;
+
+/* sum += k c (one expression, so that the compiler contracts it to fused multiply-adds) */
+INLINE void accumulate(vec3v *sum, realv k, real3 c)
 {
+    sum->x = sum->x + k * c.x;
+    sum->y = sum->y + k * c.y;
+    sum->z = sum->z + k * c.z;
+}
+
+/* One light's factors at points p (eye-relative world space) with unit normals n and unit view
+ * vectors v, added to `sum`. `type` is a literal at every call site, so each loop gets its own
+ * code. Every factor is finite and non-negative (d = REAL_MAX for a zero denominator), so the
+ * sums are too, or +Inf for absurd light colours, which lighting_sum caps. */
+INLINE void one_light(const int type, const int model, global const real *lights, int k, vec3v p,
+                      vec3v n, vec3v v, realv n_dot_v, Material m, LightSums *sum)
+{
+    global const real *L = lights + k * LIGHT_STRIDE;
     vec3v l;
     realv r = 0;
     maskv in_range = (maskv)(-1);
@@ -75,13 +127,15 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
     } else {
         vec3v to_light = sub3(v3_uniform(READ3(L, LIGHT_POSITION)), p);
 #if HAS_LIGHT_RANGE
-        /* light culling: beyond its range the light adds under half a step, and is left out
-           (lane by lane, so the image does not depend on LANES); skipped where every lane is */
-        in_range = dotv(to_light, to_light) < L[LIGHT_RANGE2];
-        if (!ANY(in_range)) return v3((realv)(0), (realv)(0), (realv)(0));
+        /* light culling: beyond its range for the point's material the light adds under half
+           a step, and is left out (lane by lane, so the image does not depend on LANES);
+           skipped where every lane is */
+        global const real *range2 = m.ranges + k;           /* row m: material m's */
+        in_range = dotv(to_light, to_light) < (m.shared >= 0 ? (realv)(range2[m.shared * NUM_LIGHTS])
+                                                              : gather(range2, m.index, NUM_LIGHTS, 0));
+        if (!ANY(in_range)) return;
 #endif
-        r = lengthv(to_light);
-        l = select3(n, scale3(to_light, 1 / r), r > 0);      /* light on the surface: l = n */
+        l = direction_to(to_light, n, &r);                   /* light on the surface: l = n */
     }
 
     /* spot: c_spot = ((-l . s_dir)⁺)^s_exp inside the cone, with 1 - (-l . s_dir) = |l + s_dir|^2 / 2 */
@@ -90,7 +144,7 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
         vec3v a = add3(l, v3_uniform(READ3(L, LIGHT_DIRECTION)));
         realv t = (real)0.5 * dotv(a, a);
         maskv inside = t <= L[LIGHT_SPOT_TMAX];                           /* -l . s_dir >= cos(s_cut) */
-        if (!ANY(inside)) return v3((realv)(0), (realv)(0), (realv)(0));
+        if (!ANY(inside)) return;
         uint e = SPOT_EXPONENT_INT ? SPOT_EXPONENT_INT : int_exponent(L[LIGHT_SPOT_EXPONENT]);
         c_spot = e ? pow_one_minus_int(t, e) : pow_one_minus(t, (realv)(L[LIGHT_SPOT_EXPONENT]));
         c_spot = SELECT((realv)(0), c_spot, inside);
@@ -100,11 +154,17 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
 #if HAS_ATTENUATION
     if (type != LIGHT_DIRECTIONAL) d = attenuation(READ3(L, LIGHT_ATTENUATION), r);
 #endif
+    realv f = c_spot * d;                                    /* in [0, REAL_MAX] */
+#if HAS_LIGHT_RANGE
+    if (type != LIGHT_DIRECTIONAL) {
+        f = SELECT((realv)(0), f, in_range);
+        c_spot = SELECT((realv)(0), c_spot, in_range);
+    }
+#endif
 
     realv n_dot_l = dotv(n, l);
-    vec3v diffuse = scale3(tint3(m.diffuse, READ3(L, LIGHT_DIFFUSE)), SELECT((realv)(0), n_dot_l, n_dot_l > 0));     /* Lambert */
+    accumulate(&sum->diffuse, SELECT((realv)(0), n_dot_l, n_dot_l > 0) * f, READ3(L, LIGHT_DIFFUSE));   /* Lambert */
 
-    vec3v specular = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_SPECULAR
     vec3v l_plus_v = add3(l, v);                             /* Blinn: h = (l + v) / |l + v| */
     realv q = dotv(l_plus_v, l_plus_v);                      /* at most 4: no overflow */
@@ -115,78 +175,83 @@ INLINE vec3v one_light(const int type, const int model, global const real *L,
         /* an even exponent up to 64: (n . h)^e = (w (w / q))^(e/2) with w = n . (l + v), no
            square root; within 6e-6 of the exact value (the t form below: 2.3e-6; above 64 the
            error of w w / q, a few float steps, grows past 1e-5) */
-        realv w = dotv(n, l_plus_v);
+        realv w = n_dot_l + n_dot_v;                         /* n . (l + v) */
         realv c2 = w * (w / q);
-        s = pow_int(SELECT(c2, (realv)(1), c2 > 1), m.int_shininess >> 1);
+        s = pow_shininess(SELECT(c2, (realv)(1), c2 > 1), m.int_shininess, 1);
         lit = lit && w > 0;
     } else {
         vec3v h = scale3(l_plus_v, 1 / sqrt_lanes(q));
         vec3v n_minus_h = sub3(n, h);
         realv t = (real)0.5 * dotv(n_minus_h, n_minus_h);    /* 1 - n . h */
-        s = m.int_shininess ? pow_one_minus_int(t, m.int_shininess) : pow_one_minus(t, m.shininess);
+        s = m.int_shininess ? SELECT(pow_shininess(1 - t, m.int_shininess, 0), (realv)(0), t >= 1)
+                              : pow_one_minus(t, m.shininess);           /* (1 - t)⁺ ^ e */
     }
-    s = SELECT((realv)(0), s, lit);
-    specular = scale3(tint3(m.specular, READ3(L, LIGHT_SPECULAR)), s);
+    accumulate(&sum->specular, SELECT((realv)(0), s, lit) * f, READ3(L, LIGHT_SPECULAR));
 #endif
 
-    vec3v ambient = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_LIGHT_AMBIENT
-    ambient = tint3(m.ambient, READ3(L, LIGHT_AMBIENT));
+    accumulate(&sum->ambient, model == LIGHT_MODEL_LECTURE ? c_spot : f, READ3(L, LIGHT_AMBIENT));
 #endif
-
-    vec3v c;
-    if (model == LIGHT_MODEL_LECTURE)
-        c = add3(ambient, fmin3v(scale3(add3(diffuse, specular), d), A_CAP));
-    else
-        c = fmin3v(scale3(add3(add3(ambient, diffuse), specular), d), A_CAP);
-#if HAS_LIGHT_RANGE
-    if (type != LIGHT_DIRECTIONAL) c_spot = SELECT((realv)(0), c_spot, in_range);
-#endif
-    return fmin3v(scale3(c, c_spot * exposure), cap);       /* (c finite, so no 0 Inf) */
 }
 
-/* i_tot = (a_glob m_amb + m_emi + sum over lights) 2^EV (exposure), before the clamp.
- * Lights are stored directional first, then point, then spot. params: the frame record.
- * tile_mask: with LIGHT_TILES, the positional lights that may reach the lanes' tile
- * (light_tiles.cl), MASK_WORDS words; 0 = all of them. */
+/* m c for a sum c of non-negative terms: c capped at REAL_MAX first, so that an overflowed sum
+ * and a zero colour give 0, not NaN. */
+INLINE vec3v tinted(vec3v m, vec3v c)
+{
+    c = fmin3v(c, REAL_MAX);
+    return v3(m.x * c.x, m.y * c.y, m.z * c.z);
+}
+
+/* i_tot = (m_emi + a_glob m_amb + sum over lights) 2^EV (exposure), capped at `cap` (2 before
+ * the clamp to [0, 1], A_CAP for the unclamped factor A: either way no Inf). Lights are stored
+ * directional first, then point, then spot. params: the frame record. tile_mask: with
+ * LIGHT_TILES, the positional lights that may reach the lanes' tile (light_tiles.cl),
+ * MASK_WORDS words; 0 = all of them. */
 INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
                           global const real *params, const int n_dir, const int n_point,
                           const int n_spot, const int model, const real cap, const uint *tile_mask)
 {
-    real3 global_ambient = READ3(params, PARAM_GLOBAL_AMBIENT);
-    real exposure = 1;                                       /* 2^EV: the camera sees all of it */
-#if HAS_EXPOSURE
-    exposure = params[PARAM_EXPOSURE];
-#endif
-    vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
-#if HAS_EMISSION
-    c = add3(c, m.emissive);                                 /* emission */
-#endif
-#if HAS_GLOBAL_AMBIENT
-    c = add3(c, tint3(m.ambient, global_ambient));           /* global ambient */
-#endif
-    c = scale3(c, (realv)(exposure));
+    vec3v zero = v3((realv)(0), (realv)(0), (realv)(0));
+    LightSums sum = {zero, zero, zero};
+    realv n_dot_v = dotv(n, v);
     for (int k = 0; k < n_dir; ++k)
-        c = add3(c, one_light(LIGHT_DIRECTIONAL, model, lights + k * LIGHT_STRIDE, p, n, v, m, exposure, cap));
+        one_light(LIGHT_DIRECTIONAL, model, lights, k, p, n, v, n_dot_v, m, &sum);
 #if LIGHT_TILES
     if (tile_mask) {                                         /* the tile's lights only */
         for (int w = 0; w < MASK_WORDS; ++w)
             for (uint bits = tile_mask[w]; bits != 0; bits &= bits - 1) {
                 int k = 32 * w + CTZ(bits);
                 if (k < n_dir + n_point)
-                    c = add3(c, one_light(LIGHT_POINT, model, lights + k * LIGHT_STRIDE, p, n, v, m, exposure, cap));
+                    one_light(LIGHT_POINT, model, lights, k, p, n, v, n_dot_v, m, &sum);
                 else
-                    c = add3(c, one_light(LIGHT_SPOT, model, lights + k * LIGHT_STRIDE, p, n, v, m, exposure, cap));
+                    one_light(LIGHT_SPOT, model, lights, k, p, n, v, n_dot_v, m, &sum);
             }
     } else
 #endif
     {
         for (int k = 0; k < n_point; ++k)
-            c = add3(c, one_light(LIGHT_POINT, model, lights + (n_dir + k) * LIGHT_STRIDE, p, n, v, m, exposure, cap));
+            one_light(LIGHT_POINT, model, lights, n_dir + k, p, n, v, n_dot_v, m, &sum);
         for (int k = 0; k < n_spot; ++k)
-            c = add3(c, one_light(LIGHT_SPOT, model, lights + (n_dir + n_point + k) * LIGHT_STRIDE, p, n, v, m, exposure, cap));
+            one_light(LIGHT_SPOT, model, lights, n_dir + n_point + k, p, n, v, n_dot_v, m, &sum);
     }
-    return c;
+
+    vec3v c = tinted(m.diffuse, sum.diffuse);                /* diffuse */
+#if HAS_SPECULAR
+    c = add3(c, tinted(m.specular, sum.specular));           /* specular */
+#endif
+#if HAS_LIGHT_AMBIENT
+    c = add3(c, tinted(m.ambient, sum.ambient));             /* the lights' ambient */
+#endif
+#if HAS_EMISSION
+    c = add3(c, m.emissive);                                 /* emission */
+#endif
+#if HAS_GLOBAL_AMBIENT
+    c = add3(c, tint3(m.ambient, READ3(params, PARAM_GLOBAL_AMBIENT)));   /* global ambient */
+#endif
+#if HAS_EXPOSURE
+    c = scale3(c, (realv)(params[PARAM_EXPOSURE]));          /* 2^EV: the camera sees all of it */
+#endif
+    return fmin3v(c, cap);
 }
 
 /* i_tot clamped to [0, 1] (SPEC section 1) */

@@ -18,6 +18,7 @@
  *   uv, texels, levels, bindings, mat_slots, lut      in   textures (texture.h; HAS_TEXTURES only)
  *   tile_lights  (tiles*MASK_WORDS) uint in  with LIGHT_TILES: each tile's positional lights
  *                                     (light_tiles.cl); tiles_x tiles a row
+ *   mat_ranges   (M*L)    real   in   with HAS_LIGHT_RANGE: the materials' squared light ranges (light.cl)
  *   rgba         (P)      uchar4 out  the image: round(255 c) after the display transform (DISPLAY:
  *                                     none | srgb)
  *   color        (P)      real4  out  with store_float (read back): the linear colour in [0, 1], alpha 1
@@ -165,8 +166,8 @@ INLINE void lanes_tile_mask(global const uint *tile_lights, int first, int npix,
  * vertex colour), the normal renormalised and turned towards the viewer. */
 INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv i0, intv i1, intv i2,
                          intv mat, global const real *nrm, global const real *colors,
-                         global const real *materials, TexRefs tex, StFrame f,
-                         global const real *lights, global const real *params,
+                         global const real *materials, global const real *mat_ranges, TexRefs tex,
+                         StFrame f, global const real *lights, global const real *params,
                          global const uint *tile_lights, int tiles_x, int first, int npix, int width,
                          const int16 rt)
 {
@@ -185,7 +186,7 @@ INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv
     col = add3(add3(scale3(gather3(colors, i0), b0), scale3(gather3(colors, i1), b1)),
                scale3(gather3(colors, i2), b2));
 #endif
-    Material m = load_material(materials, mat, col);
+    Material m = load_material(materials, mat, col, mat_ranges);
 #if HAS_TEXTURES
     m = textured(m, tex, mat, f, TEX_FILTER);
 #endif
@@ -237,7 +238,8 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
                   global const real *vfog, global const float4 *clip, global const real *uv,
                   global const uchar4 *texels, global const int *levels, global const real *bindings,
                   global const int *mat_slots, global const real *lut,
-                  global const uint *tile_lights, const int tiles_x, global uchar4 *rgba, global real4 *color, const int store_float,
+                  global const uint *tile_lights, const int tiles_x, global const real *mat_ranges,
+                  global uchar4 *rgba, global real4 *color, const int store_float,
                   const int npix, const int width, const int height, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
@@ -292,7 +294,7 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
 #if HAS_PHONG
     if (N_MODES == 1 || ANY(MODE_IS(SHADING_PHONG))) {
-        vec3v phong = phong_lanes(p, side, b0, b1, b2, i0, i1, i2, mat, nrm, colors, materials,
+        vec3v phong = phong_lanes(p, side, b0, b1, b2, i0, i1, i2, mat, nrm, colors, materials, mat_ranges,
                                   tex, f, lights, params, tile_lights, tiles_x, first, npix, width, rt);
         PICK(c, phong, SHADING_PHONG);
     }

@@ -63,7 +63,13 @@ def test_shared_integer_exponents_become_constants():
                 camera=make_camera((0, 0, 3), (0, 0, 0)), lights=[DIR])
     shiny = [Material(shininess=64), Material(shininess=32)]
     assert features_of(make_scene(**quad, materials=shiny, tri_material=[0, 0])).shininess_int == 64
-    assert features_of(make_scene(**quad, materials=shiny, tri_material=[0, 1])).shininess_int == 0
+    two = features_of(make_scene(**quad, materials=shiny, tri_material=[0, 1]))
+    assert two.shininess_int == 0 and two.shininess_set == (32, 64)     # both compiled, as cases
+    assert (defines(two)["SHININESS_SET_0"], defines(two)["SHININESS_SET_1"]) == ("32", "64")
+    many = [Material(shininess=e) for e in (2, 4, 8, 16, 32)]
+    assert features_of(make_scene(**quad, materials=many, tri_material=[0, 4])).shininess_set == (2, 32)
+    assert features_of(make_scene(**quad, materials=[Material(shininess=e) for e in (2, 4.5)],
+                                  tri_material=[0, 1])).shininess_set == ()
     generic = features_of(sphere_scene([spot(10)], Material(shininess=64)), specialize=False)
     assert generic.shininess_int == generic.spot_exponent_int == 0
     assert "SHININESS_INT" not in defines(generic)

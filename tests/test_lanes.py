@@ -144,3 +144,47 @@ def test_a_compile_time_exponent_gives_the_run_time_products(renderer, e):
     assert np.array_equal(run_time.view(np.uint32), folded.view(np.uint32))
     want = np.where(t >= 1, 0.0, np.abs(1 - t.astype(np.float64)) ** e)
     assert np.abs(folded - want).max() < 1.5e-5
+
+
+MASK_SOURCE = """
+#include "defs.h"
+#include "lanes.h"
+kernel void masks(global const uint *pattern, global int *out)
+{
+    int i = get_global_id(0);
+    uint p = pattern[i];
+    intv bit = (intv)(1) << (intv)LANE_IOTA;
+    intv m = ((intv)(p) & bit) != 0;            /* lane k true where bit k of p is set */
+    longv ml = CONVERT(long, (intv)(p) & bit) != 0;
+    out[5 * i] = ANY(m);
+    out[5 * i + 1] = ALL(m);
+    out[5 * i + 2] = (int)LANE_BITS(m);
+    out[5 * i + 3] = ANY(ml);
+    out[5 * i + 4] = ALL(ml);
+}
+"""
+
+
+@pytest.mark.parametrize("lanes", [1, 2, 4, 8, 16])
+def test_any_all_and_lane_bits_read_every_lane(renderer, lanes):
+    """ANY, ALL and LANE_BITS (lanes.h: one instruction where the target has one, else a fold
+    of the lanes) against the bits they were made from, for 32- and 64-bit masks."""
+    if lanes > renderer.vector_width():
+        pytest.skip(f"the probe picked width {renderer.vector_width()} on this device")
+    ctx, q = renderer.context, renderer.queue
+    prog = cl.Program(ctx, MASK_SOURCE).build(options=[f"-I{kernel_dir()}", f"-DLANES={lanes}"])
+    full = (1 << lanes) - 1
+    rng = np.random.default_rng(5)
+    pattern = np.unique(np.concatenate([np.arange(min(full + 1, 4096)), [full, full - 1, 1 << (lanes - 1)],
+                                        rng.integers(0, full + 1, 512)])).astype(np.uint32)
+    mf = cl.mem_flags
+    src = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pattern)
+    dst = cl.Buffer(ctx, mf.WRITE_ONLY, 20 * len(pattern))
+    prog.masks(q, (len(pattern),), (1,), src, dst)
+    got = np.empty(5 * len(pattern), np.int32)
+    cl.enqueue_copy(q, got, dst)
+    got = got.reshape(-1, 5)
+    any_, all_ = (pattern != 0).astype(int), (pattern == full).astype(int)
+    assert np.array_equal(got[:, 0] != 0, any_ != 0) and np.array_equal(got[:, 3] != 0, any_ != 0)
+    assert np.array_equal(got[:, 1] != 0, all_ != 0) and np.array_equal(got[:, 4] != 0, all_ != 0)
+    assert np.array_equal(got[:, 2].astype(np.uint32), pattern)

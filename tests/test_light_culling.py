@@ -1,11 +1,13 @@
 """Light culling (--light-cull): a positional light is skipped where it adds under half an 8-bit
 step, by the range its attenuation bounds; the error against the unculled image is bounded."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from clshade.features import defines, features_of
 from clshade.generate import floor_scene
-from clshade.pack import CULL_STEP, light_ranges
+from clshade.pack import CULL_STEP, light_ranges, material_ranges
 from clshade.scene import Light, LightModel, LightType, Material
 
 MAT = Material(ambient=(0.3, 0.3, 0.3), diffuse=(0.7, 0.6, 0.5), specular=(0.4, 0.4, 0.4), shininess=20)
@@ -69,6 +71,41 @@ def test_kernels_and_reference_cull_alike(renderer):
     covered = frame.vis_tri >= 0
     err = np.abs(frame.color[..., :3][covered] - ref[covered]).max(axis=1)
     assert np.mean(err > 1e-5) < 0.01 and err.max() <= CULL_STEP + 1e-5
+
+
+def _with_dim_material(scene):
+    """The scene with a second, dim material on every other triangle."""
+    dim = Material(ambient=(0.3, 0.3, 0.3), diffuse=(0.12, 0.1, 0.1), specular=(0.05, 0.05, 0.05), shininess=20)
+    fields = {"mat_ambient": dim.ambient, "mat_diffuse": dim.diffuse, "mat_specular": dim.specular,
+              "mat_emissive": dim.emissive, "mat_vertex_color": 0}
+    extra = {f: np.concatenate([getattr(scene, f), np.asarray([v], getattr(scene, f).dtype)])
+             for f, v in fields.items()}
+    tri_material = (np.arange(scene.num_triangles) // 2 % 2).astype(np.int32)
+    return dataclasses.replace(scene, **extra, mat_shininess=np.append(scene.mat_shininess, np.float32(20)),
+                               tri_material=tri_material, vertex_material=np.zeros(scene.num_vertices, np.int32))
+
+
+def test_each_material_culls_by_its_own_range(renderer, monkeypatch):
+    """A light's range for a material bounds what it adds to that material: a dim material
+    culls a light nearer than the scene's brightest one does (pack.py material_ranges), and the
+    kernels cull each point by its own material's range, as the reference does."""
+    from clshade import reference
+    scene = _with_dim_material(floor_scene(lamps(), material=MAT, size=(160, 120), extent=(10.0, 60.0),
+                                           cells=(10, 60))).with_settings(light_cull=True)
+    R = material_ranges(scene)
+    assert np.array_equal(R[0], light_ranges(scene)) and np.all(R[1] < R[0])
+    for k in range(3):
+        s_c, s_l, s_q = scene.light_attenuation[k]
+        bound = scene.light_diffuse[k].max() * 0.12 + scene.light_specular[k].max() * 0.05
+        assert bound / (s_c + s_l * R[1, k] + s_q * R[1, k] ** 2) == pytest.approx(CULL_STEP, rel=1e-6)
+    frame = renderer.render(scene, read_back=True)
+    covered = frame.vis_tri >= 0
+    err = lambda ref: np.abs(frame.color[..., :3][covered] - ref[covered]).max(axis=1)  # noqa: E731
+    own = err(reference.shade_visibility(scene, frame.vis_tri, frame.vis_bary))
+    assert np.mean(own > 1e-5) < 0.01 and own.max() <= CULL_STEP + 1e-5
+    # the scene's ranges for every material leave more light on the dim one than the kernels do
+    monkeypatch.setattr(reference, "material_ranges", lambda s: np.broadcast_to(light_ranges(s), R.shape))
+    assert np.mean(err(reference.shade_visibility(scene, frame.vis_tri, frame.vis_bary)) > 1e-5) > 0.05
 
 
 def _tile_masks(renderer, scene):

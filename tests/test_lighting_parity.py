@@ -232,14 +232,19 @@ def _with_hidden_material(scene, shininess):
 
 @pytest.mark.parametrize("shininess", [40.0, 7.0])
 def test_shared_exponents_built_in_change_no_pixel(renderer, shininess):
-    """A shininess and a spot exponent that the whole scene shares are compile-time constants
-    (features.py): the same pixels, bit for bit, as the same exponents read at run time."""
+    """A shininess and a spot exponent that the whole scene shares are compile-time constants,
+    and so are the 2-4 integer shininesses of a scene's materials (features.py): the same
+    pixels, bit for bit, as the same exponents read at run time."""
     base = sphere_scene([POINT, SPOT], only(diffuse=(0.5, 0.4, 0.3), specular=(1, 1, 1), shininess=shininess),
                         settings=no_ambient())
     dark = Light(LightType.SPOT, position=(0, -2, 1), direction=(0, 1, 0), diffuse=BLACK, specular=BLACK,
                  spot_cutoff=40, spot_exponent=3)      # adds exact zeros, after the others
-    run_time = _with_hidden_material(base.with_lights([POINT, SPOT, dark]), shininess + 1)
+    run_time = _with_hidden_material(base.with_lights([POINT, SPOT, dark]), shininess + 0.5)
+    in_set = _with_hidden_material(base, shininess + 1)
     assert (features_of(base).shininess_int, features_of(base).spot_exponent_int) == (int(shininess), 8)
     assert features_of(run_time).shininess_int == features_of(run_time).spot_exponent_int == 0
+    assert features_of(run_time).shininess_set == ()
+    assert features_of(in_set).shininess_set == (int(shininess), int(shininess) + 1)
     k, r = check(renderer, base)
     assert np.array_equal(k, kernel_vs_reference(renderer, run_time)[0])
+    assert np.array_equal(k, kernel_vs_reference(renderer, in_set)[0])

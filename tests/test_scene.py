@@ -33,8 +33,8 @@ def test_record_layouts_match_kernel_defines():
         for name, offset in fields.items():
             assert defines.get(prefix + name) == offset, f"{record.__name__}.{name} = {offset}, defs.h {prefix + name}"
         kernel_fields = {k[len(prefix):] for k in defines if k.startswith(prefix)}
-        stride = fields["STRIDE"]
-        assert all(0 <= v < stride for k, v in fields.items() if k != "STRIDE")
+        stride = fields["STRIDE"] if "STRIDE" in fields else fields["ROWS"]    # records, or rows of arrays
+        assert all(0 <= v < stride for k, v in fields.items() if k not in ("STRIDE", "ROWS"))
         # every record define of the kernels has its mirror (enums share the FOG_/LIGHT_ prefixes)
         enum_names = {m.name for kind in (scene.FogMode, scene.FogDistance, scene.FogEvaluation, scene.LightType)
                       for m in kind} | {"MODEL_" + m.name for m in scene.LightModel}
