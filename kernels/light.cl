@@ -45,15 +45,15 @@ INLINE void light_parts(vec3v p, vec3v n, vec3v v, Material m, maskv textured, g
     Material m0 = m;
     m0.diffuse = select3(m.diffuse, zero, textured);
     m0.ambient = select3(m.ambient, zero, textured);
-    *es = lighting(p, n, v, m0, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, 0);
+    /* one loop over the lights for both: the sums do not depend on the material's colours */
+    LightSums sum = light_sums(p, n, v, m, lights, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, 0);
+    *es = clamp01v(lit_color(sum, m0, params, (real)2));
     *a = zero;
     if (!ANY(textured)) return;
     Material m1 = m;
     m1.ambient = m1.diffuse = one;
     m1.specular = m1.emissive = zero;
-    vec3v A = fmin3v(lighting_sum(p, n, v, m1, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT,
-                                  LIGHT_MODEL, A_CAP, 0), A_CAP);
-    *a = select3(zero, A, textured);
+    *a = select3(zero, fmin3v(lit_color(sum, m1, params, A_CAP), A_CAP), textured);
 }
 
 /* where the lanes' materials have a textured diffuse colour (only with TEX_MODULATE) */

@@ -202,14 +202,13 @@ INLINE vec3v tinted(vec3v m, vec3v c)
     return v3(m.x * c.x, m.y * c.y, m.z * c.z);
 }
 
-/* i_tot = (m_emi + a_glob m_amb + sum over lights) 2^EV (exposure), capped at `cap` (2 before
- * the clamp to [0, 1], A_CAP for the unclamped factor A: either way no Inf). Lights are stored
- * directional first, then point, then spot. params: the frame record. tile_mask: with
+/* The lanes' sums over the lights (one_light for each; the material gives its shininess and
+ * ranges). Lights are stored directional first, then point, then spot. tile_mask: with
  * LIGHT_TILES, the positional lights that may reach the lanes' tile (light_tiles.cl),
  * MASK_WORDS words; 0 = all of them. */
-INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
-                          global const real *params, const int n_dir, const int n_point,
-                          const int n_spot, const int model, const real cap, const uint *tile_mask)
+INLINE LightSums light_sums(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
+                            const int n_dir, const int n_point, const int n_spot, const int model,
+                            const uint *tile_mask)
 {
     vec3v zero = v3((realv)(0), (realv)(0), (realv)(0));
     LightSums sum = {zero, zero, zero};
@@ -234,7 +233,14 @@ INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const re
         for (int k = 0; k < n_spot; ++k)
             one_light(LIGHT_SPOT, model, lights, n_dir + n_point + k, p, n, v, n_dot_v, m, &sum);
     }
+    return sum;
+}
 
+/* i_tot = (m_emi + a_glob m_amb + the material's colours times the sums) 2^EV (exposure),
+ * capped at `cap` (2 before the clamp to [0, 1], A_CAP for the unclamped factor A: either way
+ * no Inf). params: the frame record. */
+INLINE vec3v lit_color(LightSums sum, Material m, global const real *params, const real cap)
+{
     vec3v c = tinted(m.diffuse, sum.diffuse);                /* diffuse */
 #if HAS_SPECULAR
     c = add3(c, tinted(m.specular, sum.specular));           /* specular */
@@ -252,6 +258,14 @@ INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const re
     c = scale3(c, (realv)(params[PARAM_EXPOSURE]));          /* 2^EV: the camera sees all of it */
 #endif
     return fmin3v(c, cap);
+}
+
+/* i_tot of the material at the lanes' points, capped at `cap` (lit_color) */
+INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
+                          global const real *params, const int n_dir, const int n_point,
+                          const int n_spot, const int model, const real cap, const uint *tile_mask)
+{
+    return lit_color(light_sums(p, n, v, m, lights, n_dir, n_point, n_spot, model, tile_mask), m, params, cap);
 }
 
 /* i_tot clamped to [0, 1] (SPEC section 1) */
