@@ -102,7 +102,7 @@ def light_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
     m_diff = max(_material_bound(scene, used, scene.mat_diffuse, TextureSlot.DIFFUSE), vc)
     m_spec = _material_bound(scene, used, scene.mat_specular, TextureSlot.SPECULAR)
     m_amb = max(_material_bound(scene, used, scene.mat_ambient, TextureSlot.DIFFUSE), vc)
-    return _ranges(scene, m_diff, m_spec, m_amb, step)
+    return _ranges(scene, m_diff, m_spec, m_amb, step)[0]
 
 
 def material_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
@@ -111,41 +111,41 @@ def material_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
     ``step`` to a point of material m. The kernels and the reference cull a light at a point by
     its material's range, which is at most the scene's."""
     n_mat = len(scene.mat_diffuse)
-    out = np.full((n_mat, scene.num_lights), np.inf)
     if not scene.num_lights or not scene.settings.light_cull:
-        return out
+        return np.full((n_mat, scene.num_lights), np.inf)
     vc = float(scene.colors.max(initial=0.0)) if len(scene.colors) else 0.0
+    bounds = np.zeros((3, n_mat))                # diffuse, specular, ambient
     for m in range(n_mat):
-        own = np.array([m])
-        takes_vc = vc if scene.mat_vertex_color[m] else 0.0
-        out[m] = _ranges(scene, max(_material_bound(scene, own, scene.mat_diffuse, TextureSlot.DIFFUSE), takes_vc),
-                         _material_bound(scene, own, scene.mat_specular, TextureSlot.SPECULAR),
-                         max(_material_bound(scene, own, scene.mat_ambient, TextureSlot.DIFFUSE), takes_vc), step)
-    return out
+        own, takes_vc = np.array([m]), vc if scene.mat_vertex_color[m] else 0.0
+        bounds[:, m] = (max(_material_bound(scene, own, scene.mat_diffuse, TextureSlot.DIFFUSE), takes_vc),
+                        _material_bound(scene, own, scene.mat_specular, TextureSlot.SPECULAR),
+                        max(_material_bound(scene, own, scene.mat_ambient, TextureSlot.DIFFUSE), takes_vc))
+    return _ranges(scene, *bounds, step)
 
 
-def _ranges(scene: SceneBuffers, m_diff: float, m_spec: float, m_amb: float, step: float) -> np.ndarray:
-    """(L,): each light's range for material colours of at most m_diff, m_spec and m_amb."""
-    n = scene.num_lights
-    out = np.full(n, np.inf)
+def _ranges(scene: SceneBuffers, m_diff, m_spec, m_amb, step: float) -> np.ndarray:
+    """(M, L): each light's range for materials whose colours are at most m_diff, m_spec and
+    m_amb ((M,) each)."""
+    m_diff, m_spec, m_amb = (np.atleast_1d(np.asarray(x, np.float64)) for x in (m_diff, m_spec, m_amb))
+    out = np.full((len(m_diff), scene.num_lights), np.inf)
     exposure = exposure_scale(scene.settings.exposure)
     opengl = scene.settings.light_model == LightModel.OPENGL
-    for k in range(n):
+    for k in range(scene.num_lights):
         if scene.light_type[k] == LightType.DIRECTIONAL:
             continue
         amb = float(np.max(scene.light_ambient[k])) * m_amb
-        if amb > 0 and not opengl:
-            continue
         bound = exposure * (float(np.max(scene.light_diffuse[k])) * m_diff
                             + float(np.max(scene.light_specular[k])) * m_spec + (amb if opengl else 0.0))
         s_c, s_l, s_q = (float(x) for x in scene.light_attenuation[k])
         need = bound / step                      # the denominator at which it adds `step`
-        if s_c >= need:
-            out[k] = 0.0                         # nowhere as much as half a step
-        elif s_q > 0:
-            out[k] = (-s_l + np.sqrt(s_l * s_l + 4 * s_q * (need - s_c))) / (2 * s_q)
+        if s_q > 0:
+            r = (-s_l + np.sqrt(s_l * s_l + 4 * s_q * np.maximum(need - s_c, 0.0))) / (2 * s_q)
         elif s_l > 0:
-            out[k] = (need - s_c) / s_l
+            r = (need - s_c) / s_l
+        else:
+            r = np.full(len(need), np.inf)
+        r = np.where(s_c >= need, 0.0, r)        # nowhere as much as half a step
+        out[:, k] = r if opengl else np.where(amb > 0, np.inf, r)
     return out
 
 
