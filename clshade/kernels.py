@@ -156,8 +156,10 @@ class Kernels:
         return prog
 
     def kernel(self, stage: str, name: str, options: tuple) -> cl.Kernel:
-        """A cl.Kernel object, reused between frames (its arguments are set anew each call)."""
-        key = (stage, name, options)
+        """A cl.Kernel object, reused between frames (its arguments are set anew each call); keyed
+        on the sources' digest too, as the programs are, so a changed kernel tree is never served
+        an old tree's kernel."""
+        key = (stage, name, options, source(stage)[1])
         k = self._kernels.get(key)
         if k is None:
             prog = self.program(stage, options)

@@ -53,3 +53,20 @@ def test_a_compile_error_names_the_header_and_its_line(renderer, kernels_at):
     with pytest.raises(cl.RuntimeError) as e:
         cl.Program(renderer.context, kernels.source("fog")[0]).build(options=["-DLANES=4"])
     assert "lanes_math.h:41" in str(e.value)
+
+
+def test_a_changed_kernel_tree_is_built_anew(renderer, kernels_at):
+    """The renderer's kernel objects are keyed on the sources' digest, as its programs are: in
+    one process, a changed tree (here: every colour halved) renders with its own kernels."""
+    from clshade.generate import quad_scene
+    from clshade.render import Renderer
+    from clshade.scene import Light, LightType, Material
+    scene = quad_scene([Light(LightType.POINT, position=(0, 0, 2))], Material(diffuse=(0.8, 0.8, 0.8)), size=(32, 24))
+    renderer = Renderer(lanes=renderer.vector_width())      # the width fixed: no probe of the copies
+    kernels_at("before")
+    before = renderer.render(scene).image
+    shade = kernels_at("after") / "shade.cl"
+    shade.write_text(shade.read_text().replace("c = clamp01v(c);", "c = clamp01v(scale3(c, (realv)(0.5)));"))
+    kernels.kernel_digest.cache_clear()
+    after = renderer.render(scene).image
+    assert after[..., :3].astype(int).sum() < 0.6 * before[..., :3].astype(int).sum()
