@@ -73,15 +73,17 @@ def stage_times(markers) -> dict:
 
 class Gate:
     """A barrier at the queue's end that holds every command after it until open() (a user
-    event); open() again does nothing."""
+    event); open() again does nothing, also where a signal (Ctrl-C) interrupted the first
+    call after the event was set: the event's own status says whether it is open."""
     def __init__(self, q):
         self.event = cl.UserEvent(q.context)
         cl.enqueue_barrier(q, wait_for=[self.event])
 
     def open(self):
-        if self.event is not None:
-            self.event.set_status(cl.command_execution_status.COMPLETE)
-            self.event = None
+        complete = cl.command_execution_status.COMPLETE
+        if self.event is not None and self.event.command_execution_status != complete:
+            self.event.set_status(complete)
+        self.event = None
 
 
 def _read_int(q, count):

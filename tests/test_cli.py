@@ -194,7 +194,7 @@ def test_a_signal_ends_with_one_line_and_leaves_the_old_output(tmp_path, sig, st
     out = tmp_path / "out.png"
     out.write_bytes(b"the old image")
     proc = subprocess.Popen([sys.executable, "-m", "clshade", "render", str(ROOT / "scenes_usd" / "fog_corridor.usda"),
-                             "-o", str(out), "--resolution", "1920x1080", "--repeat", "400", "--timings",
+                             "-o", str(out), "--resolution", "1920x1080", "--repeat", "3000", "--timings",
                              str(tmp_path / "t.json")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(6)                       # past start-up, inside the render
     if proc.poll() is not None:

@@ -3,9 +3,11 @@
 import threading
 
 import numpy as np
+import pyopencl as cl
 import pytest
 
 from clshade import ops
+from clshade.render import Gate
 from clshade.generate import make_scene
 from clshade.scene import Light, LightType, Settings, make_camera
 
@@ -40,3 +42,13 @@ def test_the_counts_arrive_with_the_image(renderer):
     f = renderer.render(small_scene())
     assert isinstance(f.stats["large_pieces"], int) and isinstance(f.stats["pairs"], int)
     assert f.stats["large_pieces"] >= 1 and f.stats["pairs"] >= f.stats["large_pieces"]
+
+
+def test_a_gate_set_just_before_an_interrupt_opens_again_quietly(renderer):
+    """Ctrl-C can land in Gate.open() after the event is set and before the gate notes it; the
+    `finally` that opens the gate again must not fail on the event (OpenCL refuses a second
+    status: INVALID_OPERATION), or the interrupt ends as an OpenCL error."""
+    gate = Gate(renderer.queue)
+    gate.event.set_status(cl.command_execution_status.COMPLETE)     # the first call, interrupted
+    gate.open()
+    renderer.queue.finish()
