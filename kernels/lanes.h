@@ -95,22 +95,21 @@
 #endif
 #if LANES > 1
 #define ALL_LANE_BITS ((uint)((1ul << LANES) - 1))
-#define DEF_FOLD(T, name, op) \
-    inline __attribute__((always_inline, overloadable)) int name(VEC(T) m) { FOLD_LANES(T, m, op) return f < 0; }
+#define DEF_FOLDS(T) \
+    inline __attribute__((always_inline, overloadable)) int any_lanes(VEC(T) m) { FOLD_LANES(T, m, |) return f < 0; } \
+    inline __attribute__((always_inline, overloadable)) int all_lanes(VEC(T) m) { FOLD_LANES(T, m, &) return f < 0; }
 #define DEF_SIGN_BITS(T, bits) \
     inline __attribute__((always_inline, overloadable)) int any_lanes(VEC(T) m) { return bits(m) != 0; } \
     inline __attribute__((always_inline, overloadable)) int all_lanes(VEC(T) m) { return bits(m) == ALL_LANE_BITS; }
 #ifdef SIGN_BITS_INT
 DEF_SIGN_BITS(int, SIGN_BITS_INT)
 #else
-DEF_FOLD(int, any_lanes, |)
-DEF_FOLD(int, all_lanes, &)
+DEF_FOLDS(int)
 #endif
 #ifdef SIGN_BITS_LONG
 DEF_SIGN_BITS(long, SIGN_BITS_LONG)
 #else
-DEF_FOLD(long, any_lanes, |)
-DEF_FOLD(long, all_lanes, &)
+DEF_FOLDS(long)
 #endif
 #endif
 /* Lane k of a vector as an lvalue or value, and F(k) for every lane k: gathers written with

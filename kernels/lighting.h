@@ -99,7 +99,7 @@ INLINE Material load_material(global const real *materials, intv m, vec3v vertex
  *   ambient  += c_spot s_amb             (c_spot d s_amb in the OpenGL light model)
  *   diffuse  += c_spot d (n . l)⁺ s_diff
  *   specular += c_spot d (n . h)^shi s_spec.
- * The material's colours multiply the sums once, after the loop over the lights (lighting_sum):
+ * The material's colours multiply the sums once, after the loop over the lights (lit_color):
  * per light only the factors and three products a sum are left. */
 typedef struct { vec3v ambient, diffuse, specular; } LightSums;
 
@@ -114,7 +114,7 @@ INLINE void accumulate(vec3v *sum, realv k, real3 c)
 /* One light's factors at points p (eye-relative world space) with unit normals n and unit view
  * vectors v, added to `sum`. `type` is a literal at every call site, so each loop gets its own
  * code. Every factor is finite and non-negative (d = REAL_MAX for a zero denominator), so the
- * sums are too, or +Inf for absurd light colours, which lighting_sum caps. */
+ * sums are too, or +Inf for absurd light colours, which lit_color caps. */
 INLINE void one_light(const int type, const int model, global const real *lights, int k, vec3v p,
                       vec3v n, vec3v v, realv n_dot_v, Material m, LightSums *sum)
 {
@@ -260,20 +260,13 @@ INLINE vec3v lit_color(LightSums sum, Material m, global const real *params, con
     return fmin3v(c, cap);
 }
 
-/* i_tot of the material at the lanes' points, capped at `cap` (lit_color) */
-INLINE vec3v lighting_sum(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
-                          global const real *params, const int n_dir, const int n_point,
-                          const int n_spot, const int model, const real cap, const uint *tile_mask)
-{
-    return lit_color(light_sums(p, n, v, m, lights, n_dir, n_point, n_spot, model, tile_mask), m, params, cap);
-}
-
 /* i_tot clamped to [0, 1] (SPEC section 1) */
 INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
                       global const real *params, const int n_dir, const int n_point,
                       const int n_spot, const int model, const uint *tile_mask)
 {
-    return clamp01v(lighting_sum(p, n, v, m, lights, params, n_dir, n_point, n_spot, model, (real)2, tile_mask));
+    LightSums sum = light_sums(p, n, v, m, lights, n_dir, n_point, n_spot, model, tile_mask);
+    return clamp01v(lit_color(sum, m, params, (real)2));
 }
 
 /* View vectors from p (eye-relative) to the eye at the origin. */
