@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import pyopencl as cl
 
-from . import probe
+from . import pocl_cpu, probe
 from .errors import DeviceError
 from .kernels import is_pocl
 
@@ -53,6 +53,7 @@ def all_devices() -> list[tuple[DeviceInfo, cl.Device]]:
         except cl.Error:
             continue
         for di, d in enumerate(devices):
+            pocl_cpu.retarget(d)                 # PoCL 3.0 on a CPU its LLVM does not know
             fp64 = bool(d.double_fp_config) if hasattr(d, "double_fp_config") else False
             out.append((DeviceInfo(f"{pi}:{di}", p.name.strip(), d.name.strip(), _kind(d), fp64,
                                    d.max_compute_units), d))

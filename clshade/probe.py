@@ -42,6 +42,7 @@ from pathlib import Path
 
 import pyopencl as cl
 
+from . import pocl_cpu
 from .errors import DeviceError
 from .kernels import device_label, kernel_digest
 from .output import write_atomic
@@ -87,7 +88,9 @@ def target(device: cl.Device) -> str:
     """The compiler's target as the device states it: PoCL's version string ends in
     "HSTR: pthread-x86_64-unknown-linux-gnu-znver3" (the last part is the CPU it compiles for)."""
     version = device.version
-    return version.split("HSTR:", 1)[1].strip() if "HSTR:" in version else ""
+    hstr = version.split("HSTR:", 1)[1].strip() if "HSTR:" in version else ""
+    cpu = pocl_cpu.retargeted(device)          # a CPU that PoCL's LLVM did not know (pocl_cpu.py)
+    return hstr.rsplit("-", 1)[0] + "-" + cpu if cpu and hstr else hstr
 
 
 def identity(device: cl.Device) -> dict:
@@ -95,7 +98,7 @@ def identity(device: cl.Device) -> dict:
     target, and the kernels' sources (a new clshade probes again)."""
     return {"platform": device.platform.name.strip(), "platform_version": device.platform.version.strip(),
             "device": device.name.strip(), "device_version": device.version.strip(),
-            "driver": device.driver_version.strip(), "kernels": kernel_digest(), "probe": PROBE_VERSION}
+            "driver": device.driver_version.strip(), "target": target(device), "kernels": kernel_digest(), "probe": PROBE_VERSION}
 
 
 def vector_bits(device: cl.Device) -> int | None:
