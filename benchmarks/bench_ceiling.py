@@ -20,7 +20,7 @@ import numpy as np
 import pyopencl as cl
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from clshade.render import Renderer  # noqa: E402
+from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
 
 HERE = Path(__file__).resolve().parent

@@ -16,7 +16,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from make_benchmark_scene import add_arguments, load as benchmark_scene  # noqa: E402
-from clshade.render import Renderer  # noqa: E402
+from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
 
 

@@ -20,8 +20,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 from clshade import usd  # noqa: E402
-from clshade.pack import CULL_STEP  # noqa: E402
-from clshade.render import Renderer  # noqa: E402
+from clshade.scene.lights import CULL_STEP  # noqa: E402
+from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
 
 

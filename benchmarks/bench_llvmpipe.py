@@ -36,7 +36,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from clshade import usd  # noqa: E402
-from clshade.render import Renderer  # noqa: E402
+from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import FogDistance, FogEvaluation, LightModel, LightType, SceneBuffers, ShadingMode  # noqa: E402
 
 HERE = Path(__file__).resolve().parent

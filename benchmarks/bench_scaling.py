@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from clshade.generate import grid, uv_sphere  # noqa: E402
-from clshade.render import Renderer  # noqa: E402
+from clshade.scene.generate import grid, uv_sphere  # noqa: E402
+from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
 
 HERE = Path(__file__).resolve().parent

@@ -18,7 +18,7 @@ from pathlib import Path
 
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from clshade.render import Renderer  # noqa: E402
+from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import FogMode, Light, LightType, ShadingMode  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

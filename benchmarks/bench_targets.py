@@ -25,8 +25,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
-from clshade import probe, usd  # noqa: E402
-from clshade.render import Renderer  # noqa: E402
+from clshade.opencl import probe
+from clshade import usd  # noqa: E402
+from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
 from make_benchmark_scene import DEFAULT, build, load as benchmark_scene  # noqa: E402
 

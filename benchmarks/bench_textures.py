@@ -20,10 +20,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from make_benchmark_scene import add_arguments, load as benchmark_scene  # noqa: E402
-from clshade.render import Renderer  # noqa: E402
+from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
-from clshade.textures import TextureFilter  # noqa: E402
-from clshade.generate import single_texture  # noqa: E402
+from clshade.scene.textures import TextureFilter  # noqa: E402
+from clshade.scene.generate import single_texture  # noqa: E402
 
 
 def image_2048() -> np.ndarray:

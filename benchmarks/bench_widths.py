@@ -17,10 +17,10 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from clshade import probe  # noqa: E402
-from clshade.devices import all_devices  # noqa: E402
+from clshade.opencl import probe  # noqa: E402
+from clshade.opencl.devices import all_devices  # noqa: E402
 from clshade.errors import DeviceError  # noqa: E402
-from clshade.render import Renderer  # noqa: E402
+from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
 from make_benchmark_scene import add_arguments, load as benchmark_scene  # noqa: E402
 

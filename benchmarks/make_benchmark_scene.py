@@ -13,7 +13,7 @@ from pxr import Gf, Sdf
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scenes_usd"))
-from clshade.generate import grid, uv_sphere  # noqa: E402
+from clshade.scene.generate import grid, uv_sphere  # noqa: E402
 from make_demos import (camera, distant_light, instance, material, mesh, new_stage,  # noqa: E402,F401
                         prototype, sphere_light, spot_light)
 

@@ -15,7 +15,7 @@ import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from clshade.generate import grid, uv_sphere  # noqa: E402
+from clshade.scene.generate import grid, uv_sphere  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 
@@ -257,7 +257,7 @@ def with_st(m, st, interpolation=UsdGeom.Tokens.vertex):
 def texture_images():
     """The demo's images: a checkerboard (16 x 16 checks) and a ring target, 8-bit sRGB."""
     from PIL import Image
-    from clshade.generate import checkerboard
+    from clshade.scene.generate import checkerboard
     (HERE / "textures").mkdir(exist_ok=True)
     Image.fromarray(checkerboard(512, 16, dark=(25, 25, 30), light=(235, 230, 220))[..., :3]).save(
         HERE / "textures" / "checker.png")

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from clshade.render import Renderer
-from clshade.generate import quad_scene, sphere_scene  # noqa: F401  (tests import them from here)
+from clshade.opencl.renderer import Renderer
+from clshade.scene.generate import quad_scene, sphere_scene  # noqa: F401  (tests import them from here)
 
 
 @pytest.fixture(scope="session")
@@ -12,7 +12,7 @@ def renderer():
 
 def kernel_vs_reference(renderer, scene, precision="single", **kw):
     """(kernel colours, reference colours) over the covered pixels, same visibility."""
-    from clshade import reference
+    from clshade.reference import shading as reference
     frame = renderer.render(scene, precision=precision, read_back=True, **kw)
     ref = reference.shade_visibility(scene, frame.vis_tri, frame.vis_bary)
     covered = frame.vis_tri >= 0

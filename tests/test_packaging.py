@@ -29,6 +29,6 @@ def test_wheel_holds_every_module_and_kernel(tmp_path):
     assert done.returncode == 0, done.stderr[-500:]
     names = set(zipfile.ZipFile(next(tmp_path.glob("*.whl"))).namelist())
     modules = {p.relative_to(ROOT).as_posix() for p in (ROOT / "clshade").rglob("*.py")}
-    kernels = {"clshade/cl/" + p.name for p in (ROOT / "kernels").iterdir() if p.suffix in (".cl", ".h")}
+    kernels = {"clshade/opencl/cl/" + p.name for p in (ROOT / "clshade/opencl/cl").iterdir() if p.suffix in (".cl", ".h")}
     assert modules - names == set()
     assert kernels - names == set()

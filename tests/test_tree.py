@@ -11,8 +11,8 @@ MAX_FILE_LINES = 400
 MAX_BODY_LINES = 80
 REASONS: dict = {}          # "path" or "path:function" -> why it may be longer
 
-SOURCES = sorted([*ROOT.glob("clshade/**/*.py"), *ROOT.glob("tests/*.py"), *ROOT.glob("benchmarks/*.py"),
-                  *ROOT.glob("scenes_usd/*.py"), *ROOT.glob("kernels/*.cl"), *ROOT.glob("kernels/*.h")])
+SOURCES = sorted([*ROOT.glob("clshade/**/*.py"), *ROOT.glob("tests/**/*.py"), *ROOT.glob("benchmarks/*.py"),
+                  *ROOT.glob("scenes_usd/*.py"), *ROOT.glob("clshade/opencl/cl/*.cl"), *ROOT.glob("clshade/opencl/cl/*.h")])
 
 
 def rel(p: Path) -> str:
@@ -86,7 +86,7 @@ def module_imports() -> dict:
 
 def test_no_import_cycle():
     graph = module_imports()
-    assert "clshade.render" in graph and "clshade.usd.loader" in graph
+    assert "clshade.opencl.renderer" in graph and "clshade.usd.loader" in graph
     state: dict = {}
 
     def visit(node, path):

@@ -12,7 +12,7 @@ from collections import OrderedDict
 import numpy as np
 from pxr import Ar
 
-from ..textures import mip_chain, srgb_decode
+from ..scene.textures import mip_chain, srgb_decode
 from .reader import Reader
 
 MAX_TEXTURE_BYTES = 512 << 20                     # larger files are not read

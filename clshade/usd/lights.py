@@ -11,7 +11,7 @@ import math
 import numpy as np
 from pxr import Usd, UsdGeom, UsdLux
 
-from ..pack import exposure_scale
+from ..scene.lights import exposure_scale
 from ..scene import F32_MAX, Light, LightType
 from .reader import Reader
 

@@ -10,7 +10,7 @@ from pxr import Sdf, Usd, UsdGeom, UsdUtils
 
 from ..errors import SceneError
 from ..scene import HEADLIGHT, Light, LightType, SceneBuffers, material_arrays, light_arrays
-from ..clip import clip_geometry
+from ..scene.clip import clip_geometry
 from .camera import clip_planes, default_camera, usd_camera
 from .lights import read_lights
 from .materials import DEFAULT_MATERIAL, Materials

@@ -9,7 +9,7 @@ import numpy as np
 from pxr import Tf, Usd, UsdGeom, UsdRender, UsdUtils
 
 from ..errors import SceneError
-from ..fogtables import MAX_TABLE
+from ..scene.fogtables import MAX_TABLE
 from ..scene import check_resolution
 from ..scene import Display, Fog, FogDistance, FogEvaluation, FogMode, LightModel, Settings, ShadingMode, enum_from_name
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..textures import Channel, TextureBuilder, TextureSlot, Textures, Wrap, no_textures
+from ..scene.textures import Channel, TextureBuilder, TextureSlot, Textures, Wrap, no_textures
 from .images import decodes, mip_levels, read_image
 from .sources import TextureSource
 

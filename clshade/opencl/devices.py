@@ -1,0 +1,105 @@
+"""OpenCL platform and device choice.
+
+The default is PoCL (the CPU runtime that pip installs), else the first CPU device, else the
+first device of any kind. Where several PoCL platforms are present (pip's and the system's,
+say), the default is the one whose probed vector width is widest, then the newer PoCL:
+measured on a Zen 4 with pip's PoCL 3.0 (target znver3, width 8) beside Debian's PoCL 3.1
+(target skylake-avx512, width 16), the second renders 1080p frames 1.5x faster.
+``--device`` (or ``CLSHADE_DEVICE``) takes ``P:D`` indices as listed by ``clshade devices``,
+or a case-insensitive substring of "platform / device".
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+
+import pyopencl as cl
+
+from . import pocl_cpu, probe
+from ..errors import DeviceError
+from .programs import is_pocl
+
+
+@dataclass(frozen=True)
+class DeviceInfo:
+    index: str
+    platform: str
+    name: str
+    kind: str
+    fp64: bool
+    compute_units: int
+
+    def __str__(self) -> str:
+        return (f"{self.index}  {self.platform} / {self.name}  [{self.kind}, "
+                f"{self.compute_units} compute units, fp64 {'yes' if self.fp64 else 'no'}]")
+
+
+def _kind(d: cl.Device) -> str:
+    t = d.type
+    return "gpu" if t & cl.device_type.GPU else "cpu" if t & cl.device_type.CPU else "other"
+
+
+def all_devices() -> list[tuple[DeviceInfo, cl.Device]]:
+    out = []
+    try:
+        platforms = cl.get_platforms()
+    except cl.Error:
+        return out
+    for pi, p in enumerate(platforms):
+        try:
+            devices = p.get_devices()
+        except cl.Error:
+            continue
+        for di, d in enumerate(devices):
+            pocl_cpu.retarget(d)                 # PoCL 3.0 on a CPU its LLVM does not know
+            fp64 = bool(d.double_fp_config) if hasattr(d, "double_fp_config") else False
+            out.append((DeviceInfo(f"{pi}:{di}", p.name.strip(), d.name.strip(), _kind(d), fp64,
+                                   d.max_compute_units), d))
+    return out
+
+
+def choose_device(spec: str | None = None) -> tuple[DeviceInfo, cl.Device]:
+    """The device named by ``spec`` (or $CLSHADE_DEVICE), else the default order above."""
+    spec = spec or os.environ.get("CLSHADE_DEVICE") or None
+    devices = all_devices()
+    if not devices:
+        raise DeviceError("no OpenCL device found (is pocl-binary-distribution installed?)")
+    if spec:
+        for info, d in devices:
+            if spec == info.index:
+                return info, d
+        for info, d in devices:
+            if spec.lower() in f"{info.platform} / {info.name}".lower():
+                return info, d
+        raise DeviceError(f"no OpenCL device matches {spec!r}; see 'clshade devices'")
+    return default_device(devices)[0]
+
+
+def _pocl_version(d: cl.Device) -> tuple:
+    m = re.search(r"PoCL (\d+)\.(\d+)", d.platform.version)
+    return (int(m.group(1)), int(m.group(2))) if m else (0, 0)
+
+
+def default_device(devices) -> tuple[tuple[DeviceInfo, cl.Device], str]:
+    """(the default device, why it was chosen)."""
+    pocl = [(i, d) for i, d in devices if is_pocl(d)]
+    if len(pocl) == 1:
+        return pocl[0], "the only PoCL device"
+    if pocl:
+        def rank(entry):
+            info, d = entry
+            try:
+                width = probe.vector_width(d, info.index, False)
+            except DeviceError:
+                width = 0                        # no width runs: last
+            return (width, _pocl_version(d))
+        ranked = sorted(pocl, key=rank, reverse=True)
+        width, version = rank(ranked[0])
+        return ranked[0], (f"of {len(pocl)} PoCL devices, the widest vector width that runs ({width}), "
+                           f"then the newest PoCL ({version[0]}.{version[1]})")
+    for info, d in devices:
+        if info.kind == "cpu":
+            return (info, d), "no PoCL: the first CPU device"
+    return devices[0], "no PoCL and no CPU device: the first device"

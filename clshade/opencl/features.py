@@ -1,0 +1,296 @@
+"""What a scene needs, and the -D defines that build the kernels for exactly that.
+
+``features_of(scene)`` looks at the flattened scene and returns a FeatureSet; ``defines(fs)``
+turns it into the kernels' defines. In a specialised build every define is a literal, so a
+term the scene does not use is folded away at compile time and light loops have compile-time
+trip counts. ``features_of(scene, specialize=False)`` gives the generic build: every term
+compiled in, counts and modes read at run time from the kernel argument ``rt``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scene.fogtables import resolved_table_size
+from ..scene.lights import light_ranges
+from ..scene.textures import TextureFilter, TextureSlot
+from ..scene import (Display, FogEvaluation, FogMode, LightModel, LightType, Projection, SceneBuffers,
+                    ShadingMode)
+
+TILE = 16  # rasterizer tile edge in pixels (work-group of TILE x TILE)
+
+# The runtime fields of `rt` (cl/defs.h RT_*), in order.
+RT_FIELDS = ("num_directional", "num_point", "num_spot", "light_model", "fog_mode",
+             "fog_distance", "fog_evaluation", "fog_table", "projection", "display", "texture_filter")
+
+
+@dataclass(frozen=True)
+class FeatureSet:
+    num_directional: int
+    num_point: int
+    num_spot: int
+    attenuation: bool
+    light_ambient: bool
+    specular: bool
+    emission: bool
+    global_ambient: bool
+    vertex_color: bool
+    two_sided: bool
+    shading_modes: frozenset
+    light_model: LightModel
+    fog_mode: FogMode
+    fog_distance: int
+    fog_evaluation: int
+    fog_table: bool
+    projection: Projection
+    exposure: bool
+    display: Display
+    double: bool
+    specialized: bool = True
+    light_ranges: bool = False                 # light culling: some light has a finite range
+    light_tiles: bool = False                  # and per-tile light lists for Phong (light_tiles.cl)
+    cluster_cull: bool = False                 # back faces culled by cluster before setup (clusters.py)
+    texture_slots: frozenset = frozenset()     # TextureSlot values that a texture feeds
+    texture_filter: int = 0                    # TextureFilter, 0 = no textures
+    shininess_int: int = 0                     # the integer exponent every material shares, 0 = none
+    shininess_set: tuple = ()                  # else the materials' 2-4 integer exponents, each compiled
+    spot_exponent_int: int = 0                 # the one every spot light shares, 0 = none
+
+    @property
+    def textures(self) -> bool:
+        return bool(self.texture_slots) and self.texture_filter > 0
+
+    @property
+    def cutouts(self) -> bool:
+        """Opacity cut-outs: the visibility is peeled where a cut-out pixel won (render.py)."""
+        return not self.specialized or (self.textures and TextureSlot.OPACITY in self.texture_slots)
+
+    @property
+    def modulate(self) -> bool:
+        """Gouraud and flat shading keep E + S and A apart for a textured diffuse colour."""
+        diffuse = TextureSlot.DIFFUSE in self.texture_slots if self.specialized else True
+        return (self.textures or not self.specialized) and diffuse and bool(
+            self.shading_modes & {ShadingMode.GOURAUD, ShadingMode.FLAT} or not self.specialized)
+
+    @property
+    def mask_words(self) -> int:
+        """32-bit words of a tile's light list (light_tiles.cl): a bit for every light."""
+        return max(1, -(-(self.num_directional + self.num_point + self.num_spot) // 32))
+
+    # --- which stages and buffers the frame needs --------------------------------------------
+    @property
+    def needs_vertex_lighting(self) -> bool:
+        return ShadingMode.GOURAUD in self.shading_modes
+
+    @property
+    def needs_face_lighting(self) -> bool:
+        return ShadingMode.FLAT in self.shading_modes
+
+    @property
+    def needs_normals(self) -> bool:
+        return bool(self.shading_modes & {ShadingMode.GOURAUD, ShadingMode.PHONG})
+
+    @property
+    def needs_vertex_fog(self) -> bool:
+        return self.fog_mode != FogMode.NONE and self.fog_evaluation == FogEvaluation.VERTEX
+
+    @property
+    def needs_fog_table(self) -> bool:
+        return self.fog_mode != FogMode.NONE and self.fog_table
+
+    @property
+    def mixed_shading(self) -> bool:
+        return len(self.shading_modes) > 1
+
+    def describe(self) -> dict:
+        """Features compiled in and left out, for `clshade info` and the timings JSON."""
+        flags = {"attenuation": self.attenuation, "light_ambient": self.light_ambient,
+                 "specular": self.specular, "emission": self.emission,
+                 "global_ambient": self.global_ambient, "vertex_color": self.vertex_color,
+                 "two_sided": self.two_sided, "fog_table": self.needs_fog_table,
+                 "vertex_fog": self.needs_vertex_fog, "fog": self.fog_mode != FogMode.NONE,
+                 "exposure": self.exposure, "textures": self.textures, "light_culling": self.light_ranges,
+                 "cluster_culling": self.cluster_cull}
+        for slot in TextureSlot:
+            flags[f"texture_{slot.name.lower()}"] = self.textures and slot in self.texture_slots
+        for m in ShadingMode:
+            flags[f"shading_{m.name.lower()}"] = m in self.shading_modes
+        for t, n in (("directional", self.num_directional), ("point", self.num_point),
+                     ("spot", self.num_spot)):
+            flags[f"{t}_lights"] = n > 0
+        return {
+            "specialized": self.specialized,
+            "precision": "double" if self.double else "single",
+            "lights": {"directional": self.num_directional, "point": self.num_point,
+                       "spot": self.num_spot},
+            "light_model": self.light_model.name.lower(),
+            "fog": {"mode": self.fog_mode.name.lower(),
+                    "distance": ["depth", "radial"][int(self.fog_distance)],
+                    "evaluation": ["pixel", "vertex"][int(self.fog_evaluation)],
+                    "table": self.fog_table},
+            "texture_filter": TextureFilter(self.texture_filter).name.lower() if self.textures else "none",
+            "exponents": {"shininess": self.shininess_int or list(self.shininess_set) or "per material",
+                          "spot": self.spot_exponent_int or "per light"},
+            "compiled_in": sorted(k for k, v in flags.items() if v or not self.specialized),
+            "left_out": sorted(k for k, v in flags.items() if not v and self.specialized),
+        }
+
+
+def shared_int_exponent(values) -> int:
+    """The exponent that every value is, where that is an integer in [1, 128] (the kernels'
+    int_exponent, lanes_math.h), else 0: then the kernels read each value at run time."""
+    v = np.unique(np.asarray(values, np.float64))
+    return int(v[0]) if len(v) == 1 and 1 <= v[0] <= 128 and v[0] == np.rint(v[0]) else 0
+
+
+MAX_SHININESS_SET = 4        # cl/lighting.h SHININESS_SET_0 .. _3
+
+
+def int_exponent_set(values) -> tuple:
+    """The distinct values, sorted, where there are 2 to MAX_SHININESS_SET of them and each is
+    an integer in [1, 128]; else (): one value is shared_int_exponent's, more take the run-time
+    path."""
+    v = np.unique(np.asarray(values, np.float64))
+    ok = 2 <= len(v) <= MAX_SHININESS_SET and bool(np.all((v >= 1) & (v <= 128) & (v == np.rint(v))))
+    return tuple(int(x) for x in v) if ok else ()
+
+
+def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool = True) -> FeatureSet:
+    s = scene.settings
+    counts = scene.light_counts()
+    positional = scene.light_type != LightType.DIRECTIONAL
+    atten = scene.light_attenuation[positional]
+    used = np.unique(scene.tri_material) if scene.num_triangles else np.zeros(0, np.int64)
+
+    def any_nonzero(a) -> bool:
+        return bool(len(a) and np.any(a != 0))
+
+    vertex_color = bool(np.any(scene.mat_vertex_color[used])) and len(scene.colors) > 0
+    slots = scene.textures.slots_used(used) if scene.textures is not None and len(scene.uv) else frozenset()
+    mat_ambient = any_nonzero(scene.mat_ambient[used]) or vertex_color or TextureSlot.DIFFUSE in slots
+    fog = s.fog
+    modes = frozenset(ShadingMode(int(m)) for m in np.unique(scene.tri_shading))
+    culled = bool(s.light_cull and np.isfinite(light_ranges(scene)).any())
+    lit = np.union1d(used, scene.vertex_material) if ShadingMode.GOURAUD in modes else used
+    textured_shininess = TextureSlot.SHININESS in slots
+    shininess = 0 if textured_shininess else shared_int_exponent(scene.mat_shininess[lit])
+    shininess_set = () if textured_shininess else int_exponent_set(scene.mat_shininess[lit])
+    return FeatureSet(
+        num_directional=counts["directional"], num_point=counts["point"], num_spot=counts["spot"],
+        attenuation=bool(len(atten) and np.any(atten != np.array([1, 0, 0], np.float32))),
+        light_ambient=any_nonzero(scene.light_ambient) and mat_ambient,
+        specular=(any_nonzero(scene.mat_specular[used]) or TextureSlot.SPECULAR in slots)
+        and any_nonzero(scene.light_specular),
+        emission=any_nonzero(scene.mat_emissive[used]) or TextureSlot.EMISSIVE in slots,
+        global_ambient=any(c != 0 for c in s.global_ambient) and mat_ambient,
+        vertex_color=vertex_color,
+        two_sided=bool(np.any(scene.tri_double_sided)),
+        shading_modes=modes,
+        light_model=LightModel(s.light_model),
+        fog_mode=FogMode(fog.mode), fog_distance=int(fog.distance),
+        fog_evaluation=int(fog.evaluation),
+        fog_table=resolved_table_size(scene.camera, fog) >= 2,
+        projection=Projection(scene.camera.projection),
+        exposure=float(s.exposure) != 0.0, display=Display(s.display),
+        double=precision == "double", specialized=specialize,
+        texture_slots=slots, texture_filter=int(s.texture_filter) if slots else 0,
+        light_ranges=culled,
+        shininess_int=shininess if specialize else 0,
+        shininess_set=shininess_set if specialize else (),
+        spot_exponent_int=shared_int_exponent(scene.light_spot_exponent[scene.light_type == LightType.SPOT])
+        if specialize else 0,
+        light_tiles=culled and specialize and ShadingMode.PHONG in modes
+        and scene.camera.projection == Projection.PERSPECTIVE and os.environ.get("CLSHADE_LIGHT_TILES", "1") != "0",
+        cluster_cull=specialize and scene.camera.projection == Projection.PERSPECTIVE
+        and not bool(np.all(scene.tri_double_sided)) and os.environ.get("CLSHADE_CLUSTER_CULL", "1") != "0",
+    )
+
+
+def runtime_vector(fs: FeatureSet) -> np.ndarray:
+    """The int16 kernel argument `rt`: counts and modes, read by the generic build only."""
+    rt = np.zeros(16, np.int32)
+    rt[:len(RT_FIELDS)] = [int(getattr(fs, name)) for name in RT_FIELDS]
+    return rt
+
+
+def defines(fs: FeatureSet) -> dict:
+    """All -D defines of the shading stages (light, fog, shade)."""
+    b = lambda x: "1" if x else "0"  # noqa: E731
+    d = {"TILE": str(TILE)}
+    if fs.double:
+        d["CLS_DOUBLE"] = "1"
+    if fs.specialized:
+        d.update({
+            "NUM_DIRECTIONAL": str(fs.num_directional), "NUM_POINT": str(fs.num_point),
+            "NUM_SPOT": str(fs.num_spot),
+            "HAS_ATTENUATION": b(fs.attenuation), "HAS_LIGHT_AMBIENT": b(fs.light_ambient),
+            "HAS_SPECULAR": b(fs.specular), "HAS_EMISSION": b(fs.emission),
+            "HAS_GLOBAL_AMBIENT": b(fs.global_ambient), "VERTEX_COLOR": b(fs.vertex_color),
+            "TWO_SIDED": b(fs.two_sided),
+            "HAS_FLAT": b(ShadingMode.FLAT in fs.shading_modes),
+            "HAS_GOURAUD": b(ShadingMode.GOURAUD in fs.shading_modes),
+            "HAS_PHONG": b(ShadingMode.PHONG in fs.shading_modes),
+            "LIGHT_MODEL": str(int(fs.light_model)), "FOG_MODE": str(int(fs.fog_mode)),
+            "FOG_DISTANCE": str(fs.fog_distance), "FOG_EVALUATION": str(fs.fog_evaluation),
+            "FOG_TABLE": b(fs.fog_table), "PROJECTION": str(int(fs.projection)),
+            "HAS_EXPOSURE": b(fs.exposure), "DISPLAY": str(int(fs.display)),
+        })
+        d["CUTOUT"] = b(fs.cutouts)
+        d["HAS_LIGHT_RANGE"] = b(fs.light_ranges)
+        d["LIGHT_TILES"] = b(fs.light_tiles)
+        d["CLUSTER_CULL"] = b(fs.cluster_cull)
+        d["MASK_WORDS"] = str(fs.mask_words)
+        d["SHININESS_INT"] = str(fs.shininess_int)
+        for k, e in enumerate(fs.shininess_set):
+            d[f"SHININESS_SET_{k}"] = str(e)
+        d["SPOT_EXPONENT_INT"] = str(fs.spot_exponent_int)
+        if fs.textures:
+            d.update({"HAS_TEXTURES": "1", "TEX_FILTER": str(fs.texture_filter)})
+            d.update({f"TEX_{slot.name}": b(slot in fs.texture_slots) for slot in TextureSlot})
+    else:
+        d.update({k: "1" for k in ("HAS_ATTENUATION", "HAS_LIGHT_AMBIENT", "HAS_SPECULAR",
+                                   "HAS_EMISSION", "HAS_GLOBAL_AMBIENT", "VERTEX_COLOR",
+                                   "TWO_SIDED", "HAS_FLAT", "HAS_GOURAUD", "HAS_PHONG", "HAS_EXPOSURE",
+                                   "HAS_TEXTURES", "CUTOUT")})
+        d.update({f"TEX_{slot.name}": "1" for slot in TextureSlot})
+        d.update({"NUM_DIRECTIONAL": "rt.RT_NUM_DIRECTIONAL", "NUM_POINT": "rt.RT_NUM_POINT",
+                  "NUM_SPOT": "rt.RT_NUM_SPOT", "LIGHT_MODEL": "rt.RT_LIGHT_MODEL",
+                  "FOG_MODE": "rt.RT_FOG_MODE", "FOG_DISTANCE": "rt.RT_FOG_DISTANCE",
+                  "FOG_EVALUATION": "rt.RT_FOG_EVALUATION", "FOG_TABLE": "rt.RT_FOG_TABLE",
+                  "PROJECTION": "rt.RT_PROJECTION", "DISPLAY": "rt.RT_DISPLAY",
+                  "TEX_FILTER": "rt.RT_TEXTURE_FILTER"})
+    return d
+
+
+# Which defines each stage reads: a stage is rebuilt only when one of its own changes.
+GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED", "CUTOUT")
+STAGE_DEFINES = {
+    "transform": ("CLS_DOUBLE",),
+    "clear": (),
+    "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT",      # which used-marks it writes
+                                 "CLUSTER_CULL"),
+    "bin": ("TILE",),
+    "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
+    "light_tiles": ("TILE", "CLS_DOUBLE", "MASK_WORDS"),
+    "clusters": ("CLS_DOUBLE", "TWO_SIDED"),
+}
+
+
+# The stages that compute colours flush denormal floats to zero (docs/NOTES.md): a term
+# under FLT_MIN (1.2e-38) adds nothing to an image, and on x86 every operation that makes or
+# reads one takes a microcode assist of about a hundred cycles (a specular power b^32 of a
+# small b, a far light's attenuation, dense fog). Coverage stages keep IEEE gradual underflow.
+FLUSH_DENORMALS = frozenset({"light", "shade", "fog", "light_tiles"})
+
+
+def stage_options(fs: FeatureSet, stage: str) -> tuple:
+    """Compiler options for one stage, sorted, as a hashable cache key part."""
+    d = defines(fs)
+    keep = STAGE_DEFINES.get(stage)
+    if keep is not None:
+        d = {k: v for k, v in d.items() if k in keep}
+    flush = ("-cl-denorms-are-zero",) if stage in FLUSH_DENORMALS else ()
+    return tuple(f"-D{k}={v}" for k, v in sorted(d.items())) + flush

@@ -1,0 +1,123 @@
+"""The records the host packs for the kernels (layouts in layout.py, mirroring cl/defs.h):
+float64 values from the scene, saturated to the kernels' precision."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..scene import fogtables
+from .layout import FogRecord, FrameParams, LightBounds, LightRecord, MaterialRecord
+from ..scene import Projection, SceneBuffers
+from ..scene.lights import exposure_scale, light_ranges
+
+
+def saturate(a: np.ndarray, real) -> np.ndarray:
+    """float64 records in the kernels' precision, finite values beyond its range saturated to
+    its largest (SPEC: a finite input never becomes Inf)."""
+    big = float(np.finfo(real).max)
+    return np.clip(a, -big, big).astype(real)
+
+
+def pack_materials(scene: SceneBuffers, real) -> np.ndarray:
+    """Materials as MaterialRecord rows."""
+    R = MaterialRecord
+    m = np.zeros((len(scene.mat_diffuse), R.STRIDE), np.float64)
+    m[:, R.AMBIENT:R.AMBIENT + 3] = scene.mat_ambient
+    m[:, R.DIFFUSE:R.DIFFUSE + 3] = scene.mat_diffuse
+    m[:, R.SPECULAR:R.SPECULAR + 3] = scene.mat_specular
+    m[:, R.EMISSIVE:R.EMISSIVE + 3] = scene.mat_emissive
+    m[:, R.SHININESS] = scene.mat_shininess
+    m[:, R.VERTEX_COLOR] = scene.mat_vertex_color
+    return saturate(m, real)
+
+
+def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
+    """Lights as LightRecord rows, positions relative to the eye (float64 before the cast)."""
+    R = LightRecord
+    L = np.zeros((max(scene.num_lights, 1), R.STRIDE), np.float64)
+    n = scene.num_lights
+    if n:
+        L[:n, R.POSITION:R.POSITION + 3] = scene.light_position - scene.camera.eye
+        L[:n, R.DIRECTION:R.DIRECTION + 3] = scene.light_direction
+        L[:n, R.AMBIENT:R.AMBIENT + 3] = scene.light_ambient
+        L[:n, R.DIFFUSE:R.DIFFUSE + 3] = scene.light_diffuse
+        L[:n, R.SPECULAR:R.SPECULAR + 3] = scene.light_specular
+        L[:n, R.ATTENUATION:R.ATTENUATION + 3] = scene.light_attenuation
+        half = np.radians(scene.light_spot_cutoff.astype(np.float64)) / 2
+        L[:n, R.SPOT_TMAX] = 2 * np.sin(half) ** 2          # 1 - cos(cutoff), without cancellation
+        L[:n, R.SPOT_EXPONENT] = scene.light_spot_exponent
+        L[:n, R.RANGE2] = light_ranges(scene) ** 2
+    return saturate(L, real)
+
+
+def pack_light_bounds(lights: np.ndarray, counts: dict, lanes: int, real) -> np.ndarray:
+    """The positional lights' culling bounds (LightBounds rows) from the packed LightRecord rows
+    ``lights``, each row padded to a multiple of ``lanes``: the light tiles test LANES lights
+    at once (light_tiles.cl)."""
+    R, B = LightRecord, LightBounds
+    n = len(lights)
+    width = -(-n // lanes) * lanes
+    out = np.zeros((B.ROWS, width), lights.dtype)
+    out[B.RANGE2] = -1.0                                  # never kept, unless a positional light
+    out[B.SPOT_TMAX] = 1.0                                # no cone, unless a spot light
+    out[B.X:B.Z + 1, :n] = lights[:, R.POSITION:R.POSITION + 3].T
+    positional = slice(counts["directional"], counts["directional"] + counts["point"] + counts["spot"])
+    out[B.RANGE2, positional] = lights[positional, R.RANGE2]
+    spots = slice(counts["directional"] + counts["point"], n)
+    out[B.SPOT_TMAX, spots] = lights[spots, R.SPOT_TMAX]
+    out[B.DIR_X:B.DIR_Z + 1, spots] = lights[spots, R.DIRECTION:R.DIRECTION + 3].T
+    return np.ascontiguousarray(out, real)
+
+
+def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
+    """(the FogRecord, table size; 0 = exact)."""
+    R = FogRecord
+    fog = scene.settings.fog
+    z0, z1 = fogtables.table_range(scene.camera, fog)
+    big = float(np.finfo(real).max)
+    span = float(fog.end) - float(fog.start)
+    p = np.zeros(R.STRIDE, np.float64)
+    p[R.COLOR:R.COLOR + 3] = fog.color
+    p[R.START], p[R.END], p[R.DENSITY] = fog.start, fog.end, fog.density
+    p[R.TABLE_Z0], p[R.TABLE_Z1] = z0, z1
+    p[R.LINEAR_SCALE] = 0.0 if span == 0 else float(np.clip(1.0 / span, -big, big))
+    return saturate(p, real), fogtables.resolved_table_size(scene.camera, fog)
+
+
+def pixel_rays(camera, width: int, height: int) -> tuple:
+    """The rays through the pixel centres, eye-relative, as affine functions of the pixel's
+    offset (u, v) = (x - (W - 1) / 2, y - (H - 1) / 2) from the image centre:
+    (O, O_du, O_dv, D, D_du, D_dv), float64 3-vectors, origin O + u O_du + v O_dv and
+    direction D + u D_du + v D_dv. The shading stage intersects them with the visible triangle
+    for its barycentrics (cl/raster.h). Offsets from the centre keep the rays symmetric
+    and the centre ray exact.
+
+    The pixel centre is x_ndc = (x + 0.5) 2 / W - 1 = 2 u / W, y_ndc = 1 - (y + 0.5) 2 / H =
+    -2 v / H. Unprojected from the near plane by the inverse clip matrix, it gives the
+    homogeneous point inv (x_ndc, y_ndc, -1, 1), affine in (u, v). In perspective every ray
+    leaves the eye (the origin), and the point's first three coordinates are its direction up to
+    a scale (the barycentrics do not depend on it); in orthographic projection the point is the
+    origin (w = 1) and every ray has the direction of increasing z_ndc."""
+    inv = np.linalg.inv(camera.clip_matrix())
+    su, sv = 2.0 / width, -2.0 / height                  # d x_ndc / du, d y_ndc / dv
+    centre = inv @ np.array([0.0, 0.0, -1.0, 1.0])
+    zero = np.zeros(3)
+    if camera.projection == Projection.PERSPECTIVE:
+        return zero, zero, zero, centre[:3], inv[:3, 0] * su, inv[:3, 1] * sv
+    w = centre[3]
+    return centre[:3] / w, inv[:3, 0] * su / w, inv[:3, 1] * sv / w, inv[:3, 2], zero, zero
+
+
+def pack_params(scene: SceneBuffers, real) -> np.ndarray:
+    """The FrameParams record."""
+    R = FrameParams
+    p = np.zeros(R.STRIDE, np.float64)
+    p[R.GLOBAL_AMBIENT:R.GLOBAL_AMBIENT + 3] = scene.settings.global_ambient
+    p[R.FORWARD:R.FORWARD + 3] = scene.camera.forward
+    p[R.BACKGROUND:R.BACKGROUND + 3] = scene.settings.background
+    p[R.EXPOSURE] = exposure_scale(scene.settings.exposure)
+    rays = pixel_rays(scene.camera, scene.settings.width, scene.settings.height)
+    for field, value in zip((R.RAY_ORIGIN, R.RAY_ORIGIN_DU, R.RAY_ORIGIN_DV, R.RAY_DIRECTION,
+                             R.RAY_DIRECTION_DU, R.RAY_DIRECTION_DV), rays):
+        p[field:field + 3] = value
+    return saturate(p, real)

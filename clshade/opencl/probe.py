@@ -1,0 +1,332 @@
+"""Which vector width (LANES, cl/lanes.h) a device runs correctly, decided in a child.
+
+The shading stages compute LANES pixels per work-item as OpenCL vectors. Whether a width
+works is a property of the device's compiler, not of the scene, and a wrong answer can take
+the process down: on a CPU that PoCL 3.0 targets without AVX-512 (Zen 4 is `znver3` to it, and
+most CPUs have no AVX-512 at all), `exp` on a float16 segfaults or breaks kernel creation,
+`double16` runs and returns wrong numbers, and `double8` takes the compiler 40 s to crash. A
+compiler crash cannot be caught inside the process, so each width is tried in a child process
+(``python -m clshade.commands.probe_child``, probe_child.py) the first time a device is used:
+
+1. build every stage at that width, generic (every term compiled in) and specialised to each
+   of three small scenes (a specialised build is other code: on PoCL 3.0 one hung the
+   compiler where the generic build did not),
+2. render the scenes, which use every stage, light type, shading mode and fog path, and
+3. compare their visibility with the reference rasterizer and their colours with the float64
+   reference (``reference.py``).
+
+A crash, a time-out, a failed build or a wrong pixel rejects the width, and the next narrower
+one is tried. The answers are kept on disk (``cache_dir()``), keyed by the device's platform,
+name, driver, version string (which carries the compiler's target) and the kernels' source
+digest, so a device is probed once per clshade version.
+
+``CLSHADE_VECTOR_WIDTH=16|8|4|2|1`` forces a width (for testing every path on any machine);
+a forced width that the probe rejects on the device is refused with the probe's reason.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import pyopencl as cl
+
+from . import pocl_cpu
+from ..errors import DeviceError
+from .programs import device_label, kernel_digest
+from ..output import write_atomic
+
+try:
+    import fcntl                   # POSIX: the lock between processes (xdist's workers, two clshades)
+except ImportError:                # pragma: no cover
+    fcntl = None
+
+WIDTHS = (16, 8, 4, 2, 1)
+PROBE_VERSION = 3            # raise when the check or the builds change: every device is probed again
+TIMEOUT_S = float(os.environ.get("CLSHADE_PROBE_TIMEOUT", "120"))
+
+# LLVM CPU names (the end of PoCL's "HSTR:" target string) with and without 512-bit vectors.
+# They only order the widths tried first: an unknown name starts at 16 and falls back.
+_AVX512 = ("avx512", "knl", "knm", "cannonlake", "icelake", "tigerlake", "cooperlake",
+           "cascadelake", "sapphirerapids", "rocketlake", "graniterapids", "emeraldrapids",
+           "diamondrapids", "znver4", "znver5", "x86-64-v4")
+_AVX2 = ("haswell", "broadwell", "skylake", "znver", "alderlake", "raptorlake", "meteorlake",
+         "arrowlake", "lunarlake", "gracemont", "sierraforest", "grandridge", "bdver4",
+         "core-avx2", "x86-64-v3", "sandybridge", "ivybridge", "bdver", "btver2")
+_128 = ("aarch64", "arm", "neon", "x86-64-v2", "nehalem", "westmere", "silvermont", "goldmont",
+        "core2", "penryn", "btver1", "riscv", "ppc", "power")
+
+
+@dataclass(frozen=True)
+class ProbeResult:
+    width: int
+    double: bool
+    ok: bool
+    reason: str          # why it failed ("" when ok)
+    seconds: float       # how long the child took
+
+    def describe(self) -> str:
+        return f"width {self.width}: " + ("runs" if self.ok else f"fails ({self.reason})")
+
+
+# ------------------------------------------------------------------------------------------------
+# What the device is
+# ------------------------------------------------------------------------------------------------
+
+def target(device: cl.Device) -> str:
+    """The compiler's target as the device states it: PoCL's version string ends in
+    "HSTR: pthread-x86_64-unknown-linux-gnu-znver3" (the last part is the CPU it compiles for)."""
+    version = device.version
+    hstr = version.split("HSTR:", 1)[1].strip() if "HSTR:" in version else ""
+    cpu = pocl_cpu.retargeted(device)          # a CPU that PoCL's LLVM did not know (pocl_cpu.py)
+    return hstr.rsplit("-", 1)[0] + "-" + cpu if cpu and hstr else hstr
+
+
+def identity(device: cl.Device) -> dict:
+    """What makes two devices the same for the probe: the platform, the device, its driver and
+    target, and the kernels' sources (a new clshade probes again)."""
+    return {"platform": device.platform.name.strip(), "platform_version": device.platform.version.strip(),
+            "device": device.name.strip(), "device_version": device.version.strip(),
+            "driver": device.driver_version.strip(), "target": target(device), "kernels": kernel_digest(), "probe": PROBE_VERSION}
+
+
+def vector_bits(device: cl.Device) -> int | None:
+    """Register width the target suggests (512, 256, 128), None where it says nothing."""
+    if not device.type & cl.device_type.CPU:
+        return None
+    t = target(device).lower() or device.name.lower()
+    cpu = t.rsplit("-gnu-", 1)[-1] if "-gnu-" in t else t
+    for names, bits in ((_AVX512, 512), (_AVX2, 256), (_128, 128)):
+        if any(n in cpu for n in names):
+            return bits
+    return None
+
+
+def candidate_widths(device: cl.Device, double: bool) -> tuple:
+    """Widths to try, widest first: the register width over the element size on CPUs (16
+    floats with AVX-512, 8 with AVX2, 4 with SSE or NEON; doubles half as many), from 16 down
+    on an unknown CPU, and on GPUs the device's preferred width, then 1."""
+    if not device.type & cl.device_type.CPU:
+        pref = device.preferred_vector_width_double if double else device.preferred_vector_width_float
+        return tuple(sorted({w for w in (pref, 1) if w in WIDTHS}, reverse=True))
+    bits = vector_bits(device)
+    first = 16 if bits is None else max(1, bits // (64 if double else 32))
+    return tuple(w for w in WIDTHS if w <= first)
+
+
+# ------------------------------------------------------------------------------------------------
+# The answers on disk
+# ------------------------------------------------------------------------------------------------
+
+def cache_home() -> Path:
+    """$XDG_CACHE_HOME, else ~/.cache: where clshade and PoCL keep their caches by default."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+
+
+def cache_dir() -> Path:
+    """$CLSHADE_CACHE_DIR, else $XDG_CACHE_HOME/clshade, else ~/.cache/clshade."""
+    if os.environ.get("CLSHADE_CACHE_DIR"):
+        return Path(os.environ["CLSHADE_CACHE_DIR"])
+    return cache_home() / "clshade"
+
+
+def _record_path(ident: dict) -> Path:
+    key = hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:20]
+    return cache_dir() / "probe" / f"{key}.json"
+
+
+def _load(ident: dict) -> dict:
+    try:
+        rec = json.loads(_record_path(ident).read_text())
+        return rec["results"] if rec.get("identity") == ident else {}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+
+
+def _store(ident: dict, results: dict) -> None:
+    text = json.dumps({"identity": ident, "results": results}, indent=1)
+    try:
+        write_atomic(str(_record_path(ident)), lambda tmp: Path(tmp).write_text(text))
+    except OSError:
+        pass                       # a read-only home: probe again next time
+
+
+_MEMO: dict = {}
+_THREAD_LOCKS: dict = {}
+
+
+@contextlib.contextmanager
+def _locked(path: Path):
+    """Hold ``path``'s lock against this process's other threads and other processes: one
+    child probes a width while any other asker of the same width waits for its answer."""
+    with _THREAD_LOCKS.setdefault(str(path), threading.Lock()):
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            f = open(path, "a")
+        except OSError:            # a read-only cache: no lock between processes
+            yield
+            return
+        with f:
+            if fcntl is not None:
+                fcntl.flock(f, fcntl.LOCK_EX)
+            yield
+
+
+def _key(double: bool) -> str:
+    return "double" if double else "single"
+
+
+def _known(ident: dict, double: bool, width: int) -> ProbeResult | None:
+    known = _load(ident).get(_key(double), {}).get(str(width))
+    if known is None:
+        return None
+    return ProbeResult(width, double, bool(known["ok"]), known.get("reason", ""), known.get("seconds", 0.0))
+
+
+def probe(device: cl.Device, index: str, double: bool, width: int) -> ProbeResult:
+    """Whether ``width`` runs on the device (the one at ``index``, as 'clshade devices' lists
+    it), from memory, disk, or a child process."""
+    ident = identity(device)
+    memo_key = (json.dumps(ident, sort_keys=True), double, width)
+    if memo_key in _MEMO:
+        return _MEMO[memo_key]
+    r = _known(ident, double, width)
+    if r is None:
+        record = _record_path(ident)
+        with _locked(record.parent / "locks" / f"{record.stem}.{_key(double)}.{width}"):
+            r = _known(ident, double, width)           # another asker may have probed it meanwhile
+            if r is None:
+                r = run_child(index, ident, double, width)
+                with _locked(record.parent / "locks" / record.stem):
+                    results = _load(ident)             # the answers of other widths, as they are now
+                    results.setdefault(_key(double), {})[str(width)] = {
+                        "ok": r.ok, "reason": r.reason, "seconds": round(r.seconds, 2)}
+                    _store(ident, results)
+    _MEMO[memo_key] = r
+    return r
+
+
+def probe_widths(device: cl.Device, index: str, double: bool, widths=WIDTHS) -> dict:
+    """{width: ProbeResult} for several widths, the children that are needed running side by
+    side, one per core (each child's compiler is single-threaded): the tests that render at
+    every width ask for all of them."""
+    workers = max(1, min(len(widths), os.cpu_count() or 1))
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return dict(zip(widths, pool.map(lambda w: probe(device, index, double, w), widths)))
+
+
+def run_child(index: str, ident: dict, double: bool, width: int) -> ProbeResult:
+    """Try one width in ``python -m clshade.commands.probe_child``, with its own PoCL kernel cache (a crashed
+    build must not leave a bad entry in the user's) and a time limit. The builds of a width that
+    passes join the user's PoCL cache: the generic build (every term compiled in) is the same
+    for every scene, so ``--no-specialize`` and the report's generic rows then compile nothing."""
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="clshade-probe-") as tmp:
+        env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1")
+        env.pop("CLSHADE_VECTOR_WIDTH", None)
+        cmd = [sys.executable, "-m", "clshade.commands.probe_child", index, json.dumps(ident),
+               "double" if double else "single", str(width)]
+        try:
+            done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            return ProbeResult(width, double, False, f"no answer within {TIMEOUT_S:g} s",
+                               time.perf_counter() - t0)
+        result = _answer(done, width, double, time.perf_counter() - t0)
+        if result.ok:
+            keep_builds(Path(tmp))
+    return result
+
+
+def _answer(done: subprocess.CompletedProcess, width: int, double: bool, seconds: float) -> ProbeResult:
+    """The child's verdict: its last line of JSON, else how it ended."""
+    last = done.stdout.strip().splitlines()[-1:] or [""]
+    try:
+        answer = json.loads(last[0])
+        return ProbeResult(width, double, bool(answer["ok"]), answer.get("reason", ""), seconds)
+    except (ValueError, KeyError, TypeError):
+        if done.returncode < 0:
+            reason = f"the compiler crashed (signal {-done.returncode})"
+        else:
+            tail = (done.stderr.strip().splitlines() or ["no output"])[-1][:160]
+            reason = f"exit status {done.returncode}: {tail}"
+        return ProbeResult(width, double, False, reason, seconds)
+
+
+def pocl_cache_dir() -> Path:
+    """Where PoCL keeps its kernel cache: $POCL_CACHE_DIR, else $XDG_CACHE_HOME/pocl/kcache,
+    else ~/.cache/pocl/kcache."""
+    if os.environ.get("POCL_CACHE_DIR"):
+        return Path(os.environ["POCL_CACHE_DIR"])
+    return cache_home() / "pocl" / "kcache"
+
+
+def keep_builds(child_cache: Path) -> int:
+    """Copy each program of a passing child's PoCL cache (``XX/HASH/``: the bitcode and each
+    kernel's compiled work-group function) into the user's PoCL cache where it is not there yet,
+    whole or not at all (copied beside, then renamed). Returns how many programs joined."""
+    dest, joined = pocl_cache_dir(), 0
+    for entry in sorted(child_cache.glob("*/*")):
+        target = dest / entry.parent.name / entry.name
+        if not entry.is_dir() or target.exists():
+            continue
+        staging = target.with_name(f".{entry.name}.{os.getpid()}.{threading.get_ident()}")
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copytree(entry, staging)
+            os.rename(staging, target)
+            joined += 1
+        except OSError:            # no room, read-only, or another process put it there first
+            shutil.rmtree(staging, ignore_errors=True)
+    return joined
+
+
+# ------------------------------------------------------------------------------------------------
+# Choosing
+# ------------------------------------------------------------------------------------------------
+
+def known(devices) -> bool:
+    """Whether every device's single-precision answers are on disk already."""
+    return all(_load(identity(d)).get("single") for _, d in devices)
+
+
+def forced_width() -> int | None:
+    text = os.environ.get("CLSHADE_VECTOR_WIDTH", "").strip()
+    if not text:
+        return None
+    if not text.isdigit() or int(text) not in WIDTHS:
+        raise DeviceError(f"CLSHADE_VECTOR_WIDTH must be one of {', '.join(map(str, WIDTHS))}, got {text!r}")
+    return int(text)
+
+
+def vector_width(device: cl.Device, index: str, double: bool) -> int:
+    """The width the shading stages use on this device: CLSHADE_VECTOR_WIDTH if set (and the
+    probe accepts it), else the widest candidate that the probe accepts."""
+    forced = forced_width()
+    if forced is not None:
+        r = probe(device, index, double, forced)
+        if not r.ok:
+            runs = [w for w in WIDTHS if w < forced and probe(device, index, double, w).ok][:1]
+            raise DeviceError(f"CLSHADE_VECTOR_WIDTH={forced} does not run on {device_label(device)} "
+                              f"in {_key(double)} precision ({r.reason})"
+                              + (f"; width {runs[0]} does" if runs else ""))
+        return forced
+    tried = []
+    for w in candidate_widths(device, double):
+        r = probe(device, index, double, w)
+        if r.ok:
+            return w
+        tried.append(r.describe())
+    raise DeviceError(f"no vector width runs on {device_label(device)} "
+                      f"in {_key(double)} precision ({'; '.join(tried)}); try another --device "
+                      "(see 'clshade devices')")

@@ -1,0 +1,281 @@
+"""The driver: upload a scene, run the stages, time them.
+
+    renderer = Renderer()                       # picks the OpenCL device
+    frame = renderer.render(scene, repeat=3)    # SceneBuffers -> Frame
+    frame.image                                 # (H, W, 4) uint8 RGBA
+
+Frame time covers every stage from scene buffers on the device to the finished 8-bit image
+in host memory, the stages enqueued back to back; markers between the stages give the stage
+breakdown of the same frame (OpenCL profiling). Upload and compile time are reported apart.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pyopencl as cl
+
+from . import upload as device_scene, stages as ops, probe
+from .devices import choose_device
+from .features import FeatureSet, features_of
+from .programs import Kernels
+from ..scene import SceneBuffers, ShadingMode
+
+MAX_PEELS = 8          # opacity cut-outs seen through: at most this many layers per pixel
+
+
+@dataclass
+class Frame:
+    image: np.ndarray                       # (H, W, 4) uint8
+    frame_s: float                          # best of the repeated frames
+    frame_median_s: float
+    frame_times: list
+    compile_s: float
+    upload_s: float
+    stages: dict                            # stage -> seconds, from one frame waited on per stage
+    features: FeatureSet
+    stats: dict = field(default_factory=dict)
+    color: np.ndarray | None = None         # (H, W, 4) float colours before quantisation
+    vis_tri: np.ndarray | None = None       # (H, W) int32, -1 = background
+    vis_bary: np.ndarray | None = None      # (H, W, 2) barycentrics (b1, b2)
+
+
+@dataclass
+class FrameState:
+    """What one frame leaves for the next frame of the same render: the room that the setup
+    stage's larger pieces and the tiles' lists of pairs needed (0: not known yet), and whether
+    the pairs exceed MAX_PAIRS (the host then reads the counts between the passes, ops.py)."""
+    large_cap: int = 0
+    pair_cap: int = 0
+    chunked: bool = False
+
+
+def stage_times(markers) -> dict:
+    """Seconds per stage from the device's end times of the markers between the stages. PoCL
+    at times keeps no time for a marker; that stage's time then goes to the next one timed."""
+    out, last = {}, None
+    for name, marker in markers:
+        try:
+            end = marker.profile.end
+        except cl.Error:
+            end = None
+        if name != "start":
+            out.setdefault(name, 0.0)
+            if end is not None and last is not None:
+                out[name] += (end - last) * 1e-9
+        if end is not None:
+            last = end
+    return out
+
+
+class Gate:
+    """A barrier at the queue's end that holds every command after it until open() (a user
+    event); open() again does nothing, also where a signal (Ctrl-C) interrupted the first
+    call after the event was set: the event's own status says whether it is open."""
+    def __init__(self, q):
+        self.event = cl.UserEvent(q.context)
+        cl.enqueue_barrier(q, wait_for=[self.event])
+
+    def open(self):
+        complete = cl.command_execution_status.COMPLETE
+        if self.event is not None and self.event.command_execution_status != complete:
+            self.event.set_status(complete)
+        self.event = None
+
+
+def _read_int(q, count):
+    """An int array to read after the queue's next wait: the int at (buffer, byte offset), or
+    one the host has already."""
+    if not isinstance(count, tuple):
+        return np.array([count], np.int32)
+    out = np.zeros(1, np.int32)
+    cl.enqueue_copy(q, out, count[0], src_offset=count[1], is_blocking=False)
+    return out
+
+
+class Renderer:
+    """An OpenCL context and queue with its program cache and reusable frame buffers."""
+
+    def __init__(self, device: str | None = None, lanes: int | None = None):
+        """``device``: as ``--device`` (None = the default); ``lanes``: the vector width of the
+        shading stages, for both precisions (None = what the probe picks for the device, or
+        CLSHADE_VECTOR_WIDTH; the probe's child sets it to the width it tries)."""
+        self.device_info, self.device = choose_device(device)
+        self.context = cl.Context([self.device])
+        self.queue = cl.CommandQueue(self.context, properties=cl.command_queue_properties.PROFILING_ENABLE)
+        self.kernels = Kernels(self.context, self.device)
+        self.frame_buffers = device_scene.FrameBuffers(self.context)
+        self._setup_size: dict = {}
+        self._lanes = lanes
+
+    @property
+    def fp64(self) -> bool:
+        return self.device_info.fp64
+
+    def vector_width(self, double: bool = False) -> int:
+        """Elements per work-item of the shading stages in this precision (clshade/probe.py)."""
+        if self._lanes is not None:
+            return self._lanes
+        return probe.vector_width(self.device, self.device_info.index, double)
+
+    def render(self, scene: SceneBuffers, *, precision: str = "single", specialize: bool = True,
+               repeat: int = 1, read_back: bool = False) -> Frame:
+        """Render ``scene``; ``read_back`` also reads the float colours and the visibility (the
+        triangle and barycentrics per pixel) into the Frame."""
+        if precision == "double" and not self.fp64:
+            raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
+        fs = features_of(scene, precision, specialize)
+        lanes = self.vector_width(fs.double)
+        compile0 = self.kernels.compile_s
+        t0 = time.perf_counter()
+        ds = device_scene.upload(self.context, self.queue, scene, fs, lanes)
+        if fs.cluster_cull:
+            ops.cluster_bounds(self.kernels, self.queue, ds)     # once per upload (clusters.cl)
+        self.queue.finish()
+        upload_s = time.perf_counter() - t0 - (self.kernels.compile_s - compile0)
+        state = FrameState()
+        self._warm(fs, ds, state)                  # builds every program before timing
+        compile_s = self.kernels.compile_s - compile0
+
+        # timed frames run the stages back to back and wait once, for the image; the stage
+        # times come from markers between the stages (OpenCL profiling), read afterwards
+        times, best = [], None
+        for _ in range(max(1, repeat)):
+            t = time.perf_counter()
+            out = self._frame(ds, state)
+            total = time.perf_counter() - t
+            times.append(total)
+            if best is None or total < best[0]:
+                best = (total, out)
+        image, markers, stats, vis, color = best[1]
+        image = image.copy()            # every frame renders the same image into one host array
+        frame = Frame(image=image, frame_s=best[0], frame_median_s=statistics.median(times),
+                      frame_times=times, compile_s=compile_s, upload_s=upload_s,
+                      stages=stage_times(markers), features=fs, stats=stats)
+        frame.stats["uploaded_bytes"] = ds.uploaded_bytes
+        frame.stats["fog_table_size"] = ds.fog_n
+        frame.stats["vector_width"] = lanes
+        if read_back:                   # one more frame that keeps the float colours
+            image, _, _, vis, color = self._frame(ds, state, store_float=True)
+            self._read_back(frame, ds, fs, vis, color)
+        return frame
+
+    def light_colors(self, scene: SceneBuffers, where: str = "vertices") -> np.ndarray:
+        """Lit colours from the lighting kernels, (V, 3) per vertex (as Gouraud shading computes
+        them, front side) or (T, 3) per face (as flat shading does), float in [0, 1]. The
+        preview colours its meshes with these."""
+        mode = ShadingMode.GOURAUD if where == "vertices" else ShadingMode.FLAT
+        count = scene.num_vertices if where == "vertices" else scene.num_triangles
+        if count == 0 or scene.num_triangles == 0:
+            return np.zeros((count, 3), np.float32)
+        scene = scene.with_shading(mode)
+        fs = features_of(scene)
+        ds = device_scene.upload(self.context, self.queue, scene, fs, self.vector_width(False))
+        stage = ops.light_vertices if where == "vertices" else ops.light_faces
+        sides = 2 if where == "vertices" and fs.two_sided else 1
+        out = np.empty((count, sides, ops.vertex_color_parts(fs), 4), np.float32)   # rows of 4
+        cl.enqueue_copy(self.queue, out, stage(self.kernels, self.queue, ds, self.frame_buffers))
+        out = out[..., :3]
+        if not fs.modulate:
+            return out[:, 0, 0]
+        # a textured diffuse colour: E + S and A apart (SPEC section 7), t taken as its mean
+        mean = scene.mat_diffuse[scene.vertex_material if where == "vertices" else scene.tri_material]
+        return np.clip(out[:, 0, 0] + mean * out[:, 0, 1], 0.0, 1.0).astype(np.float32)
+
+    # --------------------------------------------------------------------------------------
+    def _warm(self, fs: FeatureSet, ds, state: "FrameState"):
+        """Build what the frame needs: the record size of set-up triangles, then one frame."""
+        key = fs.double
+        if key not in self._setup_size:
+            self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs, ds.lanes)
+        self._frame(ds, state)
+
+    def _frame(self, ds, state: "FrameState", store_float: bool = False):
+        """One frame: (image, stage markers, statistics, visibility words, colour buffer).
+
+        The stages are enqueued back to back; a marker after each one dates its end on the
+        device. The host waits once, for the image; the counts that sized the buffers arrive
+        with it, and where they did not fit, the frame runs again with the room they need."""
+        if not state.large_cap:
+            state.large_cap, state.pair_cap = ops.first_caps(ds, self.queue.device)
+        while True:
+            out = self._frame_once(ds, state, store_float)
+            stats = out[2]
+            large, pairs = (max(int(np.max(n)) for n in stats[name]) for name in ("large_pieces", "pairs"))
+            stats.update(large_pieces=large, pairs=pairs)       # the most of any pass
+            if large <= state.large_cap and (state.chunked or pairs <= state.pair_cap):
+                return out
+            state.large_cap = max(state.large_cap, 2 * large)
+            if pairs > ops.MAX_PAIRS:
+                state.chunked = True
+            state.pair_cap = min(max(state.pair_cap, 2 * pairs), ops.MAX_PAIRS)
+
+    def _frame_once(self, ds, state: "FrameState", store_float: bool):
+        q = self.queue
+        # The device starts once setup is enqueued, behind the stages before it: enqueueing while
+        # the device runs (its threads on every core) leaves it waiting for the host between
+        # short stages, while setup, the longest, leaves the host time to enqueue the rest. What
+        # reads counts back mid-frame (chunked tiles, cut-outs) comes after it.
+        gate = Gate(q)
+        markers, stats = [("start", cl.enqueue_marker(q))], {}
+        try:
+            (image, buf), color, vis = self._enqueue_frame(ds, state, store_float, markers, stats, gate)
+        finally:                                  # opened whatever happened, so the queue drains
+            gate.open()
+        cl.enqueue_copy(q, image, buf, is_blocking=False)     # no copy where buf is image's memory
+        for name in ("large_pieces", "pairs"):       # the counts, read with the image
+            stats[name] = [_read_int(q, n) for n in stats[name]]
+        q.finish()
+        return image, markers, stats, vis, color
+
+    def _enqueue_frame(self, ds, state: "FrameState", store_float: bool, markers: list, stats: dict, gate):
+        """Every stage of one frame, a marker after each, the gate opened once setup is
+        enqueued; returns ((image, its buffer), the float colours, the visibility words)."""
+        k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
+
+        def stage(name, fn, *args):
+            out = fn(*args)
+            markers.append((name, cl.enqueue_marker(q)))
+            return out
+
+        clip = stage("transform", ops.transform, k, q, ds, fb)
+        vis = stage("clear", ops.clear_visibility, k, q, ds, fb)
+        floor = ops.peel_floor(k, q, ds, fb) if fs.cutouts else None
+        used = ops.used_marks(q, ds, fb)          # what the lighting stages need
+        passes = []
+        for peel in range(MAX_PEELS + 1):
+            # setup rasterizes the small triangles too; the tiles take the larger pieces
+            large, n_large = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
+                                   self._setup_size[fs.double], vis, state.large_cap, floor, used)
+            gate.open()
+            passes.append(stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, state.large_cap,
+                                vis, floor, 0 if state.chunked else state.pair_cap))
+            # cut-out pixels lose their word (the background, after the last pass)
+            n_cut = stage("cutout", ops.cutout, k, q, ds, fb, clip, vis, floor) if fs.cutouts else 0
+            stats["peels"] = peel
+            if n_cut == 0:
+                break
+        stats.update({**passes[-1], **{name: [p[name] for p in passes] for name in ("large_pieces", "pairs")}})
+        table = stage("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None
+        vfog = stage("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
+        vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb, used[0]) if fs.needs_vertex_lighting else None
+        fcolor = stage("light_faces", ops.light_faces, k, q, ds, fb, used[1]) if fs.needs_face_lighting else None
+        tiles = stage("light_tiles", ops.light_tiles, k, q, ds, fb, vis) if fs.light_tiles else None
+        rgba, color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip, store_float,
+                            tiles)
+        return rgba, color, vis
+
+    def _read_back(self, frame: Frame, ds, fs: FeatureSet, vis, color):
+        h, w = ds.height, ds.width
+        real = np.float64 if fs.double else np.float32
+        frame.color = np.empty((h, w, 4), real)
+        frame.vis_tri = np.empty((h, w), np.int32)
+        frame.vis_bary = np.empty((h, w, 2), real)
+        cl.enqueue_copy(self.queue, frame.color, color)
+        vis_tri, vis_bary = ops.resolve_visibility(self.kernels, self.queue, ds, self.frame_buffers, vis)
+        cl.enqueue_copy(self.queue, frame.vis_tri, vis_tri)
+        cl.enqueue_copy(self.queue, frame.vis_bary, vis_bary)
+        frame.vis_bary[frame.vis_tri < 0] = 0          # background: no barycentrics were written

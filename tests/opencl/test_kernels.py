@@ -1,0 +1,72 @@
+"""Kernel sources: headers inlined (no include path in the build), so the caches do not depend
+on where the kernels' folder sits, and the compiler's messages still name the header and line."""
+import shutil
+
+import pyopencl as cl
+import pytest
+
+from clshade.opencl import programs as kernels
+
+
+@pytest.fixture
+def kernels_at(tmp_path, monkeypatch):
+    """Point clshade at a copy of the kernels' folder under tmp_path/<name>."""
+    def at(name):
+        d = tmp_path / name
+        if not d.exists():
+            shutil.copytree(kernels.kernel_dir(), d)
+        monkeypatch.setattr(kernels, "kernel_dir", lambda: d)
+        kernels._SOURCES.clear()
+        kernels.kernel_digest.cache_clear()
+        return d
+    yield at
+    kernels._SOURCES.clear()
+    kernels.kernel_digest.cache_clear()
+
+
+def test_a_stage_source_is_the_same_wherever_the_kernels_are(kernels_at):
+    kernels_at("a")
+    a = kernels.source("shade")
+    kernels_at("elsewhere/b")
+    b = kernels.source("shade")
+    assert a == b
+    assert "#include" not in a[0]
+    assert a[0].count("#define CLSHADE_LANES_H") == 1        # each header once
+
+
+def test_a_build_names_no_path(renderer, kernels_at, monkeypatch):
+    d = kernels_at("c")
+    seen = []
+    build = cl.Program.build
+    monkeypatch.setattr(cl.Program, "build", lambda self, options=(), **kw: seen.append(list(options))
+                        or build(self, options=options, **kw))
+    kernels.Kernels(renderer.context, renderer.device)._build(kernels.source("transform")[0], ("-DLANES=4",))
+    assert seen and not any(str(d) in o or o.startswith("-I") for o in seen[0])
+
+
+def test_a_compile_error_names_the_header_and_its_line(renderer, kernels_at):
+    d = kernels_at("broken")
+    header = d / "lanes_math.h"
+    lines = header.read_text().splitlines()
+    lines.insert(40, "this is not C;")
+    header.write_text("\n".join(lines) + "\n")
+    with pytest.raises(cl.RuntimeError) as e:
+        cl.Program(renderer.context, kernels.source("fog")[0]).build(options=["-DLANES=4"])
+    assert "lanes_math.h:41" in str(e.value)
+
+
+def test_a_changed_kernel_tree_is_built_anew(renderer, kernels_at):
+    """The renderer's kernel objects are keyed on the sources' digest, as its programs are: in
+    one process, a changed tree (here: every colour halved) renders with its own kernels."""
+    from clshade.scene.generate import quad_scene
+    from clshade.opencl.renderer import Renderer
+    from clshade.scene import Light, LightType, Material
+    scene = quad_scene([Light(LightType.POINT, position=(0, 0, 2))], Material(diffuse=(0.8, 0.8, 0.8)), size=(32, 24))
+    renderer = Renderer(lanes=renderer.vector_width())      # the width fixed: no probe of the copies
+    kernels_at("before")
+    before = renderer.render(scene).image
+    shade = kernels_at("after") / "shade.cl"
+    shade.write_text(shade.read_text().replace("c = clamp01v(c);", "c = clamp01v(scale3(c, (realv)(0.5)));"))
+    kernels.kernel_digest.cache_clear()
+    after = renderer.render(scene).image
+    assert after[..., :3].astype(int).sum() < 0.6 * before[..., :3].astype(int).sum()
