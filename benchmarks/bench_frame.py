@@ -29,7 +29,7 @@ def main():
     t = time.perf_counter()
     scene = benchmark_scene(a.scene, (w, h))
     print(f"scene {a.scene}: {scene.num_triangles} triangles, {scene.num_vertices} vertices, "
-          f"{scene.num_lights} lights {scene.light_counts()}, load {time.perf_counter() - t:.2f} s")
+          f"{scene.num_lights} lights {scene.light_counts_by_name()}, load {time.perf_counter() - t:.2f} s")
     r = Renderer()
     print(f"device {r.device_info}")
     for mode in (ShadingMode.PHONG, ShadingMode.GOURAUD, ShadingMode.FLAT):

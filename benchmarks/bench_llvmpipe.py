@@ -7,7 +7,7 @@ PyOpenGL on a surfaceless EGL context (benchmark-only dependency: `pip install P
 into a 1920x1080 (or 640x480) framebuffer object:
 
 - Gouraud: OpenGL's fixed-function lighting (8 lights, local viewer, GL_NORMALIZE) and exp2 fog;
-- Phong: a GLSL 1.20 per-pixel program evaluating the same equation (SPEC section 2, the
+- Phong: a GLSL 1.20 per-pixel program evaluating the same equation (docs/spec.md §2, the
   `opengl` light model) per fragment, with exp2 fog per fragment.
 
 Both draw indexed triangles (glDrawElements from buffer objects) with back faces culled, as
@@ -246,7 +246,7 @@ def run(scene_path: Path, resolution, repeat: int, targets: dict, save: Path | N
     w, h = resolution
     scene = compare_scene(usd.load(str(scene_path), resolution=(w, h)))
     print(f"\n== {scene_path.name} at {w}x{h}: {scene.num_triangles} triangles, {scene.num_lights} lights "
-          f"{ {k: v for k, v in scene.light_counts().items() if v} }, fog {scene.settings.fog.mode.name.lower()}")
+          f"{ {k: v for k, v in scene.light_counts_by_name().items() if v} }, fog {scene.settings.fog.mode.name.lower()}")
     gl = Llvmpipe(w, h)
     gl.load(scene)
     renderer = Renderer()

@@ -62,7 +62,7 @@ def best_frames(jobs: dict) -> dict:
 def frame_targets(repeat: int):
     scene = benchmark_scene(DEFAULT, (1920, 1080))
     widest = Renderer()
-    w = widest.vector_width()
+    w = widest.lanes()
     renderers = {f"width {w} (the probe's)": widest}
     if w != 8 and probe.probe(widest.device, widest.device_info.index, False, 8).ok:
         renderers["width 8"] = Renderer(lanes=8)

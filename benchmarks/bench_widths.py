@@ -42,12 +42,12 @@ def main():
         if a.device and info.index != a.device:
             continue
         try:
-            default = probe.vector_width(d, info.index, False)
+            default = probe.lanes(d, info.index, False)
         except DeviceError:
             default = None
         tgt = probe.target(d).split("-gnu-", 1)[-1] or "-"
         name = f"{info.index} {d.platform.version.split(' Linux')[0].replace('OpenCL 3.0 ', '')}"
-        for width in probe.WIDTHS:
+        for width in probe.LANE_CHOICES:
             r = probe.probe(d, info.index, False, width)
             mark = "*" if width == default else ""
             if not r.ok:

@@ -1,4 +1,4 @@
-"""SceneError: a scene that cannot be rendered as written (SPEC section 6); DeviceError: an
+"""SceneError: a scene that cannot be rendered as written (docs/spec.md §6); DeviceError: an
 OpenCL device that cannot run a stage (the CLI prints either as one line)."""
 
 

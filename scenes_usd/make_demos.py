@@ -116,7 +116,7 @@ def place(xform_api, translate=None, look_dir=None):
 def lecture_colours(light, color, intensity):
     """The lecture's light colour color * intensity, exactly (clshade:diffuse and :specular),
     and the same brightness in usdview and Storm (UsdLux intensity pi times as large: clshade
-    and Storm divide a UsdLux light by pi, SPEC section 5)."""
+    and Storm divide a UsdLux light by pi, docs/spec.md §5)."""
     light.CreateColorAttr(Gf.Vec3f(*color))
     light.CreateIntensityAttr(intensity * math.pi)
     light.CreateNormalizeAttr(True)

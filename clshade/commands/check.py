@@ -1,10 +1,10 @@
-"""`clshade check`: stiff and extreme scenes against the float64 reference (promise 2).
+"""`clshade check`: stiff and extreme scenes against the float64 reference (README: numerically stable).
 
 Each case is a small generated scene. clshade renders it in single precision; the reference
 (``reference.shade_visibility``, float64) shades the same visibility buffer. The error is
 measured on clshade's colours before quantisation, in 8-bit steps (1 step = 1/255).
 
-The bound is SPEC section 1's precision clause: within one step of the exact value *wherever
+The bound is docs/spec.md §1's precision clause: within one step of the exact value *wherever
 the exact value's own sensitivity allows it*. The sensitivity is measured, not guessed: the
 reference is shaded again with each pixel's barycentrics and each light's position and
 direction moved by ``EPS`` (relative; about what float32 carries), and the spread of those answers is added to the one-step bound, pixel by

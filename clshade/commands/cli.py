@@ -94,9 +94,9 @@ def cmd_info(args) -> int:
     from .info import describe_scene
     print(describe_scene(load_scene(args)))
     info, device = choose_device(args.device)
-    widths = [f"{probe.vector_width(device, info.index, False)} in single precision"]
+    widths = [f"{probe.lanes(device, info.index, False)} in single precision"]
     if info.fp64:
-        widths.append(f"{probe.vector_width(device, info.index, True)} in double")
+        widths.append(f"{probe.lanes(device, info.index, True)} in double")
     print(f"device     {info.index} {info.platform} / {info.name} (target {probe.target(device) or '-'}), "
           f"vector width {', '.join(widths)}")
     return 0
@@ -120,7 +120,7 @@ def cmd_devices(args) -> int:
             if double and not info.fp64:
                 continue
             try:
-                w = str(probe.vector_width(d, info.index, double))
+                w = str(probe.lanes(d, info.index, double))
             except DeviceError as e:
                 w = f"none ({e})"
             print(f"      width   {w} in {'double' if double else 'single'} precision")
@@ -326,8 +326,8 @@ def main(argv=None) -> int:
         print(f"clshade: {e}", file=sys.stderr)
         return 1
     except Exception as e:                       # noqa: BLE001
-        import pyopencl as cl
-        if not isinstance(e, cl.Error):
+        from ..opencl.devices import OpenCLError
+        if not isinstance(e, OpenCLError):
             raise
         print(f"clshade: OpenCL error: {str(e).strip().splitlines()[0]}; try another --device "
               "(see 'clshade devices')", file=sys.stderr)

@@ -13,7 +13,7 @@ def describe_scene(scene: SceneBuffers) -> str:
     s, cam, fog = scene.settings, scene.camera, scene.settings.fog
     fs = features_of(scene)
     d = fs.describe()
-    counts = scene.light_counts()
+    counts = scene.light_counts_by_name()
     modes = {m.name.lower(): int(np.sum(scene.tri_shading == m)) for m in ShadingMode}
     lines = [
         f"scene      {scene.source}",
@@ -36,7 +36,7 @@ def describe_scene(scene: SceneBuffers) -> str:
         lines.append("fog        none")
     else:
         z0, z1 = fogtables.table_range(cam, fog)
-        n = fogtables.resolved_table_size(cam, fog)
+        n = fs.fog_table_size
         table = (f"table of {n} over [{z0:g}, {z1:g}], error bound {fogtables.error_bound(fog, z0, z1, n):.3g}"
                  if n >= 2 else "exact")
         lines.append(f"fog        {fog.mode.name.lower()}, color {fog.color}, start {fog.start:g}, end {fog.end:g}, "

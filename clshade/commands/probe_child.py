@@ -1,5 +1,5 @@
 """The probe's child process: build every stage at one vector width, render small scenes that
-use every stage and term, and compare them with the references (see probe.py).
+use every stage and term, and compare them with the references (see clshade/opencl/probe.py).
 
     python -m clshade.commands.probe_child P:D IDENTITY_JSON single|double WIDTH
 

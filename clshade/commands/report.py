@@ -1,9 +1,9 @@
-"""`clshade report SCENE -o DIR`: error against run time for every approximation (promise 1).
+"""`clshade report SCENE -o DIR`: error against run time for every approximation (README: error against run time).
 
 For each configuration (shading mode, fog evaluation and table, texture filter, precision,
 specialised or generic kernels) clshade renders the scene, times it warm, and measures its 8-bit
 image against the exact image: float64 (``reference.shade_visibility``), Phong, exact per-pixel
-fog, textures as the mean over each pixel's footprint (SPEC section 7), shading the
+fog, textures as the mean over each pixel's footprint (docs/spec.md §7), shading the
 configuration's own visibility buffer, so that the error is the shading's and not the
 coverage's.
 
@@ -274,7 +274,7 @@ def write(result: dict, scene: SceneBuffers, out_dir: str, renderer) -> list[str
 
     s = scene.settings
     meta = {"scene": scene.source, "device": str(renderer.device_info), "resolution": [s.width, s.height],
-            "triangles": scene.num_triangles, "lights": scene.light_counts(),
+            "triangles": scene.num_triangles, "lights": scene.light_counts_by_name(),
             "fog": s.fog.mode.name.lower(), "seconds": result["seconds"],
             "repeats": f"{result['timing'].min_frames}..{result['timing'].max_frames} warm frames per configuration, "
                        f"about {result['timing'].seconds:g} s of them; the median is reported",

@@ -22,6 +22,9 @@ from ..errors import DeviceError
 from .programs import is_pocl
 
 
+OpenCLError = cl.Error          # what a command catches of the OpenCL runtime's own errors
+
+
 @dataclass(frozen=True)
 class DeviceInfo:
     index: str
@@ -91,7 +94,7 @@ def default_device(devices) -> tuple[tuple[DeviceInfo, cl.Device], str]:
         def rank(entry):
             info, d = entry
             try:
-                width = probe.vector_width(d, info.index, False)
+                width = probe.lanes(d, info.index, False)
             except DeviceError:
                 width = 0                        # no width runs: last
             return (width, _pocl_version(d))

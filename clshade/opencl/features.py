@@ -22,16 +22,20 @@ from ..scene import (Display, FogEvaluation, FogMode, LightModel, LightType, Pro
 
 TILE = 16  # rasterizer tile edge in pixels (work-group of TILE x TILE)
 
-# The runtime fields of `rt` (cl/defs.h RT_*), in order.
-RT_FIELDS = ("num_directional", "num_point", "num_spot", "light_model", "fog_mode",
-             "fog_distance", "fog_evaluation", "fog_table", "projection", "display", "texture_filter")
+# The runtime vector `rt` of the generic build (cl/defs.h RT_*): the light counts by type in
+# its first RT_LIGHT_TYPES fields, then these, in order.
+RT_LIGHT_TYPES = 8
+RT_FIELDS = ("light_model", "fog_mode", "fog_distance", "fog_evaluation", "fog_table", "projection", "display",
+             "texture_filter")
+
+# Every stage, by its kernels' file (cl/<stage>.cl)
+STAGES = ("transform", "clear", "setup", "bin", "raster", "cutout", "light", "fog", "light_tiles", "shade",
+          "clusters")
 
 
 @dataclass(frozen=True)
 class FeatureSet:
-    num_directional: int
-    num_point: int
-    num_spot: int
+    light_counts: tuple                        # lights of each LightType, indexed by it
     attenuation: bool
     light_ambient: bool
     specular: bool
@@ -44,7 +48,7 @@ class FeatureSet:
     fog_mode: FogMode
     fog_distance: int
     fog_evaluation: int
-    fog_table: bool
+    fog_table_size: int                        # the fog table's size (fogtables.resolved_table_size), 0 = exact
     projection: Projection
     exposure: bool
     display: Display
@@ -60,12 +64,21 @@ class FeatureSet:
     spot_exponent_int: int = 0                 # the one every spot light shares, 0 = none
 
     @property
+    def num_lights(self) -> int:
+        return sum(self.light_counts)
+
+    @property
+    def fog_table(self) -> bool:
+        """Fog is looked up in a table (of fog_table_size >= 2 entries) rather than evaluated."""
+        return self.fog_table_size >= 2
+
+    @property
     def textures(self) -> bool:
         return bool(self.texture_slots) and self.texture_filter > 0
 
     @property
     def cutouts(self) -> bool:
-        """Opacity cut-outs: the visibility is peeled where a cut-out pixel won (render.py)."""
+        """Opacity cut-outs: the visibility is peeled where a cut-out pixel won (renderer.py)."""
         return not self.specialized or (self.textures and TextureSlot.OPACITY in self.texture_slots)
 
     @property
@@ -78,7 +91,7 @@ class FeatureSet:
     @property
     def mask_words(self) -> int:
         """32-bit words of a tile's light list (light_tiles.cl): a bit for every light."""
-        return max(1, -(-(self.num_directional + self.num_point + self.num_spot) // 32))
+        return max(1, -(-self.num_lights // 32))
 
     # --- which stages and buffers the frame needs --------------------------------------------
     @property
@@ -118,14 +131,12 @@ class FeatureSet:
             flags[f"texture_{slot.name.lower()}"] = self.textures and slot in self.texture_slots
         for m in ShadingMode:
             flags[f"shading_{m.name.lower()}"] = m in self.shading_modes
-        for t, n in (("directional", self.num_directional), ("point", self.num_point),
-                     ("spot", self.num_spot)):
-            flags[f"{t}_lights"] = n > 0
+        for t in LightType:
+            flags[f"{t.name.lower()}_lights"] = self.light_counts[t] > 0
         return {
             "specialized": self.specialized,
             "precision": "double" if self.double else "single",
-            "lights": {"directional": self.num_directional, "point": self.num_point,
-                       "spot": self.num_spot},
+            "lights": {t.name.lower(): self.light_counts[t] for t in LightType},
             "light_model": self.light_model.name.lower(),
             "fog": {"mode": self.fog_mode.name.lower(),
                     "distance": ["depth", "radial"][int(self.fog_distance)],
@@ -160,7 +171,6 @@ def int_exponent_set(values) -> tuple:
 
 def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool = True) -> FeatureSet:
     s = scene.settings
-    counts = scene.light_counts()
     positional = scene.light_type != LightType.DIRECTIONAL
     atten = scene.light_attenuation[positional]
     used = np.unique(scene.tri_material) if scene.num_triangles else np.zeros(0, np.int64)
@@ -179,7 +189,7 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
     shininess = 0 if textured_shininess else shared_int_exponent(scene.mat_shininess[lit])
     shininess_set = () if textured_shininess else int_exponent_set(scene.mat_shininess[lit])
     return FeatureSet(
-        num_directional=counts["directional"], num_point=counts["point"], num_spot=counts["spot"],
+        light_counts=scene.light_counts(),
         attenuation=bool(len(atten) and np.any(atten != np.array([1, 0, 0], np.float32))),
         light_ambient=any_nonzero(scene.light_ambient) and mat_ambient,
         specular=(any_nonzero(scene.mat_specular[used]) or TextureSlot.SPECULAR in slots)
@@ -192,7 +202,7 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         light_model=LightModel(s.light_model),
         fog_mode=FogMode(fog.mode), fog_distance=int(fog.distance),
         fog_evaluation=int(fog.evaluation),
-        fog_table=resolved_table_size(scene.camera, fog) >= 2,
+        fog_table_size=resolved_table_size(scene.camera, fog),
         projection=Projection(scene.camera.projection),
         exposure=float(s.exposure) != 0.0, display=Display(s.display),
         double=precision == "double", specialized=specialize,
@@ -212,20 +222,33 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
 def runtime_vector(fs: FeatureSet) -> np.ndarray:
     """The int16 kernel argument `rt`: counts and modes, read by the generic build only."""
     rt = np.zeros(16, np.int32)
-    rt[:len(RT_FIELDS)] = [int(getattr(fs, name)) for name in RT_FIELDS]
+    rt[:len(fs.light_counts)] = fs.light_counts
+    rt[RT_LIGHT_TYPES:RT_LIGHT_TYPES + len(RT_FIELDS)] = [int(getattr(fs, name)) for name in RT_FIELDS]
     return rt
+
+
+def light_defines(fs: FeatureSet) -> dict:
+    """NUM_LIGHTS_<t> and FIRST_LIGHT_<t> of each light type t (cl/defs.h LIGHT_COUNT and
+    LIGHT_FIRST): literals in a specialised build, the run-time vector's fields in the generic one."""
+    d = {}
+    for t in LightType:
+        if fs.specialized:
+            d[f"NUM_LIGHTS_{int(t)}"] = str(fs.light_counts[t])
+            d[f"FIRST_LIGHT_{int(t)}"] = str(sum(fs.light_counts[:t]))
+        else:
+            d[f"NUM_LIGHTS_{int(t)}"] = f"rt.s{int(t):x}"
+            d[f"FIRST_LIGHT_{int(t)}"] = "(" + "+".join(["0"] + [f"rt.s{u:x}" for u in range(int(t))]) + ")"   # no spaces in an option
+    return d
 
 
 def defines(fs: FeatureSet) -> dict:
     """All -D defines of the shading stages (light, fog, shade)."""
     b = lambda x: "1" if x else "0"  # noqa: E731
-    d = {"TILE": str(TILE)}
+    d = {"TILE": str(TILE), **light_defines(fs)}
     if fs.double:
         d["CLS_DOUBLE"] = "1"
     if fs.specialized:
         d.update({
-            "NUM_DIRECTIONAL": str(fs.num_directional), "NUM_POINT": str(fs.num_point),
-            "NUM_SPOT": str(fs.num_spot),
             "HAS_ATTENUATION": b(fs.attenuation), "HAS_LIGHT_AMBIENT": b(fs.light_ambient),
             "HAS_SPECULAR": b(fs.specular), "HAS_EMISSION": b(fs.emission),
             "HAS_GLOBAL_AMBIENT": b(fs.global_ambient), "VERTEX_COLOR": b(fs.vertex_color),
@@ -256,8 +279,7 @@ def defines(fs: FeatureSet) -> dict:
                                    "TWO_SIDED", "HAS_FLAT", "HAS_GOURAUD", "HAS_PHONG", "HAS_EXPOSURE",
                                    "HAS_TEXTURES", "CUTOUT")})
         d.update({f"TEX_{slot.name}": "1" for slot in TextureSlot})
-        d.update({"NUM_DIRECTIONAL": "rt.RT_NUM_DIRECTIONAL", "NUM_POINT": "rt.RT_NUM_POINT",
-                  "NUM_SPOT": "rt.RT_NUM_SPOT", "LIGHT_MODEL": "rt.RT_LIGHT_MODEL",
+        d.update({"LIGHT_MODEL": "rt.RT_LIGHT_MODEL",
                   "FOG_MODE": "rt.RT_FOG_MODE", "FOG_DISTANCE": "rt.RT_FOG_DISTANCE",
                   "FOG_EVALUATION": "rt.RT_FOG_EVALUATION", "FOG_TABLE": "rt.RT_FOG_TABLE",
                   "PROJECTION": "rt.RT_PROJECTION", "DISPLAY": "rt.RT_DISPLAY",

@@ -1,7 +1,7 @@
 """The records the host packs for the kernels, field by field: offsets in reals.
 
 They mirror cl/defs.h (LIGHT_*, MAT_*, FOG_*, PARAM_*); tests/opencl/test_defs_mirror.py checks that
-the two agree. ``ops.py`` packs SceneBuffers into them.
+the two agree. ``pack.py`` packs SceneBuffers into them.
 """
 
 from __future__ import annotations

@@ -7,13 +7,13 @@ import numpy as np
 
 from ..scene import fogtables
 from .layout import FogRecord, FrameParams, LightBounds, LightRecord, MaterialRecord
-from ..scene import Projection, SceneBuffers
+from ..scene import LightType, Projection, SceneBuffers
 from ..scene.lights import exposure_scale, light_ranges
 
 
 def saturate(a: np.ndarray, real) -> np.ndarray:
     """float64 records in the kernels' precision, finite values beyond its range saturated to
-    its largest (SPEC: a finite input never becomes Inf)."""
+    its largest (docs/spec.md §1: a finite input never becomes Inf)."""
     big = float(np.finfo(real).max)
     return np.clip(a, -big, big).astype(real)
 
@@ -50,7 +50,7 @@ def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
     return saturate(L, real)
 
 
-def pack_light_bounds(lights: np.ndarray, counts: dict, lanes: int, real) -> np.ndarray:
+def pack_light_bounds(lights: np.ndarray, counts: tuple, lanes: int, real) -> np.ndarray:
     """The positional lights' culling bounds (LightBounds rows) from the packed LightRecord rows
     ``lights``, each row padded to a multiple of ``lanes``: the light tiles test LANES lights
     at once (light_tiles.cl)."""
@@ -61,16 +61,17 @@ def pack_light_bounds(lights: np.ndarray, counts: dict, lanes: int, real) -> np.
     out[B.RANGE2] = -1.0                                  # never kept, unless a positional light
     out[B.SPOT_TMAX] = 1.0                                # no cone, unless a spot light
     out[B.X:B.Z + 1, :n] = lights[:, R.POSITION:R.POSITION + 3].T
-    positional = slice(counts["directional"], counts["directional"] + counts["point"] + counts["spot"])
+    first = np.cumsum((0,) + tuple(counts))           # each type's first light (they are stored by type)
+    positional = slice(first[LightType.POINT], n)       # every type after the directional lights
     out[B.RANGE2, positional] = lights[positional, R.RANGE2]
-    spots = slice(counts["directional"] + counts["point"], n)
+    spots = slice(first[LightType.SPOT], first[LightType.SPOT + 1])
     out[B.SPOT_TMAX, spots] = lights[spots, R.SPOT_TMAX]
     out[B.DIR_X:B.DIR_Z + 1, spots] = lights[spots, R.DIRECTION:R.DIRECTION + 3].T
     return np.ascontiguousarray(out, real)
 
 
-def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
-    """(the FogRecord, table size; 0 = exact)."""
+def pack_fog(scene: SceneBuffers, real) -> np.ndarray:
+    """The FogRecord."""
     R = FogRecord
     fog = scene.settings.fog
     z0, z1 = fogtables.table_range(scene.camera, fog)
@@ -81,7 +82,7 @@ def pack_fog(scene: SceneBuffers, real) -> tuple[np.ndarray, int]:
     p[R.START], p[R.END], p[R.DENSITY] = fog.start, fog.end, fog.density
     p[R.TABLE_Z0], p[R.TABLE_Z1] = z0, z1
     p[R.LINEAR_SCALE] = 0.0 if span == 0 else float(np.clip(1.0 / span, -big, big))
-    return saturate(p, real), fogtables.resolved_table_size(scene.camera, fog)
+    return saturate(p, real)
 
 
 def pixel_rays(camera, width: int, height: int) -> tuple:

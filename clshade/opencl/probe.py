@@ -13,7 +13,7 @@ compiler crash cannot be caught inside the process, so each width is tried in a 
    compiler where the generic build did not),
 2. render the scenes, which use every stage, light type, shading mode and fog path, and
 3. compare their visibility with the reference rasterizer and their colours with the float64
-   reference (``reference.py``).
+   reference (``clshade/reference/shading.py``).
 
 A crash, a time-out, a failed build or a wrong pixel rejects the width, and the next narrower
 one is tried. The answers are kept on disk (``cache_dir()``), keyed by the device's platform,
@@ -52,7 +52,7 @@ try:
 except ImportError:                # pragma: no cover
     fcntl = None
 
-WIDTHS = (16, 8, 4, 2, 1)
+LANE_CHOICES = (16, 8, 4, 2, 1)
 PROBE_VERSION = 3            # raise when the check or the builds change: every device is probed again
 TIMEOUT_S = float(os.environ.get("CLSHADE_PROBE_TIMEOUT", "120"))
 
@@ -70,14 +70,14 @@ _128 = ("aarch64", "arm", "neon", "x86-64-v2", "nehalem", "westmere", "silvermon
 
 @dataclass(frozen=True)
 class ProbeResult:
-    width: int
+    lanes: int
     double: bool
     ok: bool
     reason: str          # why it failed ("" when ok)
     seconds: float       # how long the child took
 
     def describe(self) -> str:
-        return f"width {self.width}: " + ("runs" if self.ok else f"fails ({self.reason})")
+        return f"width {self.lanes}: " + ("runs" if self.ok else f"fails ({self.reason})")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -113,16 +113,16 @@ def vector_bits(device: cl.Device) -> int | None:
     return None
 
 
-def candidate_widths(device: cl.Device, double: bool) -> tuple:
+def candidate_lanes(device: cl.Device, double: bool) -> tuple:
     """Widths to try, widest first: the register width over the element size on CPUs (16
     floats with AVX-512, 8 with AVX2, 4 with SSE or NEON; doubles half as many), from 16 down
     on an unknown CPU, and on GPUs the device's preferred width, then 1."""
     if not device.type & cl.device_type.CPU:
         pref = device.preferred_vector_width_double if double else device.preferred_vector_width_float
-        return tuple(sorted({w for w in (pref, 1) if w in WIDTHS}, reverse=True))
+        return tuple(sorted({w for w in (pref, 1) if w in LANE_CHOICES}, reverse=True))
     bits = vector_bits(device)
     first = 16 if bits is None else max(1, bits // (64 if double else 32))
-    return tuple(w for w in WIDTHS if w <= first)
+    return tuple(w for w in LANE_CHOICES if w <= first)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -187,46 +187,46 @@ def _key(double: bool) -> str:
     return "double" if double else "single"
 
 
-def _known(ident: dict, double: bool, width: int) -> ProbeResult | None:
-    known = _load(ident).get(_key(double), {}).get(str(width))
+def _known(ident: dict, double: bool, lanes: int) -> ProbeResult | None:
+    known = _load(ident).get(_key(double), {}).get(str(lanes))
     if known is None:
         return None
-    return ProbeResult(width, double, bool(known["ok"]), known.get("reason", ""), known.get("seconds", 0.0))
+    return ProbeResult(lanes, double, bool(known["ok"]), known.get("reason", ""), known.get("seconds", 0.0))
 
 
-def probe(device: cl.Device, index: str, double: bool, width: int) -> ProbeResult:
-    """Whether ``width`` runs on the device (the one at ``index``, as 'clshade devices' lists
+def probe(device: cl.Device, index: str, double: bool, lanes: int) -> ProbeResult:
+    """Whether ``lanes`` runs on the device (the one at ``index``, as 'clshade devices' lists
     it), from memory, disk, or a child process."""
     ident = identity(device)
-    memo_key = (json.dumps(ident, sort_keys=True), double, width)
+    memo_key = (json.dumps(ident, sort_keys=True), double, lanes)
     if memo_key in _MEMO:
         return _MEMO[memo_key]
-    r = _known(ident, double, width)
+    r = _known(ident, double, lanes)
     if r is None:
         record = _record_path(ident)
-        with _locked(record.parent / "locks" / f"{record.stem}.{_key(double)}.{width}"):
-            r = _known(ident, double, width)           # another asker may have probed it meanwhile
+        with _locked(record.parent / "locks" / f"{record.stem}.{_key(double)}.{lanes}"):
+            r = _known(ident, double, lanes)           # another asker may have probed it meanwhile
             if r is None:
-                r = run_child(index, ident, double, width)
+                r = run_child(index, ident, double, lanes)
                 with _locked(record.parent / "locks" / record.stem):
                     results = _load(ident)             # the answers of other widths, as they are now
-                    results.setdefault(_key(double), {})[str(width)] = {
+                    results.setdefault(_key(double), {})[str(lanes)] = {
                         "ok": r.ok, "reason": r.reason, "seconds": round(r.seconds, 2)}
                     _store(ident, results)
     _MEMO[memo_key] = r
     return r
 
 
-def probe_widths(device: cl.Device, index: str, double: bool, widths=WIDTHS) -> dict:
+def probe_lanes(device: cl.Device, index: str, double: bool, choices=LANE_CHOICES) -> dict:
     """{width: ProbeResult} for several widths, the children that are needed running side by
     side, one per core (each child's compiler is single-threaded): the tests that render at
     every width ask for all of them."""
-    workers = max(1, min(len(widths), os.cpu_count() or 1))
+    workers = max(1, min(len(choices), os.cpu_count() or 1))
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return dict(zip(widths, pool.map(lambda w: probe(device, index, double, w), widths)))
+        return dict(zip(choices, pool.map(lambda w: probe(device, index, double, w), choices)))
 
 
-def run_child(index: str, ident: dict, double: bool, width: int) -> ProbeResult:
+def run_child(index: str, ident: dict, double: bool, lanes: int) -> ProbeResult:
     """Try one width in ``python -m clshade.commands.probe_child``, with its own PoCL kernel cache (a crashed
     build must not leave a bad entry in the user's) and a time limit. The builds of a width that
     passes join the user's PoCL cache: the generic build (every term compiled in) is the same
@@ -236,31 +236,31 @@ def run_child(index: str, ident: dict, double: bool, width: int) -> ProbeResult:
         env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1")
         env.pop("CLSHADE_VECTOR_WIDTH", None)
         cmd = [sys.executable, "-m", "clshade.commands.probe_child", index, json.dumps(ident),
-               "double" if double else "single", str(width)]
+               "double" if double else "single", str(lanes)]
         try:
             done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
         except subprocess.TimeoutExpired:
-            return ProbeResult(width, double, False, f"no answer within {TIMEOUT_S:g} s",
+            return ProbeResult(lanes, double, False, f"no answer within {TIMEOUT_S:g} s",
                                time.perf_counter() - t0)
-        result = _answer(done, width, double, time.perf_counter() - t0)
+        result = _answer(done, lanes, double, time.perf_counter() - t0)
         if result.ok:
             keep_builds(Path(tmp))
     return result
 
 
-def _answer(done: subprocess.CompletedProcess, width: int, double: bool, seconds: float) -> ProbeResult:
+def _answer(done: subprocess.CompletedProcess, lanes: int, double: bool, seconds: float) -> ProbeResult:
     """The child's verdict: its last line of JSON, else how it ended."""
     last = done.stdout.strip().splitlines()[-1:] or [""]
     try:
         answer = json.loads(last[0])
-        return ProbeResult(width, double, bool(answer["ok"]), answer.get("reason", ""), seconds)
+        return ProbeResult(lanes, double, bool(answer["ok"]), answer.get("reason", ""), seconds)
     except (ValueError, KeyError, TypeError):
         if done.returncode < 0:
             reason = f"the compiler crashed (signal {-done.returncode})"
         else:
             tail = (done.stderr.strip().splitlines() or ["no output"])[-1][:160]
             reason = f"exit status {done.returncode}: {tail}"
-        return ProbeResult(width, double, False, reason, seconds)
+        return ProbeResult(lanes, double, False, reason, seconds)
 
 
 def pocl_cache_dir() -> Path:
@@ -300,29 +300,29 @@ def known(devices) -> bool:
     return all(_load(identity(d)).get("single") for _, d in devices)
 
 
-def forced_width() -> int | None:
+def forced_lanes() -> int | None:
     text = os.environ.get("CLSHADE_VECTOR_WIDTH", "").strip()
     if not text:
         return None
-    if not text.isdigit() or int(text) not in WIDTHS:
-        raise DeviceError(f"CLSHADE_VECTOR_WIDTH must be one of {', '.join(map(str, WIDTHS))}, got {text!r}")
+    if not text.isdigit() or int(text) not in LANE_CHOICES:
+        raise DeviceError(f"CLSHADE_VECTOR_WIDTH must be one of {', '.join(map(str, LANE_CHOICES))}, got {text!r}")
     return int(text)
 
 
-def vector_width(device: cl.Device, index: str, double: bool) -> int:
+def lanes(device: cl.Device, index: str, double: bool) -> int:
     """The width the shading stages use on this device: CLSHADE_VECTOR_WIDTH if set (and the
     probe accepts it), else the widest candidate that the probe accepts."""
-    forced = forced_width()
+    forced = forced_lanes()
     if forced is not None:
         r = probe(device, index, double, forced)
         if not r.ok:
-            runs = [w for w in WIDTHS if w < forced and probe(device, index, double, w).ok][:1]
+            runs = [w for w in LANE_CHOICES if w < forced and probe(device, index, double, w).ok][:1]
             raise DeviceError(f"CLSHADE_VECTOR_WIDTH={forced} does not run on {device_label(device)} "
                               f"in {_key(double)} precision ({r.reason})"
                               + (f"; width {runs[0]} does" if runs else ""))
         return forced
     tried = []
-    for w in candidate_widths(device, double):
+    for w in candidate_lanes(device, double):
         r = probe(device, index, double, w)
         if r.ok:
             return w

@@ -1,4 +1,4 @@
-"""Reading cl/*.cl, building programs, and caching them.
+"""Reading cl/*.cl, building programs, caching them, and binding kernels' arguments by name.
 
 Builds are quiet: the compiler's warnings (``-w``) and pyopencl's CompilerWarning are shown
 only with CLSHADE_VERBOSE=1 (``clshade --verbose``).
@@ -9,6 +9,10 @@ binaries on disk on the same inputs, and PoCL its own cache (POCL_CACHE_DIR), so
 pays only a reload. ``Kernels.compile_s`` adds up the time spent building. A stage goes to
 the compiler with its headers inlined (``#line`` keeps the messages' files and lines), so no
 build option names where cl/ sits: a checkout or install elsewhere reuses those caches.
+
+Every program is built with ``-cl-kernel-arg-info``, so a ``Kernel`` knows its arguments' names
+and a stage binds them by name (``Kernel.__call__``): a kernel argument that nothing binds, or a
+name the kernel does not take, is a ``KernelArgumentError`` naming the kernel and the argument.
 """
 
 from __future__ import annotations
@@ -93,7 +97,7 @@ def verbose() -> bool:
     return os.environ.get("CLSHADE_VERBOSE", "") not in ("", "0")
 
 
-class Kernels:
+class Programs:
     """Built programs for one context, cached on (stage, kernel digest, options, device).
 
     A build is checked by creating its kernels at once: PoCL can report a build as done whose
@@ -104,7 +108,7 @@ class Kernels:
     kernels exist are kept.
     """
 
-    _programs: dict = {}  # shared by every instance: key -> cl.Program
+    _built: dict = {}  # shared by every instance: key -> cl.Program
 
     def __init__(self, context: cl.Context, device: cl.Device):
         self.context, self.device = context, device
@@ -116,7 +120,7 @@ class Kernels:
         text, digest = source(stage)
         options = tuple(options) + device_options(self.device)
         key = (stage, digest, options, self.device.int_ptr, self.context.int_ptr)
-        prog = Kernels._programs.get(key)
+        prog = Programs._built.get(key)
         if prog is None:
             t0 = time.perf_counter()
             try:
@@ -135,12 +139,12 @@ class Kernels:
                         "compiler's output") from None
             finally:
                 self.compile_s += time.perf_counter() - t0
-            Kernels._programs[key] = prog
+            Programs._built[key] = prog
         return prog
 
     def _build(self, text: str, options: tuple, cache: bool = True) -> cl.Program:
         """Build and create every kernel (raises cl.Error if either fails)."""
-        opts = list(options) + ([] if verbose() else ["-w"])
+        opts = list(options) + ["-cl-kernel-arg-info"] + ([] if verbose() else ["-w"])
         with warnings.catch_warnings():
             if not verbose():
                 warnings.simplefilter("ignore", cl.CompilerWarning)
@@ -151,21 +155,55 @@ class Kernels:
                 cl.Kernel(prog, name)
         return prog
 
-    def kernel(self, stage: str, name: str, options: tuple) -> cl.Kernel:
-        """A cl.Kernel object, reused between frames (its arguments are set anew each call); keyed
-        on the sources' digest too, as the programs are, so a changed kernel tree is never served
-        an old tree's kernel."""
+    def kernel(self, stage: str, name: str, options: tuple) -> "Kernel":
+        """A kernel, reused between frames (its arguments are set anew each call); keyed on the
+        sources' digest too, as the programs are, so a changed kernel tree is never served an old
+        tree's kernel."""
         key = (stage, name, options, source(stage)[1])
         k = self._kernels.get(key)
         if k is None:
             prog = self.program(stage, options)
             try:
-                k = cl.Kernel(prog, name)
+                k = Kernel(cl.Kernel(prog, name), stage)
             except cl.Error as e:
                 raise DeviceError(f"{device_label(self.device)}: kernel "
                                   f"'{name}' of the '{stage}' stage cannot be created ({_first_line(e)})") from None
             self._kernels[key] = k
         return k
+
+
+class KernelArgumentError(TypeError):
+    """A kernel argument that nothing binds, or a bound name that the kernel does not take."""
+
+
+class Kernel:
+    """A cl.Kernel whose arguments are bound by name: ``k(queue, global_size, local_size,
+    scene_args, **args)`` takes each of the kernel's arguments from ``args``, else from
+    ``scene_args`` (the uploaded scene's buffers and values, upload.py)."""
+
+    def __init__(self, kernel: cl.Kernel, stage: str):
+        self.kernel, self.stage = kernel, stage
+        self.name = kernel.function_name
+        self.arg_names = tuple(kernel.get_arg_info(i, cl.kernel_arg_info.NAME) for i in range(kernel.num_args))
+
+    def values(self, scene_args: dict, args: dict) -> list:
+        """The kernel's arguments in its order, by name."""
+        unknown = set(args) - set(self.arg_names)
+        if unknown:
+            raise KernelArgumentError(f"kernel '{self.name}' ({self.stage}.cl) takes no argument "
+                                      f"'{sorted(unknown)[0]}'; it takes {', '.join(self.arg_names)}")
+        out = []
+        for n in self.arg_names:
+            if n in args:
+                out.append(args[n])
+            elif n in scene_args:
+                out.append(scene_args[n])
+            else:
+                raise KernelArgumentError(f"kernel '{self.name}' ({self.stage}.cl): nothing binds its argument '{n}'")
+        return out
+
+    def __call__(self, queue, global_size, local_size, scene_args: dict, **args):
+        return self.kernel(queue, global_size, local_size, *self.values(scene_args, args))
 
 
 def _first_line(e: Exception) -> str:

@@ -18,10 +18,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyopencl as cl
 
-from . import upload as device_scene, stages as ops, probe
+from . import probe, stages
+from .upload import FrameBuffers, upload
 from .devices import choose_device
 from .features import FeatureSet, features_of
-from .programs import Kernels
+from .programs import Programs
+from .stages import StageContext
 from ..scene import SceneBuffers, ShadingMode
 
 MAX_PEELS = 8          # opacity cut-outs seen through: at most this many layers per pixel
@@ -47,7 +49,7 @@ class Frame:
 class FrameState:
     """What one frame leaves for the next frame of the same render: the room that the setup
     stage's larger pieces and the tiles' lists of pairs needed (0: not known yet), and whether
-    the pairs exceed MAX_PAIRS (the host then reads the counts between the passes, ops.py)."""
+    the pairs exceed MAX_PAIRS (the host then reads the counts between the passes, stages.py)."""
     large_cap: int = 0
     pair_cap: int = 0
     chunked: bool = False
@@ -86,16 +88,6 @@ class Gate:
         self.event = None
 
 
-def _read_int(q, count):
-    """An int array to read after the queue's next wait: the int at (buffer, byte offset), or
-    one the host has already."""
-    if not isinstance(count, tuple):
-        return np.array([count], np.int32)
-    out = np.zeros(1, np.int32)
-    cl.enqueue_copy(q, out, count[0], src_offset=count[1], is_blocking=False)
-    return out
-
-
 class Renderer:
     """An OpenCL context and queue with its program cache and reusable frame buffers."""
 
@@ -106,8 +98,8 @@ class Renderer:
         self.device_info, self.device = choose_device(device)
         self.context = cl.Context([self.device])
         self.queue = cl.CommandQueue(self.context, properties=cl.command_queue_properties.PROFILING_ENABLE)
-        self.kernels = Kernels(self.context, self.device)
-        self.frame_buffers = device_scene.FrameBuffers(self.context)
+        self.programs = Programs(self.context, self.device)
+        self.frame_buffers = FrameBuffers(self.context)
         self._setup_size: dict = {}
         self._lanes = lanes
 
@@ -115,11 +107,11 @@ class Renderer:
     def fp64(self) -> bool:
         return self.device_info.fp64
 
-    def vector_width(self, double: bool = False) -> int:
-        """Elements per work-item of the shading stages in this precision (clshade/probe.py)."""
+    def lanes(self, double: bool = False) -> int:
+        """Elements per work-item of the shading stages in this precision (clshade/opencl/probe.py)."""
         if self._lanes is not None:
             return self._lanes
-        return probe.vector_width(self.device, self.device_info.index, double)
+        return probe.lanes(self.device, self.device_info.index, double)
 
     def render(self, scene: SceneBuffers, *, precision: str = "single", specialize: bool = True,
                repeat: int = 1, read_back: bool = False) -> Frame:
@@ -128,17 +120,15 @@ class Renderer:
         if precision == "double" and not self.fp64:
             raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
         fs = features_of(scene, precision, specialize)
-        lanes = self.vector_width(fs.double)
-        compile0 = self.kernels.compile_s
+        lanes = self.lanes(fs.double)
+        compile0 = self.programs.compile_s
         t0 = time.perf_counter()
-        ds = device_scene.upload(self.context, self.queue, scene, fs, lanes)
-        if fs.cluster_cull:
-            ops.cluster_bounds(self.kernels, self.queue, ds)     # once per upload (clusters.cl)
+        ds = self._upload(scene, fs, lanes)
         self.queue.finish()
-        upload_s = time.perf_counter() - t0 - (self.kernels.compile_s - compile0)
+        upload_s = time.perf_counter() - t0 - (self.programs.compile_s - compile0)
         state = FrameState()
         self._warm(fs, ds, state)                  # builds every program before timing
-        compile_s = self.kernels.compile_s - compile0
+        compile_s = self.programs.compile_s - compile0
 
         # timed frames run the stages back to back and wait once, for the image; the stage
         # times come from markers between the stages (OpenCL profiling), read afterwards
@@ -156,7 +146,7 @@ class Renderer:
                       frame_times=times, compile_s=compile_s, upload_s=upload_s,
                       stages=stage_times(markers), features=fs, stats=stats)
         frame.stats["uploaded_bytes"] = ds.uploaded_bytes
-        frame.stats["fog_table_size"] = ds.fog_n
+        frame.stats["fog_table_size"] = fs.fog_table_size
         frame.stats["vector_width"] = lanes
         if read_back:                   # one more frame that keeps the float colours
             image, _, _, vis, color = self._frame(ds, state, store_float=True)
@@ -173,24 +163,36 @@ class Renderer:
             return np.zeros((count, 3), np.float32)
         scene = scene.with_shading(mode)
         fs = features_of(scene)
-        ds = device_scene.upload(self.context, self.queue, scene, fs, self.vector_width(False))
-        stage = ops.light_vertices if where == "vertices" else ops.light_faces
+        ctx = self._context(upload(self.context, scene, fs, self.lanes(False),
+                                   stages.small_area(self.device)))
+        stage = stages.light_vertices if where == "vertices" else stages.light_faces
         sides = 2 if where == "vertices" and fs.two_sided else 1
-        out = np.empty((count, sides, ops.vertex_color_parts(fs), 4), np.float32)   # rows of 4
-        cl.enqueue_copy(self.queue, out, stage(self.kernels, self.queue, ds, self.frame_buffers))
+        out = np.empty((count, sides, stages.vertex_color_parts(fs), 4), np.float32)   # rows of 4
+        cl.enqueue_copy(self.queue, out, stage(ctx))
         out = out[..., :3]
         if not fs.modulate:
             return out[:, 0, 0]
-        # a textured diffuse colour: E + S and A apart (SPEC section 7), t taken as its mean
+        # a textured diffuse colour: E + S and A apart (docs/spec.md §7), t taken as its mean
         mean = scene.mat_diffuse[scene.vertex_material if where == "vertices" else scene.tri_material]
         return np.clip(out[:, 0, 0] + mean * out[:, 0, 1], 0.0, 1.0).astype(np.float32)
 
     # --------------------------------------------------------------------------------------
+    def _context(self, ds) -> StageContext:
+        return StageContext(self.programs, self.queue, ds, self.frame_buffers)
+
+    def _upload(self, scene: SceneBuffers, fs: FeatureSet, lanes: int):
+        """The scene on the device, with its clusters' records where the build culls by them
+        (clusters.cl, once per upload)."""
+        ds = upload(self.context, scene, fs, lanes, stages.small_area(self.device))
+        if fs.cluster_cull:
+            ds = ds.with_buffer("clusters", stages.cluster_bounds(self._context(ds)))
+        return ds
+
     def _warm(self, fs: FeatureSet, ds, state: "FrameState"):
         """Build what the frame needs: the record size of set-up triangles, then one frame."""
         key = fs.double
         if key not in self._setup_size:
-            self._setup_size[key] = ops.setup_size(self.kernels, self.queue, fs, ds.lanes)
+            self._setup_size[key] = stages.setup_size(self.programs, self.queue, fs, ds.lanes)
         self._frame(ds, state)
 
     def _frame(self, ds, state: "FrameState", store_float: bool = False):
@@ -200,18 +202,17 @@ class Renderer:
         device. The host waits once, for the image; the counts that sized the buffers arrive
         with it, and where they did not fit, the frame runs again with the room they need."""
         if not state.large_cap:
-            state.large_cap, state.pair_cap = ops.first_caps(ds, self.queue.device)
+            state.large_cap, state.pair_cap = stages.first_caps(ds)
         while True:
             out = self._frame_once(ds, state, store_float)
             stats = out[2]
-            large, pairs = (max(int(np.max(n)) for n in stats[name]) for name in ("large_pieces", "pairs"))
-            stats.update(large_pieces=large, pairs=pairs)       # the most of any pass
+            large, pairs = stats["large_pieces"], stats["pairs"]
             if large <= state.large_cap and (state.chunked or pairs <= state.pair_cap):
                 return out
             state.large_cap = max(state.large_cap, 2 * large)
-            if pairs > ops.MAX_PAIRS:
+            if pairs > stages.MAX_PAIRS:
                 state.chunked = True
-            state.pair_cap = min(max(state.pair_cap, 2 * pairs), ops.MAX_PAIRS)
+            state.pair_cap = min(max(state.pair_cap, 2 * pairs), stages.MAX_PAIRS)
 
     def _frame_once(self, ds, state: "FrameState", store_float: bool):
         q = self.queue
@@ -222,51 +223,52 @@ class Renderer:
         gate = Gate(q)
         markers, stats = [("start", cl.enqueue_marker(q))], {}
         try:
-            (image, buf), color, vis = self._enqueue_frame(ds, state, store_float, markers, stats, gate)
+            (image, buf), color, vis, passes = self._enqueue_frame(ds, state, store_float, markers, stats, gate)
         finally:                                  # opened whatever happened, so the queue drains
             gate.open()
         cl.enqueue_copy(q, image, buf, is_blocking=False)     # no copy where buf is image's memory
-        for name in ("large_pieces", "pairs"):       # the counts, read with the image
-            stats[name] = [_read_int(q, n) for n in stats[name]]
+        counts = [(p.large_pieces.read(q), p.pairs.read(q)) for p in passes]   # read with the image
         q.finish()
+        stats.update(large_pieces=max(int(c[0][0]) for c in counts),           # the most of any pass
+                     pairs=max(int(c[1][0]) for c in counts), chunks=passes[-1].chunks)
         return image, markers, stats, vis, color
 
     def _enqueue_frame(self, ds, state: "FrameState", store_float: bool, markers: list, stats: dict, gate):
         """Every stage of one frame, a marker after each, the gate opened once setup is
-        enqueued; returns ((image, its buffer), the float colours, the visibility words)."""
-        k, q, fb, fs = self.kernels, self.queue, self.frame_buffers, ds.fs
+        enqueued; returns ((image, its buffer), the float colours, the visibility words, each
+        rasterization pass's counts)."""
+        ctx, fs = self._context(ds), ds.fs
 
         def stage(name, fn, *args):
-            out = fn(*args)
-            markers.append((name, cl.enqueue_marker(q)))
+            out = fn(ctx, *args)
+            markers.append((name, cl.enqueue_marker(self.queue)))
             return out
 
-        clip = stage("transform", ops.transform, k, q, ds, fb)
-        vis = stage("clear", ops.clear_visibility, k, q, ds, fb)
-        floor = ops.peel_floor(k, q, ds, fb) if fs.cutouts else None
-        used = ops.used_marks(q, ds, fb)          # what the lighting stages need
+        clip = stage("transform", stages.transform)
+        vis = stage("clear", stages.clear_visibility)
+        floor = stages.peel_floor(ctx) if fs.cutouts else None
+        used = stages.used_marks(ctx)             # what the lighting stages need
         passes = []
         for peel in range(MAX_PEELS + 1):
             # setup rasterizes the small triangles too; the tiles take the larger pieces
-            large, n_large = stage("setup", ops.setup_triangles, k, q, ds, fb, clip,
-                                   self._setup_size[fs.double], vis, state.large_cap, floor, used)
+            large, n_large = stage("setup", stages.setup_triangles, clip, self._setup_size[fs.double], vis,
+                                   state.large_cap, floor, used)
             gate.open()
-            passes.append(stage("raster", ops.bin_and_rasterize, k, q, ds, fb, large, n_large, state.large_cap,
-                                vis, floor, 0 if state.chunked else state.pair_cap))
+            passes.append(stage("raster", stages.bin_and_rasterize, large, n_large, state.large_cap, vis, floor,
+                                0 if state.chunked else state.pair_cap))
             # cut-out pixels lose their word (the background, after the last pass)
-            n_cut = stage("cutout", ops.cutout, k, q, ds, fb, clip, vis, floor) if fs.cutouts else 0
+            n_cut = stage("cutout", stages.cutout, clip, vis, floor) if fs.cutouts else 0
             stats["peels"] = peel
             if n_cut == 0:
                 break
-        stats.update({**passes[-1], **{name: [p[name] for p in passes] for name in ("large_pieces", "pairs")}})
-        table = stage("fog_table", ops.fog_table, k, q, ds, fb) if fs.needs_fog_table and ds.fog_n else None
-        vfog = stage("vertex_fog", ops.vertex_fog, k, q, ds, fb, table) if fs.needs_vertex_fog else None
-        vcolor = stage("light_vertices", ops.light_vertices, k, q, ds, fb, used[0]) if fs.needs_vertex_lighting else None
-        fcolor = stage("light_faces", ops.light_faces, k, q, ds, fb, used[1]) if fs.needs_face_lighting else None
-        tiles = stage("light_tiles", ops.light_tiles, k, q, ds, fb, vis) if fs.light_tiles else None
-        rgba, color = stage("shade", ops.shade, k, q, ds, fb, vis, vcolor, fcolor, table, vfog, clip, store_float,
-                            tiles)
-        return rgba, color, vis
+        stats["small_area"] = ds.small_area
+        table = stage("fog_table", stages.fog_table) if fs.needs_fog_table and fs.fog_table_size else None
+        vfog = stage("vertex_fog", stages.vertex_fog, table) if fs.needs_vertex_fog else None
+        vcolor = stage("light_vertices", stages.light_vertices, used[0]) if fs.needs_vertex_lighting else None
+        fcolor = stage("light_faces", stages.light_faces, used[1]) if fs.needs_face_lighting else None
+        tiles = stage("light_tiles", stages.light_tiles, vis) if fs.light_tiles else None
+        rgba, color = stage("shade", stages.shade, vis, vcolor, fcolor, table, vfog, clip, store_float, tiles)
+        return rgba, color, vis, passes
 
     def _read_back(self, frame: Frame, ds, fs: FeatureSet, vis, color):
         h, w = ds.height, ds.width
@@ -275,7 +277,7 @@ class Renderer:
         frame.vis_tri = np.empty((h, w), np.int32)
         frame.vis_bary = np.empty((h, w, 2), real)
         cl.enqueue_copy(self.queue, frame.color, color)
-        vis_tri, vis_bary = ops.resolve_visibility(self.kernels, self.queue, ds, self.frame_buffers, vis)
+        vis_tri, vis_bary = stages.resolve_visibility(self._context(ds), vis)
         cl.enqueue_copy(self.queue, frame.vis_tri, vis_tri)
         cl.enqueue_copy(self.queue, frame.vis_bary, vis_bary)
         frame.vis_bary[frame.vis_tri < 0] = 0          # background: no barycentrics were written

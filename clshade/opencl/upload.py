@@ -1,20 +1,30 @@
 """The scene on the device: SceneBuffers uploaded as OpenCL buffers (only those the features
-need), and the frame buffers reused from frame to frame. ``ops.py``'s stages read both."""
+need) with the per-upload values the kernels take (sizes, the run-time vector, each stage's
+build options), all by the kernels' argument names; and the frame buffers reused from frame to
+frame. The stages (stages.py) bind a kernel's arguments from ``DeviceScene.args`` by name."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 import pyopencl as cl
+import pyopencl.cltypes as cltypes
 
-from .features import FeatureSet, runtime_vector
-from ..scene.lights import material_ranges
-from .pack import pack_fog, pack_light_bounds, pack_lights, pack_materials, pack_params, saturate
 from ..scene import FogMode, Projection, SceneBuffers
+from ..scene.lights import material_ranges
 from ..scene.textures import NUM_SLOTS, decode_lut
+from .features import STAGES, TILE, FeatureSet, runtime_vector, stage_options
+from .pack import pack_fog, pack_light_bounds, pack_lights, pack_materials, pack_params, saturate
 
 MF = cl.mem_flags
+
+# Every buffer the scene may upload, by the kernels' argument names; one the features leave out
+# is bound to a small dummy buffer (its kernel reads it only in code that the build leaves out).
+SCENE_BUFFERS = ("pos", "tris", "nrm", "colors", "vertex_material", "tri_material", "tri_shading",
+                 "tri_double_sided", "materials", "lights", "mat_ranges", "light_bounds", "params", "fog",
+                 "uv", "texels", "levels", "bindings", "mat_slots", "lut", "clusters")
 
 
 def raster_lanes(lanes: int, double: bool) -> int:
@@ -44,33 +54,55 @@ def rows4(vectors: np.ndarray, dtype) -> np.ndarray:
 # Upload: SceneBuffers -> device buffers, only those the features need
 # ------------------------------------------------------------------------------------------------
 
-@dataclass
+@dataclass(frozen=True)
 class DeviceScene:
     fs: FeatureSet
-    nv: int
-    nt: int
-    width: int
-    height: int
-    buffers: dict                  # name -> cl.Buffer (absent: not uploaded)
-    rt: np.ndarray                 # int16 runtime vector
-    view_proj: np.ndarray          # (16,) float32 row-major: eye-relative world -> clip
-    key_min: float                 # depth keys below it lie beyond the far plane
-    fog_n: int                     # fog table size (0 = exact)
     lanes: int                     # elements per work-item of the vector stages (-DLANES)
-    uploaded_bytes: int = 0
-    dummy: cl.Buffer = None
-    memo: dict = field(default_factory=dict)   # what the host computes once per upload (ops.py)
+    args: dict                     # kernel argument name -> buffer or value (see upload)
+    options: dict                  # stage -> its build options (features, lanes, device)
+    uploaded_bytes: int
+    small_area: int                # setup rasterizes triangles of at most this many pixels' box (stages.py)
 
-    def get(self, name: str) -> cl.Buffer:
-        return self.buffers.get(name, self.dummy)
+    @property
+    def nv(self) -> int:
+        return int(self.args["nv"])
+
+    @property
+    def nt(self) -> int:
+        return int(self.args["nt"])
+
+    @property
+    def width(self) -> int:
+        return int(self.args["width"])
+
+    @property
+    def height(self) -> int:
+        return int(self.args["height"])
+
+    @property
+    def npix(self) -> int:
+        return int(self.args["npix"])
+
+    @property
+    def tiles(self) -> tuple:
+        """(tiles across, tiles down) of TILE x TILE pixels over the image."""
+        return int(self.args["tiles_x"]), -(-self.height // TILE)
 
     @property
     def raster_lanes(self) -> int:
         return raster_lanes(self.lanes, self.fs.double)
 
+    def buffer(self, name: str) -> cl.Buffer:
+        return self.args[name]
 
-def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: FeatureSet,
-           lanes: int) -> DeviceScene:
+    def with_buffer(self, name: str, buf: cl.Buffer) -> "DeviceScene":
+        """The same scene with one more buffer (the clusters' records, made on the device)."""
+        return dataclasses.replace(self, args={**self.args, name: buf})
+
+
+def upload(ctx: cl.Context, scene: SceneBuffers, fs: FeatureSet, lanes: int, small_area: int) -> DeviceScene:
+    """The buffers the features need, and the values every frame binds; ``small_area``: the
+    largest box (in pixels) of a triangle that setup rasterizes itself (stages.small_area)."""
     real = np.float64 if fs.double else np.float32
     cam = scene.camera
     s = scene.settings
@@ -97,29 +129,33 @@ def upload(ctx: cl.Context, queue: cl.CommandQueue, scene: SceneBuffers, fs: Fea
     put("materials", pack_materials(scene, real))
     lights = pack_lights(scene, real)
     put("lights", lights)
+    n_bounds = 0
     if fs.light_ranges:                       # light culling: each material's ranges; the tiles' bounds
         put("mat_ranges", saturate(material_ranges(scene) ** 2, real))
     if fs.light_tiles:
-        put("light_bounds", pack_light_bounds(lights[:scene.num_lights], scene.light_counts(), lanes, real))
+        bounds = pack_light_bounds(lights[:scene.num_lights], scene.light_counts(), lanes, real)
+        put("light_bounds", bounds)
+        n_bounds = bounds.shape[1]
     put("params", pack_params(scene, real))
-    fog_rec, fog_n = pack_fog(scene, real)
     if fs.fog_mode != FogMode.NONE:
-        put("fog", fog_rec)
+        put("fog", pack_fog(scene, real))
     _upload_textures(put, scene, fs, real)
 
-    key_min = 1.0 / cam.far if cam.projection == Projection.PERSPECTIVE else 0.0
     uploaded = sum(x.size for x in b.values())
-    return DeviceScene(fs=fs, nv=scene.num_vertices, nt=scene.num_triangles, width=s.width,
-                       height=s.height, buffers=b, rt=runtime_vector(fs),
-                       view_proj=cam.clip_matrix().astype(np.float32).ravel(), key_min=key_min, fog_n=fog_n, lanes=lanes,
-                       uploaded_bytes=uploaded, dummy=_buf(ctx, np.zeros(16, np.float64)))
-
-
-TEXTURE_BUFFERS = ("uv", "texels", "levels", "bindings", "mat_slots", "lut")     # texture.h's order
-
-
-def texture_args(ds: "DeviceScene") -> list:
-    return [ds.get(name) for name in TEXTURE_BUFFERS]
+    dummy = _buf(ctx, np.zeros(16, np.float64))
+    args = {name: b.get(name, dummy) for name in SCENE_BUFFERS}
+    args.update(
+        nv=np.int32(scene.num_vertices), nt=np.int32(scene.num_triangles), width=np.int32(s.width),
+        height=np.int32(s.height), npix=np.int32(s.width * s.height), tiles_x=np.int32(-(-s.width // TILE)),
+        n_tiles=np.int32(-(-s.width // TILE) * -(-s.height // TILE)), n_bounds=np.int32(n_bounds),
+        fog_table_size=np.int32(fs.fog_table_size),
+        key_min=np.float32(1.0 / cam.far if cam.projection == Projection.PERSPECTIVE else 0.0),  # beyond the far plane
+        view_proj=cltypes.make_float16(*[float(x) for x in cam.clip_matrix().astype(np.float32).ravel()]),
+        rt=cltypes.make_int16(*[int(x) for x in runtime_vector(fs)]), dummy=dummy)
+    options = {stage: stage_options(fs, stage)
+               + (f"-DLANES={raster_lanes(lanes, fs.double) if stage == 'raster' else lanes}",)
+               + ((f"-DSMALL_AREA={small_area}",) if stage == "setup" else ()) for stage in STAGES}
+    return DeviceScene(fs=fs, lanes=lanes, args=args, options=options, uploaded_bytes=uploaded, small_area=small_area)
 
 
 def _upload_textures(put, scene: SceneBuffers, fs: FeatureSet, real):

@@ -1,4 +1,4 @@
-"""The float64 NumPy reference: SPEC sections 1-4, written to be read.
+"""The float64 NumPy reference: docs/spec.md §1-4, written to be read.
 
 It shares nothing with the kernels but SceneBuffers. Parity tests compare the two.
 
@@ -6,7 +6,7 @@ It shares nothing with the kernels but SceneBuffers. Parity tests compare the tw
 - ``fog_factor(fog, z)``: exact fog.
 - ``shade_visibility(scene, vis_tri, vis_bary)``: the image for a given visibility buffer,
   in any shading mode, with fog.
-- ``rasterize(scene)``: the reference rasterizer (reference_raster.py), which snaps and clips
+- ``rasterize(scene)``: the reference rasterizer (raster.py), which snaps and clips
   as the kernels do, so that coverage is compared pixel for pixel.
 - ``render(scene)``: both.
 """
@@ -51,7 +51,7 @@ def _power(base, exponent):
 def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
              model: LightModel | None = None, clamp: bool = True, mat_index=None) -> np.ndarray:
     """i_tot at points p (world space) with unit normals n and unit view vectors v, clamped
-    (``clamp=False``: the factor A of SPEC section 7, each light's share capped at A_CAP).
+    (``clamp=False``: the factor A of docs/spec.md §7, each light's share capped at A_CAP).
 
     All arguments are arrays over the same points: p, n, v, m_* of shape (N, 3); m_shi (N,);
     mat_index (N,): the points' materials, whose ranges light culling uses (None: the scene's).
@@ -227,7 +227,7 @@ def _textured(mats, tex: dict, sel):
 
 
 def _separate(p, n, v, mats, t_has, scene, mat_index):
-    """SPEC section 7 for Gouraud and flat: (E + S clamped, A) where the diffuse colour is
+    """docs/spec.md §7 for Gouraud and flat: (E + S clamped, A) where the diffuse colour is
     textured (t_has), (the colour, 0) elsewhere."""
     amb, diff, spec, emi, shi = mats
     zero, one = np.zeros_like(amb), np.ones_like(amb)
@@ -246,7 +246,7 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
 
     ``shading`` forces one mode for every triangle (the report's exact image is Phong);
     ``fog_table_n`` >= 2 models table fog instead of exact fog; ``texture_filter``: a
-    TextureFilter, or reference_texture.FOOTPRINT for the exact footprint mean (None: the
+    TextureFilter, or texture.FOOTPRINT for the exact footprint mean (None: the
     scene's filter).
     """
     h, w = vis_tri.shape
@@ -292,7 +292,7 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
             mats = _materials(scene, mat, _vertex_colors(scene, idx))
             es, a = _separate(pv, n, v, mats, t_has[sel], scene, mat)             # clamped, then interpolated
             c_sum += bary[sel, k:k + 1] * (es + t_diff[sel] * a)
-        color[sel] = np.clip(c_sum, 0.0, 1.0)                               # E + S + t A (SPEC 7)
+        color[sel] = np.clip(c_sum, 0.0, 1.0)                               # E + S + t A (docs/spec.md §7)
 
     sel = modes == ShadingMode.FLAT
     if np.any(sel):
@@ -322,7 +322,7 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
 
 
 def display(scene: SceneBuffers, color: np.ndarray) -> np.ndarray:
-    """The display transform (SPEC section 5): none, or sRGB's transfer function."""
+    """The display transform (docs/spec.md §5): none, or sRGB's transfer function."""
     if scene.settings.display == Display.SRGB:
         return srgb_encode(color)
     return color

@@ -1,4 +1,4 @@
-"""The float64 reference of texture sampling (SPEC section 7), written to be read.
+"""The float64 reference of texture sampling (docs/spec.md §7), written to be read.
 
 - ``st_at(scene, tri, px, py)``: st and its derivatives per pixel step, exactly, from the
   triangle's clip-space corners (2D homogeneous interpolation).

@@ -47,7 +47,7 @@ class Settings:
     exposure: float = 0.0        # EV: i_tot is multiplied by 2^EV before the clamp
     display: Display = Display.NONE
     texture_filter: TextureFilter = TextureFilter.TRILINEAR
-    light_cull: bool = False     # skip a positional light where it adds under half a step (pack.py)
+    light_cull: bool = False     # skip a positional light where it adds under half a step (lights.py)
 
 
 MAX_SIDE = 16384                   # the largest image side, and
@@ -103,7 +103,7 @@ class SceneBuffers:
     # --- view and settings --------------------------------------------------------------------
     camera: Camera
     settings: Settings = field(default_factory=Settings)
-    # --- textures (SPEC section 7) ------------------------------------------------------------
+    # --- textures (docs/spec.md §7) ------------------------------------------------------------
     uv: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.float32))  # (V, 2) float32 st, or (0, 2)
     textures: Textures | None = None   # images, mip chains and bindings; None: no textures
     # --- names, for messages and `clshade info` -------------------------------------------------
@@ -126,8 +126,12 @@ class SceneBuffers:
     def num_lights(self) -> int:
         return len(self.light_type)
 
-    def light_counts(self) -> dict:
-        return {t.name.lower(): int(np.sum(self.light_type == t)) for t in LightType}
+    def light_counts(self) -> tuple:
+        """The number of lights of each LightType, indexed by it (the lights are stored so)."""
+        return tuple(int(np.sum(self.light_type == t)) for t in LightType)
+
+    def light_counts_by_name(self) -> dict:
+        return {t.name.lower(): n for t, n in zip(LightType, self.light_counts())}
 
     def with_settings(self, **changes) -> "SceneBuffers":
         return dataclasses.replace(self, settings=dataclasses.replace(self.settings, **changes))
@@ -171,7 +175,7 @@ class SceneBuffers:
 
     def with_camera(self, camera: Camera, width: int | None = None, height: int | None = None) -> "SceneBuffers":
         """The scene seen from ``camera`` (at another image size if given). The headlight, which
-        sits at the eye (SPEC section 5), moves with the camera."""
+        sits at the eye (docs/spec.md §5), moves with the camera."""
         scene = dataclasses.replace(self, camera=camera)
         if width is not None:
             scene = scene.with_settings(width=int(width), height=int(height))

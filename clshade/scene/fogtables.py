@@ -1,7 +1,7 @@
 """Fog factor tables: their range, their interpolation error bound, and the size a tolerance needs.
 
 A table of N samples of f, evenly spaced over the distances the camera can see [z0, z1]
-(SPEC section 4), is looked up with linear interpolation. For a function with a continuous
+(docs/spec.md §4), is looked up with linear interpolation. For a function with a continuous
 second derivative, linear interpolation on a step h errs by at most h^2/8 max|f''| (the
 classic bound), so:
 
@@ -34,7 +34,7 @@ def table_range(camera: Camera, fog: Fog) -> tuple[float, float]:
 
 def fitted_fog(fog: Fog, camera: Camera, positions) -> Fog:
     """Fog parameters fitted to the depths [z_near, z_far] at which the camera sees the scene's
-    vertices (SPEC section 5): linear start = z_near, end = z_far; exp density 2 / z_far;
+    vertices (docs/spec.md §5): linear start = z_near, end = z_far; exp density 2 / z_far;
     exp2 density sqrt(2) / z_far (f at the far side is e^-2)."""
     import dataclasses
 

@@ -1,4 +1,4 @@
-"""Textures as the kernels read them (SPEC section 7): images with their mip chains, and the
+"""Textures as the kernels read them (docs/spec.md §7): images with their mip chains, and the
 bindings that say how a material's input reads one.
 
     tb = TextureBuilder()
@@ -224,7 +224,7 @@ class TextureBuilder:
 
 
 def mean_slot_warnings(scene) -> tuple:
-    """SPEC section 7: a textured specular colour, emission or roughness in Gouraud or flat
+    """docs/spec.md §7: a textured specular colour, emission or roughness in Gouraud or flat
     shading takes its mean; one line per slot, with the count of materials and the first."""
     tex = scene.textures
     if tex is None or not tex.num_bindings or not scene.num_triangles:

@@ -88,7 +88,7 @@ def _decode(path: str):
 
 
 def decodes(color_space: str, eight_bit_rgb: bool) -> bool:
-    """SPEC section 7: sRGB decodes, raw does not, auto decodes 8-bit RGB(A) images."""
+    """docs/spec.md §7: sRGB decodes, raw does not, auto decodes 8-bit RGB(A) images."""
     return color_space == "sRGB" or (color_space == "auto" and eight_bit_rgb)
 
 

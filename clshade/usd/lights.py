@@ -1,4 +1,4 @@
-"""UsdLux lights -> the lecture's Light (SPEC section 5); dome lights -> global ambient.
+"""UsdLux lights -> the lecture's Light (docs/spec.md §5); dome lights -> global ambient.
 
 UsdLux intensities are physical; Storm's UsdPreviewSurface divides Lambert by pi, so a light's
 colour is color * intensity * 2^exposure (* area unless normalized) / pi: a real asset lit by

@@ -15,6 +15,7 @@ import numpy as np
 from pxr import UsdShade
 
 from ..scene import Material
+from ..scene.materials import preview_surface
 from .images import image_mean
 from .mtlx import MtlxMaterials
 from .reader import Reader, kind_of
@@ -81,7 +82,7 @@ class Inputs:
         return {k: v for k, v in self.sources.items() if isinstance(v, TextureSource)}
 
     def _texture_mean(self, src: TextureSource) -> np.ndarray | None:
-        """The texture's mean value: scale * decoded texel + bias (SPEC section 7)."""
+        """The texture's mean value: scale * decoded texel + bias (docs/spec.md §7)."""
         c = image_mean(self.rd, self.material, src.resolved, src.asset, src.color_space) if (src.resolved or src.asset) else None
         if c is None:
             return None
@@ -105,7 +106,7 @@ class MaterialRecord:
 
 
 def material_record(rd: Reader, material) -> MaterialRecord:
-    """A bound material prim's record. UsdPreviewSurface as Storm reads it (SPEC section 5):
+    """A bound material prim's record. UsdPreviewSurface as Storm reads it (docs/spec.md §5):
     with the metallic workflow the diffuse colour is scaled by (1 - metallic); clshade:
     overrides are exact; textured inputs become slots (texture_slots.py)."""
     prim = material.GetPrim()
@@ -125,13 +126,10 @@ def material_record(rd: Reader, material) -> MaterialRecord:
         roughness = float(inputs.value(shader, "roughness", 0.5))
         metallic = float(np.clip(inputs.value(shader, "metallic", 0.0), 0.0, 1.0))
         specular_workflow = int(inputs.value(shader, "useSpecularWorkflow", 0)) == 1
-        if specular_workflow:
-            specular = tuple(float(x) for x in inputs.value(shader, "specularColor", (0.0, 0.0, 0.0)))
-            kd = 1.0
-        else:
-            specular = tuple(0.04 * (1 - metallic) + c * metallic for c in diffuse)
-            kd = 1.0 - metallic                                  # Storm: d *= 1 - metallic
-        shininess = (1 - float(np.clip(roughness, 0.0, 1.0))) * 120 + 8      # Storm's mapping
+        authored_specular = tuple(float(x) for x in inputs.value(shader, "specularColor", (0.0, 0.0, 0.0)))
+        surface = preview_surface(diffuse, emissive, metallic=metallic, roughness=roughness,
+                                  specular=authored_specular, specular_workflow=specular_workflow)
+        specular, shininess, kd = surface.specular, surface.shininess, surface.diffuse_scale
         reader = inputs.primvar_reader("diffuseColor")
         if reader is not None and reader[0] and overrides["diffuse"] is None:
             fallback = (0.0, 0.0, 0.0) if reader[1] is None else tuple(np.resize(reader[1], 3).astype(float))
@@ -144,7 +142,7 @@ def material_record(rd: Reader, material) -> MaterialRecord:
                                               "opacityThreshold": threshold},
                               specular_workflow=specular_workflow, overrides=overrides,
                               normal_map=isinstance(resolve(rd, shader, "normal"), TextureSource))
-        diffuse = tuple(c * kd for c in diffuse)
+        diffuse = surface.diffuse
         sources = inputs.sources
     rec = [diffuse, diffuse, specular, emissive, shininess]
     for i, k in enumerate(("ambient", "diffuse", "specular", "emissive", "shininess")):

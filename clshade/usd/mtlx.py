@@ -24,6 +24,7 @@ import numpy as np
 from pxr import Sdf
 
 from ..scene import Material
+from ..scene.materials import preview_surface
 from .images import image_mean
 from .sources import PrimvarSource, TextureSource
 from .texture_slots import preview_slots
@@ -98,9 +99,7 @@ class MtlxMaterials:
         diffuse = diffuse * (1 - t) + np.asarray(v.get("transmissionColor", (1.0, 1.0, 1.0)), np.float64) * t
         emissive = np.asarray(v["emissiveColor"], np.float64) * float(v.get("emissiveWeight", 1.0))
         metallic = float(np.clip(v["metallic"], 0, 1))
-        specular = 0.04 * (1 - metallic) + diffuse * metallic
-        shininess = (1 - float(np.clip(v["roughness"], 0, 1))) * 120 + 8          # Storm's mapping
-        kd = diffuse * (1 - metallic)
+        surface = preview_surface(diffuse, emissive, metallic=metallic, roughness=v["roughness"])
         weight = float(v.get("diffuseWeight", 1.0))
         slots = preview_slots(self.rd, binding_prim, {k: s for k, s in tex.items() if k != "transmissionColor"},
                               {"diffuseColor": v["diffuseColor"], "metallic": metallic,
@@ -108,8 +107,8 @@ class MtlxMaterials:
                               specular_workflow=False, overrides={},
                               diffuse_k=(weight * (1 - t),) * 3,
                               diffuse_c=tuple(np.asarray(v.get("transmissionColor", (1.0, 1.0, 1.0)), np.float64) * t))
-        return Material(ambient=tuple(kd), diffuse=tuple(kd), specular=tuple(specular), emissive=tuple(emissive),
-                        shininess=shininess, name=f"{target} ({os.path.basename(file)})"), slots
+        return Material(ambient=surface.diffuse, diffuse=surface.diffuse, specular=surface.specular,
+                        emissive=surface.emissive, shininess=surface.shininess, name=f"{target} ({os.path.basename(file)})"), slots
 
     def _document(self, file: str, prim):
         if file not in self.docs:

@@ -53,7 +53,7 @@ class Reader:
 
     def warn(self, kind: str, prim, detail: str = ""):
         """Note an approximation: one line per ``kind`` in the end, with a count and the first
-        prim (SPEC section 6: a scene of real assets prints a handful of lines)."""
+        prim (docs/spec.md §6: a scene of real assets prints a handful of lines)."""
         entry = self.kinds.setdefault(kind, [0, str(prim.GetPath()) if prim else "", detail])
         entry[0] += 1
 
@@ -197,7 +197,7 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
         check_resolution(w, h)
     except ValueError as e:
         rd.error(prim, "resolution", str(e))
-    d = Fog()                                        # the defaults, stated once in scene.py
+    d = Fog()                                        # the defaults, stated once in clshade/scene/buffers.py
     fog = Fog(
         mode=token(rd, prim, "clshade:fog:mode", FogMode, d.mode),
         color=rd.color(prim, "clshade:fog:color", d.color),

@@ -4,7 +4,7 @@
 
 follows UsdShade's value-producing attributes (the input itself, a connection to the Material's
 interface, a node's output) and describes the producer as plain data: no ``pxr`` object is kept,
-so the texture stage (SPEC section 7) can be built on these records alone.
+so the texture stage (docs/spec.md §7) can be built on these records alone.
 """
 
 from __future__ import annotations

@@ -1,21 +1,10 @@
 """Textured shader inputs -> the lecture's material slots, and the slots -> Textures.
 
-A slot is affine in one texture's value v (SPEC sections 5 and 7): ``slot = k * v + c``, so
-that the material's own mapping (Storm's (1 - metallic) on the diffuse colour, the specular
+A slot is affine in one texture's value v, ``slot = k * v + c``, so that the material's own
+mapping (clshade/scene/materials.py: Storm's (1 - metallic) on the diffuse colour, the specular
 colour of the metallic workflow, shininess from roughness) folds into the binding, and the
-kernels sample one texture per slot:
-
-| textured input | slot = k v + c |
-|---|---|
-| diffuseColor | diffuse: (1 - metallic) v; specular (metallic workflow): metallic v + 0.04 (1 - metallic) |
-| metallic | diffuse: D - D v; specular: (D - 0.04) v + 0.04 (D the diffuse colour) |
-| specularColor (specular workflow) | specular: v |
-| emissiveColor | emissive: v |
-| roughness | shininess: 128 - 120 v (Storm's (1 - r) 120 + 8) |
-| opacity, with opacityThreshold > 0 | opacity: v (a cutout below the threshold) |
-
-Where two textures would multiply (a textured diffuseColor and metallic), metallic takes its
-mean, with a warning.
+kernels sample one texture per slot. Where two textures would multiply (a textured diffuseColor
+and metallic), metallic takes its mean, with a warning.
 """
 
 from __future__ import annotations
@@ -24,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..scene.materials import textured_slots
 from ..scene.textures import Channel, TextureBuilder, TextureSlot, Textures, Wrap, no_textures
 from .images import decodes, mip_levels, read_image
 from .sources import TextureSource
@@ -41,38 +31,20 @@ class SlotSpec:
     threshold: float = 0.0
 
 
-def _t3(x) -> tuple:
-    return tuple(float(v) for v in np.resize(np.asarray(x, np.float64), 3))
-
-
 def preview_slots(rd, prim, tex: dict, const: dict, *, specular_workflow: bool, overrides: dict,
                   diffuse_k=(1.0, 1.0, 1.0), diffuse_c=(0.0, 0.0, 0.0), normal_map: bool = False) -> dict:
     """{TextureSlot: SlotSpec} of a surface whose textured inputs are ``tex`` ({input name:
     TextureSource}); ``const``: every input's constant (a texture's mean where textured);
     the diffuse colour is ``diffuse_k * diffuseColor + diffuse_c`` (MaterialX's weights);
     ``normal_map``: its normal is textured (warned of, not applied)."""
-    D = np.asarray(const["diffuseColor"], np.float64) * diffuse_k + diffuse_c
-    m = float(np.clip(const.get("metallic", 0.0), 0.0, 1.0))
-    dk, dc = np.asarray(diffuse_k, np.float64), np.asarray(diffuse_c, np.float64)
-    out = {}
-    if "diffuseColor" in tex:
-        if "metallic" in tex and not specular_workflow:
-            rd.warn("materials with a textured diffuseColor and metallic (the metallic texture's mean used)", prim)
-        kd = 1.0 if specular_workflow else 1.0 - m
-        out[TextureSlot.DIFFUSE] = SlotSpec(tex["diffuseColor"], _t3(dk * kd), _t3(dc * kd))
-        if not specular_workflow and m > 0:
-            out[TextureSlot.SPECULAR] = SlotSpec(tex["diffuseColor"], _t3(dk * m), _t3(0.04 * (1 - m) + dc * m))
-    elif "metallic" in tex and not specular_workflow:
-        out[TextureSlot.DIFFUSE] = SlotSpec(tex["metallic"], _t3(-D), _t3(D))
-        out[TextureSlot.SPECULAR] = SlotSpec(tex["metallic"], _t3(D - 0.04), _t3(0.04))
-    if specular_workflow and "specularColor" in tex:
-        out[TextureSlot.SPECULAR] = SlotSpec(tex["specularColor"], _t3(1), _t3(0))
-    if "emissiveColor" in tex:
-        out[TextureSlot.EMISSIVE] = SlotSpec(tex["emissiveColor"], _t3(const.get("emissiveWeight", 1.0)), _t3(0))
-    if "roughness" in tex:
-        out[TextureSlot.SHININESS] = SlotSpec(tex["roughness"], _t3(-120), _t3(128))
-    if "opacity" in tex and float(const.get("opacityThreshold", 0.0)) > 0:
-        out[TextureSlot.OPACITY] = SlotSpec(tex["opacity"], _t3(1), _t3(0), float(const["opacityThreshold"]))
+    if "diffuseColor" in tex and "metallic" in tex and not specular_workflow:
+        rd.warn("materials with a textured diffuseColor and metallic (the metallic texture's mean used)", prim)
+    threshold = float(const.get("opacityThreshold", 0.0))
+    textured = {name for name in tex if name != "opacity" or threshold > 0}
+    affine = textured_slots(textured, const, specular_workflow=specular_workflow, diffuse_k=diffuse_k,
+                            diffuse_c=diffuse_c, emissive_k=float(const.get("emissiveWeight", 1.0)))
+    out = {slot: SlotSpec(tex[f.input], f.k, f.c, threshold if slot == TextureSlot.OPACITY else 0.0)
+           for slot, f in affine.items()}
     if normal_map:
         rd.warn("normal maps (not applied: the mesh's normals used)", prim)
     overridden = {"diffuse": TextureSlot.DIFFUSE, "ambient": TextureSlot.DIFFUSE, "specular": TextureSlot.SPECULAR,

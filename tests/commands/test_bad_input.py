@@ -1,4 +1,4 @@
-"""Bad and hostile input (SPEC section 6): one line naming file, prim and attribute, exit status
+"""Bad and hostile input (docs/spec.md §6): one line naming file, prim and attribute, exit status
 2, no traceback, no file written or replaced; or rendered with one warning per kind. One test
 per class of defect, and a hypothesis fuzz test over every attribute clshade reads."""
 import os

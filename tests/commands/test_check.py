@@ -1,4 +1,4 @@
-"""`clshade check`: every stiff case passes SPEC section 1's precision clause with finite pixels,
+"""`clshade check`: every stiff case passes docs/spec.md §1's precision clause with finite pixels,
 and the naive formulation fails where it should (so the check can tell the two apart)."""
 import json
 

@@ -1,4 +1,4 @@
-"""Back-face culling by cluster (clusters.py, clusters.cl, setup.cl): a cluster is culled only
+"""Back-face culling by cluster (clshade/opencl/clusters.py, cl/clusters.cl, cl/setup.cl): a cluster is culled only
 where every one of its triangles faces away from the eye by the margin, and culling changes no
 pixel."""
 import re
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from clshade.opencl import clusters, upload as device_scene, stages as ops
+from clshade.opencl import clusters, stages
 from clshade.opencl.features import features_of
 from clshade.scene.generate import make_scene, sphere_scene, uv_sphere
 from clshade.opencl.layout import ClusterRecord
@@ -19,11 +19,10 @@ SUN = Light(LightType.DIRECTIONAL, direction=(-0.3, -0.5, -1))
 
 def kernel_records(renderer, scene) -> np.ndarray:
     fs = features_of(scene)
-    ds = device_scene.upload(renderer.context, renderer.queue, scene, fs, renderer.vector_width(False))
-    ops.cluster_bounds(renderer.kernels, renderer.queue, ds)
+    ds = renderer._upload(scene, fs, renderer.lanes(False))
     out = np.empty((-(-scene.num_triangles // clusters.CLUSTER), ClusterRecord.STRIDE), np.float32)
     import pyopencl as cl
-    cl.enqueue_copy(renderer.queue, out, ds.buffers["clusters"])
+    cl.enqueue_copy(renderer.queue, out, ds.buffer("clusters"))
     return out
 
 

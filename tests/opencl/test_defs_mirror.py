@@ -44,10 +44,19 @@ def test_record_layouts_match_kernel_defines():
 
 
 def test_runtime_fields_match_kernel():
-    from clshade.opencl.features import RT_FIELDS
+    from clshade.opencl.features import RT_FIELDS, RT_LIGHT_TYPES
     text = (kernel_dir() / "defs.h").read_text()
+    assert len(scene.LightType) <= RT_LIGHT_TYPES and RT_LIGHT_TYPES + len(RT_FIELDS) <= 16
     for i, field in enumerate(RT_FIELDS):
-        assert f"#define RT_{field.upper()} s{i:x}" in text.replace("s10", "sa")
+        assert f"#define RT_{field.upper()} s{RT_LIGHT_TYPES + i:x}" in text
+
+
+def test_every_light_type_is_in_the_kernels_list():
+    """defs.h LIGHT_TYPES lists every LightType, in the enum's order (the order lights are stored)."""
+    text = (kernel_dir() / "defs.h").read_text()
+    positional = re.search(r"#define POSITIONAL_LIGHT_TYPES\(X\) (.*)", text).group(1)
+    every = re.search(r"#define LIGHT_TYPES\(X\) (.*)", text).group(1).replace("POSITIONAL_LIGHT_TYPES(X)", positional)
+    assert re.findall(r"X\(LIGHT_(\w+)\)", every) == [t.name for t in scene.LightType]
 
 
 def test_scene_is_frozen():

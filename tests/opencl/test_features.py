@@ -1,6 +1,7 @@
 """What a scene does not need is not compiled, uploaded or run; programs are cached."""
 
-from clshade.opencl import upload as device_scene
+from clshade.opencl import stages
+from clshade.opencl.upload import upload
 from clshade.opencl.features import defines, features_of, stage_options
 from clshade.scene import FogMode, Light, LightType, Material, ShadingMode
 
@@ -15,21 +16,23 @@ def test_one_light_scene_leaves_terms_out():
     s = sphere_scene([DIR], Material(specular=(0, 0, 0)))
     fs = features_of(s)
     d = defines(fs)
-    assert d["NUM_DIRECTIONAL"] == "1" and d["NUM_POINT"] == "0" and d["NUM_SPOT"] == "0"
+    assert d["NUM_LIGHTS_0"] == "1" and d["NUM_LIGHTS_1"] == "0" and d["NUM_LIGHTS_2"] == "0"
     for flag in ("HAS_SPECULAR", "HAS_ATTENUATION", "HAS_LIGHT_AMBIENT", "HAS_EMISSION", "TWO_SIDED",
                  "VERTEX_COLOR"):
         assert d[flag] == "0", flag
     assert d["FOG_MODE"] == "0"
     generic = defines(features_of(s, specialize=False))
-    assert generic["NUM_DIRECTIONAL"].startswith("rt.") and generic["HAS_SPECULAR"] == "1"
+    assert generic["NUM_LIGHTS_0"].startswith("rt.") and generic["HAS_SPECULAR"] == "1"
 
 
 def test_stages_and_buffers_left_out(renderer):
     flat = sphere_scene([DIR], shading=ShadingMode.FLAT)
     f = renderer.render(flat)
     assert "light_faces" in f.stages and "light_vertices" not in f.stages and "fog_table" not in f.stages
-    ds = device_scene.upload(renderer.context, renderer.queue, flat, features_of(flat), renderer.vector_width())
-    assert "nrm" not in ds.buffers and "colors" not in ds.buffers and "tri_shading" not in ds.buffers
+    ds = upload(renderer.context, flat, features_of(flat), renderer.lanes(), stages.small_area(renderer.device))
+    dummy = ds.args["dummy"]
+    assert ds.buffer("nrm") is dummy and ds.buffer("colors") is dummy and ds.buffer("tri_shading") is dummy
+    assert ds.buffer("pos") is not dummy
     foggy = sphere_scene([DIR]).with_fog(mode=FogMode.EXP, table_size=64)
     f = renderer.render(foggy)
     assert "fog_table" in f.stages and "light_vertices" not in f.stages and "light_faces" not in f.stages
@@ -78,7 +81,7 @@ def test_shared_integer_exponents_become_constants():
 def test_colour_stages_flush_denormals_and_coverage_stages_do_not():
     """Denormal floats (under 1.2e-38) add nothing to a colour and cost a microcode assist on
     x86, so the colour stages flush them; the coverage stages keep IEEE arithmetic, which
-    reference_raster.py repeats bit for bit."""
+    clshade/reference/raster.py repeats bit for bit."""
     fs = features_of(sphere_scene([DIR]))
     for stage in ("light", "shade", "fog", "light_tiles"):
         assert "-cl-denorms-are-zero" in stage_options(fs, stage), stage

@@ -155,7 +155,7 @@ def test_step_fog_is_a_step():
 
 @pytest.mark.parametrize("mode", [FogMode.LINEAR, FogMode.EXP, FogMode.EXP2])
 def test_fog_fitted_to_the_scene(mode):
-    """SPEC section 5: fog switched on without parameters is fitted to the depths the camera
+    """docs/spec.md §5: fog switched on without parameters is fitted to the depths the camera
     sees, [z_near, z_far]: linear start/end there, exp 2/z_far, exp2 sqrt(2)/z_far (f = e^-2)."""
     s = floor_scene(Fog())
     fog = fogtables.fitted_fog(Fog(mode=mode, distance=FogDistance.DEPTH), s.camera, s.positions)

@@ -40,7 +40,7 @@ def test_a_build_names_no_path(renderer, kernels_at, monkeypatch):
     build = cl.Program.build
     monkeypatch.setattr(cl.Program, "build", lambda self, options=(), **kw: seen.append(list(options))
                         or build(self, options=options, **kw))
-    kernels.Kernels(renderer.context, renderer.device)._build(kernels.source("transform")[0], ("-DLANES=4",))
+    kernels.Programs(renderer.context, renderer.device)._build(kernels.source("transform")[0], ("-DLANES=4",))
     assert seen and not any(str(d) in o or o.startswith("-I") for o in seen[0])
 
 
@@ -62,7 +62,7 @@ def test_a_changed_kernel_tree_is_built_anew(renderer, kernels_at):
     from clshade.opencl.renderer import Renderer
     from clshade.scene import Light, LightType, Material
     scene = quad_scene([Light(LightType.POINT, position=(0, 0, 2))], Material(diffuse=(0.8, 0.8, 0.8)), size=(32, 24))
-    renderer = Renderer(lanes=renderer.vector_width())      # the width fixed: no probe of the copies
+    renderer = Renderer(lanes=renderer.lanes())      # the width fixed: no probe of the copies
     kernels_at("before")
     before = renderer.render(scene).image
     shade = kernels_at("after") / "shade.cl"

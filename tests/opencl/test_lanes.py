@@ -169,8 +169,8 @@ kernel void masks(global const uint *pattern, global int *out)
 def test_any_all_and_lane_bits_read_every_lane(renderer, lanes):
     """ANY, ALL and LANE_BITS (lanes.h: one instruction where the target has one, else a fold
     of the lanes) against the bits they were made from, for 32- and 64-bit masks."""
-    if lanes > renderer.vector_width():
-        pytest.skip(f"the probe picked width {renderer.vector_width()} on this device")
+    if lanes > renderer.lanes():
+        pytest.skip(f"the probe picked width {renderer.lanes()} on this device")
     ctx, q = renderer.context, renderer.queue
     prog = cl.Program(ctx, MASK_SOURCE).build(options=[f"-I{kernel_dir()}", f"-DLANES={lanes}"])
     full = (1 << lanes) - 1

@@ -87,7 +87,7 @@ def _with_dim_material(scene):
 
 def test_each_material_culls_by_its_own_range(renderer, monkeypatch):
     """A light's range for a material bounds what it adds to that material: a dim material
-    culls a light nearer than the scene's brightest one does (pack.py material_ranges), and the
+    culls a light nearer than the scene's brightest one does (clshade/scene/lights.py material_ranges), and the
     kernels cull each point by its own material's range, as the reference does."""
     from clshade.reference import shading as reference
     scene = _with_dim_material(floor_scene(lamps(), material=MAT, size=(160, 120), extent=(10.0, 60.0),

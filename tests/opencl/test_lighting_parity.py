@@ -165,7 +165,7 @@ def test_mixed_shading_modes_in_one_scene(renderer, specialize):
 @pytest.mark.parametrize("mode", list(ShadingMode))
 @pytest.mark.parametrize("ev", [-1.5, 0.0, 2.0])
 def test_exposure_scales_i_tot_before_the_clamp(renderer, mode, ev):
-    """SPEC section 5: i_tot times 2^EV, every term, before the clamp; exactly as the reference."""
+    """docs/spec.md §5: i_tot times 2^EV, every term, before the clamp; exactly as the reference."""
     base = sphere_scene([DIR, POINT], only(ambient=(0.3, 0.2, 0.1), diffuse=(0.6, 0.5, 0.4), specular=(0.5, 0.5, 0.5),
                                            emissive=(0.05, 0.1, 0), shininess=20))
     s = base.with_shading(mode).with_settings(exposure=ev)
@@ -233,7 +233,7 @@ def _with_hidden_material(scene, shininess):
 @pytest.mark.parametrize("shininess", [40.0, 7.0])
 def test_shared_exponents_built_in_change_no_pixel(renderer, shininess):
     """A shininess and a spot exponent that the whole scene shares are compile-time constants,
-    and so are the 2-4 integer shininesses of a scene's materials (features.py): the same
+    and so are the 2-4 integer shininesses of a scene's materials (clshade/opencl/features.py): the same
     pixels, bit for bit, as the same exponents read at run time."""
     base = sphere_scene([POINT, SPOT], only(diffuse=(0.5, 0.4, 0.3), specular=(1, 1, 1), shininess=shininess),
                         settings=no_ambient())

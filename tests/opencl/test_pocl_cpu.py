@@ -1,4 +1,4 @@
-"""PoCL on a CPU its LLVM does not know (clshade/pocl_cpu.py): the CPU named for the features."""
+"""PoCL on a CPU its LLVM does not know (clshade/opencl/pocl_cpu.py): the CPU named for the features."""
 import ctypes
 
 import pyopencl as cl

@@ -1,4 +1,4 @@
-"""Property-based tests (hypothesis) over random finite scenes in the SPEC's domain: the image
+"""Property-based tests (hypothesis) over random finite scenes in the domain of docs/spec.md: the image
 is finite and in [0, 1], and within one 8-bit step of the float64 reference wherever the exact
 value is well-conditioned (the same measured-sensitivity bound as `clshade check`).
 

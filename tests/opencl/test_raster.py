@@ -108,7 +108,7 @@ def test_shared_edges_neither_gaps_nor_double_hits(renderer):
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("view", ["perspective", "near plane crossing", "orthographic", "1080p guard band"])
 def test_coverage_equals_the_reference_rasterizer(renderer, seed, view):
-    """The twin in reference_raster.py snaps, clips and breaks ties as the kernels: every pixel
+    """The twin in clshade/reference/raster.py snaps, clips and breaks ties as the kernels: every pixel
     is covered by the same triangle, small (setup's path) and large (the tiles') alike."""
     from clshade.scene import Camera, Projection
     pos, tris = random_triangles(100 + seed, n=30)
@@ -161,7 +161,7 @@ def test_a_frame_whose_counts_do_not_fit_runs_again(renderer, monkeypatch):
     assert a.stats["large_pieces"] > 1 and a.stats["pairs"] > a.stats["large_pieces"]
     runs = []
     frame_once = type(renderer)._frame_once
-    monkeypatch.setattr(ops, "first_caps", lambda ds, device: (1, 1))
+    monkeypatch.setattr(ops, "first_caps", lambda ds: (1, 1))
     monkeypatch.setattr(type(renderer), "_frame_once", lambda self, *x: runs.append(1) or frame_once(self, *x))
     b = renderer.render(s, read_back=True)
     assert len(runs) > 3                # the warm-up frame ran again; the timed one did not

@@ -6,7 +6,7 @@ import pytest
 
 from clshade.scene import generate
 
-from clshade.opencl import stages as ops
+from clshade.opencl import stages
 from clshade.scene import Light, LightType
 
 
@@ -30,7 +30,7 @@ def test_small_triangle_path_equals_tiles_only(renderer, monkeypatch, rings, siz
 def test_default_uses_the_small_path_where_the_device_has_64_bit_atomics(renderer, monkeypatch):
     monkeypatch.delenv("CLSHADE_SMALL_AREA", raising=False)
     has = "cl_khr_int64_extended_atomics" in renderer.device.extensions
-    assert ops.small_area(renderer.device) == (ops.SMALL_AREA if has else 0)
+    assert stages.small_area(renderer.device) == (stages.SMALL_AREA if has else 0)
 
 
 @pytest.mark.parametrize("mode", ["GOURAUD", "FLAT"])

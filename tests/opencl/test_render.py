@@ -1,4 +1,4 @@
-"""The driver: the device starts a frame once its first stages are enqueued (render.py's gate)."""
+"""The driver: the device starts a frame once its first stages are enqueued (clshade/opencl/renderer.py's gate)."""
 
 import threading
 

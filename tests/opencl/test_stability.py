@@ -1,4 +1,4 @@
-"""SPEC section 1's edge cases: defined, finite pixels within the precision clause."""
+"""docs/spec.md §1's edge cases: defined, finite pixels within the precision clause."""
 import dataclasses
 
 import numpy as np

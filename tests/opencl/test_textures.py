@@ -1,4 +1,4 @@
-"""Textures (SPEC section 7): the mip chain, kernels against the float64 reference for every
+"""Textures (docs/spec.md §7): the mip chain, kernels against the float64 reference for every
 filter and wrap mode, an analytic footprint, Gouraud and flat's E + S + t A, cut-outs, and the
 specialisation."""
 import dataclasses
@@ -98,7 +98,7 @@ def test_every_slot_in_phong(renderer, slot):
 
 @pytest.mark.parametrize("mode", [ShadingMode.GOURAUD, ShadingMode.FLAT])
 def test_gouraud_and_flat_are_e_plus_s_plus_t_a(renderer, mode):
-    """SPEC section 7: A and E + S per vertex (face), t per pixel, clamp(E + S + t A)."""
+    """docs/spec.md §7: A and E + S per vertex (face), t per pixel, clamp(E + S + t A)."""
     tex = single_texture(checkerboard(32, 8))
     mat = Material(ambient=(0.5, 0.5, 0.5), diffuse=(0.5, 0.5, 0.5), specular=(0.4, 0.4, 0.4),
                    emissive=(0.05, 0.0, 0.0), shininess=10)

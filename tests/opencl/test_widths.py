@@ -33,8 +33,8 @@ _RENDERERS: dict = {}
 def at_width(width: int, device: str | None = None, double: bool = False) -> Renderer:
     """A renderer forced to ``width``, or a skip naming the probe's reason."""
     info, d = choose_device(device)
-    widths = probe.candidate_widths(d, True) if double else probe.WIDTHS
-    r = probe.probe_widths(d, info.index, double, widths)[width]     # the first asks for them all at once
+    widths = probe.candidate_lanes(d, True) if double else probe.LANE_CHOICES
+    r = probe.probe_lanes(d, info.index, double, widths)[width]     # the first asks for them all at once
     if not r.ok:
         pytest.skip(f"{info.platform} / {info.name}: {r.describe()}")
     key = (info.index, width)
@@ -56,7 +56,7 @@ SCENES = {
 
 
 @pytest.mark.parametrize("name", list(SCENES))
-@pytest.mark.parametrize("width", probe.WIDTHS)
+@pytest.mark.parametrize("width", probe.LANE_CHOICES)
 def test_parity_at_every_width(width, name):
     renderer = at_width(width)
     scene = SCENES[name]()
@@ -69,12 +69,12 @@ def test_parity_at_every_width(width, name):
     assert err <= 1e-5, f"max error {err:g} at width {width}"
 
 
-@pytest.mark.parametrize("width", probe.WIDTHS)
+@pytest.mark.parametrize("width", probe.LANE_CHOICES)
 def test_double_precision_at_every_width(width):
     """Every width the target could take in double precision (wider ones are not tried: on an
     AVX2 target a 16-wide double build takes the compiler 45 s to crash)."""
     info, d = choose_device(None)
-    if width not in probe.candidate_widths(d, True):
+    if width not in probe.candidate_lanes(d, True):
         pytest.skip(f"width {width} is wider than doubles on {probe.target(d) or info.name}")
     renderer = at_width(width, double=True)
     scene = sphere_scene([DIR, POINT, SPOT], shading=ShadingMode.PHONG)
@@ -105,12 +105,12 @@ kernel void rows(global const real *p, global const float4 *q, global const int 
 
 
 @pytest.mark.parametrize("double", [False, True])
-@pytest.mark.parametrize("width", probe.WIDTHS)
+@pytest.mark.parametrize("width", probe.LANE_CHOICES)
 def test_rows_of_four_reach_the_right_lanes(width, double):
     """gather3_rows and gather_float4 (a vector load a lane, then a transpose: lanes.h) give
     each lane its own row's components, at every width in both precisions."""
     info, d = choose_device(None)
-    if double and width not in probe.candidate_widths(d, True):
+    if double and width not in probe.candidate_lanes(d, True):
         pytest.skip(f"width {width} is wider than doubles on {probe.target(d) or info.name}")
     r = at_width(width, double=double)
     real = np.float64 if double else np.float32
@@ -131,7 +131,7 @@ def test_rows_of_four_reach_the_right_lanes(width, double):
     assert np.array_equal(out4, corners[idx])
 
 
-@pytest.mark.parametrize("width", probe.WIDTHS)
+@pytest.mark.parametrize("width", probe.LANE_CHOICES)
 def test_rasterizer_is_the_same_at_every_width(width, renderer):
     """Coverage and depth order do not depend on the width; barycentrics agree to rounding."""
     other = at_width(width)
@@ -169,12 +169,12 @@ def fresh_probe(tmp_path, monkeypatch):
 
 def test_probe_failure_falls_back_to_a_narrower_width(fresh_probe, monkeypatch):
     info, device, calls = fresh_probe
-    monkeypatch.setattr(probe, "candidate_widths", lambda d, double: (16, 8, 4, 2, 1))
-    assert probe.vector_width(device, info.index, False) == 4
+    monkeypatch.setattr(probe, "candidate_lanes", lambda d, double: (16, 8, 4, 2, 1))
+    assert probe.lanes(device, info.index, False) == 4
     assert calls == [16, 8, 4]
     # the answers are on disk: a new process (an empty memo) asks no child
     monkeypatch.setattr(probe, "_MEMO", {})
-    assert probe.vector_width(device, info.index, False) == 4
+    assert probe.lanes(device, info.index, False) == 4
     assert calls == [16, 8, 4]
     assert list((Path(probe.cache_dir()) / "probe").glob("*.json"))
 
@@ -187,13 +187,13 @@ def test_widths_probed_side_by_side_are_each_probed_once_and_all_kept(fresh_prob
         time.sleep(0.05)          # the children overlap: their answers reach the record together
         return slow_child(*args)
     monkeypatch.setattr(probe, "run_child", child)
-    results = probe.probe_widths(device, info.index, False)
-    assert sorted(calls) == sorted(probe.WIDTHS)
+    results = probe.probe_lanes(device, info.index, False)
+    assert sorted(calls) == sorted(probe.LANE_CHOICES)
     assert [w for w, r in results.items() if r.ok] == [4, 2, 1]
     # every answer reached the disk, although the children finished at the same time
     monkeypatch.setattr(probe, "_MEMO", {})
     monkeypatch.setattr(probe, "run_child", lambda *a: pytest.fail("asked a child again"))
-    assert {w: r.ok for w, r in probe.probe_widths(device, info.index, False).items()} == \
+    assert {w: r.ok for w, r in probe.probe_lanes(device, info.index, False).items()} == \
         {16: False, 8: False, 4: True, 2: True, 1: True}
 
 
@@ -216,12 +216,12 @@ def test_a_forced_width_that_fails_is_refused_with_the_reason(fresh_probe, monke
     info, device, _ = fresh_probe
     monkeypatch.setenv("CLSHADE_VECTOR_WIDTH", "16")
     with pytest.raises(DeviceError, match=r"CLSHADE_VECTOR_WIDTH=16 does not run .*signal 11.*width 4 does"):
-        probe.vector_width(device, info.index, False)
+        probe.lanes(device, info.index, False)
     monkeypatch.setenv("CLSHADE_VECTOR_WIDTH", "2")
-    assert probe.vector_width(device, info.index, False) == 2
+    assert probe.lanes(device, info.index, False) == 2
     monkeypatch.setenv("CLSHADE_VECTOR_WIDTH", "3")
     with pytest.raises(DeviceError, match="must be one of"):
-        probe.vector_width(device, info.index, False)
+        probe.lanes(device, info.index, False)
 
 
 def test_a_crashing_child_is_a_failed_width_not_a_crash(tmp_path, monkeypatch):
@@ -245,15 +245,15 @@ def test_the_widths_tried_follow_the_target():
     znver3 = Fake("OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-znver3")
     avx512 = Fake("OpenCL 3.0 PoCL HSTR: pthread-x86_64-pc-linux-gnu-skylake-avx512")
     unknown = Fake("OpenCL 3.0 PoCL HSTR: pthread-x86_64-unknown-linux-gnu-futurecpu")
-    assert probe.candidate_widths(znver3, False) == (8, 4, 2, 1)
-    assert probe.candidate_widths(znver3, True) == (4, 2, 1)
-    assert probe.candidate_widths(avx512, False) == (16, 8, 4, 2, 1)
-    assert probe.candidate_widths(avx512, True) == (8, 4, 2, 1)
-    assert probe.candidate_widths(unknown, False) == probe.WIDTHS
+    assert probe.candidate_lanes(znver3, False) == (8, 4, 2, 1)
+    assert probe.candidate_lanes(znver3, True) == (4, 2, 1)
+    assert probe.candidate_lanes(avx512, False) == (16, 8, 4, 2, 1)
+    assert probe.candidate_lanes(avx512, True) == (8, 4, 2, 1)
+    assert probe.candidate_lanes(unknown, False) == probe.LANE_CHOICES
 
 
 def test_kernel_creation_failure_rebuilds_once_without_the_caches(renderer, monkeypatch):
-    real = kernels.Kernels._build
+    real = kernels.Programs._build
     builds = []
 
     def build(self, text, options, cache=True):
@@ -261,9 +261,9 @@ def test_kernel_creation_failure_rebuilds_once_without_the_caches(renderer, monk
         if len(builds) == 1:
             raise cl.LogicError("clCreateKernel failed: INVALID_KERNEL_NAME")
         return real(self, text, options, cache)
-    monkeypatch.setattr(kernels.Kernels, "_build", build)
-    monkeypatch.setattr(kernels.Kernels, "_programs", {})
-    k = kernels.Kernels(renderer.context, renderer.device)
+    monkeypatch.setattr(kernels.Programs, "_build", build)
+    monkeypatch.setattr(kernels.Programs, "_built", {})
+    k = kernels.Programs(renderer.context, renderer.device)
     k.program("transform", ("-DLANES=1",))
     assert len(builds) == 2 and k.rebuilds == 1
     assert builds[0][1] is True and builds[1][1] is False            # pyopencl's cache off
@@ -273,9 +273,9 @@ def test_kernel_creation_failure_rebuilds_once_without_the_caches(renderer, monk
 def test_a_build_that_keeps_failing_is_one_line_naming_device_and_stage(renderer, monkeypatch):
     def build(self, text, options, cache=True):
         raise cl.LogicError("clCreateKernel failed: INVALID_KERNEL_NAME")
-    monkeypatch.setattr(kernels.Kernels, "_build", build)
-    monkeypatch.setattr(kernels.Kernels, "_programs", {})
-    k = kernels.Kernels(renderer.context, renderer.device)
+    monkeypatch.setattr(kernels.Programs, "_build", build)
+    monkeypatch.setattr(kernels.Programs, "_built", {})
+    k = kernels.Programs(renderer.context, renderer.device)
     with pytest.raises(DeviceError) as e:
         k.program("shade", ("-DLANES=1",))
     text = str(e.value)

@@ -1,4 +1,4 @@
-"""Camera clipping planes (clshade/clip.py): triangles clipped exactly on the host."""
+"""Camera clipping planes (clshade/scene/clip.py): triangles clipped exactly on the host."""
 import numpy as np
 
 from clshade.scene.clip import clip_geometry

@@ -43,7 +43,7 @@ KNOWN_MISSES = {
     "BasicDrawing_clipped": "BasisCurves (not drawn) and the driver's -clipPlane (not applied)",
     "BasicDrawing_id": "BasisCurves in the scene (not drawn)",
     "subdivTagsRefined": "subdivision refinement (-complexity 1.4): Storm draws the limit surface",
-    "OpacityThreshold": "the cut-outs match; the quad of threshold 0 is blended by Storm and drawn whole here (SPEC: opacity without a threshold is ignored, no blending)",
+    "OpacityThreshold": "the cut-outs match; the quad of threshold 0 is blended by Storm and drawn whole here (docs/spec.md §8: opacity without a threshold blends)",
     "pi_varying": "instances covering under 0.5 % of the image (one ring of edge pixels decides the "
                   "IoU), and instancers of purpose render that Storm draws",
     "pi_pi_time": "instances covering 1.5 % of the image: a ring of edge pixels",

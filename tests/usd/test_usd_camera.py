@@ -1,4 +1,4 @@
-"""SPEC section 5: cameras, and usdview's framing (clshade/usd/camera.py)."""
+"""docs/spec.md §5: cameras, and usdview's framing (clshade/usd/camera.py)."""
 import math
 
 import numpy as np

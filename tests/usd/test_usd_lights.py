@@ -1,4 +1,4 @@
-"""SPEC section 5: UsdLux lights (clshade/usd/lights.py)."""
+"""docs/spec.md §5: UsdLux lights (clshade/usd/lights.py)."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""SPEC section 5: materials and display colours (clshade/usd/materials.py)."""
+"""docs/spec.md §5: materials and display colours (clshade/usd/materials.py)."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""SPEC section 5: meshes, transforms and normals (clshade/usd/mesh.py)."""
+"""docs/spec.md §5: meshes, transforms and normals (clshade/usd/mesh.py)."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""SPEC section 5: render settings, time codes and bad input (clshade/usd/reader.py)."""
+"""docs/spec.md §5: render settings, time codes and bad input (clshade/usd/reader.py)."""
 import numpy as np
 import pytest
 
@@ -69,7 +69,7 @@ def test_resolution_override_and_mesh_shading_override(tmp_path):
     assert np.all(s.tri_shading == ShadingMode.FLAT)
 
 
-# --- bad input (SPEC section 6) ------------------------------------------------------------------
+# --- bad input (docs/spec.md §6) ------------------------------------------------------------------
 
 @pytest.mark.parametrize("body, prim, attr", [
     (light('def SphereLight "L" { color3f inputs:color = (nan, 0, 0) }'), "/L", "inputs:color"),

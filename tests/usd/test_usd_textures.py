@@ -1,4 +1,4 @@
-"""The loader's textures (SPEC section 7): UsdUVTexture and its st, transform, wraps, scale and
+"""The loader's textures (docs/spec.md §7): UsdUVTexture and its st, transform, wraps, scale and
 bias, colour space, each image once, cut-outs, and the warnings."""
 import numpy as np
 import pytest

@@ -1,11 +1,11 @@
 /* clusters.cl: the records of back-face culling by cluster, once per upload (the test and its
- * derivation: clshade/clusters.py; setup.cl applies it per frame, raster.h cluster_faces_away).
+ * derivation: clshade/opencl/clusters.py; setup.cl applies it per frame, raster.h cluster_faces_away).
  *
  * kernel cluster_bounds (one work-item per cluster of CLUSTER consecutive triangles; the last
  *                        cluster repeats its last triangle)
  *   tris          (T*4)                int    in   vertex indices, counter-clockwise = front (rows of 4)
  *   pos           (V*4)                real   in   eye-relative positions (rows of 4)
- *   double_sided  (T)                  uchar  in   1 = never culled (read with TWO_SIDED)
+ *   tri_double_sided  (T)                  uchar  in   1 = never culled (read with TWO_SIDED)
  *   clusters      (C*CLUSTER_STRIDE)   float  out  the corners' bounding sphere and the cone of
  *                                                  the normals, its half-angle widened by the
  *                                                  margin (sin MARGIN); CLUSTER_SIN = 2: never
@@ -20,9 +20,9 @@
 #ifndef TWO_SIDED
 #define TWO_SIDED 0
 #endif
-#define MARGIN 0.05f          /* sin of the angle past edge-on (clusters.py MARGIN) */
+#define MARGIN 0.05f          /* sin of the angle past edge-on (opencl/clusters.py MARGIN) */
 
-kernel void cluster_bounds(global const int *tris, global const real *pos, global const uchar *double_sided,
+kernel void cluster_bounds(global const int *tris, global const real *pos, global const uchar *tri_double_sided,
                            global float *clusters, const int nt, const int n_clusters)
 {
     int c = get_global_id(0);
@@ -39,7 +39,7 @@ kernel void cluster_bounds(global const int *tris, global const real *pos, globa
         real uv2 = (u.x * u.x + u.y * u.y + u.z * u.z) * (v.x * v.x + v.y * v.y + v.z * v.z);
         good = good && n2 > (real)1e-6 * uv2 && n2 <= REAL_MAX && uv2 <= REAL_MAX;   /* not thin */
 #if TWO_SIDED
-        good = good && double_sided[t] == 0;
+        good = good && tri_double_sided[t] == 0;
 #endif
         normal[k] = n * ((real)1 / r_sqrt(n2));
         axis += normal[k];

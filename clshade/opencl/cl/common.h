@@ -2,7 +2,7 @@
  * lanes, stable helpers), lighting.h (lighting and fog), raster.h (the rasterizer's records),
  * texture.h (texture sampling).
  *
- * Specialisation: every feature below is a -D define built by clshade/features.py. In a
+ * Specialisation: every feature below is a -D define built by clshade/opencl/features.py. In a
  * specialised build they are literals, so a term the scene does not use is folded away and
  * light loops have compile-time trip counts. In the generic build (--no-specialize) the
  * HAS_* flags are 1 and the counts and modes name fields of the kernel argument `rt`.

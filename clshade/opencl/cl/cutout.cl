@@ -1,4 +1,4 @@
-/* cutout.cl: opacity cut-outs (opacityThreshold, SPEC sections 5 and 7), by depth peeling.
+/* cutout.cl: opacity cut-outs (opacityThreshold, docs/spec.md §5-7), by depth peeling.
  *
  * kernel cutout (one work-item per LANES consecutive pixels; built only with CUTOUT)
  *   tris         (T*4)       int    in   corner indices, rows of 4
@@ -8,7 +8,7 @@
  *   tri_material (T)         int    in
  *   uv, texels, levels, bindings, mat_slots, lut  in   textures (texture.h)
  *   vis          (P)         ulong  in/out  the visibility words: a cut-out pixel's is cleared
- *   floor        (P)         ulong  out  a cut-out pixel's old word (the next pass takes only
+ *   peel_floor   (P)         ulong  out  a cut-out pixel's old word (the next pass takes only
  *                                        what lies behind it), 0 elsewhere (nothing changes)
  *   n_cut        (1)         int    in/out  cut-out pixels, counted
  *   npix, width, height      int
@@ -27,7 +27,7 @@ kernel void cutout(global const int *tris, global const real *pos, global const 
                    global const float4 *clip, global const int *tri_material, global const real *uv,
                    global const uchar4 *texels, global const int *levels, global const real *bindings,
                    global const int *mat_slots, global const real *lut, global ulong *vis,
-                   global ulong *floor, global int *n_cut, const int npix, const int width,
+                   global ulong *peel_floor, global int *n_cut, const int npix, const int width,
                    const int height, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
@@ -58,11 +58,11 @@ kernel void cutout(global const int *tris, global const real *pos, global const 
         /* below the threshold by more than rounding: a filtered opacity of texels that are all 1
            may come out one ulp short of a threshold of 1 */
         if (tri.s[k] >= 0 && bl.s[k] >= 0 && op.s[k] < th.s[k] * (real)(1 - 1e-6)) {
-            floor[pix] = vis[pix];
+            peel_floor[pix] = vis[pix];
             vis[pix] = 0;
             atomic_inc(n_cut);
         } else {
-            floor[pix] = 0;
+            peel_floor[pix] = 0;
         }
     }
 }

@@ -1,6 +1,6 @@
 /* defs.h: what Python mirrors: the enums, the layouts of the records the host packs, and the
- * runtime fields of the generic build. clshade/scene.py (enums), clshade/layout.py (records)
- * and clshade/features.py (RT_FIELDS) hold the same numbers; tests/test_scene.py checks them.
+ * runtime fields of the generic build. clshade/scene/enums.py (enums), clshade/opencl/layout.py (records)
+ * and clshade/opencl/features.py (RT_FIELDS) hold the same numbers; tests/opencl/test_defs_mirror.py checks them.
  */
 #ifndef CLSHADE_DEFS_H
 #define CLSHADE_DEFS_H
@@ -9,6 +9,15 @@
 #define LIGHT_DIRECTIONAL 0
 #define LIGHT_POINT 1
 #define LIGHT_SPOT 2
+/* Every light type, in the order the lights are stored (an X-macro: X(type) for each). The
+ * build gives each type's count and first index (NUM_LIGHTS_<type>, FIRST_LIGHT_<type>:
+ * clshade/opencl/features.py light_defines), read through LIGHT_COUNT and LIGHT_FIRST. */
+#define POSITIONAL_LIGHT_TYPES(X) X(LIGHT_POINT) X(LIGHT_SPOT)
+#define LIGHT_TYPES(X) X(LIGHT_DIRECTIONAL) POSITIONAL_LIGHT_TYPES(X)
+#define CLS_CAT_(a, b) a##b
+#define CLS_CAT(a, b) CLS_CAT_(a, b)
+#define LIGHT_COUNT(type) CLS_CAT(NUM_LIGHTS_, type)
+#define LIGHT_FIRST(type) CLS_CAT(FIRST_LIGHT_, type)
 
 #define SHADING_FLAT 0
 #define SHADING_GOURAUD 1
@@ -34,7 +43,7 @@
 #define DISPLAY_NONE 0
 #define DISPLAY_SRGB 1
 
-/* textures (clshade/textures.py) */
+/* textures (clshade/scene/textures.py) */
 #define FILTER_NEAREST 1
 #define FILTER_BILINEAR 2
 #define FILTER_TRILINEAR 3
@@ -110,7 +119,7 @@
 #define BOUND_ROWS 8
 
 /* cluster c of CLUSTER consecutive triangles, at clusters + c * CLUSTER_STRIDE (floats, eye-
- * relative; clshade/clusters.py): back-face culling before setup (raster.h cluster_faces_away) */
+ * relative; clshade/opencl/clusters.py): back-face culling before setup (raster.h cluster_faces_away) */
 #define CLUSTER 8
 #define CLUSTER_CENTER 0          /* 3: the corners' bounding sphere */
 #define CLUSTER_RADIUS 3
@@ -133,19 +142,17 @@
 #define PARAM_RAY_DIRECTION_DV 25
 #define PARAM_STRIDE 28
 
-/* Runtime parameters of the generic build: the defines NUM_*, LIGHT_MODEL, FOG_* may name
- * these fields (rt.s0 ...); a specialised build ignores the argument. */
-#define RT_NUM_DIRECTIONAL s0
-#define RT_NUM_POINT s1
-#define RT_NUM_SPOT s2
-#define RT_LIGHT_MODEL s3
-#define RT_FOG_MODE s4
-#define RT_FOG_DISTANCE s5
-#define RT_FOG_EVALUATION s6
-#define RT_FOG_TABLE s7
-#define RT_PROJECTION s8
-#define RT_DISPLAY s9
-#define RT_TEXTURE_FILTER sa
+/* Runtime parameters of the generic build: the defines NUM_LIGHTS_*, FIRST_LIGHT_*,
+ * LIGHT_MODEL, FOG_* may name these fields; a specialised build ignores the argument. The
+ * light counts by type are rt.s0 .. rt.s7 (room for 8 types), the modes follow. */
+#define RT_LIGHT_MODEL s8
+#define RT_FOG_MODE s9
+#define RT_FOG_DISTANCE sa
+#define RT_FOG_EVALUATION sb
+#define RT_FOG_TABLE sc
+#define RT_PROJECTION sd
+#define RT_DISPLAY se
+#define RT_TEXTURE_FILTER sf
 
 
 #endif

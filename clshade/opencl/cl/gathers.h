@@ -84,7 +84,7 @@ INLINE intv gather_int(global const int *p, intv idx, int stride, int offset)
 #undef GATHER_LANE
     return out;
 }
-/* lane k's triangle's corners from the index rows of 4 (the 4th unused: device_scene.py) */
+/* lane k's triangle's corners from the index rows of 4 (the 4th unused: opencl/upload.py rows4) */
 INLINE void triangle_corners(global const int *tris, intv t, intv *i0, intv *i1, intv *i2)
 {
 #if LANES >= 4
@@ -99,7 +99,7 @@ INLINE void triangle_corners(global const int *tris, intv t, intv *i0, intv *i1,
 #endif
 }
 /* lane k's 3-vector of a buffer of them padded to rows of 4 (positions, normals, colours:
-   device_scene.py) */
+   opencl/upload.py rows4) */
 INLINE vec3v gather3(global const real *p, intv idx) { return gather3_rows(p, idx, 4, 0); }
 /* Lanes from consecutive elements first..first+LANES-1; lanes past n read element n - 1. */
 INLINE intv lane_index(int first, int n)

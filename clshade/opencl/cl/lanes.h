@@ -8,7 +8,7 @@
  * The shading stages give each work-item LANES consecutive pixels (or vertices, faces) and
  * compute them as `realv` vectors: PoCL vectorises explicit vector types (the elementary
  * functions of lanes are inline, in lanes_math.h). LANES is a build option that follows the
- * device (clshade/probe.py): 16 where the compiler targets AVX-512, 8 on AVX2, 4 on SSE or
+ * device (clshade/opencl/probe.py): 16 where the compiler targets AVX-512, 8 on AVX2, 4 on SSE or
  * NEON, 1 on GPUs (one pixel per work-item is their own vector). The host checks each width on each device
  * in a child process first: on a target without AVX-512, PoCL 3.0 breaks on builtins of
  * 16-wide floats, and 8- or 16-wide doubles give wrong results or crash the compiler.
@@ -20,7 +20,7 @@
  * mask's sign bit, so lane code tests and picks through ANY, ALL and SELECT, which mean the
  * same at every width. */
 #ifndef LANES
-#error "LANES is a build option: the host passes the device's width (clshade/probe.py)"
+#error "LANES is a build option: the host passes the device's width (clshade/opencl/probe.py)"
 #endif
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)

@@ -10,7 +10,7 @@
  *   params           (PARAM_STRIDE) real in   frame parameters (defs.h)
  *   mat_slots        (M*NUM_SLOTS) int in  texture bindings (read only with TEX_MODULATE)
  *   mat_ranges       (M*L)  real   in   with HAS_LIGHT_RANGE: light k's squared range for material m at
- *                                       m * L + k (pack.py material_ranges)
+ *                                       m * L + k (clshade/scene/lights.py material_ranges)
  *   vcolor           (V*VC_STRIDE) real out  clamped colours in rows of 4, front then (TWO_SIDED)
  *                                       back; with TEX_MODULATE each side is E + S, then A (texture.h)
  *   vertex_used      (V)    uchar  in   read where `masked`: 1 = a drawn triangle's corner (setup.cl);
@@ -36,7 +36,7 @@ INLINE int any_used(global const uchar *used, int first, int n)
 }
 
 /* The lanes' colour, or where `textured` (the material's diffuse colour comes from a texture,
- * SPEC section 7) E + S (clamped: t A >= 0 is added later) and the factor A of the texture
+ * docs/spec.md §7) E + S (clamped: t A >= 0 is added later) and the factor A of the texture
  * t: A = a_glob + sum_k c_spot (s_amb + d (n.l)⁺ s_diff), capped at A_CAP, 0 elsewhere. */
 INLINE void light_parts(vec3v p, vec3v n, vec3v v, Material m, maskv textured, global const real *lights,
                         global const real *params, const int16 rt, vec3v *es, vec3v *a)
@@ -46,7 +46,7 @@ INLINE void light_parts(vec3v p, vec3v n, vec3v v, Material m, maskv textured, g
     m0.diffuse = select3(m.diffuse, zero, textured);
     m0.ambient = select3(m.ambient, zero, textured);
     /* one loop over the lights for both: the sums do not depend on the material's colours */
-    LightSums sum = light_sums(p, n, v, m, lights, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, 0);
+    LightSums sum = light_sums(p, n, v, m, lights, rt, 0);
     *es = clamp01v(lit_color(sum, m0, params, (real)2));
     *a = zero;
     if (!ANY(textured)) return;
@@ -77,8 +77,7 @@ INLINE void store_parts(global real *out, vec3v p, vec3v n, vec3v v, Material m,
     scatter3(out, es, first, n_out, stride, offset);
     scatter3(out, a, first, n_out, stride, offset + 4);
 #else
-    scatter3(out, lighting(p, n, v, m, lights, params, NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, 0),
-             first, n_out, stride, offset);
+    scatter3(out, lighting(p, n, v, m, lights, params, rt, 0), first, n_out, stride, offset);
 #endif
 }
 

@@ -3,11 +3,11 @@
  *
  * kernel light_tiles (one work-item per tile of TILE x TILE pixels)
  *   vis     (H*W)             ulong  in   visibility words: the depth key 1/w of each covered pixel
- *   bounds  (BOUND_ROWS*n_bounds) real in the lights' positions, ranges and cones as rows of
+ *   light_bounds  (BOUND_ROWS*n_bounds) real in the lights' positions, ranges and cones as rows of
  *                                         n_bounds (the lights padded to a multiple of LANES;
- *                                         defs.h BOUND_*, pack.py pack_light_bounds)
+ *                                         defs.h BOUND_*, opencl/pack.py pack_light_bounds)
  *   params  (PARAM_STRIDE)    real   in   the pixels' rays and the viewing direction
- *   masks   (tiles*MASK_WORDS) uint  out  bit k % 32 of word k / 32: light k may reach a pixel
+ *   tile_lights   (tiles*MASK_WORDS) uint  out  bit k % 32 of word k / 32: light k may reach a pixel
  *                                         of the tile (directional lights: never set)
  *   width, height, tiles_x, n_tiles, n_bounds  int
  *
@@ -78,8 +78,8 @@ INLINE void key_range(global const ulong *vis, int width, int x0, int y0, int x1
     }
 }
 
-kernel void light_tiles(global const ulong *vis, global const real *bounds, global const real *params,
-                        global uint *masks, const int width, const int height, const int tiles_x,
+kernel void light_tiles(global const ulong *vis, global const real *light_bounds, global const real *params,
+                        global uint *tile_lights, const int width, const int height, const int tiles_x,
                         const int n_tiles, const int n_bounds)
 {
     int tile = get_global_id(0);
@@ -111,7 +111,7 @@ kernel void light_tiles(global const ulong *vis, global const real *bounds, glob
         /* LANES lights at a time: kept where the box comes within the light's range (range2
            saturated: never culled) and, for spot lights, where it may meet the cone */
         for (int k = 0; k < n_bounds; k += LANES) {
-#define ROW(f) (*(global const realv *)(bounds + (f) * n_bounds + k))
+#define ROW(f) (*(global const realv *)(light_bounds + (f) * n_bounds + k))
             vec3v c = v3(ROW(BOUND_X), ROW(BOUND_Y), ROW(BOUND_Z));
             realv dx = fmax_lanes(fmax_lanes(lo.x - c.x, c.x - hi.x), (realv)(0));
             realv dy = fmax_lanes(fmax_lanes(lo.y - c.y, c.y - hi.y), (realv)(0));
@@ -125,5 +125,5 @@ kernel void light_tiles(global const ulong *vis, global const real *bounds, glob
             mask[k >> 5] |= MASK_BITS(keep) << (k & 31);
         }
     }
-    for (int i = 0; i < MASK_WORDS; ++i) masks[tile * MASK_WORDS + i] = mask[i];
+    for (int i = 0; i < MASK_WORDS; ++i) tile_lights[tile * MASK_WORDS + i] = mask[i];
 }

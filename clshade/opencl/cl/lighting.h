@@ -1,4 +1,4 @@
-/* lighting.h: the lighting equation and fog, over lanes (SPEC sections 1, 2 and 4).
+/* lighting.h: the lighting equation and fog, over lanes (docs/spec.md §1-4).
  */
 #ifndef CLSHADE_LIGHTING_H
 #define CLSHADE_LIGHTING_H
@@ -9,7 +9,8 @@
 #ifndef LIGHT_TILES
 #define LIGHT_TILES 0
 #endif
-#define NUM_LIGHTS (NUM_DIRECTIONAL + NUM_POINT + NUM_SPOT)
+#define PLUS_LIGHT_COUNT(type) + LIGHT_COUNT(type)
+#define NUM_LIGHTS (0 LIGHT_TYPES(PLUS_LIGHT_COUNT))
 /* The integer exponents that every material (SHININESS_INT) or every spot light
  * (SPOT_EXPONENT_INT) of the scene shares, in [1, 128]; 0: read per material or light at run
  * time. As constants, the repeated squaring of pow_int is only its products (lanes_math.h). */
@@ -46,7 +47,7 @@ INLINE realv pow_shininess(realv b, uint e, const int shift)
     return pow_int(b, e >> shift);
 }
 
-/* ---- the lighting equation (SPEC section 1 and 2) ------------------------------------------ */
+/* ---- the lighting equation (docs/spec.md §1 and 2) ------------------------------------------ */
 
 typedef struct {
     vec3v ambient, diffuse, specular, emissive;
@@ -59,7 +60,7 @@ typedef struct {
 
 /* The lanes' materials; with per-vertex colours the vertex colour replaces ambient and
  * diffuse. One load for all lanes where they share a material (the common case).
- * mat_ranges: with HAS_LIGHT_RANGE, each material's squared light ranges (pack.py
+ * mat_ranges: with HAS_LIGHT_RANGE, each material's squared light ranges (scene/lights.py
  * material_ranges), (M, NUM_LIGHTS). */
 INLINE Material load_material(global const real *materials, intv m, vec3v vertex_color,
                               global const real *mat_ranges)
@@ -95,7 +96,7 @@ INLINE Material load_material(global const real *materials, intv m, vec3v vertex
 #define A_CAP ((real)1e30)
 
 /* The lanes' sums over the lights of each light's colours times its factors at the point
- * (SPEC section 2): with c_spot the spot factor and d the attenuation,
+ * (docs/spec.md §2): with c_spot the spot factor and d the attenuation,
  *   ambient  += c_spot s_amb             (c_spot d s_amb in the OpenGL light model)
  *   diffuse  += c_spot d (n . l)⁺ s_diff
  *   specular += c_spot d (n . h)^shi s_spec.
@@ -202,37 +203,41 @@ INLINE vec3v tinted(vec3v m, vec3v c)
     return v3(m.x * c.x, m.y * c.y, m.z * c.z);
 }
 
+#ifdef LIGHT_MODEL   /* the stages that light: their builds give the light counts (features.py) */
+
 /* The lanes' sums over the lights (one_light for each; the material gives its shininess and
- * ranges). Lights are stored directional first, then point, then spot. tile_mask: with
+ * ranges), type by type in LIGHT_TYPES' order, as the lights are stored. tile_mask: with
  * LIGHT_TILES, the positional lights that may reach the lanes' tile (light_tiles.cl),
- * MASK_WORDS words; 0 = all of them. */
+ * MASK_WORDS words; 0 = all of them. rt: the generic build's counts and light model. */
 INLINE LightSums light_sums(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
-                            const int n_dir, const int n_point, const int n_spot, const int model,
-                            const uint *tile_mask)
+                            const int16 rt, const uint *tile_mask)
 {
     vec3v zero = v3((realv)(0), (realv)(0), (realv)(0));
     LightSums sum = {zero, zero, zero};
     realv n_dot_v = dotv(n, v);
-    for (int k = 0; k < n_dir; ++k)
-        one_light(LIGHT_DIRECTIONAL, model, lights, k, p, n, v, n_dot_v, m, &sum);
+#define EVERY_LIGHT(type) \
+    for (int k = 0; k < LIGHT_COUNT(type); ++k) \
+        one_light(type, LIGHT_MODEL, lights, LIGHT_FIRST(type) + k, p, n, v, n_dot_v, m, &sum);
+#define TILE_LIGHT(type) \
+    if (k < LIGHT_FIRST(type) + LIGHT_COUNT(type)) { \
+        one_light(type, LIGHT_MODEL, lights, k, p, n, v, n_dot_v, m, &sum); \
+        continue; \
+    }
+    EVERY_LIGHT(LIGHT_DIRECTIONAL)                           /* never culled by tile */
 #if LIGHT_TILES
     if (tile_mask) {                                         /* the tile's lights only */
         for (int w = 0; w < MASK_WORDS; ++w)
             for (uint bits = tile_mask[w]; bits != 0; bits &= bits - 1) {
                 int k = 32 * w + CTZ(bits);
-                if (k < n_dir + n_point)
-                    one_light(LIGHT_POINT, model, lights, k, p, n, v, n_dot_v, m, &sum);
-                else
-                    one_light(LIGHT_SPOT, model, lights, k, p, n, v, n_dot_v, m, &sum);
+                POSITIONAL_LIGHT_TYPES(TILE_LIGHT)
             }
     } else
 #endif
     {
-        for (int k = 0; k < n_point; ++k)
-            one_light(LIGHT_POINT, model, lights, n_dir + k, p, n, v, n_dot_v, m, &sum);
-        for (int k = 0; k < n_spot; ++k)
-            one_light(LIGHT_SPOT, model, lights, n_dir + n_point + k, p, n, v, n_dot_v, m, &sum);
+        POSITIONAL_LIGHT_TYPES(EVERY_LIGHT)
     }
+#undef EVERY_LIGHT
+#undef TILE_LIGHT
     return sum;
 }
 
@@ -260,14 +265,15 @@ INLINE vec3v lit_color(LightSums sum, Material m, global const real *params, con
     return fmin3v(c, cap);
 }
 
-/* i_tot clamped to [0, 1] (SPEC section 1) */
+/* i_tot clamped to [0, 1] (docs/spec.md §1) */
 INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
-                      global const real *params, const int n_dir, const int n_point,
-                      const int n_spot, const int model, const uint *tile_mask)
+                      global const real *params, const int16 rt, const uint *tile_mask)
 {
-    LightSums sum = light_sums(p, n, v, m, lights, n_dir, n_point, n_spot, model, tile_mask);
+    LightSums sum = light_sums(p, n, v, m, lights, rt, tile_mask);
     return clamp01v(lit_color(sum, m, params, (real)2));
 }
+
+#endif
 
 /* View vectors from p (eye-relative) to the eye at the origin. */
 INLINE vec3v view_vector(vec3v p, real3 forward)
@@ -282,7 +288,7 @@ INLINE realv facing(vec3v g, vec3v p0, real3 forward, const int projection)
     return SELECT((realv)(1), (realv)(-1), s < 0);
 }
 
-/* ---- fog (SPEC section 4) ------------------------------------------------------------------- */
+/* ---- fog (docs/spec.md §4) ------------------------------------------------------------------- */
 
 /* Fog distance z_p of eye-relative points p: |z| in eye space, or Euclidean distance. */
 INLINE realv fog_distance(const int distance, vec3v p, real3 forward)

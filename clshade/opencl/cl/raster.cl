@@ -11,7 +11,7 @@
  * tile LANES pixels a step, and writes back the words that changed. Where a row's edge
  * functions fit 32 bits (every piece but the largest), they are stepped as ints; elsewhere as
  * 64-bit integers, so the host builds this stage with half the shading stages' LANES in single
- * precision (clshade/ops.py raster_lanes): 64-bit lanes then fill the same register width,
+ * precision (clshade/opencl/stages.py raster_lanes): 64-bit lanes then fill the same register width,
  * which is what PoCL 3.0's LLVM 14 compiles correctly (long8 on an AVX2 target hangs or
  * crashes it). Both give the same integers, so the same words.
  *
@@ -21,7 +21,7 @@
  *   tile_list   (cap)      int       in      indices into large, grouped by tile
  *   vis         (H*W)      ulong     in/out  max with the tile's pieces (each tile has one
  *                                            work-item: no atomics)
- *   floor       (H*W)      ulong     in      with CUTOUT: only words below it (cutout.cl)
+ *   peel_floor  (H*W)      ulong     in      with CUTOUT: only words below it (cutout.cl)
  *   n_tiles, cap           int       in      nothing is drawn where the pairs exceed cap
  *                                            (bin.cl: the frame runs again)
  *   width, height, tiles_x int       in
@@ -33,7 +33,7 @@
 #include "common.h"
 
 /* Coverage is exact and the same on every device: no a * b + c is contracted into one rounding
- * here (clshade/reference_raster.py repeats this arithmetic and gets the same pixels). */
+ * here (clshade/reference/raster.py repeats this arithmetic and gets the same pixels). */
 #pragma OPENCL FP_CONTRACT OFF
 
 #ifndef PROJECTION
@@ -50,7 +50,7 @@ typedef union { uintv v[TILE * TILE / LANES]; uint s[TILE * TILE]; } TilePlane;
 #define EDGES(T, r, a) ((r) + CONVERT(T, (intv)LANE_IOTA) * ((T)(a) * SUBPIXEL))
 
 kernel void raster_tiles(global const SetupTri *large, global const int *tile_start,
-                         global const int *tile_list, global ulong *vis, global const ulong *floor,
+                         global const int *tile_list, global ulong *vis, global const ulong *peel_floor,
                          const int n_tiles, const int cap, const int width, const int height,
                          const int tiles_x, const float key_min)
 {
@@ -69,7 +69,7 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
             hi.s[y * TILE + x] = (uint)(w >> 32);
             lo.s[y * TILE + x] = (uint)w;
 #if CUTOUT
-            ulong f = in ? floor[(ty + y) * width + tx + x] : 0;
+            ulong f = in ? peel_floor[(ty + y) * width + tx + x] : 0;
             below_hi.s[y * TILE + x] = (uint)(f >> 32);
             below_lo.s[y * TILE + x] = (uint)f;
 #endif

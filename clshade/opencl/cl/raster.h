@@ -33,7 +33,7 @@ typedef struct {
     float key[3];            /* depth key per vertex (larger = nearer): 1/w, or (1 - z_ndc)/2 */
 } SetupTri;
 
-/* ---- back-face culling by cluster (clshade/clusters.py derives the test) -------------------- */
+/* ---- back-face culling by cluster (clshade/opencl/clusters.py derives the test) -------------------- */
 
 /* Whether the eye (the origin) sees every triangle of a cluster record from behind, by the
  * margin: the corners' sphere (m, R) seen under alpha, the normals' cone (axis a, sin s and
@@ -128,7 +128,7 @@ INLINE intv pixel_triangles(global const ulong *vis, int first, int npix)
 
 /* The rays through the lanes' pixel centres, eye-relative: o + s d. params: the frame record,
  * whose ray fields are affine in the pixel's offset (u, v) from the image centre
- * (clshade/pack.py pixel_rays). */
+ * (clshade/opencl/pack.py pixel_rays). */
 INLINE void pixel_rays(global const real *params, int first, int npix, int width, int height,
                        const int projection, vec3v *o, vec3v *d)
 {

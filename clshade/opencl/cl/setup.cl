@@ -7,17 +7,17 @@
  * kernel setup_triangles (one work-item per LANES consecutive input triangles)
  *   tris          (T*4)   int       in      vertex indices, counter-clockwise = front (rows of 4)
  *   clusters      (T/CLUSTER*CLUSTER_STRIDE)  float  in  with CLUSTER_CULL: spheres and normal
- *                                           cones (clusters.py); a work-item whose clusters
+ *                                           cones (opencl/clusters.py); a work-item whose clusters
  *                                           all face away from the eye returns at once
  *   clip          (V)     float4    in      clip-space vertex positions
- *   double_sided  (T)     uchar     in      1 = keep back faces (read only with TWO_SIDED)
+ *   tri_double_sided  (T)     uchar     in      1 = keep back faces (read only with TWO_SIDED)
  *   large         (cap)   SetupTri  out     the pieces too large to rasterize here, in any order
  *   n_large       (1)     int       in/out  how many (may exceed cap: the host then grows the
  *                                           buffer and runs again; the words below are a max,
  *                                           so running twice changes nothing)
  *   vis           (H*W)   ulong     in/out  visibility words (raster.cl): small pieces are
  *                                           rasterized here with an atomic max
- *   floor         (H*W)   ulong     in      with CUTOUT: only words below it are taken (the
+ *   peel_floor    (H*W)   ulong     in      with CUTOUT: only words below it are taken (the
  *                                           peeling of cut-out pixels, cutout.cl)
  *   vertex_used   (V)     uchar     out     with HAS_GOURAUD: 1 at the corners of every triangle
  *                                           that may cover a pixel (zeroed before; the vertex
@@ -37,7 +37,7 @@
 #include "common.h"
 
 /* Coverage is exact and the same on every device: no a * b + c is contracted into one rounding
- * here (clshade/reference_raster.py repeats this arithmetic and gets the same pixels). */
+ * here (clshade/reference/raster.py repeats this arithmetic and gets the same pixels). */
 #pragma OPENCL FP_CONTRACT OFF
 
 #ifndef CUTOUT
@@ -132,7 +132,7 @@ INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2, int 
 
 /* Rasterize a small piece now, or hand it to the tiles. */
 INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, const int cap,
-                 volatile global ulong *vis, global const ulong *floor, const int width, const float key_min)
+                 volatile global ulong *vis, global const ulong *peel_floor, const int width, const float key_min)
 {
 #if SMALL_AREA > 0
     if (IS_SMALL(piece)) {
@@ -153,7 +153,7 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
                         ulong word = pack_visibility(key, piece.tri);
                         volatile global ulong *v = vis + y * width + x;
 #if CUTOUT
-                        if (word >= floor[y * width + x]) word = 0;         /* peeled: behind the cut only */
+                        if (word >= peel_floor[y * width + x]) word = 0;         /* peeled: behind the cut only */
 #endif
                         if (word > *v) ATOM_MAX(v, word);   /* a plain read first: most lose */
                     }
@@ -174,7 +174,7 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
  * whether any piece of it may cover a pixel. */
 INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided, global SetupTri *large,
                          global int *n_large, const int cap, volatile global ulong *vis,
-                         global const ulong *floor, const int width, const int height, const float key_min,
+                         global const ulong *peel_floor, const int width, const int height, const float key_min,
                          const int projection)
 {
     int out_any = 0;
@@ -185,7 +185,7 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
     int drawn = 0;
     if (!out_any) {                             /* nothing to clip */
         if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, projection)) {
-            emit(piece, large, n_large, cap, vis, floor, width, key_min);
+            emit(piece, large, n_large, cap, vis, peel_floor, width, key_min);
             drawn = 1;
         }
         return drawn;
@@ -209,7 +209,7 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
     }
     for (int i = 1; i + 1 < n; ++i)             /* fan the clipped polygon */
         if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, projection)) {
-            emit(piece, large, n_large, cap, vis, floor, width, key_min);
+            emit(piece, large, n_large, cap, vis, peel_floor, width, key_min);
             drawn = 1;
         }
     return drawn;
@@ -236,7 +236,7 @@ INLINE void snap_corners(intv take, floatv *qx, floatv *qy, floatv *qz, floatv *
 
 /* The lanes in `lanes_hit` (a bit each) take the max of their word and pixel pix's. */
 INLINE void max_words(uint lanes_hit, intv pix, floatv key, intv tri, volatile global ulong *vis,
-                      global const ulong *floor)
+                      global const ulong *peel_floor)
 {
     intv_lanes pl = {pix}, tl = {tri};
     union { floatv v; float s[LANES]; } ks = {key};
@@ -251,7 +251,7 @@ INLINE void max_words(uint lanes_hit, intv pix, floatv key, intv tri, volatile g
         int k = CTZ(b), p = pl.s[k];
         ulong word = pack_visibility(ks.s[k], tl.s[k]);
 #if CUTOUT
-        if (word >= floor[p]) word = 0;                       /* peeled: behind the cut only */
+        if (word >= peel_floor[p]) word = 0;                       /* peeled: behind the cut only */
 #endif
         if (word > now[k]) ATOM_MAX(vis + p, word);           /* most that lose skip it */
     }
@@ -262,7 +262,7 @@ INLINE void max_words(uint lanes_hit, intv pix, floatv key, intv tri, volatile g
  * does not fit the 32-bit edge functions (extent of 128 pixels or more) or whose box holds
  * more than SMALL_AREA pixels are returned in the mask for the scalar path. */
 INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy, floatv *qz, floatv *qw, intv two_sided,
-                        volatile global ulong *vis, global const ulong *floor, const int width,
+                        volatile global ulong *vis, global const ulong *peel_floor, const int width,
                         const int height, const float key_min, const int projection)
 {
     intv X[3], Y[3];
@@ -322,7 +322,7 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
                      + CONVERT(float, e2) * key[2]) * inv_area;
         intv hit = j < n_box && (e0 | e1 | e2) >= 0 && kv >= key_min;   /* inside all three edges */
         uint lanes_hit = LANE_BITS(hit);
-        if (lanes_hit) max_words(lanes_hit, y * width + x, kv, tri, vis, floor);
+        if (lanes_hit) max_words(lanes_hit, y * width + x, kv, tri, vis, peel_floor);
         intv wrap = x >= x1, more = j + 1 < n_box;  /* next pixel of the box, row by row; none past it */
         x = SELECT(x, SELECT(x + 1, x0, wrap), more);
         y = SELECT(y, SELECT(y, y + 1, wrap), more);
@@ -331,9 +331,9 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
 }
 
 kernel void setup_triangles(global const int *tris, global const float *clusters, global const float4 *clip,
-                            global const uchar *double_sided, global SetupTri *large,
+                            global const uchar *tri_double_sided, global SetupTri *large,
                             global int *n_large, volatile global ulong *vis,
-                            global const ulong *floor, global uchar *vertex_used,
+                            global const ulong *peel_floor, global uchar *vertex_used,
                             global uchar *tri_used, const int marks, const int cap,
                             const int nt, const int width, const int height, const float key_min,
                             const int16 rt)
@@ -352,7 +352,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     intv two_sided = 0;
 #if TWO_SIDED
     intv_lanes ds, tl = {tri};
-    for (int k = 0; k < LANES; ++k) ds.s[k] = double_sided[tl.s[k]];
+    for (int k = 0; k < LANES; ++k) ds.s[k] = tri_double_sided[tl.s[k]];
     two_sided = ds.v;
 #endif
 
@@ -376,7 +376,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     /* most triangles: not clipped, small, in lanes */
     scalar = live & clipped;
     if (ANY(live & !clipped))
-        scalar |= setup_lanes(&drawn, live & !clipped, tri, qx, qy, qz, qw, two_sided, vis, floor, width, height,
+        scalar |= setup_lanes(&drawn, live & !clipped, tri, qx, qy, qz, qw, two_sided, vis, peel_floor, width, height,
                               key_min, PROJECTION);
 #endif
     if (!ANY(drawn | scalar)) return;
@@ -385,7 +385,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
         int t = tl2.s[k], d = dl.s[k];
         if (sl.s[k])
             d = setup_scalar(t, clip[tris[4 * t]], clip[tris[4 * t + 1]], clip[tris[4 * t + 2]], tw.s[k],
-                             large, n_large, cap, vis, floor, width, height, key_min, PROJECTION);
+                             large, n_large, cap, vis, peel_floor, width, height, key_min, PROJECTION);
         if (!d) continue;
         /* what the lighting stages need: the corners (Gouraud) or faces (flat) drawn */
         if (HAS_GOURAUD && (marks & 1))

@@ -12,7 +12,7 @@
  *   vcolor       (V*VC_STRIDE) real in  Gouraud vertex colours (front, back; texture.h)
  *   fcolor       (T*FC_STRIDE) real in  flat face colours (texture.h)
  *   fog          (FOG_STRIDE) real in
- *   fog_tab      (N)      real   in   fog table (FOG_TABLE), N = fog_n
+ *   fog_table      (N)      real   in   fog table (FOG_TABLE), N = fog_table_size
  *   vfog         (V)      real   in   per-vertex fog factors (FOG_VERTEX)
  *   clip         (V)      float4 in   clip-space positions (read only with textures: st derivatives)
  *   uv, texels, levels, bindings, mat_slots, lut      in   textures (texture.h; HAS_TEXTURES only)
@@ -40,7 +40,7 @@
  * anyway, so the visibility words need no resolve pass of their own.
  *
  * With a textured diffuse colour, Gouraud and flat shading keep E + S and A apart (light.cl,
- * TEX_MODULATE) and the pixel is clamp(E + S + t A), t sampled per pixel (SPEC section 7).
+ * TEX_MODULATE) and the pixel is clamp(E + S + t A), t sampled per pixel (docs/spec.md §7).
  */
 #include "common.h"
 
@@ -61,7 +61,7 @@ INLINE vec3v vertex_colors(global const real *vcolor, intv i, maskv back, const 
 }
 
 #if HAS_TEXTURES
-/* The textured inputs of the lanes' materials replace their constants (SPEC section 7). */
+/* The textured inputs of the lanes' materials replace their constants (docs/spec.md §7). */
 INLINE Material textured(Material m, TexRefs tex, intv mat, StFrame f, const int filter)
 {
     intv b;
@@ -190,11 +190,10 @@ INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv
 #if HAS_TEXTURES
     m = textured(m, tex, mat, f, TEX_FILTER);
 #endif
-    return lighting(p, n, v, m, lights, params,
-                    NUM_DIRECTIONAL, NUM_POINT, NUM_SPOT, LIGHT_MODEL, tile_mask);
+    return lighting(p, n, v, m, lights, params, rt, tile_mask);
 }
 
-/* SPEC section 7: clamp(E + S + t A) */
+/* docs/spec.md §7: clamp(E + S + t A) */
 INLINE vec3v modulated(vec3v es, vec3v a, vec3v t)
 {
     return clamp01v(add3(es, v3(t.x * a.x, t.y * a.y, t.z * a.z)));
@@ -217,14 +216,14 @@ INLINE vec3v gouraud_lanes(global const real *vcolor, intv i0, intv i1, intv i2,
 /* fog: c_p = f c_s + (1 - f) c_f, with the fog factor per pixel (exact or from the table) or
  * interpolated from the vertices' */
 INLINE vec3v fog_mix(vec3v c, vec3v p, real3 forward, realv b0, realv b1, realv b2, intv i0, intv i1,
-                     intv i2, global const real *fog, global const real *fog_tab, const int fog_n,
+                     intv i2, global const real *fog, global const real *fog_table, const int fog_table_size,
                      global const real *vfog, const int16 rt)
 {
     realv f;
     if (FOG_EVALUATION == FOG_VERTEX)
         f = b0 * gather(vfog, i0, 1, 0) + b1 * gather(vfog, i1, 1, 0) + b2 * gather(vfog, i2, 1, 0);
     else
-        f = fog_at(FOG_MODE, FOG_TABLE, fog_distance(FOG_DISTANCE, p, forward), fog, fog_tab, fog_n);
+        f = fog_at(FOG_MODE, FOG_TABLE, fog_distance(FOG_DISTANCE, p, forward), fog, fog_table, fog_table_size);
     f = clamp01(f);
     return add3(scale3(c, f), scale3(v3_uniform(READ3(fog, FOG_COLOR)), 1 - f));   /* fog_factor mix */
 }
@@ -234,7 +233,7 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
                   global const uchar *tri_shading, global const real *materials,
                   global const real *lights, global const real *params,
                   global const real *vcolor, global const real *fcolor,
-                  global const real *fog, global const real *fog_tab, const int fog_n,
+                  global const real *fog, global const real *fog_table, const int fog_table_size,
                   global const real *vfog, global const float4 *clip, global const real *uv,
                   global const uchar4 *texels, global const int *levels, global const real *bindings,
                   global const int *mat_slots, global const real *lut,
@@ -315,7 +314,7 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     }
 #endif
 
-    if (FOG_MODE != FOG_NONE) c = fog_mix(c, p, forward, b0, b1, b2, i0, i1, i2, fog, fog_tab, fog_n, vfog, rt);
+    if (FOG_MODE != FOG_NONE) c = fog_mix(c, p, forward, b0, b1, b2, i0, i1, i2, fog, fog_table, fog_table_size, vfog, rt);
     /* every colour above is a convex mix of values in [0, 1]; the clamp removes rounding only */
     c = clamp01v(c);
     c = select3(v3_uniform(background), c, convert_maskv(covered));

@@ -1,7 +1,7 @@
-/* texture.h: UsdUVTexture sampled in lanes (SPEC section 7); compiled only where the scene
+/* texture.h: UsdUVTexture sampled in lanes (docs/spec.md §7); compiled only where the scene
  * has textures (TEX_FILTER > 0), with only the slots it textures (TEX_DIFFUSE ...).
  *
- * Buffers (clshade/textures.py builds them):
+ * Buffers (clshade/scene/textures.py builds them):
  *   texels    (N)        uchar4  RGBA, every level of every image, rows bottom first (t = 0)
  *   levels    (K*4)      int     per level: first texel, width, height, 0
  *   bindings  (B*BIND_STRIDE) real  per binding: level 0, level count, channel, wraps, decode,
@@ -39,8 +39,8 @@
 #define TEX_OPACITY 0
 #endif
 
-/* Gouraud and flat shading of a textured diffuse colour keep E + S and A apart (SPEC section
- * 7): per vertex (face) VC_PARTS colours of 3 reals, each in a row of 4 (shade.cl reads them with
+/* Gouraud and flat shading of a textured diffuse colour keep E + S and A apart (docs/spec.md
+ * §7): per vertex (face) VC_PARTS colours of 3 reals, each in a row of 4 (shade.cl reads them with
  * gather3_rows), per side, in VC_STRIDE reals; FC_STRIDE per face */
 #define TEX_MODULATE (HAS_TEXTURES && TEX_DIFFUSE && (HAS_GOURAUD || HAS_FLAT))
 #define VC_PARTS (TEX_MODULATE ? 2 : 1)
