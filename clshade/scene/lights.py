@@ -12,17 +12,27 @@ from .textures import BindingRecord, TextureSlot
 CULL_STEP = 0.5 / 255          # what a culled light may add at most: half an 8-bit step
 
 
-def _material_bound(scene: SceneBuffers, used: np.ndarray, rgb: np.ndarray, slot) -> float:
-    """The largest value of a material colour among the ``used`` materials (its constant, or
-    its texture's k v + c)."""
-    top = float(rgb[used].max(initial=0.0))
+def _colour_bounds(scene: SceneBuffers, materials: np.ndarray, vertex_colors: float) -> tuple:
+    """(m_diff, m_spec, m_amb): the largest value of each colour among ``materials`` (its
+    constant, or its texture's k v + c), the diffuse and ambient ones at least
+    ``vertex_colors`` (the largest vertex colour, where the materials take them; else 0)."""
     tex = scene.textures
-    if tex is not None and tex.num_bindings and len(used):
-        b = tex.mat_slots[used, slot]
-        for row in tex.bindings[b[b >= 0]]:
-            k, c = row[BindingRecord.SCALE:BindingRecord.SCALE + 3], row[BindingRecord.BIAS:BindingRecord.BIAS + 3]
-            top = max(top, float((np.maximum(k, 0) + c).max()))
-    return top
+
+    def top(rgb: np.ndarray, slot) -> float:
+        out = float(rgb[materials].max(initial=0.0))
+        if tex is not None and tex.num_bindings and len(materials):
+            b = tex.mat_slots[materials, slot]
+            for row in tex.bindings[b[b >= 0]]:
+                k, c = row[BindingRecord.SCALE:BindingRecord.SCALE + 3], row[BindingRecord.BIAS:BindingRecord.BIAS + 3]
+                out = max(out, float((np.maximum(k, 0) + c).max()))
+        return out
+    return (max(top(scene.mat_diffuse, TextureSlot.DIFFUSE), vertex_colors),
+            top(scene.mat_specular, TextureSlot.SPECULAR),
+            max(top(scene.mat_ambient, TextureSlot.DIFFUSE), vertex_colors))
+
+
+def _largest_vertex_color(scene: SceneBuffers) -> float:
+    return float(scene.colors.max(initial=0.0)) if len(scene.colors) else 0.0
 
 
 def light_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
@@ -37,12 +47,8 @@ def light_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
     In the lecture model a light with ambient adds s_amb m_amb at every distance: never culled."""
     if not scene.num_lights or not scene.settings.light_cull:
         return np.full(scene.num_lights, np.inf)
-    vc = float(scene.colors.max(initial=0.0)) if len(scene.colors) else 0.0
     used = np.unique(scene.tri_material) if scene.num_triangles else np.zeros(0, np.int64)
-    m_diff = max(_material_bound(scene, used, scene.mat_diffuse, TextureSlot.DIFFUSE), vc)
-    m_spec = _material_bound(scene, used, scene.mat_specular, TextureSlot.SPECULAR)
-    m_amb = max(_material_bound(scene, used, scene.mat_ambient, TextureSlot.DIFFUSE), vc)
-    return _ranges(scene, m_diff, m_spec, m_amb, step)[0]
+    return _ranges(scene, *_colour_bounds(scene, used, _largest_vertex_color(scene)), step)[0]
 
 
 def material_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
@@ -53,13 +59,9 @@ def material_ranges(scene: SceneBuffers, step: float = CULL_STEP) -> np.ndarray:
     n_mat = len(scene.mat_diffuse)
     if not scene.num_lights or not scene.settings.light_cull:
         return np.full((n_mat, scene.num_lights), np.inf)
-    vc = float(scene.colors.max(initial=0.0)) if len(scene.colors) else 0.0
-    bounds = np.zeros((3, n_mat))                # diffuse, specular, ambient
-    for m in range(n_mat):
-        own, takes_vc = np.array([m]), vc if scene.mat_vertex_color[m] else 0.0
-        bounds[:, m] = (max(_material_bound(scene, own, scene.mat_diffuse, TextureSlot.DIFFUSE), takes_vc),
-                        _material_bound(scene, own, scene.mat_specular, TextureSlot.SPECULAR),
-                        max(_material_bound(scene, own, scene.mat_ambient, TextureSlot.DIFFUSE), takes_vc))
+    vc = _largest_vertex_color(scene)
+    bounds = np.array([_colour_bounds(scene, np.array([m]), vc if scene.mat_vertex_color[m] else 0.0)
+                       for m in range(n_mat)]).reshape(n_mat, 3).T      # diffuse, specular, ambient
     return _ranges(scene, *bounds, step)
 
 

@@ -70,3 +70,25 @@ def test_a_changed_kernel_tree_is_built_anew(renderer, kernels_at):
     kernels.kernel_digest.cache_clear()
     after = renderer.render(scene).image
     assert after[..., :3].astype(int).sum() < 0.6 * before[..., :3].astype(int).sum()
+
+
+def test_kernel_arguments_are_bound_by_name(renderer):
+    """A stage names its kernel's arguments: one the kernel does not take, or one that nothing
+    binds, is one clear error naming the kernel and the argument."""
+    from clshade.opencl import stages
+    from clshade.opencl.programs import KernelArgumentError
+    from clshade.scene import Light, LightType
+    from clshade.scene.generate import quad_scene
+    from clshade.opencl.features import features_of
+    scene = quad_scene([Light(LightType.DIRECTIONAL)])
+    fs = features_of(scene)
+    ds = renderer._upload(scene, fs, renderer.lanes())
+    ctx = stages.StageContext(renderer.programs, renderer.queue, ds, renderer.frame_buffers)
+    kern = ctx.kernel("transform", "transform")
+    assert kern.arg_names == ("pos", "clip", "view_proj", "nv")
+    with pytest.raises(KernelArgumentError, match=r"kernel 'transform' \(transform.cl\) takes no argument 'clp'"):
+        ctx.run("transform", "transform", (64,), (64,), clp=ds.args["dummy"])
+    with pytest.raises(KernelArgumentError, match=r"nothing binds its argument 'clip'"):
+        ctx.run("transform", "transform", (64,), (64,))
+    stages.transform(ctx)                     # bound in full, it runs
+    renderer.queue.finish()
