@@ -13,7 +13,7 @@ class SceneError(Exception):
         where = ":".join(x for x in (self.file, self.prim) if x)
         if self.attribute:
             where += f".{self.attribute}" if self.prim else f":{self.attribute}"
-        return f"{where}: {self.message}"
+        return f"{where}: {self.message}" if where else self.message
 
 
 class DeviceError(RuntimeError):

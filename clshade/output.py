@@ -20,7 +20,7 @@ import numpy as np
 from .errors import SceneError
 
 IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".ppm": "PPM", ".bmp": "BMP",
-                 ".tif": "TIFF", ".tiff": "TIFF"}
+                 ".tif": "TIFF", ".tiff": "TIFF", ".exr": "OPENEXR"}       # EXR: through OpenImageIO
 WITHOUT_ALPHA = {"JPEG", "PPM"}
 
 

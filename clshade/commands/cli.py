@@ -18,81 +18,32 @@ import json
 import sys
 from pathlib import Path
 
-from .options import _resolution, add_device_option, add_scene_options, load_scene
+from .options import Options, _resolution, add_device_option, add_scene_options, load_scene
 from ..errors import SceneError
 from ..output import check_output, save_image, write_atomic
 from ..scene import SceneBuffers
 
 
-def timings_dict(scene: SceneBuffers, frame, renderer, load_s: float) -> dict:
-    s = scene.settings
-    return {
-        "scene": scene.source,
-        "device": str(renderer.device_info),
-        "frame_s": frame.frame_s, "frame_median_s": frame.frame_median_s,
-        "frame_times_s": frame.frame_times, "compile_s": frame.compile_s,
-        "load_s": load_s, "upload_s": frame.upload_s,
-        "vector_width": frame.stats.get("vector_width"),
-        "stages": frame.stages, "triangles": scene.num_triangles, "vertices": scene.num_vertices,
-        "pixels": s.width * s.height, "resolution": [s.width, s.height], "lights": scene.num_lights,
-        "features": frame.features.describe(), "stats": frame.stats,
-    }
-
-
 # ------------------------------------------------------------------------------------------------
-# Commands
+# Commands (render and record: render.py, record.py)
 # ------------------------------------------------------------------------------------------------
 
-def cmd_render(args) -> int:
-    """One image, or with --frames one per time code: the renderer (and its compiled kernels)
-    serves every frame; --timings gets one record, or a list of them."""
-    import time
-    from . import frames
-    from ..opencl.renderer import Renderer
-    times = [args.time]
-    if args.frames is not None:
-        try:
-            times = frames.parse_frames(args.frames)
-        except ValueError as e:
-            raise SceneError(args.scene, "", "", f"--frames {e}") from None
-        if not frames.has_pattern(args.output):
-            raise SceneError(args.output, "", "", "--frames needs an output name with # for the frame number")
-    check_output(args.output if args.frames is None else frames.frame_path(args.output, times[0]))
-    if args.timings:
-        check_output(args.timings, image=False)
-    renderer, records, said = None, [], set()
-    for t in times:
-        args.time = t
-        out = frames.frame_path(args.output, t) if args.frames is not None else args.output
-        t0 = time.perf_counter()
-        scene = load_scene(args)
-        load_s = time.perf_counter() - t0
-        for w in scene.warnings:
-            if w not in said:                          # once per kind, over all the frames
-                said.add(w)
-                print(f"clshade: warning: {w}", file=sys.stderr)
-        renderer = renderer or Renderer(args.device)
-        frame = renderer.render(scene, precision=args.precision, specialize=not args.no_specialize,
-                                repeat=args.repeat)
-        save_image(out, frame.image)
-        records.append({**timings_dict(scene, frame, renderer, load_s), "output": out,
-                        "time": None if t is None else t})
-        if not args.quiet:
-            print(f"{out}: {scene.settings.width}x{scene.settings.height}, {scene.num_triangles} triangles, "
-                  f"{scene.num_lights} lights; frame {frame.frame_s * 1e3:.1f} ms (median {frame.frame_median_s * 1e3:.1f}), "
-                  f"compile {frame.compile_s:.2f} s, load {load_s:.2f} s on {renderer.device_info.platform} / "
-                  f"{renderer.device_info.name}, vector width {frame.stats['vector_width']}")
-    if args.timings:
-        info = records if args.frames is not None else records[0]
-        write_atomic(args.timings, lambda tmp: Path(tmp).write_text(json.dumps(info, indent=2)))
-    return 0
+def _scene(args):
+    return load_scene(args.scene, Options.from_args(args))
+
+
+def need(module: str, extra: str, what: str) -> None:
+    """One clear line (exit status 1) where an optional part of clshade is not installed."""
+    import importlib.util
+    if importlib.util.find_spec(module) is None:
+        raise RuntimeError(f"{what} needs {module}, which is not installed: pip install 'clshade[{extra}]'")
 
 
 def cmd_info(args) -> int:
     from ..opencl import probe
     from ..opencl.devices import choose_device
     from .info import describe_scene
-    print(describe_scene(load_scene(args)))
+    print(describe_scene(_scene(args)))
     info, device = choose_device(args.device)
     widths = [f"{probe.lanes(device, info.index, False)} in single precision"]
     if info.fp64:
@@ -129,15 +80,17 @@ def cmd_devices(args) -> int:
 
 
 def cmd_fog_plot(args) -> int:
+    need("matplotlib", "report", "clshade fog-plot")
     from .plots import fog_curves
     check_output(args.output)
-    scene = load_scene(args)
+    scene = _scene(args)
     write_atomic(args.output, lambda tmp: fog_curves(scene, tmp))
     print(args.output)
     return 0
 
 
 def cmd_preview(args) -> int:
+    need("pyvista", "preview", "clshade preview")
     from .preview import Preview
     from ..opencl.renderer import Renderer
     if args.screenshot is not None:
@@ -146,7 +99,7 @@ def cmd_preview(args) -> int:
         print("clshade: preview needs a display (none found: $DISPLAY and $WAYLAND_DISPLAY are unset); "
               "use --screenshot OUT.png to render the preview off-screen", file=sys.stderr)
         return 1
-    scene = load_scene(args)
+    scene = _scene(args)
     for w in scene.warnings:
         print(f"clshade: warning: {w}", file=sys.stderr)
     headless = args.screenshot is not None
@@ -198,10 +151,11 @@ def cmd_check(args) -> int:
 
 
 def cmd_report(args) -> int:
+    need("matplotlib", "report", "clshade report")
     from tqdm import tqdm
     from . import report
     from ..opencl.renderer import Renderer
-    scene = load_scene(args)
+    scene = _scene(args)
     for w in scene.warnings:
         print(f"clshade: warning: {w}", file=sys.stderr)
     renderer = Renderer(args.device)
@@ -229,21 +183,14 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    import clshade
     p = OneLineParser(prog="clshade", description="The classic lighting model, exactly and fast, on OpenCL.")
+    p.add_argument("--version", action="version", version=f"clshade {clshade.__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
-    r = sub.add_parser("render", help="render a scene to an image")
-    add_scene_options(r)
-    r.add_argument("-o", "--output", required=True, help="output image (.png); with --frames, # marks the frame number")
-    r.add_argument("--frames", metavar="A:B[:STEP]", help="render the time codes A to B (inclusive) in one process, "
-                                                          "as usdrecord: -o out_####.png")
-    r.add_argument("--precision", choices=("single", "double"), default="single")
-    add_device_option(r)
-    r.add_argument("--repeat", type=int, default=1, help="render N frames, report the best and median")
-    r.add_argument("--timings", help="write timings and features as JSON")
-    r.add_argument("--no-specialize", action="store_true", help="one generic kernel with runtime parameters")
-    r.add_argument("-q", "--quiet", action="store_true")
-    r.set_defaults(func=cmd_render)
+    from . import record, render
+    render.add_parser(sub, add_scene_options, add_device_option)
+    record.add_parser(sub)
 
     i = sub.add_parser("info", help="what a scene holds and which features it needs")
     add_scene_options(i)
@@ -291,6 +238,8 @@ def build_parser() -> argparse.ArgumentParser:
     for command in sub.choices.values():
         command.add_argument("--verbose", action="store_true",
                              help="show the OpenCL compiler's warnings and build logs")
+        if not any("--quiet" in a.option_strings for a in command._actions):
+            command.add_argument("-q", "--quiet", action="store_true", help="print nothing but warnings and errors")
     return p
 
 
@@ -310,6 +259,8 @@ def main(argv=None) -> int:
     if args.verbose:
         os.environ["CLSHADE_VERBOSE"] = "1"
         os.environ["PYOPENCL_COMPILER_OUTPUT"] = "1"
+    if args.quiet:
+        os.environ["CLSHADE_QUIET"] = "1"             # the probe's first-use line too
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return args.func(args)

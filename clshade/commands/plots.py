@@ -1,17 +1,29 @@
-"""Plots written as PNG (matplotlib, headless)."""
+"""Plots written as PNG, through matplotlib's object API (Figure and its Agg canvas): nothing
+global changes, so a notebook's backend and figures stay as they were. matplotlib is the
+``report`` extra."""
 
 from __future__ import annotations
 
-import matplotlib
 import matplotlib.ticker
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ..reference.shading import fog_factor
+from ..scene import Fog, FogMode, SceneBuffers, fogtables
 
-from ..scene import fogtables  # noqa: E402
-from ..reference.shading import fog_factor  # noqa: E402
-from ..scene import Fog, FogMode, SceneBuffers  # noqa: E402
+
+def _figure(**kw) -> Figure:
+    fig = Figure(**kw)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _subplots(nrows=1, ncols=1, **kw):
+    fig = _figure(**kw)
+    axes = fig.subplots(nrows, ncols)
+    return fig, axes
 
 
 def fog_curves(scene: SceneBuffers, path: str):
@@ -20,7 +32,7 @@ def fog_curves(scene: SceneBuffers, path: str):
     fog = scene.settings.fog
     z0, z1 = fogtables.table_range(scene.camera, fog)
     z = np.linspace(0, z1, 2000)
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
+    fig, ax = _subplots(figsize=(7, 4), dpi=120)
     for mode in (FogMode.LINEAR, FogMode.EXP, FogMode.EXP2):
         f = fog_factor(Fog(mode=mode, start=fog.start, end=fog.end, density=fog.density), z)
         bold = mode == fog.mode
@@ -37,7 +49,6 @@ def fog_curves(scene: SceneBuffers, path: str):
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, format="png")
-    plt.close(fig)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -48,7 +59,7 @@ def error_vs_time(rows, front_rms, front_max, scene: SceneBuffers, path: str):
     """Log-log error against median frame time, the Pareto front drawn: RMS error on the left,
     maximum error on the right. Each point carries its row number in report.md (rows sorted by
     time), and the key on the right names every configuration."""
-    fig = plt.figure(figsize=(15, 5.8), dpi=110)
+    fig = _figure(figsize=(15, 5.8), dpi=110)
     grid = fig.add_gridspec(1, 3, width_ratios=[1, 1, 0.55])
     axes = [fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])]
     colors = {"flat": "tab:red", "gouraud": "tab:orange", "phong": "tab:blue", "authored": "tab:green"}
@@ -73,9 +84,9 @@ def error_vs_time(rows, front_rms, front_max, scene: SceneBuffers, path: str):
         ax.set_ylabel(f"{title} (8-bit steps)")
         ax.set_title(f"{title}; black line: Pareto front, dotted: one step", fontsize=9)
         ax.grid(True, which="both", alpha=0.25)
-    handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=k) for k, c in colors.items()
+    handles = [Line2D([], [], color=c, marker="o", ls="", label=k) for k, c in colors.items()
                if any(r["shading"] == k for r in rows)]
-    handles += [plt.Line2D([], [], color="k", marker=m, ls="", label=l)
+    handles += [Line2D([], [], color="k", marker=m, ls="", label=l)
                 for m, l in (("o", "single, specialised"), ("s", "double"), ("^", "generic kernels"))]
     key_ax = fig.add_subplot(grid[0, 2])
     key_ax.set_axis_off()
@@ -87,7 +98,6 @@ def error_vs_time(rows, front_rms, front_max, scene: SceneBuffers, path: str):
                  f"{scene.num_triangles} triangles)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, format="png")
-    plt.close(fig)
 
 
 def error_heat_map(image, exact, covered, title: str, path: str):
@@ -95,7 +105,7 @@ def error_heat_map(image, exact, covered, title: str, path: str):
     err = np.abs(image[..., :3].astype(np.float64) - exact * 255.0).max(axis=-1)
     err = np.where(covered, err, np.nan)
     h, w = covered.shape
-    fig, axes = plt.subplots(1, 2, figsize=(11, 11 * h / (2 * w) + 0.8), dpi=110)
+    fig, axes = _subplots(1, 2, figsize=(11, 11 * h / (2 * w) + 0.8), dpi=110)
     axes[0].imshow(image[..., :3])
     axes[0].set_title(title, fontsize=9)
     im = axes[1].imshow(err, cmap="magma", vmin=0, vmax=max(1.0, float(np.nanmax(err)) if covered.any() else 1.0))
@@ -105,12 +115,11 @@ def error_heat_map(image, exact, covered, title: str, path: str):
     fig.colorbar(im, ax=axes[1], fraction=0.046, pad=0.02)
     fig.tight_layout()
     fig.savefig(path, format="png")
-    plt.close(fig)
 
 
 def tessellation(rows, path: str):
     """Gouraud's and Phong's error and time against triangle size in pixels."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), dpi=110)
+    fig, axes = _subplots(1, 2, figsize=(11, 4.2), dpi=110)
     for mode, color in (("gouraud", "tab:orange"), ("phong", "tab:blue")):
         sel = [r for r in rows if r["shading"] == mode]
         x = [r["pixels_per_triangle"] for r in sel]
@@ -133,4 +142,3 @@ def tessellation(rows, path: str):
                  fontsize=10)
     fig.tight_layout()
     fig.savefig(path, format="png")
-    plt.close(fig)

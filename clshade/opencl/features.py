@@ -30,7 +30,7 @@ RT_FIELDS = ("light_model", "fog_mode", "fog_distance", "fog_evaluation", "fog_t
 
 # Every stage, by its kernels' file (cl/<stage>.cl)
 STAGES = ("transform", "clear", "setup", "bin", "raster", "cutout", "light", "fog", "light_tiles", "shade",
-          "clusters")
+          "clusters", "aov")
 
 
 @dataclass(frozen=True)
@@ -298,6 +298,7 @@ STAGE_DEFINES = {
     "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
     "light_tiles": ("TILE", "CLS_DOUBLE", "MASK_WORDS"),
     "clusters": ("CLS_DOUBLE", "TWO_SIDED"),
+    "aov": ("CLS_DOUBLE", "PROJECTION"),
 }
 
 

@@ -207,6 +207,7 @@ def probe(device: cl.Device, index: str, double: bool, lanes: int) -> ProbeResul
         with _locked(record.parent / "locks" / f"{record.stem}.{_key(double)}.{lanes}"):
             r = _known(ident, double, lanes)           # another asker may have probed it meanwhile
             if r is None:
+                _first_use_notice(device)
                 r = run_child(index, ident, double, lanes)
                 with _locked(record.parent / "locks" / record.stem):
                     results = _load(ident)             # the answers of other widths, as they are now
@@ -215,6 +216,19 @@ def probe(device: cl.Device, index: str, double: bool, lanes: int) -> ProbeResul
                     _store(ident, results)
     _MEMO[memo_key] = r
     return r
+
+
+_NOTICED: set = set()
+
+
+def _first_use_notice(device: cl.Device) -> None:
+    """One line before a device's first probe, so that a first run does not wait in silence
+    (CLSHADE_QUIET=1, set by --quiet, keeps it back)."""
+    if device.int_ptr in _NOTICED or os.environ.get("CLSHADE_QUIET", "") not in ("", "0"):
+        return
+    _NOTICED.add(device.int_ptr)
+    print(f"clshade: first use of {device_label(device)}: checking which vector widths its compiler runs "
+          "correctly (once per device and clshade version; about a minute on 2 cores)", file=sys.stderr, flush=True)
 
 
 def probe_lanes(device: cl.Device, index: str, double: bool, choices=LANE_CHOICES) -> dict:

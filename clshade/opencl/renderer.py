@@ -43,6 +43,9 @@ class Frame:
     color: np.ndarray | None = None         # (H, W, 4) float colours before quantisation
     vis_tri: np.ndarray | None = None       # (H, W) int32, -1 = background
     vis_bary: np.ndarray | None = None      # (H, W, 2) barycentrics (b1, b2)
+    depth: np.ndarray | None = None         # (H, W) float32 along the view, +Inf on the background (aovs)
+    normal: np.ndarray | None = None        # (H, W, 3) float32 unit world normals, 0 on the background
+    prim_id: np.ndarray | None = None       # (H, W) int32 index into the scene's mesh_paths, -1 background
 
 
 @dataclass
@@ -114,16 +117,17 @@ class Renderer:
         return probe.lanes(self.device, self.device_info.index, double)
 
     def render(self, scene: SceneBuffers, *, precision: str = "single", specialize: bool = True,
-               repeat: int = 1, read_back: bool = False) -> Frame:
+               repeat: int = 1, read_back: bool = False, aovs: bool = False) -> Frame:
         """Render ``scene``; ``read_back`` also reads the float colours and the visibility (the
-        triangle and barycentrics per pixel) into the Frame."""
+        triangle and barycentrics per pixel) into the Frame; ``aovs`` the depth, normal and prim
+        id per pixel too (aov.cl)."""
         if precision == "double" and not self.fp64:
             raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
         fs = features_of(scene, precision, specialize)
         lanes = self.lanes(fs.double)
         compile0 = self.programs.compile_s
         t0 = time.perf_counter()
-        ds = self._upload(scene, fs, lanes)
+        ds = self._upload(scene, fs, lanes, aovs)
         self.queue.finish()
         upload_s = time.perf_counter() - t0 - (self.programs.compile_s - compile0)
         state = FrameState()
@@ -148,9 +152,11 @@ class Renderer:
         frame.stats["uploaded_bytes"] = ds.uploaded_bytes
         frame.stats["fog_table_size"] = fs.fog_table_size
         frame.stats["vector_width"] = lanes
-        if read_back:                   # one more frame that keeps the float colours
+        if read_back or aovs:           # one more frame that keeps the float colours
             image, _, _, vis, color = self._frame(ds, state, store_float=True)
             self._read_back(frame, ds, fs, vis, color)
+            if aovs:
+                self._read_aovs(frame, ds, vis)
         return frame
 
     def light_colors(self, scene: SceneBuffers, where: str = "vertices") -> np.ndarray:
@@ -180,10 +186,10 @@ class Renderer:
     def _context(self, ds) -> StageContext:
         return StageContext(self.programs, self.queue, ds, self.frame_buffers)
 
-    def _upload(self, scene: SceneBuffers, fs: FeatureSet, lanes: int):
+    def _upload(self, scene: SceneBuffers, fs: FeatureSet, lanes: int, aovs: bool = False):
         """The scene on the device, with its clusters' records where the build culls by them
         (clusters.cl, once per upload)."""
-        ds = upload(self.context, scene, fs, lanes, stages.small_area(self.device))
+        ds = upload(self.context, scene, fs, lanes, stages.small_area(self.device), aovs)
         if fs.cluster_cull:
             ds = ds.with_buffer("clusters", stages.cluster_bounds(self._context(ds)))
         return ds
@@ -269,6 +275,15 @@ class Renderer:
         tiles = stage("light_tiles", stages.light_tiles, vis) if fs.light_tiles else None
         rgba, color = stage("shade", stages.shade, vis, vcolor, fcolor, table, vfog, clip, store_float, tiles)
         return rgba, color, vis, passes
+
+    def _read_aovs(self, frame: Frame, ds, vis):
+        h, w = ds.height, ds.width
+        depth, normal, prim = stages.aovs(self._context(ds), vis)
+        frame.depth, frame.prim_id = np.empty((h, w), np.float32), np.empty((h, w), np.int32)
+        n4 = np.empty((h, w, 4), np.float32)
+        for host, buf in ((frame.depth, depth), (n4, normal), (frame.prim_id, prim)):
+            cl.enqueue_copy(self.queue, host, buf)
+        frame.normal = np.ascontiguousarray(n4[..., :3])
 
     def _read_back(self, frame: Frame, ds, fs: FeatureSet, vis, color):
         h, w = ds.height, ds.width

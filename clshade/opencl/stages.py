@@ -263,6 +263,16 @@ def bin_and_rasterize(ctx: StageContext, large: cl.Buffer, n_large: Count, large
     return Raster(large_pieces=Count(value=int(n_read[0])), pairs=Count(value=pairs), chunks=n_chunks)
 
 
+def aovs(ctx: StageContext, vis: cl.Buffer) -> tuple:
+    """(depth, normal, prim_id) buffers of the frame's pixels (aov.cl): float, float4 and int."""
+    npix = ctx.scene.npix
+    depth, normal, prim = (ctx.buffers.get(name, size * npix) for name, size in
+                           (("aov_depth", 4), ("aov_normal", 16), ("aov_prim", 4)))
+    ctx.run("aov", "aovs", _lanes(npix, ctx.scene.lanes), (LOCAL_1D,), vis=vis, depth=depth, normal=normal,
+            prim_id=prim)
+    return depth, normal, prim
+
+
 def vertex_color_parts(fs: FeatureSet) -> int:
     """Colours per vertex (face) side: 2 where a textured diffuse colour keeps E + S and A apart."""
     return 2 if fs.modulate else 1

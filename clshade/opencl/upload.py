@@ -24,7 +24,7 @@ MF = cl.mem_flags
 # is bound to a small dummy buffer (its kernel reads it only in code that the build leaves out).
 SCENE_BUFFERS = ("pos", "tris", "nrm", "colors", "vertex_material", "tri_material", "tri_shading",
                  "tri_double_sided", "materials", "lights", "mat_ranges", "light_bounds", "params", "fog",
-                 "uv", "texels", "levels", "bindings", "mat_slots", "lut", "clusters")
+                 "uv", "texels", "levels", "bindings", "mat_slots", "lut", "clusters", "tri_prim")
 
 
 def raster_lanes(lanes: int, double: bool) -> int:
@@ -100,9 +100,11 @@ class DeviceScene:
         return dataclasses.replace(self, args={**self.args, name: buf})
 
 
-def upload(ctx: cl.Context, scene: SceneBuffers, fs: FeatureSet, lanes: int, small_area: int) -> DeviceScene:
+def upload(ctx: cl.Context, scene: SceneBuffers, fs: FeatureSet, lanes: int, small_area: int,
+           aovs: bool = False) -> DeviceScene:
     """The buffers the features need, and the values every frame binds; ``small_area``: the
-    largest box (in pixels) of a triangle that setup rasterizes itself (stages.small_area)."""
+    largest box (in pixels) of a triangle that setup rasterizes itself (stages.small_area);
+    ``aovs``: also what the AOV stage reads (the normals, each triangle's prim)."""
     real = np.float64 if fs.double else np.float32
     cam = scene.camera
     s = scene.settings
@@ -115,8 +117,10 @@ def upload(ctx: cl.Context, scene: SceneBuffers, fs: FeatureSet, lanes: int, sma
     # then keeps the scene's own precision instead of the offset's
     put("pos", rows4(scene.positions - cam.eye, real))
     put("tris", rows4(scene.triangles, np.int32))
-    if fs.needs_normals or not fs.specialized:
+    if fs.needs_normals or not fs.specialized or aovs:
         put("nrm", rows4(scene.normals, real))
+    if aovs:
+        put("tri_prim", scene.prim_of_triangles())
     if fs.vertex_color or not fs.specialized:
         put("colors", rows4(scene.colors if len(scene.colors) else np.zeros((scene.num_vertices, 3)), real))
     if fs.needs_vertex_lighting:

@@ -11,7 +11,8 @@ approximation against it, and the probe checks each vector width with it.
     naive.py     the textbook formulation in float32, for comparison (`clshade check`)
 """
 
+from .aov import aovs
 from .raster import rasterize
 from .shading import display, fog_factor, fog_table_lookup, lighting, render, shade_visibility
 
-__all__ = ["rasterize", "display", "fog_factor", "fog_table_lookup", "lighting", "render", "shade_visibility"]
+__all__ = ["aovs", "rasterize", "display", "fog_factor", "fog_table_lookup", "lighting", "render", "shade_visibility"]

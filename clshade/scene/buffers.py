@@ -113,6 +113,7 @@ class SceneBuffers:
     material_names: tuple = ()
     material_inputs: tuple = ()  # per material {input: texture/primvar/node record} (usd/sources.py)
     warnings: tuple = ()         # what the loader skipped or approximated, one line each
+    tri_prim: np.ndarray | None = None   # (T,) int32: each triangle's prim, an index into mesh_paths
 
     @property
     def num_vertices(self) -> int:
@@ -125,6 +126,12 @@ class SceneBuffers:
     @property
     def num_lights(self) -> int:
         return len(self.light_type)
+
+    def prim_of_triangles(self) -> np.ndarray:
+        """(T,) int32: each triangle's prim (an index into ``mesh_paths``; 0 where none is known)."""
+        if self.tri_prim is not None and len(self.tri_prim) == self.num_triangles:
+            return np.ascontiguousarray(self.tri_prim, np.int32)
+        return np.zeros(self.num_triangles, np.int32)
 
     def light_counts(self) -> tuple:
         """The number of lights of each LightType, indexed by it (the lights are stored so)."""

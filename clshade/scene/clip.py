@@ -25,7 +25,7 @@ def _clip_one(geo: dict, plane: np.ndarray) -> dict:
     inside = s[T] >= 0                                        # (T, 3)
     n_in = inside.sum(axis=1)
     keep = T[n_in == 3]
-    tri_fields = ("tri_material", "tri_shading", "tri_double_sided")
+    tri_fields = [f for f in ("tri_material", "tri_shading", "tri_double_sided", "tri_prim") if f in geo]
     kept = {f: geo[f][n_in == 3] for f in tri_fields}
 
     # straddling triangles, rotated (cyclically: the winding is kept) so that corner 0 is the

@@ -60,6 +60,46 @@ def clip_planes(rd: Reader, prim) -> list:
     return [inv @ h for h in planes]
 
 
+RECORD_APERTURE = (20.955, 15.2908)      # GfCamera's default apertures (mm), usdrecord's framing camera
+RECORD_FOCAL_LENGTH = 50.0
+RECORD_CLIPPING = (1.0, 1e6)
+
+
+def record_camera(positions: np.ndarray, up_axis: str, aspect: float) -> Camera:
+    """usdrecord's framing of a stage without a camera (usdAppUtils/frameRecorder.cpp): GfCamera's
+    default 50 mm lens looking along -Y-up's -Z (Z up: along +Y), backed away from the bounds'
+    centre until the bounds' half-diagonal in the focal plane fills the horizontal field of
+    view, plus half the bounds' depth; clipping range [1, 1e6]."""
+    if len(positions):
+        lo, hi = positions.min(axis=0), positions.max(axis=0)
+    else:
+        lo, hi = np.zeros(3), np.zeros(3)
+    center, dim = (lo + hi) / 2, hi - lo
+    z_up = up_axis == "Z"
+    across, depth = (np.hypot(dim[0], dim[2]), dim[1]) if z_up else (np.hypot(dim[0], dim[1]), dim[2])
+    half_fov = math.atan(RECORD_APERTURE[0] / 2 / RECORD_FOCAL_LENGTH)
+    distance = (across / 2) / math.tan(half_fov) + depth / 2
+    near, far = RECORD_CLIPPING
+    if distance < near:
+        distance += near
+    back = np.array([0.0, -1.0, 0.0]) if z_up else np.array([0.0, 0.0, 1.0])
+    up = np.array([0.0, 0.0, 1.0]) if z_up else np.array([0.0, 1.0, 0.0])
+    eye = center + back * distance
+    vertical = RECORD_APERTURE[1]
+    if aspect < RECORD_APERTURE[0] / RECORD_APERTURE[1]:          # expand: the image is taller
+        vertical = RECORD_APERTURE[0] / aspect
+    fovy = math.degrees(2 * math.atan(vertical / 2 / RECORD_FOCAL_LENGTH))
+    return Camera(eye=eye, rotation=look_at(eye, center, up), projection_matrix=perspective_matrix(fovy, aspect, near, far),
+                  near=near, far=far, path="<usdrecord's framing>")
+
+
+def aperture_aspect(rd: Reader, prim) -> float:
+    """The camera's horizontal over vertical aperture (usdrecord takes the image's height from it)."""
+    cam = UsdGeom.Camera(prim).GetCamera(rd.time)
+    a = cam.aspectRatio
+    return float(a) if math.isfinite(a) and abs(a) > 1e-4 else 1.0
+
+
 def default_camera(positions: np.ndarray, up_axis: str, aspect: float) -> Camera:
     """usdview's framing: 45 degrees vertical field of view, looking at the centre of the
     bounding box from the front and a little above, at the distance that frames its sphere."""

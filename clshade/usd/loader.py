@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 
 import numpy as np
 from pxr import Sdf, Usd, UsdGeom, UsdUtils
 
 from ..errors import SceneError
-from ..scene import HEADLIGHT, Light, LightType, SceneBuffers, material_arrays, light_arrays
+from ..scene import HEADLIGHT, Light, LightType, Material, SceneBuffers, check_resolution, material_arrays, light_arrays
 from ..scene.clip import clip_geometry
-from .camera import clip_planes, default_camera, usd_camera
+from .camera import RECORD_APERTURE, aperture_aspect, clip_planes, default_camera, record_camera, usd_camera
 from .lights import read_lights
-from .materials import DEFAULT_MATERIAL, Materials
+from .materials import Materials
 from .texture_slots import build_textures
 from .instancer import instances
 from .mesh import flatten, read_polys
@@ -21,13 +22,31 @@ from .world import MeshOut
 from .reader import Reader, open_stage, read_settings, render_settings_prim, select_variants, time_code
 
 
-def load(path: str, *, time=None, camera_path: str | None = None, resolution=None,
-         headlight: bool = True, purposes=("proxy",), conform: str = "expand", variants=()) -> SceneBuffers:
+# The camera light (docs/spec.md §5): "auto" lights a stage without lights of its own (clshade
+# render), "on" lights every stage (usdrecord's, with its ambient), "off" none.
+CAMERA_LIGHTS = ("auto", "on", "off")
+RECORD_AMBIENT = 0.01            # usdrecord's scene ambient and its camera light's ambient (frameRecorder.cpp)
+
+
+def load(path: str, *, time=None, camera: str | None = None, resolution=None, image_width: int | None = None,
+         camera_light: str = "auto", purposes=("proxy",), variants=(), session_layer: str | None = None,
+         mask=(), render_settings: str | None = None, framing: str = "usdview",
+         fallback_material: Material | None = None, conform: str = "expand", framed=None) -> SceneBuffers:
     """The stage at ``path`` as SceneBuffers: visible gprims (of purpose ``default`` and those
-    in ``purposes``: usdrecord draws ``proxy``), lights, materials, the camera (``camera_path``,
-    else the render settings', else the first, else usdview's framing)."""
+    in ``purposes``: usdrecord draws ``proxy``), lights, materials, the camera (``camera``, a
+    prim path or a camera's name, else the render settings', else the first, else the stage
+    framed as usdview frames it, or with ``framing="usdrecord"`` as usdrecord does).
+
+    ``image_width``: the image's height follows from the camera's aspect (usdrecord's -w);
+    ``camera_light``: one of CAMERA_LIGHTS; ``fallback_material``: what a gprim without a
+    material or displayColor gets (None: OpenGL's default material); ``session_layer``,
+    ``mask``, ``render_settings``: usdrecord's --sessionLayer, --mask and
+    --renderSettingsPrimPath; ``framed``: the Camera that a stage without a camera is seen from
+    (a range keeps its first frame's framing)."""
     path = str(path)
-    stage, composition = open_stage(path)
+    if camera_light not in CAMERA_LIGHTS:
+        raise ValueError(f"camera_light must be one of {', '.join(CAMERA_LIGHTS)}, got {camera_light!r}")
+    stage, composition = open_stage(path, session_layer, mask)
     select_variants(stage, path, variants)
     rd = Reader(path, time_code(stage, time))
     composition = [c for c in composition if not (".mtlx" in c and _have_materialx())]
@@ -35,9 +54,9 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
         first = composition[0].split(" -- ")[1] if " -- " in composition[0] else composition[0]
         rd.summary(f"USD composition warnings: {len(composition)}, the first: {first[:200]}")
     collector = UsdUtils.CoalescingDiagnosticDelegate()     # USD's own warnings: one line in the end
-    rs = render_settings_prim(stage)
+    rs = render_settings_prim(stage, render_settings, path)
     settings = read_settings(rd, rs, resolution)
-    mats = Materials(rd)
+    mats = Materials(rd, fallback_material)
     out = MeshOut()
     cameras = []
     walk = Walk(rd, mats, settings.shading, out, set(purposes))
@@ -45,19 +64,21 @@ def load(path: str, *, time=None, camera_path: str | None = None, resolution=Non
     walk.progress.close()
     geometry = out.finish()
     positions = geometry["positions"]
-    camera, cam_prim = _camera(rd, stage, rs, cameras, camera_path, positions, settings.width / settings.height, conform)
+    cam_prim = _camera_prim(rd, stage, rs, cameras, camera)
+    settings, camera = _view(rd, stage, settings, cam_prim, positions, image_width, framing, framed, conform)
     if cam_prim is not None:
         geometry = clip_geometry(geometry, clip_planes(rd, cam_prim))   # the camera's clippingPlanes
         if not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
             settings = dataclasses.replace(settings, exposure=float(rd.value(cam_prim, "exposure", 0.0)))
 
     lights, global_ambient = read_lights(rd, stage, settings.global_ambient)
-    if not lights and headlight:
-        lights = [Light(LightType.POINT, position=tuple(camera.eye), direction=tuple(camera.forward),
-                        path=HEADLIGHT)]
+    if camera_light == "on" or (camera_light == "auto" and not lights):
+        lights.append(camera_light_at(camera, RECORD_AMBIENT if camera_light == "on" else 0.0))
+        if camera_light == "on":
+            global_ambient = tuple(float(x) + RECORD_AMBIENT for x in global_ambient)
     lights.sort(key=lambda light: int(light.type))
     settings = dataclasses.replace(settings, global_ambient=global_ambient)
-    materials = mats.materials or [DEFAULT_MATERIAL]
+    materials = mats.materials or [mats.fallback]
 
     diagnostics = [" ".join(d.commentary.split()) for d in collector.TakeUncoalescedDiagnostics()]
     del collector
@@ -86,28 +107,62 @@ def _without_materials(geometry: dict, cut: set) -> dict:
     """The triangles of materials cut out everywhere (opacity below opacityThreshold) removed."""
     keep = ~np.isin(geometry["tri_material"], sorted(cut))
     out = dict(geometry)
-    for f in ("triangles", "tri_material", "tri_shading", "tri_double_sided"):
+    for f in ("triangles", "tri_material", "tri_shading", "tri_double_sided", "tri_prim"):
         out[f] = geometry[f][keep]
     return out
 
 
-def _camera(rd: Reader, stage, rs, cameras, camera_path, positions, aspect: float, conform: str):
-    """--camera, the render settings' camera, the first camera, else the default framing."""
-    cam_prim = None
-    if camera_path:
-        cam_prim = stage.GetPrimAtPath(camera_path)
-        if not cam_prim or not cam_prim.IsA(UsdGeom.Camera):
-            raise SceneError(rd.file, camera_path, "", "is not a Camera prim")
-    elif rs is not None and rs.GetRelationship("camera") and rs.GetRelationship("camera").GetTargets():
-        target = rs.GetRelationship("camera").GetTargets()[0]
-        cam_prim = stage.GetPrimAtPath(target)
-        if not cam_prim or not cam_prim.IsA(UsdGeom.Camera):
-            rd.error(rs, "camera", f"target {target} is not a Camera prim")
-    elif cameras:
-        cam_prim = cameras[0]
+def _view(rd: Reader, stage, settings, cam_prim, positions, image_width, framing, framed, conform):
+    """(the settings with the image's size, the Camera): the camera prim's, else ``framed``,
+    else the stage framed as usdview (or usdrecord) frames it."""
+    if image_width is not None:             # usdrecord: the height from the camera's aspect
+        aspect = aperture_aspect(rd, cam_prim) if cam_prim is not None else RECORD_APERTURE[0] / RECORD_APERTURE[1]
+        settings = dataclasses.replace(settings, width=int(image_width), height=max(int(image_width / aspect), 1))
+        check_image(rd, settings)
+    aspect = settings.width / settings.height
     if cam_prim is not None:
-        return usd_camera(rd, cam_prim, aspect, conform), cam_prim
-    return default_camera(positions, UsdGeom.GetStageUpAxis(stage), aspect), None
+        return settings, usd_camera(rd, cam_prim, aspect, conform)
+    if framed is not None:
+        return settings, framed
+    frame = record_camera if framing == "usdrecord" else default_camera
+    return settings, frame(positions, UsdGeom.GetStageUpAxis(stage), aspect)
+
+
+def camera_light_at(camera, ambient: float) -> Light:
+    """usdview's camera light: at the eye, converted as every UsdLux light of intensity 1 is
+    (s_diff = s_spec = 1/pi, docs/spec.md §5), no attenuation; ``ambient``: its s_amb."""
+    c = (1 / math.pi,) * 3
+    return Light(LightType.POINT, position=tuple(camera.eye), direction=tuple(camera.forward), ambient=(ambient,) * 3,
+                 diffuse=c, specular=c, path=HEADLIGHT)
+
+
+def check_image(rd: Reader, settings) -> None:
+    try:
+        check_resolution(settings.width, settings.height)
+    except ValueError as e:
+        raise SceneError(rd.file, "", "", f"image {e}") from None
+
+
+def _camera_prim(rd: Reader, stage, rs, cameras, camera: str | None):
+    """--camera (a prim path, or a camera's name as usdrecord takes it), the render settings'
+    camera, the first camera, else None (the stage is framed)."""
+    if camera:
+        if "/" not in camera:                      # a name: the first camera of that name
+            for prim in stage.Traverse():
+                if prim.GetName() == camera and prim.IsA(UsdGeom.Camera):
+                    return prim
+            raise SceneError(rd.file, camera, "", "no Camera prim has this name")
+        prim = stage.GetPrimAtPath(camera) if Sdf.Path.IsValidPathString(camera) else None
+        if not prim or not prim.IsA(UsdGeom.Camera):
+            raise SceneError(rd.file, camera, "", "is not a Camera prim")
+        return prim
+    if rs is not None and rs.GetRelationship("camera") and rs.GetRelationship("camera").GetTargets():
+        target = rs.GetRelationship("camera").GetTargets()[0]
+        prim = stage.GetPrimAtPath(target)
+        if not prim or not prim.IsA(UsdGeom.Camera):
+            rd.error(rs, "camera", f"target {target} is not a Camera prim")
+        return prim
+    return cameras[0] if cameras else None
 
 
 class Progress:

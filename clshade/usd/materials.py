@@ -158,8 +158,9 @@ class Materials:
     """Deduplicated Materials; index 0.. in order of first use. ``primvar[i]`` says where a
     material whose colours come from a primvar finds them."""
 
-    def __init__(self, rd):
+    def __init__(self, rd, fallback: Material | None = None):
         self.rd, self.materials, self.index = rd, [], {}
+        self.fallback = fallback or DEFAULT_MATERIAL   # a gprim with neither material nor displayColor
         self.by_path: dict = {}
         self.primvar: dict = {}
         self.sources: dict = {}          # material index -> {input: source}, where not constant
@@ -168,6 +169,13 @@ class Materials:
         self.cut: set = set()            # material indices that are not drawn (opacity cutout)
         self.missing_st: dict = {}       # material index -> (a mesh that lacks its st primvar, name)
         self.mtlx = None
+
+    def display_color(self, c: tuple, vertex_color: bool = False) -> Material:
+        """The material of a gprim coloured by its displayColor ``c`` (or per vertex): the colour
+        as ambient and diffuse, the fallback's specular colour and shininess (usdrecord's)."""
+        f = self.fallback
+        return Material(ambient=c, diffuse=c, specular=f.specular, shininess=f.shininess, vertex_color=vertex_color,
+                        name="displayColor (per vertex)" if vertex_color else f"displayColor{c}")
 
     def add(self, material: Material, primvar: PrimvarColor | None = None, sources: dict | None = None,
             slots: dict | None = None, prim=None, cut: bool = False) -> int:

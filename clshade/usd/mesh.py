@@ -15,7 +15,7 @@ from pxr import UsdGeom, UsdShade
 
 from ..scene import Material, ShadingMode
 from . import gprims
-from .materials import DEFAULT_MATERIAL, Materials, PrimvarColor
+from .materials import Materials, PrimvarColor
 from .reader import Reader, token
 from .texture_slots import st_name
 
@@ -370,13 +370,12 @@ def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_o
             face_col = dc[0][0:1, :3].repeat(n_faces, 0) if dc[1] == "constant" else dc[0][:n_faces, :3]
             for f in np.nonzero(face_mat < 0)[0]:
                 c = tuple(float(x) for x in face_col[f])
-                face_mat[f] = mats.add(Material(ambient=c, diffuse=c, specular=BLACK, name=f"displayColor{c}"))
+                face_mat[f] = mats.add(mats.display_color(c))
         elif dc is not None and len(dc[0]):
-            vc = mats.add(Material(ambient=BLACK, diffuse=BLACK, specular=BLACK, vertex_color=True,
-                                   name="displayColor (per vertex)"), VERTEX_DISPLAY_COLOR)
+            vc = mats.add(mats.display_color(BLACK, vertex_color=True), VERTEX_DISPLAY_COLOR)
             sel = (face_mat < 0)[face_of_corner]
             corner_col = np.zeros((len(indices), 3)) if corner_col is None else corner_col
             corner_col[sel] = corner_values("displayColor", None)[sel]
             face_mat[face_mat < 0] = vc
-        face_mat[face_mat < 0] = mats.add(DEFAULT_MATERIAL)
+        face_mat[face_mat < 0] = mats.add(mats.fallback)
     return face_mat, corner_col

@@ -3,10 +3,12 @@ settings prim, and attributes checked as they are read (finite, of the expected 
 
 from __future__ import annotations
 
+import dataclasses
+
 from pathlib import Path
 
 import numpy as np
-from pxr import Tf, Usd, UsdGeom, UsdRender, UsdUtils
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdRender, UsdUtils
 
 from ..errors import SceneError
 from ..scene.fogtables import MAX_TABLE
@@ -129,16 +131,19 @@ class Reader:
         return None if v is None else tuple(float(x) for x in v)
 
 
-def open_stage(path: str):
+def open_stage(path: str, session_layer: str | None = None, mask=()):
     """(the stage, USD's diagnostics while composing it, one line each). The diagnostics are
-    collected by a CoalescingDiagnosticDelegate rather than printed."""
-    if not Path(path).exists():
-        raise SceneError(path, "", "", "no such file")
-    if not Path(path).is_file():
-        raise SceneError(path, "", "", "is not a regular file (a folder, device or FIFO)")
+    collected by a CoalescingDiagnosticDelegate rather than printed. ``session_layer``: a layer
+    opened in place of the anonymous session layer; ``mask``: prim paths that limit the stage's
+    population to them, their ancestors and descendants (usdrecord's --sessionLayer, --mask)."""
+    for name in [path] + ([session_layer] if session_layer else []):
+        if not Path(name).exists():
+            raise SceneError(name, "", "", "no such file")
+        if not Path(name).is_file():
+            raise SceneError(name, "", "", "is not a regular file (a folder, device or FIFO)")
     collector = UsdUtils.CoalescingDiagnosticDelegate()
     try:
-        stage = Usd.Stage.Open(str(path))
+        stage = _open(path, session_layer, mask)
     except Tf.ErrorException as e:
         msg = " ".join(str(e).split())
         raise SceneError(path, "", "", f"cannot be read as USD: {msg[:300]}") from None
@@ -148,6 +153,37 @@ def open_stage(path: str):
     if stage is None:
         raise SceneError(path, "", "", "cannot be read as USD")
     return stage, [" ".join(d.commentary.split()) for d in diagnostics]
+
+
+def _open(path: str, session_layer, mask):
+    if not session_layer and not mask:
+        return Usd.Stage.Open(str(path))
+    root = Sdf.Layer.FindOrOpen(str(path))
+    if root is None:
+        raise SceneError(path, "", "", "cannot be read as USD")
+    session = Sdf.Layer.FindOrOpen(str(session_layer)) if session_layer else Sdf.Layer.CreateAnonymous()
+    if session is None:
+        raise SceneError(str(session_layer), "", "", "cannot be read as USD (--sessionLayer)")
+    if not mask:
+        return Usd.Stage.Open(root, session)
+    population = Usd.StagePopulationMask()
+    for p in mask:
+        if not Sdf.Path.IsValidPathString(p) or not Sdf.Path(p).IsAbsolutePath():
+            raise SceneError(path, p, "", "is not an absolute prim path (--mask)")
+        population.Add(Sdf.Path(p))
+    return Usd.Stage.OpenMasked(root, session, population)
+
+
+def render_pass_settings(path: str, pass_path: str) -> str:
+    """The settings prim that a RenderPass's render source names (usdrecord's --renderPassPrimPath)."""
+    stage, _ = open_stage(path)
+    prim = stage.GetPrimAtPath(pass_path) if Sdf.Path.IsValidPathString(pass_path) else None
+    if not prim or not prim.IsA(UsdRender.Pass):
+        raise SceneError(path, pass_path, "", "is not a RenderPass prim (--renderPassPrimPath)")
+    targets = UsdRender.Pass(prim).GetRenderSourceRel().GetTargets()
+    if not targets:
+        raise SceneError(path, pass_path, "renderSource", "names no render settings")
+    return str(targets[0])
 
 
 def time_code(stage, time):
@@ -162,8 +198,14 @@ def time_code(stage, time):
     return Usd.TimeCode.Default()
 
 
-def render_settings_prim(stage):
-    """The stage's render settings (its renderSettingsPrimPath), else the first RenderSettings."""
+def render_settings_prim(stage, path: str | None = None, file: str = ""):
+    """The render settings at ``path`` (usdrecord's --renderSettingsPrimPath), else the stage's
+    (its renderSettingsPrimPath), else the first RenderSettings."""
+    if path:
+        prim = stage.GetPrimAtPath(path) if Sdf.Path.IsValidPathString(path) else None
+        if not prim or not prim.IsA(UsdRender.Settings):
+            raise SceneError(file, path, "", "is not a RenderSettings prim (--renderSettingsPrimPath)")
+        return prim
     settings = UsdRender.Settings.GetStageRenderSettings(stage)
     if settings:
         return settings.GetPrim()
@@ -185,10 +227,13 @@ def token(rd: Reader, prim, name, kind, default):
         rd.error(prim, name, str(e))
 
 
+USD_GLOBAL_AMBIENT = (0.0, 0.0, 0.0)   # nothing invented: Storm's preview surface has no ambient term
+
+
 def read_settings(rd: Reader, prim, resolution) -> Settings:
-    s = Settings()
+    s = Settings(global_ambient=USD_GLOBAL_AMBIENT)
     if prim is None:
-        return s if resolution is None else Settings(width=resolution[0], height=resolution[1])
+        return s if resolution is None else dataclasses.replace(s, width=resolution[0], height=resolution[1])
     res = rd.value(prim, "resolution", kind="int2")
     w, h = (int(res[0]), int(res[1])) if res is not None else (s.width, s.height)
     if resolution is not None:

@@ -29,7 +29,7 @@ class MeshOut:
                         uv=np.zeros((0, 2), np.float32),
                         vertex_material=np.zeros(0, np.int32), triangles=np.zeros((0, 3), np.int32),
                         tri_material=np.zeros(0, np.int32), tri_shading=np.zeros(0, np.uint8),
-                        tri_double_sided=np.zeros(0, np.uint8))
+                        tri_double_sided=np.zeros(0, np.uint8), tri_prim=np.zeros(0, np.int32))
         locals_ = [lm for lm, Ms in self.items for _ in range(len(Ms))]
         M = np.concatenate([Ms for _, Ms in self.items])                      # (K, 4, 4), one per draw
         nv = np.array([len(lm.pos) for lm in locals_])
@@ -58,7 +58,8 @@ class MeshOut:
             vertex_material=_per_element(locals_, "vmat", nv),
             triangles=tris.astype(np.int32), tri_material=_per_element(locals_, "tmat", nt),
             tri_shading=np.repeat(np.array([lm.shading for lm in locals_], np.uint8), nt),
-            tri_double_sided=np.repeat(np.array([lm.double_sided for lm in locals_], np.uint8), nt))
+            tri_double_sided=np.repeat(np.array([lm.double_sided for lm in locals_], np.uint8), nt),
+            tri_prim=draw_of_t.astype(np.int32))                  # each draw's path is in self.paths
 
     @staticmethod
     def _smooth_normals(N, pos, tris, deferred, locals_, nt, first_v):

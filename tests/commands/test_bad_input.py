@@ -146,7 +146,7 @@ def test_output_formats(capsys, tmp_path):
     s = scene(tmp_path, QUAD % "")
     rc, _ = run(capsys, "render", s, "-o", tmp_path / "o.jpg", "-q", "--resolution", "32x24")
     assert rc == 0 and Image.open(tmp_path / "o.jpg").mode == "RGB"             # JPEG without alpha
-    for name in ("o.exr", "o.gif", "o.webp", "noext"):
+    for name in ("o.gif", "o.webp", "noext"):             # .exr is written (tests/commands/test_outputs.py)
         rc, err = run(capsys, "render", s, "-o", tmp_path / name, "-q")
         assert rc == 2 and len(err) == 1 and not (tmp_path / name).exists(), name
     rc, err = run(capsys, "render", s, "-o", tmp_path, "-q")                      # a folder

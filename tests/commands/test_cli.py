@@ -208,8 +208,9 @@ def test_a_signal_ends_with_one_line_and_leaves_the_old_output(tmp_path, sig, st
 
 
 def test_frames_render_a_time_range_compiling_once(tmp_path):
-    """--frames A:B:STEP with -o out_###.png: one image per time code, the frame number
-    zero-padded; --timings is a list; the kernels compile for the first frame only."""
+    """--frames A:B with -o out_###.png: one image per time code, the frame number zero-padded;
+    --timings is a list; the kernels compile for the first frame only; a reversed range renders
+    backwards (usdrecord's FrameSpec)."""
     scene = tmp_path / "anim.usda"
     scene.write_text('#usda 1.0\n(\n startTimeCode = 1\n endTimeCode = 3\n)\n'
                      'def Sphere "S" {\n double radius.timeSamples = { 1: 0.5, 3: 1.5 }\n}\n'
@@ -223,13 +224,25 @@ def test_frames_render_a_time_range_compiling_once(tmp_path):
     sizes = [(np.asarray(Image.open(tmp_path / f"f_00{k}.png"))[..., :3].max(axis=2) > 0).mean() for k in (1, 2, 3)]
     assert sizes[0] < sizes[1] < sizes[2]                           # the sphere grows
     assert main(["render", str(scene), "-o", str(tmp_path / "nohash.png"), "--frames", "1:3"]) == 2
-    assert main(["render", str(scene), "-o", str(tmp_path / "f_#.png"), "--frames", "3:1"]) == 2
+    assert main(["render", str(scene), "-o", str(tmp_path / "r_#.png"), "--frames", "3:1", "-q", "--timings",
+                 str(timings)]) == 0
+    assert [r["time"] for r in json.loads(timings.read_text())] == [3, 2, 1]
+    assert main(["render", str(scene), "-o", str(tmp_path / "x.png"), "--frames", "1:2:0.5"]) == 2   # no placeholder
 
 
 def test_frame_names():
-    from clshade.commands.frames import frame_path, parse_frames
-    assert parse_frames("0:2:0.5") == [0, 0.5, 1, 1.5, 2]
-    assert frame_path("a_####.png", 7) == "a_0007.png" and frame_path("a_###.png", 12.5) == "a_012.5.png"
+    """usdrecord's placeholder rule: the placeholder's width, zero-padded, its decimals after a dot."""
+    from clshade.commands.frames import check_names, frame_path
+    from clshade.usd.frames import frame_spec
+    assert frame_spec("0:2:0.5") == ([0, 0.5, 1, 1.5, 2], 1) and frame_spec("101:110x2")[0] == [101, 103, 105, 107, 109]
+    assert frame_spec("3") == ([3.0], 0) and frame_spec("1:2,5:6")[0] == [1, 2, 5, 6]
+    assert frame_path("a_####.png", 7) == "a_0007.png" and frame_path("f.###.###.png", 1.5) == "f.001.500.png"
+    with pytest.raises(ValueError, match="decimals"):
+        check_names("f.###.png", *frame_spec("1:2x0.5"))
+    with pytest.raises(ValueError, match="both be written"):
+        check_names("f.###.png", *frame_spec("0:1e-7x1e-8"))
+    with pytest.raises(ValueError, match="placeholder"):
+        check_names("f.##.##.##.png", [1.0], 0)
 
 
 def test_exposure_display_cull_and_purpose_options(tmp_path):
@@ -242,10 +255,15 @@ def test_exposure_display_cull_and_purpose_options(tmp_path):
     path = write(tmp_path, 'def Mesh "RenderOnly" {\n uniform token purpose = "render"\n'
                  ' point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]\n int[] faceVertexCounts = [3]\n'
                  ' int[] faceVertexIndices = [0, 1, 2]\n}')
-    s = load_scene(p.parse_args([str(path), "--exposure", "1.5", "--display", "srgb", "--cull-style", "nothing"]))
+    from clshade.commands.options import Options
+
+    def load(*argv):
+        args = p.parse_args([str(path), *argv])
+        return load_scene(args.scene, Options.from_args(args))
+    s = load("--exposure", "1.5", "--display", "srgb", "--cull-style", "nothing")
     assert s.settings.exposure == 1.5 and s.settings.display == Display.SRGB and np.all(s.tri_double_sided == 1)
-    base = load_scene(p.parse_args([str(path)]))
-    assert load_scene(p.parse_args([str(path), "--purposes", "render"])).num_triangles == base.num_triangles + 1
+    base = load()
+    assert load("--purposes", "render").num_triangles == base.num_triangles + 1
     with pytest.raises(SystemExit):
         p.parse_args([str(path), "--cull-style", "sideways"])
     with pytest.raises(SystemExit):
@@ -263,7 +281,7 @@ def test_real_textures_are_sampled(tmp_path, renderer):
     for path, kw in cases:
         if not path.exists():
             pytest.skip("../shared/real_scenes is not beside the checkout")
-        scene = usd.load(str(path), resolution=(160, 120), **kw)
+        scene = usd.load(str(path), resolution=(160, 120), **kw).with_settings(exposure=1.65)   # as bright as before
         assert scene.textures is not None and scene.textures.num_bindings >= 1 and len(scene.uv)
         textured = renderer.render(scene).image[..., :3].astype(int)
         mean = renderer.render(dataclasses.replace(scene, textures=None)).image[..., :3].astype(int)

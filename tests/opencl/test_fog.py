@@ -186,9 +186,10 @@ def test_fitted_fog_from_the_command_line(tmp_path):
     import argparse
     p = argparse.ArgumentParser()
     add_scene_options(p)
-    scene = load_scene(p.parse_args([str(deep), "--fog", "exp2"]))
+    from clshade.commands.options import Options
+    scene = load_scene(str(deep), Options.from_args(p.parse_args([str(deep), "--fog", "exp2"])))
     assert scene.settings.fog.fitted and scene.settings.fog.density == pytest.approx(np.sqrt(2) / 300, rel=0.05)
-    kept = load_scene(p.parse_args([str(deep), "--fog", "exp2", "--fog-density", "0.5"]))
+    kept = load_scene(str(deep), Options.from_args(p.parse_args([str(deep), "--fog", "exp2", "--fog-density", "0.5"])))
     assert not kept.settings.fog.fitted and kept.settings.fog.density == 0.5
     r = subprocess.run([sys.executable, "-m", "clshade", "info", str(deep), "--fog", "exp2"], capture_output=True,
                        text=True, cwd=root)

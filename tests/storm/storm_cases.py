@@ -198,7 +198,7 @@ def scene_of(case: Case, width: int, height: int):
     from clshade.scene import CullStyle, cull_style_from_name
     camera_path = case.flags.get("-camera", [None])[0]
     scene = usd.load(str(case.stage), time="default" if case.time is None else case.time,
-                     camera_path=camera_path, resolution=(width, height), purposes=DRIVER_PURPOSES,
+                     camera=camera_path, resolution=(width, height), purposes=DRIVER_PURPOSES,
                      conform="vertical")
     if camera_path is None:
         stage = Usd.Stage.Open(str(case.stage))

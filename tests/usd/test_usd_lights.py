@@ -78,7 +78,7 @@ def test_cone_180_is_not_a_spot(tmp_path):
 
 def test_dome_light_adds_to_global_ambient(tmp_path):
     s = load(tmp_path, light('def DomeLight "D" { float inputs:intensity = 0.5  float inputs:exposure = 1  color3f inputs:color = (1, 0.5, 0) }'))
-    assert s.settings.global_ambient == pytest.approx((1.2, 0.7, 0.2))
+    assert s.settings.global_ambient == pytest.approx((1.0, 0.5, 0.0))          # nothing invented beside it
     assert s.num_lights == 1 and s.light_paths == ("<headlight>",)   # a dome alone: headlight too
 
 
@@ -113,8 +113,8 @@ def test_invisible_light_and_headlight(tmp_path):
     s = load(tmp_path, light('def SphereLight "L" { token visibility = "invisible" }'))
     assert s.light_paths == ("<headlight>",)
     assert np.allclose(s.light_position[0], s.camera.eye) and np.allclose(s.light_attenuation[0], (1, 0, 0))
-    assert np.allclose(s.light_diffuse[0], 1) and np.allclose(s.light_ambient[0], 0)
-    s = load(tmp_path, quad(), headlight=False)
+    assert np.allclose(s.light_diffuse[0], 1 / math.pi) and np.allclose(s.light_ambient[0], 0)   # usdview's
+    s = load(tmp_path, quad(), camera_light="off")
     assert s.num_lights == 0
 
 

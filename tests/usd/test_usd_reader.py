@@ -14,7 +14,7 @@ from usd_scenes import load, quad, QUAD, light
 def test_render_settings_defaults(tmp_path):
     s = load(tmp_path, quad())
     assert (s.settings.width, s.settings.height) == (640, 480)
-    assert s.settings.global_ambient == (0.2, 0.2, 0.2)
+    assert s.settings.global_ambient == (0.0, 0.0, 0.0)          # Storm's preview surface has no ambient
     assert s.settings.light_model == LightModel.LECTURE and s.settings.shading == ShadingMode.PHONG
     assert s.settings.fog.mode == FogMode.NONE and s.settings.fog.distance == FogDistance.RADIAL
     assert s.settings.background == (0, 0, 0)

@@ -20,8 +20,10 @@
  *                                     (light_tiles.cl); tiles_x tiles a row
  *   mat_ranges   (M*L)    real   in   with HAS_LIGHT_RANGE: the materials' squared light ranges (light.cl)
  *   rgba         (P)      uchar4 out  the image: round(255 c) after the display transform (DISPLAY:
- *                                     none | srgb)
- *   color        (P)      real4  out  with store_float (read back): the linear colour in [0, 1], alpha 1
+ *                                     none | srgb), alpha 255 where a surface covers the pixel, 0 on
+ *                                     the background (docs/spec.md §8)
+ *   color        (P)      real4  out  with store_float (read back): the linear colour in [0, 1] and
+ *                                     the alpha (1 covered, 0 background)
  *   store_float           int
  *   npix, width, height   int
  *   rt           int16
@@ -119,11 +121,13 @@ INLINE uintv to_byte(realv c)
 /* The lanes' pixels below npix, through the display transform (DISPLAY: none | srgb) to 8 bits:
  * rgba = round(255 c), alpha 255; with store_float also the linear colour (c, 1). */
 INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int store_float, vec3v c,
-                         int first, int npix, const int16 rt)
+                         intv covered, int first, int npix, const int16 rt)
 {
     if (store_float) {
         realv_lanes x = {c.x}, y = {c.y}, z = {c.z};
-        for (int k = 0; k < LANES && first + k < npix; ++k) color[first + k] = (real4)(x.s[k], y.s[k], z.s[k], 1);
+        intv_lanes a = {covered};
+        for (int k = 0; k < LANES && first + k < npix; ++k)
+            color[first + k] = (real4)(x.s[k], y.s[k], z.s[k], a.s[k] != 0 ? 1 : 0);
     }
     if (DISPLAY == DISPLAY_SRGB) {                /* c in [0, 1]: so is its encoding, but for rounding */
         c.x = clamp01(srgb_encode(c.x));
@@ -133,7 +137,8 @@ INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int sto
     /* the pixels as little-endian words r | g << 8 | b << 16 | a << 24, stored at once where
        all lanes are pixels (rgba + first is aligned to the vector: first is a multiple of
        LANES) */
-    uintv word = to_byte(c.x) | to_byte(c.y) << 8 | to_byte(c.z) << 16 | 0xff000000u;
+    uintv alpha = SELECT((uintv)(0), (uintv)(0xff000000u), covered != 0);   /* coverage: 255 or 0 */
+    uintv word = to_byte(c.x) | to_byte(c.y) << 8 | to_byte(c.z) << 16 | alpha;
 #ifdef __ENDIAN_LITTLE__
     if (first + LANES <= npix) {
         *(global uintv *)(rgba + first) = word;
@@ -142,7 +147,7 @@ INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int sto
 #endif
     union { uintv v; uint s[LANES]; } w = {word};
     for (int k = 0; k < LANES && first + k < npix; ++k)
-        rgba[first + k] = (uchar4)(w.s[k] & 0xff, (w.s[k] >> 8) & 0xff, (w.s[k] >> 16) & 0xff, 255);
+        rgba[first + k] = (uchar4)(w.s[k] & 0xff, (w.s[k] >> 8) & 0xff, (w.s[k] >> 16) & 0xff, w.s[k] >> 24);
 }
 
 #if LIGHT_TILES
@@ -250,7 +255,7 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     intv tri = pixel_triangles(vis, first, npix);
     intv covered = tri >= 0;
     if (!ANY(covered)) {
-        store_colors(rgba, color, store_float, v3_uniform(background), first, npix, rt);
+        store_colors(rgba, color, store_float, v3_uniform(background), covered, first, npix, rt);
         return;
     }
     intv t = SELECT((intv)(0), tri, covered);
@@ -318,7 +323,7 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
     /* every colour above is a convex mix of values in [0, 1]; the clamp removes rounding only */
     c = clamp01v(c);
     c = select3(v3_uniform(background), c, convert_maskv(covered));
-    store_colors(rgba, color, store_float, c, first, npix, rt);
+    store_colors(rgba, color, store_float, c, covered, first, npix, rt);
 }
 
 kernel void resolve_visibility(global const ulong *vis, global const int *tris, global const real *pos,
