@@ -112,8 +112,10 @@ def has_textures(scene: SceneBuffers) -> bool:
 
 
 def exact_scene(scene: SceneBuffers) -> SceneBuffers:
-    """What the exact image shades: Phong, exact per-pixel fog (the visibility comes apart)."""
-    return Config(ShadingMode.PHONG).apply(scene)
+    """What the exact image shades: Phong, exact per-pixel fog, a textured dome's map integrated
+    exactly rather than through its nine coefficients (the visibility comes apart)."""
+    scene = Config(ShadingMode.PHONG).apply(scene)
+    return dataclasses.replace(scene, domes=tuple(d.integrated() for d in scene.domes)) if scene.domes else scene
 
 
 def image_error(image: np.ndarray, exact: np.ndarray, covered: np.ndarray) -> dict:
@@ -239,7 +241,20 @@ def run(scene: SceneBuffers, renderer, *, configs=None, sweep=True, sweep_rings=
             progress()
     sweep_rows = tessellation_sweep(renderer, sweep_rings, light_model=scene.settings.light_model,
                                     timing=timing, progress=progress) if sweep else []
-    return {"rows": rows, "sweep": sweep_rows, "seconds": time.perf_counter() - t0, "timing": timing}
+    return {"rows": rows, "sweep": sweep_rows, "seconds": time.perf_counter() - t0, "timing": timing,
+            "dome": dome_error(renderer, scene, exact) if scene.domes else None}
+
+
+def dome_error(renderer, scene: SceneBuffers, exact: "_Exact") -> dict:
+    """The textured domes' nine coefficients against the exact integral of their maps: the
+    float64 Phong image with each, on the same visibility, in 8-bit steps over covered pixels."""
+    fitted = Config(ShadingMode.PHONG).apply(scene)
+    frame = renderer.render(fitted, read_back=True)
+    covered = frame.vis_tri >= 0
+    sh = reference.shade_visibility(fitted, frame.vis_tri, frame.vis_bary, ShadingMode.PHONG, texture_filter=FOOTPRINT)
+    err = np.abs(sh - exact(frame.vis_tri, frame.vis_bary))[covered] * 255.0
+    return {"max": float(err.max(initial=0.0)), "rms": float(np.sqrt(np.mean(err ** 2))) if err.size else 0.0,
+            "domes": [d.path for d in scene.domes]}
 
 
 def _slug(name: str) -> str:
@@ -283,7 +298,8 @@ def write(result: dict, scene: SceneBuffers, out_dir: str, renderer) -> list[str
             + ", on each configuration's own visibility buffer"}
     clean = lambda r: {k: v for k, v in r.items() if not k.startswith("_")}  # noqa: E731
     doc = {**meta, "configurations": [clean(r) | {"pareto": r["config"] in front} for r in rows],
-           "tessellation_sweep": [clean(r) for r in result["sweep"]]}
+           "tessellation_sweep": [clean(r) for r in result["sweep"]], "dome_irradiance": result.get("dome")}
+    meta["dome"] = result.get("dome")
     write_atomic(str(out / "report.json"), lambda tmp: Path(tmp).write_text(json.dumps(doc, indent=2)))
     written.append(str(out / "report.json"))
     write_atomic(str(out / "report.md"), lambda tmp: Path(tmp).write_text(markdown(rows, front, result["sweep"], meta, heat)))
@@ -308,6 +324,12 @@ def markdown(rows, front, sweep, meta, heat) -> str:
         lines.append(f"| {i + 1} | {r['config']}{star} | {r['frame_median_ms']:.2f} | {r['repeats']} | {r['compile_s']:.2f} | "
                      f"{r['error_max']:.2f} | {r['error_rms']:.3f} | {r['error_psnr']:.1f} | "
                      f"{100 * r['error_over_one_step']:.2f}% |")
+    if meta.get("dome"):
+        d = meta["dome"]
+        lines += ["", f"- textured domes ({', '.join(d['domes'])}): their diffuse light from nine spherical-harmonic "
+                      f"coefficients, against the exact cosine-weighted integral of their maps: max {d['max']:.2f}, "
+                      f"RMS {d['rms']:.3f} steps (part of every row's error: the exact image integrates the maps; "
+                      "the coefficients cost a polynomial per pixel)"]
     lines += ["", "![error against time](error_vs_time.png)", "",
               "## Where each shading mode's worst configuration loses", ""]
     for r in heat:

@@ -62,6 +62,7 @@ class FeatureSet:
     shininess_int: int = 0                     # the integer exponent every material shares, 0 = none
     shininess_set: tuple = ()                  # else the materials' 2-4 integer exponents, each compiled
     spot_exponent_int: int = 0                 # the one every spot light shares, 0 = none
+    dome: bool = False                         # textured dome lights: diffuse light by normal (scene/dome.py)
 
     @property
     def num_lights(self) -> int:
@@ -126,6 +127,7 @@ class FeatureSet:
                  "two_sided": self.two_sided, "fog_table": self.needs_fog_table,
                  "vertex_fog": self.needs_vertex_fog, "fog": self.fog_mode != FogMode.NONE,
                  "exposure": self.exposure, "textures": self.textures, "light_culling": self.light_ranges,
+                 "dome": self.dome,
                  "cluster_culling": self.cluster_cull}
         for slot in TextureSlot:
             flags[f"texture_{slot.name.lower()}"] = self.textures and slot in self.texture_slots
@@ -208,6 +210,7 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         double=precision == "double", specialized=specialize,
         texture_slots=slots, texture_filter=int(s.texture_filter) if slots else 0,
         light_ranges=culled,
+        dome=bool(scene.domes) and mat_ambient,
         shininess_int=shininess if specialize else 0,
         shininess_set=shininess_set if specialize else (),
         spot_exponent_int=shared_int_exponent(scene.light_spot_exponent[scene.light_type == LightType.SPOT])
@@ -265,6 +268,7 @@ def defines(fs: FeatureSet) -> dict:
         d["HAS_LIGHT_RANGE"] = b(fs.light_ranges)
         d["LIGHT_TILES"] = b(fs.light_tiles)
         d["CLUSTER_CULL"] = b(fs.cluster_cull)
+        d["HAS_DOME"] = b(fs.dome)
         d["MASK_WORDS"] = str(fs.mask_words)
         d["SHININESS_INT"] = str(fs.shininess_int)
         for k, e in enumerate(fs.shininess_set):
@@ -277,7 +281,7 @@ def defines(fs: FeatureSet) -> dict:
         d.update({k: "1" for k in ("HAS_ATTENUATION", "HAS_LIGHT_AMBIENT", "HAS_SPECULAR",
                                    "HAS_EMISSION", "HAS_GLOBAL_AMBIENT", "VERTEX_COLOR",
                                    "TWO_SIDED", "HAS_FLAT", "HAS_GOURAUD", "HAS_PHONG", "HAS_EXPOSURE",
-                                   "HAS_TEXTURES", "CUTOUT")})
+                                   "HAS_TEXTURES", "CUTOUT", "HAS_DOME")})
         d.update({f"TEX_{slot.name}": "1" for slot in TextureSlot})
         d.update({"LIGHT_MODEL": "rt.RT_LIGHT_MODEL",
                   "FOG_MODE": "rt.RT_FOG_MODE", "FOG_DISTANCE": "rt.RT_FOG_DISTANCE",

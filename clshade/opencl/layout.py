@@ -72,7 +72,8 @@ class FrameParams:
     RAY_DIRECTION = 19
     RAY_DIRECTION_DU = 22
     RAY_DIRECTION_DV = 25
-    STRIDE = 28
+    DOME = 28              # 27: the textured domes' E(n) / pi polynomial (scene/dome.py), 3 k + c
+    STRIDE = 55
 
 
 class ClusterRecord:

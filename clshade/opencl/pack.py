@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scene import fogtables
+from ..scene import dome, fogtables
 from .layout import FogRecord, FrameParams, LightBounds, LightRecord, MaterialRecord
 from ..scene import LightType, Projection, SceneBuffers
 from ..scene.lights import exposure_scale, light_ranges
@@ -121,4 +121,5 @@ def pack_params(scene: SceneBuffers, real) -> np.ndarray:
     for field, value in zip((R.RAY_ORIGIN, R.RAY_ORIGIN_DU, R.RAY_ORIGIN_DV, R.RAY_DIRECTION,
                              R.RAY_DIRECTION_DU, R.RAY_DIRECTION_DV), rays):
         p[field:field + 3] = value
+    p[R.DOME:R.DOME + 27] = dome.coefficients(scene.domes).ravel()
     return saturate(p, real)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..scene import dome
 from ..scene.fogtables import table_range
 from ..scene.lights import light_ranges, material_ranges
 from .raster import rasterize
@@ -62,6 +63,8 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
     a_glob = np.asarray(scene.settings.global_ambient, np.float64)
     exposure = 2.0 ** float(np.clip(scene.settings.exposure, -149.0, 127.0))   # 2^EV, before the clamp
     i_tot = (a_glob * m_amb + m_emi) * exposure             # global ambient, emission
+    if scene.domes:                                          # textured domes: E(n) / pi, by normal
+        i_tot = i_tot + np.minimum(dome.irradiance(scene.domes, n) * m_amb, A_CAP) * exposure
     ranges = None                                  # (N, L): each point's ranges, by its material
     if scene.settings.light_cull:
         ranges = (material_ranges(scene)[mat_index] if mat_index is not None

@@ -114,6 +114,7 @@ class SceneBuffers:
     material_inputs: tuple = ()  # per material {input: texture/primvar/node record} (usd/sources.py)
     warnings: tuple = ()         # what the loader skipped or approximated, one line each
     tri_prim: np.ndarray | None = None   # (T,) int32: each triangle's prim, an index into mesh_paths
+    domes: tuple = ()            # textured dome lights (dome.DomeMap): diffuse light by normal
 
     @property
     def num_vertices(self) -> int:

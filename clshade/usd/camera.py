@@ -100,9 +100,13 @@ def aperture_aspect(rd: Reader, prim) -> float:
     return float(a) if math.isfinite(a) and abs(a) > 1e-4 else 1.0
 
 
+FRAME_FIT = 1.1          # usdview's frameFit: the bounds fill 1/1.1 of the view (stageView.resetCam)
+
+
 def default_camera(positions: np.ndarray, up_axis: str, aspect: float) -> Camera:
     """usdview's framing: 45 degrees vertical field of view, looking at the centre of the
-    bounding box from the front and a little above, at the distance that frames its sphere."""
+    bounding box from the front and a little above, at the distance that frames its sphere
+    with usdview's margin (FRAME_FIT)."""
     if len(positions):
         lo, hi = positions.min(axis=0), positions.max(axis=0)
     else:
@@ -115,7 +119,7 @@ def default_camera(positions: np.ndarray, up_axis: str, aspect: float) -> Camera
     direction = front * math.cos(elevation) + up * math.sin(elevation)
     half = math.radians(45 / 2)
     half = min(half, math.atan(math.tan(half) * aspect))
-    distance = radius / math.sin(half)
+    distance = FRAME_FIT * radius / math.sin(half)
     eye = center + direction * distance
     near = max((distance - radius) * 0.5, distance * 1e-4)
     far = (distance + radius) * 1.5

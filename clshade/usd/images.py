@@ -109,3 +109,32 @@ def image_mean(rd: Reader, prim, path: str, name: str, color_space: str = "raw")
     value = [srgb_decode(codes) if decodes(color_space, eight) and ch < 3 else codes for ch in range(4)]
     # the mean through each channel's histogram: one pass over the texels, no float copy
     return np.array([np.bincount(flat[:, ch], minlength=256) @ value[ch] for ch in range(4)]) / len(flat)
+
+
+def environment(rd: Reader, prim, path: str, name: str, color_space: str = "auto") -> np.ndarray | None:
+    """A dome's lat-long image as linear RGB floats (H, W, 3), or None with a warning: HDR and
+    EXR files through OpenImageIO (the ``exr`` extra; their values are linear), others through
+    Pillow, decoded as ``color_space`` says."""
+    if path.lower().endswith((".hdr", ".exr")) and not path.endswith("]"):
+        try:
+            import OpenImageIO as oiio
+        except ImportError:
+            rd.warn("dome textures in HDR or EXR without OpenImageIO (pip install 'clshade[exr]'; "
+                    "the dome's colour used)", prim, path)
+            return None
+        inp = oiio.ImageInput.open(path)
+        if inp is None:
+            rd.warn("textures that cannot be read (their fallback used)", prim, f"{name}: {oiio.geterror()[:80]}")
+            return None
+        try:
+            pixels = np.asarray(inp.read_image("float"), np.float64)
+        finally:
+            inp.close()
+        rgb = pixels[..., :3] if pixels.shape[-1] >= 3 else np.repeat(pixels[..., :1], 3, axis=-1)
+        return np.nan_to_num(np.maximum(rgb, 0.0), posinf=0.0)
+    img = read_image(rd, prim, path, name)
+    if img is None:
+        return None
+    rgba, eight = img
+    rgb = rgba[..., :3] / 255.0
+    return srgb_decode(rgb) if decodes(color_space, eight) else rgb

@@ -13,10 +13,14 @@ from pxr import Usd, UsdGeom, UsdLux
 
 from ..scene.lights import exposure_scale
 from ..scene import F32_MAX, Light, LightType
+from ..scene.dome import DomeMap, shrink
+from .images import environment
 from .reader import Reader
 
 LIGHT_TYPES = {"DistantLight", "SphereLight", "DiskLight", "RectLight", "DomeLight",
                "CylinderLight", "GeometryLight", "PortalLight", "PluginLight", "DomeLight_1"}
+ONE_SIDED = ("RectLight", "DiskLight")
+ONE_SIDED_CONE = 90.0          # Storm's shaping cone angle where none is authored: the half-space
 
 
 def _light_area(rd, prim, typ) -> float:
@@ -39,9 +43,12 @@ def _light_area(rd, prim, typ) -> float:
     return area if area > 0 else 1.0
 
 
-def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
-    """(the stage's visible lights as Lights, global ambient plus the dome lights' radiance)."""
-    lights, dome = [], np.zeros(3)
+def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple, tuple]:
+    """(the stage's visible lights as Lights, global ambient plus the untextured dome lights'
+    radiance, the textured dome lights as DomeMaps). A dome lights a Lambert surface with its
+    irradiance: uniform, E / pi = its radiance, which enters as global ambient does; textured,
+    by the normal (clshade/scene/dome.py)."""
+    lights, dome, maps = [], np.zeros(3), []
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)):
         typ = str(prim.GetPrimTypeInfo().GetSchemaTypeName())
         if typ not in LIGHT_TYPES and not prim.HasAPI(UsdLux.LightAPI):
@@ -57,7 +64,12 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
         with np.errstate(over="ignore", invalid="ignore"):     # saturated below, never Inf
             radiance = np.nan_to_num(color * intensity * exposure_scale(exposure), nan=0.0, posinf=F32_MAX)
         if typ == "DomeLight" or typ == "DomeLight_1":
-            dome += radiance
+            latlong = _dome_texture(rd, prim)
+            if latlong is None:
+                dome += radiance
+            else:
+                maps.append(DomeMap(shrink(latlong) * radiance, _dome_rotation(rd, stage, prim, typ),
+                                    str(prim.GetPath())))
             continue
         if typ not in ("DistantLight", "SphereLight", "DiskLight", "RectLight"):
             rd.warn(f"lights of type {typ} are not supported (skipped)", prim)
@@ -67,7 +79,32 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple]:
                 radiance = radiance * _light_area(rd, prim, typ)
         radiance = np.minimum(np.nan_to_num(radiance, posinf=F32_MAX) / math.pi, F32_MAX)  # Storm's Lambert: 1/pi
         lights.append(lecture_light(rd, prim, typ, radiance))
-    return lights, tuple(float(x) for x in np.asarray(global_ambient) + dome)
+    return lights, tuple(float(x) for x in np.asarray(global_ambient) + dome), tuple(maps)
+
+
+def _dome_texture(rd: Reader, prim):
+    """The dome's lat-long texture as linear RGB, or None (no texture, or one that cannot be read)."""
+    attr = prim.GetAttribute("inputs:texture:file") or prim.GetAttribute("texture:file")
+    asset = attr.Get(rd.time) if attr else None
+    if asset is None or not asset.path:
+        return None
+    fmt = rd.value(prim, "inputs:texture:format", "automatic", names=("texture:format",), kind="token")
+    if str(fmt) not in ("automatic", "latlong"):
+        rd.warn("dome textures that are not lat-long (their colour used)", prim, str(fmt))
+        return None
+    return environment(rd, prim, asset.resolvedPath or "", asset.path)
+
+
+def _dome_rotation(rd: Reader, stage, prim, typ: str) -> np.ndarray:
+    """(3, 3) dome-local directions to world: the dome's own rotation (its scale taken out), and
+    for DomeLight_1 with poleAxis "Z" or "scene" on a Z-up stage, +Y turned to +Z first."""
+    M = np.asarray(rd.local_to_world(prim), np.float64)[:3, :3]
+    M = M / np.maximum(np.linalg.norm(M, axis=1, keepdims=True), 1e-300)
+    if typ == "DomeLight_1":
+        pole = str(rd.value(prim, "poleAxis", "scene", kind="token"))
+        if pole == "Z" or (pole == "scene" and UsdGeom.GetStageUpAxis(stage) == "Z"):
+            M = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]]) @ M
+    return M
 
 
 def lecture_light(rd: Reader, prim, typ: str, radiance: np.ndarray) -> Light:
@@ -80,9 +117,13 @@ def lecture_light(rd: Reader, prim, typ: str, radiance: np.ndarray) -> Light:
     kind = LightType.DIRECTIONAL if typ == "DistantLight" else LightType.POINT
     cutoff, exponent = 180.0, 0.0
     cone = rd.value(prim, "inputs:shaping:cone:angle", None, names=("shaping:cone:angle",), kind="float")
-    if kind == LightType.POINT and cone is not None and float(cone) < 180:
-        kind, cutoff = LightType.SPOT, float(cone)
-        exponent = float(rd.value(prim, "inputs:shaping:focus", 0.0, names=("shaping:focus",)))
+    focus = float(rd.value(prim, "inputs:shaping:focus", 0.0, names=("shaping:focus",)))
+    if typ in ONE_SIDED:
+        # UsdLux: rect and disk lights emit from one side, along -Z. Storm (hdSt/light.cpp)
+        # draws them as spot lights along -Z, cone = the shaping cone angle (90: the half-space)
+        kind, cutoff, exponent = LightType.SPOT, ONE_SIDED_CONE if cone is None else float(cone), max(focus, 0.0)
+    elif kind == LightType.POINT and cone is not None and float(cone) < 180:
+        kind, cutoff, exponent = LightType.SPOT, float(cone), focus
     if prim.GetAttribute("clshade:spotCutoff").HasAuthoredValue() and kind == LightType.POINT:
         kind = LightType.SPOT
     light = Light(

@@ -47,13 +47,13 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
     if camera_light not in CAMERA_LIGHTS:
         raise ValueError(f"camera_light must be one of {', '.join(CAMERA_LIGHTS)}, got {camera_light!r}")
     stage, composition = open_stage(path, session_layer, mask)
-    select_variants(stage, path, variants)
+    collector = UsdUtils.CoalescingDiagnosticDelegate()     # USD's own warnings: one line in the end
+    select_variants(stage, path, variants)                  # (a variant's composition warnings too)
     rd = Reader(path, time_code(stage, time))
     composition = [c for c in composition if not (".mtlx" in c and _have_materialx())]
     if composition:
         first = composition[0].split(" -- ")[1] if " -- " in composition[0] else composition[0]
         rd.summary(f"USD composition warnings: {len(composition)}, the first: {first[:200]}")
-    collector = UsdUtils.CoalescingDiagnosticDelegate()     # USD's own warnings: one line in the end
     rs = render_settings_prim(stage, render_settings, path)
     settings = read_settings(rd, rs, resolution)
     mats = Materials(rd, fallback_material)
@@ -71,8 +71,8 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
         if not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
             settings = dataclasses.replace(settings, exposure=float(rd.value(cam_prim, "exposure", 0.0)))
 
-    lights, global_ambient = read_lights(rd, stage, settings.global_ambient)
-    if camera_light == "on" or (camera_light == "auto" and not lights):
+    lights, global_ambient, domes = read_lights(rd, stage, settings.global_ambient)
+    if camera_light == "on" or (camera_light == "auto" and not lights and not _has_dome(stage, rd)):
         lights.append(camera_light_at(camera, RECORD_AMBIENT if camera_light == "on" else 0.0))
         if camera_light == "on":
             global_ambient = tuple(float(x) + RECORD_AMBIENT for x in global_ambient)
@@ -99,7 +99,7 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
         camera=camera, settings=settings, source=path, mesh_paths=tuple(out.paths),
         light_paths=tuple(light.path for light in lights), material_names=tuple(m.name for m in materials),
         material_inputs=tuple(mats.sources.get(i, {}) for i in range(len(materials))),
-        warnings=tuple(rd.warnings), textures=textures,
+        warnings=tuple(rd.warnings), textures=textures, domes=domes,
     )
 
 
@@ -126,6 +126,17 @@ def _view(rd: Reader, stage, settings, cam_prim, positions, image_width, framing
         return settings, framed
     frame = record_camera if framing == "usdrecord" else default_camera
     return settings, frame(positions, UsdGeom.GetStageUpAxis(stage), aspect)
+
+
+def _has_dome(stage, rd: Reader) -> bool:
+    """Whether a visible DomeLight lights the stage (then a stage without other lights gets no
+    camera light: the dome is its light, as usdview shows it)."""
+    for prim in stage.Traverse():
+        if prim.GetTypeName() in ("DomeLight", "DomeLight_1"):
+            img = UsdGeom.Imageable(prim)
+            if not img or img.ComputeVisibility(rd.time) != UsdGeom.Tokens.invisible:
+                return True
+    return False
 
 
 def camera_light_at(camera, ambient: float) -> Light:
@@ -227,10 +238,11 @@ class Walk:
                 p = str(own.Get()) if own.HasAuthoredValue() else purpose.get(prim.GetPath().GetParentPath(), "default")
                 if p != "default":                   # only what children inherit (memory: 10^6 prims)
                     purpose[prim.GetPath()] = p
-                hidden = img.GetVisibilityAttr().Get(rd.time) == UsdGeom.Tokens.invisible
-                if hidden or p not in self.purposes:
-                    it.PruneChildren()
+                if img.GetVisibilityAttr().Get(rd.time) == UsdGeom.Tokens.invisible:
+                    it.PruneChildren()                  # invisibility is inherited, whatever lies below
                     continue
+                if p not in self.purposes:
+                    continue                            # a child may author a purpose that is drawn
             elif prim.GetPath().GetParentPath() in purpose:      # not imageable: passes its parent's on
                 purpose[prim.GetPath()] = purpose[prim.GetPath().GetParentPath()]
             if cameras is not None and prim.IsA(UsdGeom.Camera):
@@ -258,6 +270,8 @@ class Walk:
             self.subtree(proto, proto, (X[:, None] @ here[None]).reshape(-1, 4, 4))
 
     def _gprim(self, prim, space_root, to_world):
+        if prim.HasAPI("SkelBindingAPI") and prim.GetAttribute("primvars:skel:jointIndices").HasAuthoredValue():
+            self.rd.warn("skinned meshes drawn in their bind pose (UsdSkel is not evaluated)", prim)
         key = None
         if prim.IsInstanceProxy():
             key = (str(prim.GetPrimInPrototype().GetPath()), self.mats.bound(prim))

@@ -17,7 +17,7 @@ from pxr import UsdShade
 from ..scene import Material
 from ..scene.materials import preview_surface
 from .images import image_mean
-from .mtlx import MtlxMaterials
+from .mtlx import NODE_DEFS, SHADERS, MtlxMaterials, mx_surface
 from .reader import Reader, kind_of
 from .sources import Constant, OtherNode, PrimvarSource, TextureSource, resolve
 from .texture_slots import preview_slots
@@ -59,6 +59,8 @@ class Inputs:
                          self.material, src.node)
         if v is None and src.fallback is not None:
             v = np.asarray(src.fallback, np.float64)
+        if v is None and isinstance(src, TextureSource):
+            v = np.array([0.0, 0.0, 0.0, 1.0])        # UsdUVTexture's own fallback
         if v is None and isinstance(src, PrimvarSource):
             v = np.zeros(4)                   # UsdPrimvarReader_*'s own fallback is zero (as Storm)
         if v is None:
@@ -90,10 +92,17 @@ class Inputs:
 
 
 def _surface_shader(material):
-    source = material.ComputeSurfaceSource()
-    if source and source[0] and source[0].GetIdAttr().Get() == "UsdPreviewSurface":
-        return source[0]
-    return None
+    """(the surface shader, its MaterialX category or None for UsdPreviewSurface), as usdview
+    asks for it: the ``mtlx`` render context first, then the universal one; (None, None) where
+    neither is a surface clshade reads."""
+    source = material.ComputeSurfaceSource("mtlx")        # falls back to the universal context
+    shader = source[0] if source and source[0] else None
+    ident = shader.GetIdAttr().Get() if shader else None
+    if ident in NODE_DEFS:
+        return shader, NODE_DEFS[ident]
+    if ident == "UsdPreviewSurface":
+        return shader, None
+    return None, None
 
 
 @dataclass(frozen=True)
@@ -110,7 +119,9 @@ def material_record(rd: Reader, material) -> MaterialRecord:
     with the metallic workflow the diffuse colour is scaled by (1 - metallic); clshade:
     overrides are exact; textured inputs become slots (texture_slots.py)."""
     prim = material.GetPrim()
-    shader = _surface_shader(material)
+    shader, category = _surface_shader(material)
+    if category is not None:
+        return _mtlx_record(rd, prim, shader, category)
     overrides = {k: rd.value(prim, f"clshade:{k}", kind="float" if k == "shininess" else "color") for k in
                  ("ambient", "diffuse", "specular", "emissive", "shininess")}
     if shader is None and all(v is None for v in overrides.values()):
@@ -138,6 +149,8 @@ def material_record(rd: Reader, material) -> MaterialRecord:
         threshold = float(inputs.value(shader, "opacityThreshold", 0.0))
         tex = inputs.textures()
         cut = threshold > 0 and opacity < threshold and "opacity" not in tex and "opacity" not in inputs.sources
+        if threshold <= 0 and (opacity < 1 or "opacity" in inputs.sources):
+            rd.warn("translucent materials (opacity below 1 without an opacityThreshold) drawn opaque", prim)
         slots = preview_slots(rd, prim, tex, {"diffuseColor": diffuse, "metallic": metallic,
                                               "opacityThreshold": threshold},
                               specular_workflow=specular_workflow, overrides=overrides,
@@ -152,6 +165,20 @@ def material_record(rd: Reader, material) -> MaterialRecord:
         rd.error(prim, "clshade:shininess", f"must not be negative, got {rec[4]}")
     return MaterialRecord(Material(*rec, vertex_color=from_primvar is not None, name=str(prim.GetPath())),
                           from_primvar, sources, slots, cut)
+
+
+def _mtlx_record(rd: Reader, prim, shader, category: str) -> MaterialRecord:
+    """A MaterialX network inside USD (``outputs:mtlx:surface``): its inputs, through their
+    connections, composed with every inherit and override, by the one mapping of mtlx.py."""
+    inputs = Inputs(rd, prim)
+    spec = SHADERS[category]
+    v = {k: inputs.value(shader, mx_name, default) for k, (mx_name, default) in spec.items()}
+    tex = {k: inputs.textures()[mx] for k, (mx, _) in spec.items() if mx in inputs.textures()}
+    material, slots = mx_surface(rd, prim, v, tex, str(prim.GetPath()))
+    for name, value in v.items():
+        if not np.all(np.isfinite(np.asarray(value, np.float64))):
+            rd.error(shader.GetPrim(), f"inputs:{spec[name][0]}", "is not finite")
+    return MaterialRecord(material, None, inputs.sources, slots)
 
 
 class Materials:

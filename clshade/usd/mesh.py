@@ -333,11 +333,14 @@ def _face_materials(rd: Reader, prim, mats: Materials, n_points, indices, face_o
     t = rd.time
     mesh_mat = mats.bound(prim)
     face_mat = np.full(n_faces, -1 if mesh_mat is None else mesh_mat, np.int64)
+    claimed = np.zeros(n_faces, bool)             # overlapping subsets: the first that lists a face wins (Storm)
     for subset in UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets():
         m = mats.bound(subset.GetPrim())
         ids = np.asarray(subset.GetIndicesAttr().Get(t) or [], np.int64)
         if len(ids) and (ids.min() < 0 or ids.max() >= n_faces):
             rd.error(subset.GetPrim(), "indices", f"face index out of range for {n_faces} faces")
+        ids = ids[~claimed[ids]]
+        claimed[ids] = True
         if m is not None:
             face_mat[ids] = m
 

@@ -47,6 +47,30 @@ SHADERS = {
 }
 
 
+def mx_surface(rd: Reader, prim, v: dict, tex: dict, name: str) -> tuple:
+    """(Material, textured slots) of a MaterialX surface whose inputs, by their
+    UsdPreviewSurface names (SHADERS), are ``v`` and whose textured ones are ``tex``: the one
+    mapping of .mtlx documents and of MaterialX networks inside USD."""
+    diffuse = np.asarray(v["diffuseColor"], np.float64) * float(v.get("diffuseWeight", 1.0))
+    t = float(np.clip(v.get("transmission", 0.0), 0, 1))     # glass: seen as its transmission colour
+    diffuse = diffuse * (1 - t) + np.asarray(v.get("transmissionColor", (1.0, 1.0, 1.0)), np.float64) * t
+    emissive = np.asarray(v["emissiveColor"], np.float64) * float(v.get("emissiveWeight", 1.0))
+    metallic = float(np.clip(v["metallic"], 0, 1))
+    surface = preview_surface(diffuse, emissive, metallic=metallic, roughness=v["roughness"])
+    weight = float(v.get("diffuseWeight", 1.0))
+    slots = preview_slots(rd, prim, {k: s for k, s in tex.items() if k != "transmissionColor"},
+                          {"diffuseColor": v["diffuseColor"], "metallic": metallic,
+                           "emissiveWeight": float(v.get("emissiveWeight", 1.0))},
+                          specular_workflow=False, overrides={}, diffuse_k=(weight * (1 - t),) * 3,
+                          diffuse_c=tuple(np.asarray(v.get("transmissionColor", (1.0, 1.0, 1.0)), np.float64) * t))
+    return Material(ambient=surface.diffuse, diffuse=surface.diffuse, specular=surface.specular,
+                    emissive=surface.emissive, shininess=surface.shininess, name=name), slots
+
+
+# MaterialX node definitions of the shaders above, as USD names them (info:id)
+NODE_DEFS = {f"ND_{category}_surfaceshader": category for category in SHADERS}
+
+
 def mtlx_source(stage, target: Sdf.Path):
     """(the .mtlx file, the material's name) that a failed reference above ``target`` meant to
     bring in, or None."""
@@ -94,21 +118,7 @@ class MtlxMaterials:
         self.textures = {}
         v = {k: self._input(shader, mx_name, default, file, binding_prim) for k, (mx_name, default) in spec.items()}
         tex = {k: self.textures[mx] for k, (mx, _) in spec.items() if mx in self.textures}
-        diffuse = np.asarray(v["diffuseColor"], np.float64) * float(v.get("diffuseWeight", 1.0))
-        t = float(np.clip(v.get("transmission", 0.0), 0, 1))     # glass: seen as its transmission colour
-        diffuse = diffuse * (1 - t) + np.asarray(v.get("transmissionColor", (1.0, 1.0, 1.0)), np.float64) * t
-        emissive = np.asarray(v["emissiveColor"], np.float64) * float(v.get("emissiveWeight", 1.0))
-        metallic = float(np.clip(v["metallic"], 0, 1))
-        surface = preview_surface(diffuse, emissive, metallic=metallic, roughness=v["roughness"])
-        weight = float(v.get("diffuseWeight", 1.0))
-        slots = preview_slots(self.rd, binding_prim, {k: s for k, s in tex.items() if k != "transmissionColor"},
-                              {"diffuseColor": v["diffuseColor"], "metallic": metallic,
-                               "emissiveWeight": float(v.get("emissiveWeight", 1.0))},
-                              specular_workflow=False, overrides={},
-                              diffuse_k=(weight * (1 - t),) * 3,
-                              diffuse_c=tuple(np.asarray(v.get("transmissionColor", (1.0, 1.0, 1.0)), np.float64) * t))
-        return Material(ambient=surface.diffuse, diffuse=surface.diffuse, specular=surface.specular,
-                        emissive=surface.emissive, shininess=surface.shininess, name=f"{target} ({os.path.basename(file)})"), slots
+        return mx_surface(self.rd, binding_prim, v, tex, f"{target} ({os.path.basename(file)})")
 
     def _document(self, file: str, prim):
         if file not in self.docs:

@@ -190,8 +190,59 @@ def iou(a: np.ndarray, b: np.ndarray) -> float:
     return 1.0 if union == 0 else float(np.logical_and(a, b).sum() / union)
 
 
+# testUsdImagingGLBasicDrawing.cpp's lighting: with -lighting and without -sceneLights, one
+# GlfSimpleLight of diffuse and specular (1, 1, 1) at (0, -0.5, 0.5, 0) (a directional light, world
+# space), or at the camera with -camlight; Storm's preview surface divides a simple light's
+# diffuse by pi, as clshade's UsdLux conversion does. Without -lighting Storm draws unlit colours:
+# here the materials' own colours, as a global ambient of 1 with no light.
+DRIVER_LIGHT_POSITION = (0.0, -0.5, 0.5)
+
+
+STORM_FALLBACK_COLOR = 0.5      # UsdImaging's displayColor where a gprim has neither material nor colour
+
+
+def storm_fallbacks(scene, lit: bool):
+    """The gprims without a material as Storm draws them: their displayColor, else grey 0.5, lit
+    by its fallback surface's simple lighting, which does not divide a light by pi as the preview
+    surface does (so their diffuse colour is pi times larger here, where every light is /pi)."""
+    import dataclasses
+    names = scene.material_names
+    fallback = np.array([n == "default" or n.startswith("displayColor") for n in names] + [False] * 0, bool)
+    if not fallback.any():
+        return scene
+    diffuse, ambient = scene.mat_diffuse.copy(), scene.mat_ambient.copy()
+    default = np.array([n == "default" for n in names])
+    diffuse[default] = ambient[default] = STORM_FALLBACK_COLOR
+    colors = scene.colors
+    if lit:
+        diffuse[fallback] *= np.float32(np.pi)
+        colors = (colors * np.float32(np.pi)).astype(np.float32) if len(colors) else colors
+    return dataclasses.replace(scene, mat_diffuse=diffuse, mat_ambient=ambient, colors=colors)
+
+
+def driver_lights(case: Case, scene):
+    """The scene lit as the driver lights it."""
+    import dataclasses
+    import math
+
+    from clshade.scene import HEADLIGHT, Light, LightType
+    scene = storm_fallbacks(scene, "-lighting" in case.flags)
+    if "-lighting" not in case.flags:
+        return scene.with_lights([]).with_settings(global_ambient=(1.0, 1.0, 1.0))
+    if "-sceneLights" in case.flags:
+        return scene
+    scene = dataclasses.replace(scene, domes=()).with_settings(global_ambient=(0.0, 0.0, 0.0))   # no scene light
+    c = (1 / math.pi,) * 3
+    if "-camlight" in case.flags:
+        light = Light(LightType.POINT, position=tuple(scene.camera.eye), diffuse=c, specular=c, path=HEADLIGHT)
+    else:
+        d = -np.asarray(DRIVER_LIGHT_POSITION) / np.linalg.norm(DRIVER_LIGHT_POSITION)
+        light = Light(LightType.DIRECTIONAL, direction=tuple(d), diffuse=c, specular=c, path="<driver light>")
+    return scene.with_lights([light])
+
+
 def scene_of(case: Case, width: int, height: int):
-    """The case's scene as clshade loads it, seen as the driver sees it."""
+    """The case's scene as clshade loads it, seen and lit as the driver sees and lights it."""
     from pxr import Usd
 
     from clshade import usd
@@ -199,10 +250,11 @@ def scene_of(case: Case, width: int, height: int):
     camera_path = case.flags.get("-camera", [None])[0]
     scene = usd.load(str(case.stage), time="default" if case.time is None else case.time,
                      camera=camera_path, resolution=(width, height), purposes=DRIVER_PURPOSES,
-                     conform="vertical")
+                     conform="vertical", camera_light="off")
     if camera_path is None:
         stage = Usd.Stage.Open(str(case.stage))
         scene = scene.with_camera(driver_camera(stage, case, width / height))
+    scene = driver_lights(case, scene)
     style = case.flags.get("-cullStyle", [None])[0]
     return scene.with_cull_style(cull_style_from_name(style) if style else CullStyle.NOTHING)
 
@@ -216,15 +268,37 @@ def run(renderer, case: Case) -> dict:
         width, height = im.size
         base = np.asarray(im.convert("RGB"), np.float64) / 255
     storm = baseline_coverage(case)
-    scene = scene_of(case, width, height).with_settings(display=Display.SRGB)
-    brightness = float("nan")
+    scene = scene_of(case, width, height).with_settings(display=Display.NONE)   # the driver corrects no colour
+    brightness = colour = specular = float("nan")
     if scene.num_triangles == 0:
         ours = np.zeros_like(storm)
     else:
         frame = renderer.render(scene, read_back=True)
         ours = frame.vis_tri >= 0
-        both = ours & storm
-        if both.any():        # colours differ by design (lights, materials): compared loosely, printed only
-            brightness = float(frame.image[..., :3][both].mean() / 255 / max(base[both].mean(), 1e-3))
+        both = interior(ours & storm)
+        if both.any():        # where both cover (edges aside: Storm's are anti-aliased)
+            mine = frame.image[..., :3][both].astype(np.float64)
+            theirs = base[both] * 255
+            brightness = float(mine.mean() / max(theirs.mean(), 1e-3))
+            colour = float(np.abs(mine - theirs).mean())
+            specular = specular_share(renderer, scene, frame, both, theirs)
     return {"case": case.name, "iou": iou(ours, storm), "ours": float(ours.mean()), "storm": float(storm.mean()),
-            "brightness": brightness, "scope": case.scope, "warnings": scene.warnings}
+            "brightness": brightness, "colour": colour, "specular": specular, "scope": case.scope,
+            "warnings": scene.warnings}
+
+
+def interior(mask: np.ndarray) -> np.ndarray:
+    """The mask less its boundary pixels (a pixel whose 4 neighbours are all in it)."""
+    m = np.pad(mask, 1)
+    return mask & m[:-2, 1:-1] & m[2:, 1:-1] & m[1:-1, :-2] & m[1:-1, 2:]
+
+
+def specular_share(renderer, scene, frame, both, theirs) -> float:
+    """How much of the colour difference the specular term explains: the mean absolute
+    difference left when both images lose their brightest tenth (Storm's GGX highlights are
+    wider and softer than Blinn's; the highlights of either are what the tenth holds)."""
+    mine = frame.image[..., :3][both].astype(np.float64)
+    keep = (mine.max(axis=1) <= np.percentile(mine.max(axis=1), 90)) & (theirs.max(axis=1) <= np.percentile(theirs.max(axis=1), 90))
+    if not keep.any():
+        return float("nan")
+    return float(np.abs(mine[keep] - theirs[keep]).mean())

@@ -37,11 +37,12 @@ def test_orthographic_camera(tmp_path):
 
 
 def test_default_camera_frames_the_bounding_sphere(tmp_path):
+    """With usdview's margin: the sphere fills 1/1.1 of the view's height."""
     s = load(tmp_path, quad())
     cam = s.camera
     center = np.zeros(3)
     dist = np.linalg.norm(cam.eye - center)
-    assert dist == pytest.approx(math.sqrt(2) / math.sin(math.radians(22.5)), rel=1e-6)
+    assert dist == pytest.approx(1.1 * math.sqrt(2) / math.sin(math.radians(22.5)), rel=1e-6)
     assert cam.eye[1] > 0 and cam.eye[2] > 0                 # in front (+Z for Y up) and above
     assert np.allclose(cam.forward, (center - cam.eye) / dist)
     assert cam.near < dist - math.sqrt(2) and cam.far > dist + math.sqrt(2)

@@ -52,10 +52,16 @@ def test_normalize_and_treat_as_point(tmp_path):
 
 
 @pytest.mark.parametrize("kind, area", [("DiskLight", math.pi * 0.25), ("RectLight", 2 * 3)])
-def test_disk_and_rect_without_shaping_are_point_lights(tmp_path, kind, area):
+def test_disk_and_rect_lights_emit_from_one_side(tmp_path, kind, area):
+    """UsdLux: along -Z only. As Storm draws them (hdSt/light.cpp): a spot light along -Z whose
+    cone is the shaping cone angle, 90 degrees (the half-space) where none is authored."""
     s = load(tmp_path, light(f'def {kind} "L" {{ float inputs:width = 2  float inputs:height = 3 }}'))
-    assert s.light_type.tolist() == [LightType.POINT]
-    assert np.allclose(s.light_diffuse[0], area / math.pi)
+    assert s.light_type.tolist() == [LightType.SPOT]
+    assert s.light_spot_cutoff[0] == 90 and s.light_spot_exponent[0] == 0
+    assert np.allclose(s.light_direction[0], (0, 0, -1)) and np.allclose(s.light_diffuse[0], area / math.pi)
+    s = load(tmp_path, light(f'def {kind} "L" (prepend apiSchemas = ["ShapingAPI"]) {{ float inputs:shaping:cone:angle = 120'
+                             '  float inputs:shaping:focus = 2 }'))
+    assert s.light_spot_cutoff[0] == 120 and s.light_spot_exponent[0] == 2
 
 
 @pytest.mark.parametrize("kind", ["SphereLight", "DiskLight", "RectLight"])
@@ -79,7 +85,7 @@ def test_cone_180_is_not_a_spot(tmp_path):
 def test_dome_light_adds_to_global_ambient(tmp_path):
     s = load(tmp_path, light('def DomeLight "D" { float inputs:intensity = 0.5  float inputs:exposure = 1  color3f inputs:color = (1, 0.5, 0) }'))
     assert s.settings.global_ambient == pytest.approx((1.0, 0.5, 0.0))          # nothing invented beside it
-    assert s.num_lights == 1 and s.light_paths == ("<headlight>",)   # a dome alone: headlight too
+    assert s.num_lights == 0                     # the dome is the stage's light: no camera light
 
 
 def test_unsupported_light_skipped_with_warning(tmp_path):

@@ -180,14 +180,14 @@ def test_unreadable_texture_falls_back_with_one_warning(tmp_path):
     (tmp_path / "fifo").mkdir()
     text = fix_binding(_texture_material("./fifo") + quad('rel material:binding = </M>\nprepend apiSchemas = ["MaterialBindingAPI"]'))
     s = load(tmp_path, text)
-    assert np.allclose(s.mat_diffuse[0], 0.18)
+    assert np.allclose(s.mat_diffuse[0], 0.0)                     # UsdUVTexture's own fallback, (0, 0, 0, 1)
     assert len(s.warnings) == 1 and "regular files" in s.warnings[0]
 
 
 def test_warnings_once_per_kind(tmp_path):
     """35 materials of one unsupported kind give one line with the count and the first prim."""
     mats = "".join(f'def Material "M{i}" {{ token outputs:surface.connect = </M{i}/S.outputs:surface>\n'
-                   f'def Shader "S" {{ uniform token info:id = "ND_standard_surface_surfaceshader"\n token outputs:surface }} }}\n'
+                   f'def Shader "S" {{ uniform token info:id = "ND_toon_surfaceshader"\n token outputs:surface }} }}\n'
                    for i in range(35))
     meshes = "".join(quad('rel material:binding = </M%d>' % i).replace('"Quad"', f'"Q{i}" (prepend apiSchemas = ["MaterialBindingAPI"])')
                      for i in range(35))

@@ -140,7 +140,8 @@
 #define PARAM_RAY_DIRECTION 19
 #define PARAM_RAY_DIRECTION_DU 22
 #define PARAM_RAY_DIRECTION_DV 25
-#define PARAM_STRIDE 28
+#define PARAM_DOME 28             /* 27: the textured domes' polynomial, coefficient k channel c at 3 k + c (HAS_DOME) */
+#define PARAM_STRIDE 55
 
 /* Runtime parameters of the generic build: the defines NUM_LIGHTS_*, FIRST_LIGHT_*,
  * LIGHT_MODEL, FOG_* may name these fields; a specialised build ignores the argument. The

@@ -46,7 +46,7 @@ INLINE void light_parts(vec3v p, vec3v n, vec3v v, Material m, maskv textured, g
     m0.diffuse = select3(m.diffuse, zero, textured);
     m0.ambient = select3(m.ambient, zero, textured);
     /* one loop over the lights for both: the sums do not depend on the material's colours */
-    LightSums sum = light_sums(p, n, v, m, lights, rt, 0);
+    LightSums sum = light_sums(p, n, v, m, lights, params, rt, 0);
     *es = clamp01v(lit_color(sum, m0, params, (real)2));
     *a = zero;
     if (!ANY(textured)) return;

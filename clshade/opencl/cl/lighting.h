@@ -102,7 +102,33 @@ INLINE Material load_material(global const real *materials, intv m, vec3v vertex
  *   specular += c_spot d (n . h)^shi s_spec.
  * The material's colours multiply the sums once, after the loop over the lights (lit_color):
  * per light only the factors and three products a sum are left. */
-typedef struct { vec3v ambient, diffuse, specular; } LightSums;
+typedef struct {
+    vec3v ambient, diffuse, specular;
+#if HAS_DOME
+    vec3v dome;              /* E(n) / pi of the textured domes: it multiplies m_amb, as a_glob does */
+#endif
+} LightSums;
+
+#ifndef HAS_DOME
+#define HAS_DOME 0
+#endif
+#if HAS_DOME
+/* The textured domes' irradiance over pi at unit normals n (world axes): the quadratic of
+ * their nine spherical-harmonic coefficients (clshade/scene/dome.py), never below 0. */
+INLINE vec3v dome_irradiance(global const real *params, vec3v n)
+{
+    global const real *c = params + PARAM_DOME;
+    realv t[9] = {(realv)(1), n.y, n.z, n.x, n.x * n.y, n.y * n.z, 3 * n.z * n.z - 1, n.x * n.z,
+                  n.x * n.x - n.y * n.y};
+    vec3v e = v3((realv)(0), (realv)(0), (realv)(0));
+    for (int k = 0; k < 9; ++k) {
+        e.x = e.x + t[k] * c[3 * k];
+        e.y = e.y + t[k] * c[3 * k + 1];
+        e.z = e.z + t[k] * c[3 * k + 2];
+    }
+    return v3(fmax_lanes(e.x, (realv)(0)), fmax_lanes(e.y, (realv)(0)), fmax_lanes(e.z, (realv)(0)));
+}
+#endif
 
 /* sum += k c (one expression, so that the compiler contracts it to fused multiply-adds) */
 INLINE void accumulate(vec3v *sum, realv k, real3 c)
@@ -210,10 +236,14 @@ INLINE vec3v tinted(vec3v m, vec3v c)
  * LIGHT_TILES, the positional lights that may reach the lanes' tile (light_tiles.cl),
  * MASK_WORDS words; 0 = all of them. rt: the generic build's counts and light model. */
 INLINE LightSums light_sums(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
-                            const int16 rt, const uint *tile_mask)
+                            global const real *params, const int16 rt, const uint *tile_mask)
 {
     vec3v zero = v3((realv)(0), (realv)(0), (realv)(0));
-    LightSums sum = {zero, zero, zero};
+    LightSums sum;
+    sum.ambient = sum.diffuse = sum.specular = zero;
+#if HAS_DOME
+    sum.dome = dome_irradiance(params, n);
+#endif
     realv n_dot_v = dotv(n, v);
 #define EVERY_LIGHT(type) \
     for (int k = 0; k < LIGHT_COUNT(type); ++k) \
@@ -259,6 +289,9 @@ INLINE vec3v lit_color(LightSums sum, Material m, global const real *params, con
 #if HAS_GLOBAL_AMBIENT
     c = add3(c, tint3(m.ambient, READ3(params, PARAM_GLOBAL_AMBIENT)));   /* global ambient */
 #endif
+#if HAS_DOME
+    c = add3(c, tinted(m.ambient, sum.dome));                /* the textured domes, by normal */
+#endif
 #if HAS_EXPOSURE
     c = scale3(c, (realv)(params[PARAM_EXPOSURE]));          /* 2^EV: the camera sees all of it */
 #endif
@@ -269,7 +302,7 @@ INLINE vec3v lit_color(LightSums sum, Material m, global const real *params, con
 INLINE vec3v lighting(vec3v p, vec3v n, vec3v v, Material m, global const real *lights,
                       global const real *params, const int16 rt, const uint *tile_mask)
 {
-    LightSums sum = light_sums(p, n, v, m, lights, rt, tile_mask);
+    LightSums sum = light_sums(p, n, v, m, lights, params, rt, tile_mask);
     return clamp01v(lit_color(sum, m, params, (real)2));
 }
 
