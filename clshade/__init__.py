@@ -33,6 +33,6 @@ def __getattr__(name: str):
         from .commands.options import Options
         return Options
     if name == "render_frames":
-        from .commands.animate import render_frames
+        from .commands.dask_frames import render_frames
         return render_frames
     raise AttributeError(f"module 'clshade' has no attribute {name!r}")

@@ -10,6 +10,7 @@ clshade cannot write, a folder, a missing or read-only folder. ``write_atomic`` 
 
 from __future__ import annotations
 
+import glob
 import os
 import stat
 import tempfile
@@ -17,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import png
 from .errors import SceneError
 
 IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".ppm": "PPM", ".bmp": "BMP",
@@ -69,18 +71,40 @@ def write_atomic(path: str, write):
         raise
 
 
+def remove_orphans(path: str) -> int:
+    """Remove the temporaries write_atomic left for ``path`` in a process that was killed (SIGKILL
+    runs no clean-up); call only when no writer of ``path`` can still be running. How many."""
+    target = Path(os.path.realpath(path))
+    removed = 0
+    for tmp in target.parent.glob(f".{glob.escape(target.name)}.*{glob.escape(target.suffix)}"):
+        try:
+            tmp.unlink()
+            removed += 1
+        except OSError:
+            pass
+    return removed
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
 
 
-def save_image(path: str, image: np.ndarray):
+PNG_COMPRESSION = 1        # zlib's level: 1 writes a 1080p frame in a sixth of the time of Pillow's 6 (bench_frames.py)
+
+
+def save_image(path: str, image: np.ndarray, png_compression: int = PNG_COMPRESSION):
     """An (H, W, 4) uint8 image; formats without alpha get RGB."""
     from PIL import Image
     fmt = image_format(path)
     pixels = image[..., :3] if fmt in WITHOUT_ALPHA else image
-    write_atomic(path, lambda tmp: Image.fromarray(np.ascontiguousarray(pixels)).save(tmp, format=fmt))
+    if fmt == "PNG" and png.handles(pixels):
+        data = png.encode(pixels, int(png_compression))        # before the file is opened: whole or nothing
+        write_atomic(path, lambda tmp: Path(tmp).write_bytes(data))
+        return
+    options = {"compress_level": int(png_compression)} if fmt == "PNG" else {}
+    write_atomic(path, lambda tmp: Image.fromarray(np.ascontiguousarray(pixels)).save(tmp, format=fmt, **options))
 
 
 def image_format(path) -> str:

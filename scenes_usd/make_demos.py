@@ -333,7 +333,51 @@ def city_street(lamps_per_side=96, spots=64, length=300.0):
     stage.GetRootLayer().Save()
 
 
+def carousel(frames=48):
+    """An animation of 48 frames (24 fps): the camera circles a ring of spheres, two coloured
+    lights circle the other way, and one sphere bounces (its points' transform varies), so a
+    range re-reads transforms, lights and the camera (bench_frames.py, tests/commands/test_animate.py)."""
+    stage, rs = new_stage(HERE / "carousel.usda", (640, 360),
+                          globalAmbient=(Sdf.ValueTypeNames.Color3f, Gf.Vec3f(0.06, 0.06, 0.08)))
+    stage.SetStartTimeCode(1)
+    stage.SetEndTimeCode(frames)
+    stage.SetTimeCodesPerSecond(24)
+    cam = UsdGeom.Camera.Define(stage, "/Camera")
+    cam.GetFocalLengthAttr().Set(30.0)
+    cam.GetHorizontalApertureAttr().Set(36.0)
+    cam.GetVerticalApertureAttr().Set(20.25)
+    cam.GetClippingRangeAttr().Set(Gf.Vec2f(0.1, 100.0))
+    rs.CreateRelationship("camera").SetTargets([cam.GetPath()])
+    op = cam.AddTransformOp()
+    for f in range(1, frames + 1):
+        a = 2 * math.pi * (f - 1) / frames
+        eye = Gf.Vec3d(9 * math.sin(a), 3.5, 9 * math.cos(a))
+        op.Set(Gf.Matrix4d().SetLookAt(eye, Gf.Vec3d(0, 0.6, 0), Gf.Vec3d(0, 1, 0)).GetInverse(), f)
+    ball = prototype(stage, "Ball", *uv_sphere(rings=16, segments=32))
+    colours = [(0.8, 0.2, 0.2), (0.9, 0.7, 0.2), (0.3, 0.8, 0.3), (0.2, 0.5, 0.9), (0.7, 0.3, 0.8), (0.8, 0.8, 0.8)]
+    for k, c in enumerate(colours):
+        m = material(stage, f"/Materials/M{k}", c, specular=(0.6, 0.6, 0.6), shininess=50)
+        a = 2 * math.pi * k / len(colours)
+        inst = instance(stage, f"/World/Ball{k}", ball, m, translate=(3 * math.sin(a), 0.6, 3 * math.cos(a)), scale=0.6)
+        if k == 0:                                          # the bouncing one
+            t = UsdGeom.Xformable(inst).GetOrderedXformOps()[0]
+            for f in range(1, frames + 1):
+                t.Set(Gf.Vec3d(3 * math.sin(a), 0.6 + 1.5 * abs(math.sin(math.pi * (f - 1) / 12)), 3 * math.cos(a)), f)
+    floor_m = material(stage, "/Materials/Floor", (0.5, 0.5, 0.5), specular=(0.2, 0.2, 0.2), shininess=20)
+    fp, ft, fn = grid(size=(14, 14), cells=(14, 14), axis="y")
+    mesh(stage, "/World/Floor", fp, ft, fn, floor_m)
+    for name, colour, phase in (("Warm", (1.0, 0.6, 0.3), 0.0), ("Cool", (0.3, 0.5, 1.0), math.pi)):
+        light = sphere_light(stage, f"/Lights/{name}", None, colour, intensity=3.0, attenuation=(1, 0, 0.05))
+        op = light.AddTranslateOp()
+        for f in range(1, frames + 1):
+            a = phase - 2 * math.pi * (f - 1) / frames
+            op.Set(Gf.Vec3d(4.5 * math.sin(a), 2.5, 4.5 * math.cos(a)), f)
+    distant_light(stage, "/Lights/Moon", (-0.3, -1, -0.4), (0.2, 0.2, 0.25))
+    stage.GetRootLayer().Save()
+
+
 if __name__ == "__main__":
+    carousel()
     textured()
     city_street()
     three_shadings()

@@ -85,7 +85,7 @@ class Renderer:
             raise ValueError(f"precision must be 'single' or 'double', got {precision!r}")
         frame = self.device.render(scene, precision=precision, specialize=bool(specialize), repeat=int(repeat),
                                    read_back=True, aovs=bool(aovs))
-        from .render import timings_dict
+        from .outputs import timings_dict
         return Frame(frame, scene, timings_dict(scene, frame, self.device, load_s))
 
     def scene(self, scene, **options) -> SceneBuffers:

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SceneError
-from ..output import image_format, save_image, write_atomic
+from ..output import PNG_COMPRESSION, image_format, save_image, write_atomic
 from ..scene import Display
 from ..scene.textures import srgb_encode
 
@@ -72,7 +72,7 @@ def aov_paths(path: str, aovs) -> list:
 
 
 def write_frame(path: str, frame, scene, *, bits: int | None = None, aovs=(), display: Display | None = None,
-                transform=None) -> list:
+                transform=None, png_compression: int = PNG_COMPRESSION) -> list:
     """Write ``frame`` (clshade.opencl.Frame, with its float colours and AOVs read back where
     ``needs_float``); ``transform``: a function from linear RGB to display RGB in place of the
     scene's display transform (OpenColorIO). Returns the files written."""
@@ -88,9 +88,9 @@ def write_frame(path: str, frame, scene, *, bits: int | None = None, aovs=(), di
         _write_oiio(path, np.round(np.clip(rgba, 0, 1) * 65535).astype(np.uint16), "uint16", ("R", "G", "B", "A"))
     elif transform is not None:
         rgb = np.round(np.clip(transform(frame.color[..., :3].astype(np.float32)), 0, 1) * 255)
-        save_image(path, np.concatenate([rgb.astype(np.uint8), frame.image[..., 3:4]], axis=2))
+        save_image(path, np.concatenate([rgb.astype(np.uint8), frame.image[..., 3:4]], axis=2), png_compression)
     else:
-        save_image(path, frame.image)
+        save_image(path, frame.image, png_compression)
     if ext != ".exr":
         for name, target in zip(aovs, aov_paths(path, aovs)):
             _write_exr_channels(target, _aov_channels(frame, name), 32)
@@ -171,3 +171,19 @@ def read_image(path: str) -> tuple:
 
 __all__ = ["AOVS", "aov_paths", "check_bits", "image_format", "needs_float", "parse_aovs", "read_image",
            "write_frame"]
+
+
+def timings_dict(scene, frame, renderer, load_s: float) -> dict:
+    """The timing record of a frame (--timings, Frame.timings)."""
+    s = scene.settings
+    return {
+        "scene": scene.source,
+        "device": str(renderer.device_info),
+        "frame_s": frame.frame_s, "frame_median_s": frame.frame_median_s,
+        "frame_times_s": frame.frame_times, "compile_s": frame.compile_s,
+        "load_s": load_s, "upload_s": frame.upload_s,
+        "vector_width": frame.stats.get("vector_width"),
+        "stages": frame.stages, "triangles": scene.num_triangles, "vertices": scene.num_vertices,
+        "pixels": s.width * s.height, "resolution": [s.width, s.height], "lights": scene.num_lights,
+        "features": frame.features.describe(), "stats": frame.stats,
+    }

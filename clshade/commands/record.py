@@ -62,6 +62,8 @@ def add_parser(sub):
     r.add_argument("--memstats", action="store_true", help="accepted")
     r.add_argument("--device", help="OpenCL device (clshade's own option)")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but warnings and errors")
+    from .render import add_farm_options
+    add_farm_options(r)
     r.set_defaults(func=cmd_record)
     return r
 
@@ -91,7 +93,8 @@ def _pass_settings(args) -> str | None:
 
 
 def cmd_record(args) -> int:
-    from .render import Job, run
+    from .animate import Job
+    from .render import farm_fields, start
     if args.renderSettingsPrimPath and args.renderPassPrimPath:
         raise SceneError(args.usdFilePath, "", "", "give --renderSettingsPrimPath or --renderPassPrimPath, not both")
     notes = []
@@ -105,8 +108,8 @@ def cmd_record(args) -> int:
             print(f"clshade: note: {note}", file=sys.stderr)
     transform = ocio_transform() if args.colorCorrectionMode == "openColorIO" else None
     job = Job(scene=args.usdFilePath, options=options_of(args), output=args.outputImagePath, frames=args.frames,
-              transform=transform, device=args.device, quiet=args.quiet)
-    return run(job)
+              transform=transform, device=args.device, quiet=args.quiet, **farm_fields(args))
+    return start(job, args)
 
 
 def ocio_transform():

@@ -27,6 +27,7 @@ from .stages import StageContext
 from ..scene import SceneBuffers, ShadingMode
 
 MAX_PEELS = 8          # opacity cut-outs seen through: at most this many layers per pixel
+STATES_KEPT = 16       # frame states (a feature set, width, size, triangle count) kept per Renderer
 
 
 @dataclass
@@ -104,11 +105,16 @@ class Renderer:
         self.programs = Programs(self.context, self.device)
         self.frame_buffers = FrameBuffers(self.context)
         self._setup_size: dict = {}
+        self._states: dict = {}                   # (features, lanes, size, triangles) -> FrameState
         self._lanes = lanes
 
     @property
     def fp64(self) -> bool:
         return self.device_info.fp64
+
+    def forget(self) -> None:
+        """Forget the frame states met so far: the next frame of each runs its warm-up again."""
+        self._states.clear()
 
     def lanes(self, double: bool = False) -> int:
         """Elements per work-item of the shading stages in this precision (clshade/opencl/probe.py)."""
@@ -130,8 +136,16 @@ class Renderer:
         ds = self._upload(scene, fs, lanes, aovs)
         self.queue.finish()
         upload_s = time.perf_counter() - t0 - (self.programs.compile_s - compile0)
-        state = FrameState()
-        self._warm(fs, ds, state)                  # builds every program before timing
+        # a feature set met before needs no warm-up frame: its programs are built, and the room its
+        # frames needed carries over (a frame that needs more runs again, _frame)
+        key = (fs, lanes, ds.width, ds.height, ds.nt)
+        state = self._states.get(key)
+        if state is None:
+            state = FrameState()
+            self._warm(fs, ds, state)              # builds every program before timing
+            while len(self._states) >= STATES_KEPT:
+                self._states.pop(next(iter(self._states)))     # the oldest
+            self._states[key] = state
         compile_s = self.programs.compile_s - compile0
 
         # timed frames run the stages back to back and wait once, for the image; the stage

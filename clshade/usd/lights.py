@@ -20,6 +20,7 @@ from .reader import Reader
 LIGHT_TYPES = {"DistantLight", "SphereLight", "DiskLight", "RectLight", "DomeLight",
                "CylinderLight", "GeometryLight", "PortalLight", "PluginLight", "DomeLight_1"}
 ONE_SIDED = ("RectLight", "DiskLight")
+ONE_LIGHT = ("DistantLight", "SphereLight", "DiskLight", "RectLight")   # a light of the equation each
 ONE_SIDED_CONE = 90.0          # Storm's shaping cone angle where none is authored: the half-space
 
 
@@ -43,26 +44,26 @@ def _light_area(rd, prim, typ) -> float:
     return area if area > 0 else 1.0
 
 
-def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple, tuple]:
+def read_lights(rd: Reader, stage, global_ambient, cache=None) -> tuple[list, tuple, tuple]:
     """(the stage's visible lights as Lights, global ambient plus the untextured dome lights'
     radiance, the textured dome lights as DomeMaps). A dome lights a Lambert surface with its
     irradiance: uniform, E / pi = its radiance, which enters as global ambient does; textured,
-    by the normal (clshade/scene/dome.py)."""
+    by the normal (clshade/scene/dome.py). ``cache`` (usd/cache.py RangeCache): a range's lights
+    that do not vary, read once."""
     lights, dome, maps = [], np.zeros(3), []
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)):
         typ = str(prim.GetPrimTypeInfo().GetSchemaTypeName())
         if typ not in LIGHT_TYPES and not prim.HasAPI(UsdLux.LightAPI):
             continue
+        if typ in ONE_LIGHT:
+            light = (cache.light(prim, lambda prim=prim, typ=typ: _one_light(rd, prim, typ)) if cache is not None
+                     else _one_light(rd, prim, typ))
+            if light is not None:
+                lights.append(light)
+            continue
         if UsdGeom.Imageable(prim) and UsdGeom.Imageable(prim).ComputeVisibility(rd.time) == UsdGeom.Tokens.invisible:
             continue
-        color = np.array(rd.color(prim, "inputs:color", (1.0, 1.0, 1.0), names=("color",)))
-        intensity = float(rd.value(prim, "inputs:intensity", 1.0, names=("intensity",)))
-        exposure = float(rd.value(prim, "inputs:exposure", 0.0, names=("exposure",)))
-        if rd.value(prim, "inputs:enableColorTemperature", False, names=("enableColorTemperature",)):
-            kelvin = float(rd.value(prim, "inputs:colorTemperature", 6500.0, names=("colorTemperature",)))
-            color = color * np.array(UsdLux.BlackbodyTemperatureAsRgb(kelvin), np.float64)
-        with np.errstate(over="ignore", invalid="ignore"):     # saturated below, never Inf
-            radiance = np.nan_to_num(color * intensity * exposure_scale(exposure), nan=0.0, posinf=F32_MAX)
+        radiance = _radiance(rd, prim)
         if typ == "DomeLight" or typ == "DomeLight_1":
             latlong = _dome_texture(rd, prim)
             if latlong is None:
@@ -71,15 +72,35 @@ def read_lights(rd: Reader, stage, global_ambient) -> tuple[list, tuple, tuple]:
                 maps.append(DomeMap(shrink(latlong) * radiance, _dome_rotation(rd, stage, prim, typ),
                                     str(prim.GetPath())))
             continue
-        if typ not in ("DistantLight", "SphereLight", "DiskLight", "RectLight"):
-            rd.warn(f"lights of type {typ} are not supported (skipped)", prim)
-            continue
-        if not rd.value(prim, "inputs:normalize", False, names=("normalize",)):
-            with np.errstate(over="ignore"):
-                radiance = radiance * _light_area(rd, prim, typ)
-        radiance = np.minimum(np.nan_to_num(radiance, posinf=F32_MAX) / math.pi, F32_MAX)  # Storm's Lambert: 1/pi
-        lights.append(lecture_light(rd, prim, typ, radiance))
+        rd.warn(f"lights of type {typ} are not supported (skipped)", prim)
     return lights, tuple(float(x) for x in np.asarray(global_ambient) + dome), tuple(maps)
+
+
+def _one_light(rd: Reader, prim, typ: str):
+    """A visible distant, sphere, disk or rect light as the lecture's Light (None: invisible)."""
+    if UsdGeom.Imageable(prim) and UsdGeom.Imageable(prim).ComputeVisibility(rd.time) == UsdGeom.Tokens.invisible:
+        return None
+    return _lecture(rd, prim, typ, _radiance(rd, prim))
+
+
+def _radiance(rd: Reader, prim) -> np.ndarray:
+    """color * intensity * 2^exposure (times the blackbody colour where enabled)."""
+    color = np.array(rd.color(prim, "inputs:color", (1.0, 1.0, 1.0), names=("color",)))
+    intensity = float(rd.value(prim, "inputs:intensity", 1.0, names=("intensity",)))
+    exposure = float(rd.value(prim, "inputs:exposure", 0.0, names=("exposure",)))
+    if rd.value(prim, "inputs:enableColorTemperature", False, names=("enableColorTemperature",)):
+        kelvin = float(rd.value(prim, "inputs:colorTemperature", 6500.0, names=("colorTemperature",)))
+        color = color * np.array(UsdLux.BlackbodyTemperatureAsRgb(kelvin), np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):     # saturated below, never Inf
+        return np.nan_to_num(color * intensity * exposure_scale(exposure), nan=0.0, posinf=F32_MAX)
+
+
+def _lecture(rd: Reader, prim, typ: str, radiance: np.ndarray) -> Light:
+    if not rd.value(prim, "inputs:normalize", False, names=("normalize",)):
+        with np.errstate(over="ignore"):
+            radiance = radiance * _light_area(rd, prim, typ)
+    radiance = np.minimum(np.nan_to_num(radiance, posinf=F32_MAX) / math.pi, F32_MAX)  # Storm's Lambert: 1/pi
+    return lecture_light(rd, prim, typ, radiance)
 
 
 def _dome_texture(rd: Reader, prim):

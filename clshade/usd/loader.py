@@ -31,7 +31,8 @@ RECORD_AMBIENT = 0.01            # usdrecord's scene ambient and its camera ligh
 def load(path: str, *, time=None, camera: str | None = None, resolution=None, image_width: int | None = None,
          camera_light: str = "auto", purposes=("proxy",), variants=(), session_layer: str | None = None,
          mask=(), render_settings: str | None = None, framing: str = "usdview",
-         fallback_material: Material | None = None, conform: str = "expand", framed=None) -> SceneBuffers:
+         fallback_material: Material | None = None, conform: str = "expand", framed=None,
+         cache=None) -> SceneBuffers:
     """The stage at ``path`` as SceneBuffers: visible gprims (of purpose ``default`` and those
     in ``purposes``: usdrecord draws ``proxy``), lights, materials, the camera (``camera``, a
     prim path or a camera's name, else the render settings', else the first, else the stage
@@ -42,13 +43,13 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
     material or displayColor gets (None: OpenGL's default material); ``session_layer``,
     ``mask``, ``render_settings``: usdrecord's --sessionLayer, --mask and
     --renderSettingsPrimPath; ``framed``: the Camera that a stage without a camera is seen from
-    (a range keeps its first frame's framing)."""
+    (a range keeps its first frame's framing); ``cache``: a usd.cache.RangeCache that the frames
+    of a range share (the stage opened once, the lights that do not vary read once)."""
     path = str(path)
     if camera_light not in CAMERA_LIGHTS:
         raise ValueError(f"camera_light must be one of {', '.join(CAMERA_LIGHTS)}, got {camera_light!r}")
-    stage, composition = open_stage(path, session_layer, mask)
     collector = UsdUtils.CoalescingDiagnosticDelegate()     # USD's own warnings: one line in the end
-    select_variants(stage, path, variants)                  # (a variant's composition warnings too)
+    stage, composition = _stage(path, session_layer, mask, tuple(variants), cache)
     rd = Reader(path, time_code(stage, time))
     composition = [c for c in composition if not (".mtlx" in c and _have_materialx())]
     if composition:
@@ -71,7 +72,7 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
         if not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
             settings = dataclasses.replace(settings, exposure=float(rd.value(cam_prim, "exposure", 0.0)))
 
-    lights, global_ambient, domes = read_lights(rd, stage, settings.global_ambient)
+    lights, global_ambient, domes = read_lights(rd, stage, settings.global_ambient, cache)
     if camera_light == "on" or (camera_light == "auto" and not lights and not _has_dome(stage, rd)):
         lights.append(camera_light_at(camera, RECORD_AMBIENT if camera_light == "on" else 0.0))
         if camera_light == "on":
@@ -126,6 +127,17 @@ def _view(rd: Reader, stage, settings, cam_prim, positions, image_width, framing
         return settings, framed
     frame = record_camera if framing == "usdrecord" else default_camera
     return settings, frame(positions, UsdGeom.GetStageUpAxis(stage), aspect)
+
+
+def _stage(path: str, session_layer, mask, variants: tuple, cache):
+    """(the stage with its variants selected, its composition warnings), opened once a range."""
+    def opened():
+        stage, composition = open_stage(path, session_layer, mask)
+        select_variants(stage, path, variants)          # (a variant's composition warnings too)
+        return stage, composition
+    if cache is None:
+        return opened()
+    return cache.stage((path, session_layer, tuple(mask), variants), opened)
 
 
 def _has_dome(stage, rd: Reader) -> bool:

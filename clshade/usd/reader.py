@@ -142,8 +142,13 @@ def open_stage(path: str, session_layer: str | None = None, mask=()):
         if not Path(name).is_file():
             raise SceneError(name, "", "", "is not a regular file (a folder, device or FIFO)")
     collector = UsdUtils.CoalescingDiagnosticDelegate()
+    open_before = Sdf.Layer.Find(str(path)) is not None
     try:
         stage = _open(path, session_layer, mask)
+        if stage is not None and open_before:
+            # USD keeps a layer that something (a stage, a traceback) still holds, and would give
+            # its old contents to this open: read again whatever changed on disk since
+            stage.Reload()
     except Tf.ErrorException as e:
         msg = " ".join(str(e).split())
         raise SceneError(path, "", "", f"cannot be read as USD: {msg[:300]}") from None

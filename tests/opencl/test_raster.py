@@ -146,6 +146,7 @@ def test_deterministic_across_runs_and_chunks(renderer, monkeypatch):
     a = renderer.render(s, read_back=True)
     b = renderer.render(s, read_back=True)
     monkeypatch.setattr(ops, "MAX_PAIRS", 16)       # force many small chunks
+    renderer.forget()                               # the room the first frames needed is remembered
     c = renderer.render(s, read_back=True)
     assert c.stats["chunks"] > 1
     for x in (b, c):
@@ -163,6 +164,7 @@ def test_a_frame_whose_counts_do_not_fit_runs_again(renderer, monkeypatch):
     frame_once = type(renderer)._frame_once
     monkeypatch.setattr(ops, "first_caps", lambda ds: (1, 1))
     monkeypatch.setattr(type(renderer), "_frame_once", lambda self, *x: runs.append(1) or frame_once(self, *x))
+    renderer.forget()
     b = renderer.render(s, read_back=True)
     assert len(runs) > 3                # the warm-up frame ran again; the timed one did not
     assert b.stats["chunks"] == 1 and b.stats["pairs"] == a.stats["pairs"]

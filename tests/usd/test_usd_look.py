@@ -170,3 +170,17 @@ def Mesh "M" (prepend apiSchemas = ["MaterialBindingAPI"]) {
 '''
     s = usd.load(write(tmp_path, body))
     assert any("translucent" in w and "/Glass" in w for w in s.warnings)
+
+
+def test_a_file_changed_on_disk_is_read_again_while_a_stage_still_holds_it(tmp_path):
+    """A notebook edits a scene and renders it again while something (an old stage, a traceback)
+    still holds the layer: the second load sees the new file, not USD's open copy."""
+    from clshade.usd.reader import open_stage
+    path = tmp_path / "edited.usda"
+    mesh = ('def Mesh "Quad" {\n point3f[] points = [(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)]\n'
+            ' int[] faceVertexCounts = [4]\n int[] faceVertexIndices = [0, 1, 2, 3]\n}\n')
+    path.write_text('#usda 1.0\ndef RenderSettings "R" {\n int2 resolution = (40, 30)\n}\n' + mesh)
+    held, _ = open_stage(str(path))
+    path.write_text('#usda 1.0\ndef RenderSettings "R" {\n int2 resolution = (48, 20)\n}\n' + mesh)
+    scene = usd.load(str(path))
+    assert (scene.settings.width, scene.settings.height) == (48, 20) and held
