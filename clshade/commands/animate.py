@@ -89,6 +89,7 @@ def shard_of(text: str | None, environ=os.environ) -> tuple:
 
 
 def check_outputs(job: Job, frames: list) -> None:
+    """Every output can be written, and none names another output or the scene's own files."""
     check_bits(job.output, job.bits)
     for _, name in frames[:1]:
         check_output(name)
@@ -96,6 +97,38 @@ def check_outputs(job: Job, frames: list) -> None:
             check_output(extra, image=extra.endswith(".exr"))
     if job.timings:
         check_output(job.timings, image=False)
+    inputs = [os.path.realpath(f) for f in (job.scene, job.options.session_layer) if f]
+    written: set = set()
+    for _, name in frames:
+        for out in [name, *aov_paths(name, job.aovs)]:
+            if os.path.realpath(out) in written:
+                raise SceneError(out, "", "", "is named by two outputs of this command (a frame or an AOV)")
+            written.add(os.path.realpath(out))
+            refuse_inputs(out, inputs, "the scene")
+    if job.timings:
+        if os.path.realpath(job.timings) in written:
+            raise SceneError(job.timings, "", "", "is named by --timings and by an image of this command")
+        refuse_inputs(job.timings, inputs, "the scene")
+
+
+def frame_outputs(job: Job, name: str) -> list:
+    """The files one frame makes: its image, its AOVs' files and (per frame) the timings."""
+    return [name, *aov_paths(name, job.aovs), *([job.timings] if job.timings else [])]
+
+
+def distinct(*outputs) -> None:
+    """Refused: two outputs of one command on one file (the second would replace the first)."""
+    seen = set()
+    for out in outputs:
+        if out and os.path.realpath(out) in seen:
+            raise SceneError(out, "", "", "is named by two outputs of this command")
+        seen.add(os.path.realpath(out) if out else None)
+
+
+def refuse_inputs(out: str, inputs, what: str) -> None:
+    """Refused before anything is written: an output that would overwrite a file the scene reads."""
+    if os.path.realpath(out) in inputs:
+        raise SceneError(out, "", "", f"is a file {what} reads (a layer or a texture); writing it would destroy it")
 
 
 def claim(path: str) -> bool:
@@ -166,6 +199,8 @@ class Loop:
                 pending_load = self.loader.submit(self.load, *frames[k + 1])
             if scene is None:
                 continue
+            for name in frame_outputs(self.job, out):
+                refuse_inputs(name, scene.inputs, f"{self.job.scene}")
             try:
                 t0 = time.perf_counter()
                 frame = self.render(scene)

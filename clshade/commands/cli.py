@@ -99,7 +99,12 @@ def cmd_preview(args) -> int:
         print("clshade: preview needs a display (none found: $DISPLAY and $WAYLAND_DISPLAY are unset); "
               "use --screenshot OUT.png to render the preview off-screen", file=sys.stderr)
         return 1
+    from .animate import distinct, refuse_inputs
+    distinct(args.screenshot, args.camera_from_preview)
     scene = _scene(args)
+    for out in (args.screenshot, args.camera_from_preview):
+        if out:
+            refuse_inputs(out, scene.inputs, args.scene)
     for w in scene.warnings:
         print(f"clshade: warning: {w}", file=sys.stderr)
     headless = args.screenshot is not None
@@ -129,6 +134,8 @@ def cmd_check(args) -> int:
     for path in (args.output, args.json):
         if path:
             check_output(path, image=False)
+    from .animate import distinct
+    distinct(args.output, args.json)
     selected = check.selected_cases(args.select)
     if not selected:
         print(f"clshade: no check case matches {' or '.join(map(repr, args.select))}; the cases: "

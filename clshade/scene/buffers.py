@@ -115,6 +115,7 @@ class SceneBuffers:
     warnings: tuple = ()         # what the loader skipped or approximated, one line each
     tri_prim: np.ndarray | None = None   # (T,) int32: each triangle's prim, an index into mesh_paths
     domes: tuple = ()            # textured dome lights (dome.DomeMap): diffuse light by normal
+    inputs: tuple = ()           # real paths of the files it was read from: layers and images
 
     @property
     def num_vertices(self) -> int:

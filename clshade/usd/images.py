@@ -48,6 +48,8 @@ def read_image(rd: Reader, prim, path: str, name: str):
     """(RGBA uint8 (H, W, 4) with the first row at the top, whether `auto` decodes it: an
     8-bit RGB(A) image) of the image at a resolved path, or None with a warning."""
     failed = rd.__dict__.setdefault("failed_images", set())       # each said once per load
+    if path:
+        rd.__dict__.setdefault("images", set()).add(path.split("[")[0])   # a package member: the package
     if (path, name) in failed:
         return None
     img = None

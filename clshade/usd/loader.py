@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import sys
 
 import numpy as np
@@ -100,8 +101,16 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
         camera=camera, settings=settings, source=path, mesh_paths=tuple(out.paths),
         light_paths=tuple(light.path for light in lights), material_names=tuple(m.name for m in materials),
         material_inputs=tuple(mats.sources.get(i, {}) for i in range(len(materials))),
-        warnings=tuple(rd.warnings), textures=textures, domes=domes,
+        warnings=tuple(rd.warnings), textures=textures, domes=domes, inputs=_inputs(stage, rd),
     )
+
+
+def _inputs(stage, rd: Reader) -> tuple:
+    """The real paths of the layers the stage composed and the images read (an output that
+    names one of them is refused: it would destroy the input)."""
+    files = {layer.realPath.split("[")[0] for layer in stage.GetUsedLayers() if layer.realPath}
+    files |= rd.__dict__.get("images", set())
+    return tuple(sorted(os.path.realpath(f) for f in files))
 
 
 def _without_materials(geometry: dict, cut: set) -> dict:

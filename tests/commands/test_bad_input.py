@@ -260,3 +260,27 @@ def test_values_beyond_float32_saturate_everywhere(capsys, tmp_path):
     from clshade import usd
     s = usd.load(str(tmp_path / "s.usda"))
     assert np.all(np.isfinite(s.light_diffuse)) and np.all(np.isfinite(s.settings.global_ambient))
+
+
+# --- outputs that name inputs or one another (issue 33) ---------------------------------------------
+
+def test_an_output_that_names_an_input_or_another_output_is_refused_before_anything_is_written(capsys, tmp_path):
+    import shutil
+    root = Path(__file__).resolve().parents[2] / "scenes_usd"
+    shutil.copy(root / "textured.usda", tmp_path / "t.usda")
+    shutil.copytree(root / "textures", tmp_path / "textures")
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    cases = [("-o", "a.png", "--timings", "t.usda"),                       # the timings over the scene
+             ("-o", "a.png", "--timings", "a.png"),                        # two outputs on one file
+             ("-o", "textures/checker.png"),                              # a texture the scene reads
+             ("-o", "b.png", "--aov", "depth", "--timings", "b.depth.exr")]
+    for extra in cases:
+        rc, err = run(capsys, "render", tmp_path / "t.usda", "-q", "--resolution", "16x12",
+                      *[str(tmp_path / x) if x.endswith((".png", ".usda", ".exr")) else x for x in extra])
+        assert rc == 2 and len(err) == 1, (extra, err)
+    for argv in (("preview", "t.usda", "--screenshot", "v.png", "--camera-from-preview", "t.usda"),
+                 ("preview", "t.usda", "--screenshot", "v.png", "--camera-from-preview", "v.png"),
+                 ("check", "-k", "nothing", "-o", "c.json", "--json", "c.json")):
+        rc, err = run(capsys, *[str(tmp_path / x) if x.endswith((".png", ".usda", ".json")) else x for x in argv])
+        assert rc == 2 and len(err) == 1, (argv, err)
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before   # nothing written
