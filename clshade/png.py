@@ -20,6 +20,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from .errors import environment_number
+
 SIGNATURE = b"\x89PNG\r\n\x1a\n"
 COLOUR_TYPE = {3: 2, 4: 6}          # channels -> PNG colour type: truecolour, truecolour with alpha
 PIECE_BYTES = 1 << 20               # rows are deflated in pieces of about this many bytes
@@ -47,7 +49,7 @@ def encode(image: np.ndarray, level: int = 1, threads: int | None = None) -> byt
         z = zlib.compressobj(level, zlib.DEFLATED, -15)     # raw deflate: the header is written once below
         return z.compress(pieces[k]) + z.flush(zlib.Z_FINISH if k == last else zlib.Z_SYNC_FLUSH)
 
-    threads = threads or int(os.environ.get("CLSHADE_PNG_THREADS", 0)) or min(os.cpu_count() or 1, 8)
+    threads = threads or environment_number("CLSHADE_PNG_THREADS", 0, integer=True, low=0, high=256) or min(os.cpu_count() or 1, 8)
     if threads > 1 and len(pieces) > 1:
         compressed = b"".join(_pool(threads).map(deflate, range(len(pieces))))
     else:

@@ -43,7 +43,7 @@ from pathlib import Path
 import pyopencl as cl
 
 from . import pocl_cpu
-from ..errors import DeviceError
+from ..errors import DeviceError, environment_number
 from .programs import device_label, kernel_digest
 from ..output import write_atomic
 
@@ -54,7 +54,7 @@ except ImportError:                # pragma: no cover
 
 LANE_CHOICES = (16, 8, 4, 2, 1)
 PROBE_VERSION = 3            # raise when the check or the builds change: every device is probed again
-TIMEOUT_S = float(os.environ.get("CLSHADE_PROBE_TIMEOUT", "120"))
+TIMEOUT_S = 120.0             # seconds a width's check may take (CLSHADE_PROBE_TIMEOUT)
 
 # LLVM CPU names (the end of PoCL's "HSTR:" target string) with and without 512-bit vectors.
 # They only order the widths tried first: an unknown name starts at 16 and falls back.
@@ -252,9 +252,9 @@ def run_child(index: str, ident: dict, double: bool, lanes: int) -> ProbeResult:
         cmd = [sys.executable, "-m", "clshade.commands.probe_child", index, json.dumps(ident),
                "double" if double else "single", str(lanes)]
         try:
-            done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
+            done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout_s())
         except subprocess.TimeoutExpired:
-            return ProbeResult(lanes, double, False, f"no answer within {TIMEOUT_S:g} s",
+            return ProbeResult(lanes, double, False, f"no answer within {timeout_s():g} s",
                                time.perf_counter() - t0)
         result = _answer(done, lanes, double, time.perf_counter() - t0)
         if result.ok:
@@ -314,11 +314,15 @@ def known(devices) -> bool:
     return all(_load(identity(d)).get("single") for _, d in devices)
 
 
+def timeout_s() -> float:
+    return environment_number("CLSHADE_PROBE_TIMEOUT", TIMEOUT_S, low=1, high=86400)
+
+
 def forced_lanes() -> int | None:
     text = os.environ.get("CLSHADE_VECTOR_WIDTH", "").strip()
     if not text:
         return None
-    if not text.isdigit() or int(text) not in LANE_CHOICES:
+    if not (text.isascii() and text.isdigit()) or int(text) not in LANE_CHOICES:
         raise DeviceError(f"CLSHADE_VECTOR_WIDTH must be one of {', '.join(map(str, LANE_CHOICES))}, got {text!r}")
     return int(text)
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pyopencl as cl
 
+from ..errors import environment_number
 from .clusters import CLUSTER
 from .features import FeatureSet, stage_options
 from .layout import ClusterRecord
@@ -74,8 +75,8 @@ def small_area(device: cl.Device) -> int:
     """SMALL_AREA where the device has 64-bit atomic max (setup's rasterization of small
     triangles needs it), else 0: every triangle goes through the tiles. CLSHADE_SMALL_AREA
     overrides (0 = tiles only)."""
-    if "CLSHADE_SMALL_AREA" in os.environ:
-        return int(os.environ["CLSHADE_SMALL_AREA"])
+    if os.environ.get("CLSHADE_SMALL_AREA", "").strip():
+        return environment_number("CLSHADE_SMALL_AREA", 0, integer=True, low=0, high=1 << 20)
     return SMALL_AREA if "cl_khr_int64_extended_atomics" in device.extensions else 0
 
 

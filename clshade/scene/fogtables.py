@@ -98,10 +98,12 @@ def table_size(fog: Fog, z0: float, z1: float, tolerance: float) -> int:
         steps = span / (4 * abs(fog.end - fog.start) * tolerance)
     else:
         steps = span * math.sqrt(max_second_derivative(fog, z0, z1) / (8 * tolerance))
+    if not steps < MAX_TABLE:                  # (a tiny tolerance: steps overflow to inf or beyond any table)
+        return 0
     n = int(math.ceil(steps)) + 1
     while n > 2 and error_bound(fog, z0, z1, n - 1) <= tolerance:   # guard ceil() rounding
         n -= 1
-    while error_bound(fog, z0, z1, n) > tolerance:
+    while error_bound(fog, z0, z1, n) > tolerance and n <= MAX_TABLE:
         n += 1
     return n if n <= MAX_TABLE else 0
 

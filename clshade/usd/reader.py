@@ -116,7 +116,9 @@ class Reader:
         size = {"color": 3, "int2": 2, "float2": 2, "float4": 4}[kind]
         if a.shape != (size,) or a.dtype.kind not in "biuf":
             return bad(KIND_WORDS[kind])
-        return tuple(int(x) for x in a) if kind == "int2" else tuple(float(x) for x in a)
+        if kind == "int2":          # (64.7, nan) authored as float2: whole numbers only
+            return tuple(int(x) for x in a) if all(float(x).is_integer() for x in a) else bad(KIND_WORDS[kind])
+        return tuple(float(x) for x in a)
 
     def check_finite(self, prim, name, v):
         try:

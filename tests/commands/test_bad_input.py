@@ -284,3 +284,32 @@ def test_an_output_that_names_an_input_or_another_output_is_refused_before_anyth
         rc, err = run(capsys, *[str(tmp_path / x) if x.endswith((".png", ".usda", ".json")) else x for x in argv])
         assert rc == 2 and len(err) == 1, (argv, err)
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before   # nothing written
+
+
+@pytest.mark.parametrize("name,value", [("CLSHADE_VECTOR_WIDTH", "²"), ("CLSHADE_SMALL_AREA", "x"),
+                                        ("CLSHADE_PNG_THREADS", "nan"), ("CLSHADE_PNG_THREADS", "1e9")])
+def test_an_environment_variable_that_is_not_a_number_is_one_line(capsys, tmp_path, monkeypatch, name, value):
+    monkeypatch.setenv(name, value)
+    rc, err = run(capsys, "render", scene(tmp_path, QUAD % ""), "-o", tmp_path / "e.png", "-q", "--resolution", "8x6")
+    assert rc in (1, 2) and len(err) == 1 and name in err[0], err
+    assert not (tmp_path / "e.png").exists()
+
+
+def test_the_probe_timeout_is_checked_where_it_is_read(monkeypatch):
+    from clshade.errors import SceneError
+    from clshade.opencl import probe
+    for bad in ("abc", "nan", "inf", "0"):
+        monkeypatch.setenv("CLSHADE_PROBE_TIMEOUT", bad)
+        with pytest.raises(SceneError, match="CLSHADE_PROBE_TIMEOUT"):
+            probe.timeout_s()
+    monkeypatch.setenv("CLSHADE_PROBE_TIMEOUT", "30")
+    assert probe.timeout_s() == 30
+
+
+def test_a_resolution_that_is_not_whole_and_a_tiny_fog_tolerance(capsys, tmp_path):
+    refused(capsys, tmp_path, 'def RenderSettings "R" {\n float2 resolution = (64.7, nan)\n}\n' + QUAD % "",
+            attr="resolution", extra=())
+    out = tmp_path / "tiny.png"                   # no table meets 1e-310: the fog is evaluated exactly
+    rc, err = run(capsys, "render", scene(tmp_path, QUAD % ""), "-o", out, "-q", "--resolution", "8x6",
+                  "--fog", "exp", "--fog-tolerance", "1e-310")
+    assert rc == 0 and not err and out.exists()
