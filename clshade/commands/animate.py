@@ -304,7 +304,7 @@ class Loop:
         self.timings.close()
 
 
-def _unclaim(out: str, claims: set | None = None) -> None:
+def _unclaim(out: str) -> None:
     """Remove this run's placeholder (an empty file), so that another run may render the frame."""
     try:
         if os.path.getsize(out) == 0:

@@ -9,7 +9,7 @@ the lights that move, the camera. One cache serves one range in one thread.
 
 from __future__ import annotations
 
-from pxr import Usd, UsdGeom
+from pxr import UsdGeom
 
 
 class RangeCache:
@@ -52,10 +52,3 @@ class RangeCache:
         if key not in self.lights:
             self.lights[key] = read()
         return self.lights[key]
-
-
-def no_cache():
-    return None
-
-
-__all__ = ["RangeCache", "Usd"]
