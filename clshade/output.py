@@ -59,7 +59,7 @@ def write_atomic(path: str, write):
         write(str(target))                               # a device or FIFO: through it
         return
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent)
+    fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(target), suffix=target.suffix, dir=target.parent)
     os.close(fd)
     try:
         write(tmp)
@@ -76,13 +76,28 @@ def remove_orphans(path: str) -> int:
     runs no clean-up); call only when no writer of ``path`` can still be running. How many."""
     target = Path(os.path.realpath(path))
     removed = 0
-    for tmp in target.parent.glob(f".{glob.escape(target.name)}.*{glob.escape(target.suffix)}"):
+    for tmp in target.parent.glob(f"{glob.escape(_temp_prefix(target))}*{glob.escape(target.suffix)}"):
         try:
             tmp.unlink()
             removed += 1
         except OSError:
             pass
     return removed
+
+
+TEMP_RANDOM = 8              # the characters mkstemp adds
+NAME_MAX = 255               # bytes in a file name, on every common file system
+
+
+def _temp_prefix(target: Path) -> str:
+    """".NAME." for NAME's temporary file, NAME shortened (whole characters) where the
+    temporary's name would pass the file system's limit: a legal 255-byte output keeps a
+    legal temporary beside it."""
+    room = NAME_MAX - 2 - TEMP_RANDOM - len(os.fsencode(target.suffix))
+    name = target.name
+    while len(os.fsencode(name)) > room:
+        name = name[:-1]
+    return f".{name}."
 
 
 def _umask() -> int:

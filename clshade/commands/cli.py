@@ -162,7 +162,10 @@ def cmd_report(args) -> int:
     from tqdm import tqdm
     from . import report
     from ..opencl.renderer import Renderer
+    check_folder(args.output)
     scene = _scene(args)
+    if scene.num_triangles == 0:
+        raise SceneError(args.scene, "", "", "draws no triangles: there is nothing for a report to measure")
     for w in scene.warnings:
         print(f"clshade: warning: {w}", file=sys.stderr)
     renderer = Renderer(args.device)
@@ -180,6 +183,19 @@ def cmd_report(args) -> int:
               + "; ".join(f"{r['config']} ({r['frame_median_ms']:.1f} ms, RMS {r['error_rms']:.2f})" for r in front))
         print("wrote " + ", ".join(Path(p).name for p in written))
     return 0
+
+
+def check_folder(path: str) -> None:
+    """Refuse (SceneError) an output folder that cannot be made or written, before any work."""
+    import os
+    if not path.strip():
+        raise SceneError("-o", "", "", "the output folder's name is empty")
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise SceneError(path, "", "", "exists and is not a folder (-o names the report's folder)")
+    existing = next(a for a in [p, *p.absolute().parents] if a.exists())
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise SceneError(path, "", "", f"cannot be written ({existing} is not writable)")
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -250,6 +266,32 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _values_that_start_with_a_dash(parser: argparse.ArgumentParser, argv: list) -> list:
+    """``--device -1:-1`` and ``--exposure -1e30`` as ``--device=-1:-1``: argparse takes a value
+    that starts with '-' (and is not a plain negative number) for an option, and says "expected
+    one argument". A token after an option that takes one value is its value, unless it is
+    itself one of clshade's options."""
+    takes_one, options = set(), set()
+    for p in [parser] + [a for act in parser._actions if isinstance(act, argparse._SubParsersAction)
+                         for a in act.choices.values()]:
+        for act in p._actions:
+            options.update(act.option_strings)
+            if act.nargs is None and act.option_strings and not isinstance(act, argparse._StoreConstAction):
+                takes_one.update(act.option_strings)
+    out, i = [], 0
+    while i < len(argv):
+        tok = str(argv[i])
+        if tok in takes_one and i + 1 < len(argv) and str(argv[i + 1]).startswith("-") \
+                and str(argv[i + 1]) not in options and str(argv[i + 1]) != "-":
+            value = str(argv[i + 1])
+            out.append(f"{tok}={value}" if tok.startswith("--") else tok + value)
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
 class Terminated(BaseException):
     """SIGTERM, raised where the process is, so that files being written are removed whole."""
 
@@ -261,8 +303,11 @@ def _on_sigterm(signum, frame):
 def main(argv=None) -> int:
     import os
     import signal
+    for stream in (sys.stdout, sys.stderr):       # a path that the terminal's encoding lacks: \xe8, not a traceback
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_values_that_start_with_a_dash(parser, sys.argv[1:] if argv is None else list(argv)))
     if args.verbose:
         os.environ["CLSHADE_VERBOSE"] = "1"
         os.environ["PYOPENCL_COMPILER_OUTPUT"] = "1"

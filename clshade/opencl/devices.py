@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import pyopencl as cl
 
 from . import pocl_cpu, probe
-from ..errors import DeviceError
+from ..errors import DeviceError, SceneError, environment_number
 from .programs import is_pocl
 
 
@@ -44,7 +44,12 @@ def _kind(d: cl.Device) -> str:
     return "gpu" if t & cl.device_type.GPU else "cpu" if t & cl.device_type.CPU else "other"
 
 
+POCL_THREADS_MAX = 4096         # PoCL aborts the process where it cannot start the threads it is told to
+
+
 def all_devices() -> list[tuple[DeviceInfo, cl.Device]]:
+    # PoCL reads its thread count when the platform starts, and aborts where the threads cannot be made
+    environment_number("POCL_MAX_PTHREAD_COUNT", 0, integer=True, low=1, high=POCL_THREADS_MAX)
     out = []
     try:
         platforms = cl.get_platforms()
@@ -65,6 +70,7 @@ def all_devices() -> list[tuple[DeviceInfo, cl.Device]]:
 
 def choose_device(spec: str | None = None) -> tuple[DeviceInfo, cl.Device]:
     """The device named by ``spec`` (or $CLSHADE_DEVICE), else the default order above."""
+    source = "--device" if spec else "$CLSHADE_DEVICE"
     spec = spec or os.environ.get("CLSHADE_DEVICE") or None
     devices = all_devices()
     if not devices:
@@ -76,7 +82,7 @@ def choose_device(spec: str | None = None) -> tuple[DeviceInfo, cl.Device]:
         for info, d in devices:
             if spec.lower() in f"{info.platform} / {info.name}".lower():
                 return info, d
-        raise DeviceError(f"no OpenCL device matches {spec!r}; see 'clshade devices'")
+        raise SceneError(source, "", "", f"no OpenCL device matches {spec!r}; see 'clshade devices'")
     return default_device(devices)[0]
 
 

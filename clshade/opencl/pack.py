@@ -7,13 +7,16 @@ import numpy as np
 
 from ..scene import dome, fogtables
 from .layout import FogRecord, FrameParams, LightBounds, LightRecord, MaterialRecord
-from ..scene import LightType, Projection, SceneBuffers
+from ..scene import LightModel, LightType, Projection, SceneBuffers
 from ..scene.lights import exposure_scale, light_ranges
 
 
 def saturate(a: np.ndarray, real) -> np.ndarray:
     """float64 records in the kernels' precision, finite values beyond its range saturated to
     its largest (docs/spec.md §1: a finite input never becomes Inf)."""
+    a = np.asarray(a)
+    if a.dtype.kind == "f" and a.dtype.itemsize <= np.dtype(real).itemsize:
+        return a.astype(real)                 # every value fits already
     big = float(np.finfo(real).max)
     return np.clip(a, -big, big).astype(real)
 
@@ -37,17 +40,41 @@ def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
     L = np.zeros((max(scene.num_lights, 1), R.STRIDE), np.float64)
     n = scene.num_lights
     if n:
-        L[:n, R.POSITION:R.POSITION + 3] = scene.light_position - scene.camera.eye
+        position, reach = _within_reach(scene.light_position - scene.camera.eye, scene.light_attenuation, real)
+        opengl = scene.settings.light_model == LightModel.OPENGL         # where d scales the ambient term too
+        L[:n, R.POSITION:R.POSITION + 3] = position
         L[:n, R.DIRECTION:R.DIRECTION + 3] = scene.light_direction
-        L[:n, R.AMBIENT:R.AMBIENT + 3] = scene.light_ambient
-        L[:n, R.DIFFUSE:R.DIFFUSE + 3] = scene.light_diffuse
-        L[:n, R.SPECULAR:R.SPECULAR + 3] = scene.light_specular
+        L[:n, R.AMBIENT:R.AMBIENT + 3] = scene.light_ambient * (reach[:, None] if opengl else 1.0)
+        L[:n, R.DIFFUSE:R.DIFFUSE + 3] = scene.light_diffuse * reach[:, None]
+        L[:n, R.SPECULAR:R.SPECULAR + 3] = scene.light_specular * reach[:, None]
         L[:n, R.ATTENUATION:R.ATTENUATION + 3] = scene.light_attenuation
         half = np.radians(scene.light_spot_cutoff.astype(np.float64)) / 2
         L[:n, R.SPOT_TMAX] = 2 * np.sin(half) ** 2          # 1 - cos(cutoff), without cancellation
         L[:n, R.SPOT_EXPONENT] = scene.light_spot_exponent
         L[:n, R.RANGE2] = light_ranges(scene) ** 2
     return saturate(L, real)
+
+
+def _within_reach(rel: np.ndarray, attenuation: np.ndarray, real) -> tuple:
+    """(eye-relative positions, colour factors): a light farther from the eye than FAR (where
+    |L - p|^2 would overflow the kernels' precision) moved in along its direction to FAR, its
+    colours scaled by d(true distance) / d(FAR), d(r) = 1 / (s_c + s_l r + s_q r^2), so that what
+    it adds to a scene near the eye is unchanged (0 where the true d underflows; 1 for a light
+    without fall-off, which then acts as the directional light it nearly is)."""
+    far = float(np.sqrt(np.finfo(real).max)) / 64
+    with np.errstate(over="ignore", invalid="ignore"):
+        biggest = np.abs(rel).max(axis=1)
+        distance = biggest * np.linalg.norm(rel / np.maximum(biggest, 1e-300)[:, None], axis=1)
+        moved = distance > far
+        if not np.any(moved):
+            return rel, np.ones(len(rel))
+        out, reach = rel.copy(), np.ones(len(rel))
+        out[moved] = rel[moved] / distance[moved, None] * far
+        c, lin, q = (attenuation[moved, k].astype(np.float64) for k in range(3))
+        near_sum = c + lin * far + q * far * far
+        true_sum = c + lin * distance[moved] + q * distance[moved] ** 2       # may be inf: the light adds 0
+        reach[moved] = np.where(np.isfinite(true_sum), near_sum / true_sum, 0.0)
+    return out, reach
 
 
 def pack_light_bounds(lights: np.ndarray, counts: tuple, lanes: int, real) -> np.ndarray:

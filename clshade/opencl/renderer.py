@@ -292,6 +292,10 @@ class Renderer:
 
     def _read_aovs(self, frame: Frame, ds, vis):
         h, w = ds.height, ds.width
+        if ds.nt == 0:                 # the background everywhere (docs/cli.md: the AOVs' background values)
+            frame.depth, frame.prim_id = np.full((h, w), np.inf, np.float32), np.full((h, w), -1, np.int32)
+            frame.normal = np.zeros((h, w, 3), np.float32)
+            return
         depth, normal, prim = stages.aovs(self._context(ds), vis)
         frame.depth, frame.prim_id = np.empty((h, w), np.float32), np.empty((h, w), np.int32)
         n4 = np.empty((h, w, 4), np.float32)
@@ -306,6 +310,10 @@ class Renderer:
         frame.vis_tri = np.empty((h, w), np.int32)
         frame.vis_bary = np.empty((h, w, 2), real)
         cl.enqueue_copy(self.queue, frame.color, color)
+        if ds.nt == 0:                 # nothing to see (the kernel reads triangle 0 for background lanes)
+            frame.vis_tri.fill(-1)
+            frame.vis_bary.fill(0)
+            return
         vis_tri, vis_bary = stages.resolve_visibility(self._context(ds), vis)
         cl.enqueue_copy(self.queue, frame.vis_tri, vis_tri)
         cl.enqueue_copy(self.queue, frame.vis_bary, vis_bary)

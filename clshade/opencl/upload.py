@@ -46,7 +46,7 @@ def rows4(vectors: np.ndarray, dtype) -> np.ndarray:
     3-vector (or triangle's corners) with one vector load (cl/lanes.h gather3_rows,
     triangle_corners), not three."""
     out = np.zeros((len(vectors), 4), dtype)
-    out[:, :3] = vectors
+    out[:, :3] = saturate(vectors, dtype) if np.issubdtype(dtype, np.floating) else vectors
     return out
 
 

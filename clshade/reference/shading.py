@@ -28,9 +28,18 @@ BIG = np.finfo(np.float64).max
 A_CAP = 1e30                 # the factor A of textured Gouraud and flat shading saturates here
 
 
+def _length(x: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """|x| of each row, scaled by its largest component first, so that a row of 1e200 does not
+    overflow in its squares (a light 10^200 away is still in a direction)."""
+    big = np.abs(x).max(axis=-1, keepdims=True)
+    safe = np.where(big > 0, big, 1.0)
+    length = big * np.linalg.norm(x / safe, axis=-1, keepdims=True)
+    return length if keepdims else length[..., 0]
+
+
 def _unit(x: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     """Rows of x normalised; rows of zero (or non-finite) length take the fallback."""
-    length = np.linalg.norm(x, axis=-1, keepdims=True)
+    length = _length(x, keepdims=True)
     ok = (length > 0) & np.isfinite(length)
     return np.where(ok, x / np.where(ok, length, 1.0), fallback)
 
@@ -83,14 +92,15 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
             r = np.zeros(len(p))
         else:
             to_light = s_pos - p
-            r = np.linalg.norm(to_light, axis=-1)
+            r = _length(to_light)
             l = _unit(to_light, n)
 
         # distance attenuation (positional lights); a zero denominator saturates
         if kind == LightType.DIRECTIONAL:
             d = np.ones(len(p))
         else:
-            denom = s_c + s_l * r + s_q * r * r
+            with np.errstate(over="ignore"):           # r^2 beyond float64: d = 0 (0 r^2 is no term)
+                denom = np.full(len(p), s_c) + (s_l * r if s_l else 0.0) + (s_q * r * r if s_q else 0.0)
             with np.errstate(divide="ignore", over="ignore"):
                 d = np.where(denom > 0, 1.0 / np.where(denom > 0, denom, 1.0), BIG)
             d = np.where(np.isfinite(d), d, BIG)

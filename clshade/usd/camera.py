@@ -33,6 +33,12 @@ def usd_camera(rd: Reader, prim, aspect: float, conform: str = "expand") -> Came
     if not np.all(np.isfinite(view)):
         rd.error(prim, "xformOpOrder", "the camera's transform is not finite at this time")
     proj = np.array(frustum.ComputeProjectionMatrix(), np.float64).T
+    shift = max(abs(cam.horizontalApertureOffset) / cam.horizontalAperture,
+                abs(cam.verticalApertureOffset) / cam.verticalAperture)
+    if not np.all(np.isfinite(proj)) or not shift < 1e6:     # the view off by a million frames or more
+        name = ("horizontalApertureOffset" if abs(cam.horizontalApertureOffset) / cam.horizontalAperture
+                >= abs(cam.verticalApertureOffset) / cam.verticalAperture else "verticalApertureOffset")
+        rd.error(prim, name, f"shifts the view by {shift:.3g} apertures (at most 1e6)")
     near_far = frustum.GetNearFar()
     near, far = near_far.min, near_far.max
     if not (0 < near < far) or not math.isfinite(far):

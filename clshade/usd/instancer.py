@@ -5,14 +5,17 @@ from __future__ import annotations
 import numpy as np
 from pxr import Gf, UsdGeom
 
+from ..scene import limits
 from .reader import Reader
 
 
-def instances(rd: Reader, prim) -> list:
+def instances(rd: Reader, prim, placements: int = 1) -> list:
     """[(prototype prim, (K, 4, 4) float64 row-vector matrices from the prototype root's parent
     space to the instancer's space)], one entry per prototype that has instances. The matrices
     are ``ComputeInstanceTransformsAtTime`` (positions, orientations, scales, the prototype
-    root's own transform), with ``invisibleIds`` and inactive ids masked out."""
+    root's own transform), with ``invisibleIds`` and inactive ids masked out. ``placements``: how
+    many times the instancer itself is drawn (nested instancers): the instances' matrices,
+    times that, are checked against the memory budget before they are made (scene/limits.py)."""
     pi = UsdGeom.PointInstancer(prim)
     targets = pi.GetPrototypesRel().GetTargets()
     protos = [prim.GetStage().GetPrimAtPath(t) for t in targets]
@@ -22,6 +25,8 @@ def instances(rd: Reader, prim) -> list:
         return []
     if not len(ids):
         return []
+    limits.check_bytes(len(ids) * placements * limits.BYTES_PER_INSTANCE, rd.file, str(prim.GetPath()),
+                       "protoIndices", f"{len(ids) * placements:.3g} instances")
     ids = np.asarray(ids, np.int64)
     if ids.min() < 0 or ids.max() >= len(protos):
         bad = int(ids[(ids < 0) | (ids >= len(protos))][0])

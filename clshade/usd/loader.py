@@ -59,7 +59,7 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
     rs = render_settings_prim(stage, render_settings, path)
     settings = read_settings(rd, rs, resolution)
     mats = Materials(rd, fallback_material)
-    out = MeshOut()
+    out = MeshOut(path)
     cameras = []
     walk = Walk(rd, mats, settings.shading, out, set(purposes))
     walk.subtree(stage.GetPseudoRoot(), None, None, cameras)
@@ -84,6 +84,7 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
 
     diagnostics = [" ".join(d.commentary.split()) for d in collector.TakeUncoalescedDiagnostics()]
     del collector
+    diagnostics = [d for d in diagnostics if not (".mtlx" in d and _have_materialx())]   # read by usd/mtlx.py
     if diagnostics:
         rd.summary(f"USD warnings while reading: {len(diagnostics)}, the first: {diagnostics[0][:200]}")
     if not any(m.vertex_color for m in materials):
@@ -242,6 +243,7 @@ class Walk:
         self.purposes = {"default"} | set(purposes)
         self.cache: dict = {}            # instance proxies of one prototype prim: flattened once
         self.progress = Progress()
+        self.instancing: list = []       # the instancers being expanded, outermost first
 
     def subtree(self, root, space_root, to_world, cameras=None):
         """Visit ``root`` and below. A gprim G is placed by its local-to-world matrix, or, under
@@ -286,9 +288,20 @@ class Walk:
         return rel[None] @ to_world
 
     def _instancer(self, prim, space_root, to_world):
+        """Each prototype's subtree, once per instance of this instancer times each placement
+        of the instancer itself. A prototype that holds (or is) an instancer being expanded is
+        a cycle: refused, naming its prims, before it multiplies without end."""
+        path = prim.GetPath()
+        if path in self.instancing:
+            chain = self.instancing[self.instancing.index(path):] + [path]
+            self.rd.error(prim, "prototypes", "the prototypes form a cycle: " + " -> ".join(map(str, chain)))
         here = self._matrices(prim, space_root, to_world)          # (K, 4, 4)
-        for proto, X in instances(self.rd, prim):
-            self.subtree(proto, proto, (X[:, None] @ here[None]).reshape(-1, 4, 4))
+        self.instancing.append(path)
+        try:
+            for proto, X in instances(self.rd, prim, placements=len(here)):
+                self.subtree(proto, proto, (X[:, None] @ here[None]).reshape(-1, 4, 4))
+        finally:
+            self.instancing.pop()
 
     def _gprim(self, prim, space_root, to_world):
         if prim.HasAPI("SkelBindingAPI") and prim.GetAttribute("primvars:skel:jointIndices").HasAuthoredValue():

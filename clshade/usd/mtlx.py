@@ -156,8 +156,15 @@ class MtlxMaterials:
                 scale=(1.0,) * 4, bias=(0.0,) * 4, color_space=space, fallback=None, st=PrimvarSource("st", None, node.getName()), transform=None)
             return c[:3] if isinstance(default, tuple) else float(c[0])
         value = inp.getValue() if node is None else None
+        where = f"{os.path.basename(file)}:{shader.getName()}.{name}"
+        if value is None and node is None and inp.getValueString().strip():
+            # MaterialX gives None for a value it cannot parse as the input's type (NaN too)
+            self.rd.error(prim, where, f"{inp.getValueString()[:40]!r} is not a finite {inp.getType()}")
         if value is None:
             return default
-        a = np.atleast_1d(np.asarray(list(value) if hasattr(value, "__len__") else value, np.float64))
-        self.rd.check_finite(prim, f"{os.path.basename(file)}:{shader.getName()}.{name}", a)
+        try:
+            a = np.atleast_1d(np.asarray(list(value) if hasattr(value, "__len__") else value, np.float64))
+        except (TypeError, ValueError):
+            self.rd.error(prim, where, f"must be a number or colour, got {type(value).__name__} {str(value)[:40]!r}")
+        self.rd.check_finite(prim, where, a)
         return tuple(a[:3]) if isinstance(default, tuple) else float(a[0])

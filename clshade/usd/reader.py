@@ -152,14 +152,21 @@ def open_stage(path: str, session_layer: str | None = None, mask=()):
             # its old contents to this open: read again whatever changed on disk since
             stage.Reload()
     except Tf.ErrorException as e:
-        msg = " ".join(str(e).split())
-        raise SceneError(path, "", "", f"cannot be read as USD: {msg[:300]}") from None
+        raise SceneError(path, "", "", f"cannot be read as USD: {usd_error_text(e)}") from None
     finally:
         diagnostics = collector.TakeUncoalescedDiagnostics()
         del collector
     if stage is None:
         raise SceneError(path, "", "", "cannot be read as USD")
     return stage, [" ".join(d.commentary.split()) for d in diagnostics]
+
+
+def usd_error_text(e: Exception) -> str:
+    """USD's first error as one line: its commentary (``file:line:column: what``), without the
+    C++ function and source file that ``str(e)`` puts before it."""
+    texts = [" ".join(str(getattr(a, "commentary", "")).split()) for a in getattr(e, "args", ())]
+    text = next((t for t in texts if t), "") or " ".join(str(e).split())
+    return text[:300]
 
 
 def _open(path: str, session_layer, mask):

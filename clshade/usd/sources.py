@@ -68,7 +68,15 @@ def _producer(shader, name):
 
 
 def _node_input(rd: Reader, node, name, default, kind):
-    """A node's own input, through its producer (interface connections included), checked."""
+    """A node's own parameter (a texture's scale or wrap, a reader's varname), through its
+    producer (interface connections included), checked. A parameter connected to another
+    node's output is not evaluated (nor by Storm, which reads these as values): its default is
+    used, with a warning, and a node connected to itself cannot loop."""
+    attr = _producer(node, name)
+    if attr is not None and UsdShade.Output.IsOutput(attr):
+        rd.warn("shader parameters connected to a node's output (not evaluated; the default used)",
+                node.GetPrim(), f"inputs:{name}")
+        return default
     src = resolve(rd, node, name, kind)
     return src.value if isinstance(src, Constant) else default
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..scene import limits
 from .mesh import LocalMesh, cross, unit
 
 
@@ -13,11 +14,18 @@ class MeshOut:
     world space all at once by ``finish``: points p M, normals n (M^-1)^T renormalised, the
     winding turned where det M < 0 (one batched pass instead of numpy calls per mesh)."""
 
-    def __init__(self):
+    def __init__(self, file: str = ""):
         self.items = []                                       # (LocalMesh, (K, 4, 4) matrices)
         self.paths = []
+        self.file = file
+        self.need = 0                                         # bytes the placed triangles will take
 
     def add(self, local: LocalMesh, matrices: np.ndarray):
+        k = len(matrices)
+        self.need += k * (limits.BYTES_PER_INSTANCE + len(local.pos) * limits.BYTES_PER_VERTEX
+                          + len(local.tris) * limits.BYTES_PER_TRIANGLE)
+        limits.check_bytes(self.need, self.file, local.path, "", f"{len(self.paths) + k:.3g} placed gprims "
+                           "(with their instances)")
         self.items.append((local, np.asarray(matrices, np.float64).reshape(-1, 4, 4)))
         self.paths.extend([local.path] * len(self.items[-1][1]))
 
