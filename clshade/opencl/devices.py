@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import pyopencl as cl
 
-from . import pocl_cpu, probe
+from . import caches, pocl_cpu, probe
 from ..errors import DeviceError, SceneError, environment_number
 from .programs import is_pocl
 
@@ -44,16 +44,19 @@ def _kind(d: cl.Device) -> str:
     return "gpu" if t & cl.device_type.GPU else "cpu" if t & cl.device_type.CPU else "other"
 
 
+_PLATFORM_ERROR: list = []      # why the OpenCL loader found no platform, where it said
 POCL_THREADS_MAX = 4096         # PoCL aborts the process where it cannot start the threads it is told to
 
 
 def all_devices() -> list[tuple[DeviceInfo, cl.Device]]:
     # PoCL reads its thread count when the platform starts, and aborts where the threads cannot be made
     environment_number("POCL_MAX_PTHREAD_COUNT", 0, integer=True, low=1, high=POCL_THREADS_MAX)
+    caches.choose()                  # PoCL reads its cache folder when the platform starts
     out = []
     try:
         platforms = cl.get_platforms()
-    except cl.Error:
+    except cl.Error as e:
+        _PLATFORM_ERROR[:] = [str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__]
         return out
     for pi, p in enumerate(platforms):
         try:
@@ -74,7 +77,8 @@ def choose_device(spec: str | None = None) -> tuple[DeviceInfo, cl.Device]:
     spec = spec or os.environ.get("CLSHADE_DEVICE") or None
     devices = all_devices()
     if not devices:
-        raise DeviceError("no OpenCL device found (is pocl-binary-distribution installed?)")
+        why = f"the OpenCL loader says: {_PLATFORM_ERROR[0]}; " if _PLATFORM_ERROR else ""
+        raise DeviceError(f"no OpenCL device found ({why}is pocl-binary-distribution installed?)")
     if spec:
         for info, d in devices:
             if spec == info.index:

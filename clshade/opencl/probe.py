@@ -31,6 +31,7 @@ import hashlib
 import json
 import os
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -42,10 +43,9 @@ from pathlib import Path
 
 import pyopencl as cl
 
-from . import pocl_cpu
+from . import caches, pocl_cpu
 from ..errors import DeviceError, environment_number
 from .programs import device_label, kernel_digest
-from ..output import write_atomic
 
 try:
     import fcntl                   # POSIX: the lock between processes (xdist's workers, two clshades)
@@ -129,16 +129,9 @@ def candidate_lanes(device: cl.Device, double: bool) -> tuple:
 # The answers on disk
 # ------------------------------------------------------------------------------------------------
 
-def cache_home() -> Path:
-    """$XDG_CACHE_HOME, else ~/.cache: where clshade and PoCL keep their caches by default."""
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-
-
 def cache_dir() -> Path:
-    """$CLSHADE_CACHE_DIR, else $XDG_CACHE_HOME/clshade, else ~/.cache/clshade."""
-    if os.environ.get("CLSHADE_CACHE_DIR"):
-        return Path(os.environ["CLSHADE_CACHE_DIR"])
-    return cache_home() / "clshade"
+    """clshade's cache folder (caches.py: $CLSHADE_CACHE_DIR, else under a real home)."""
+    return caches.clshade_dir()
 
 
 def _record_path(ident: dict) -> Path:
@@ -146,20 +139,50 @@ def _record_path(ident: dict) -> Path:
     return cache_dir() / "probe" / f"{key}.json"
 
 
+RECORD_MAX_BYTES = 1 << 20         # a probe record is a few hundred bytes
+
+
 def _load(ident: dict) -> dict:
+    """The record's answers for ``ident``; {} for anything else: a missing, foreign or malformed
+    record (a list, a key missing, /dev/zero, a FIFO), which the next answer rewrites."""
+    path = _record_path(ident)
     try:
-        rec = json.loads(_record_path(ident).read_text())
-        return rec["results"] if rec.get("identity") == ident else {}
-    except (OSError, ValueError, KeyError, TypeError):
+        if not stat.S_ISREG(os.stat(path).st_mode) or os.stat(path).st_size > RECORD_MAX_BYTES:
+            return {}
+        rec = json.loads(path.read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
         return {}
+    if not isinstance(rec, dict) or rec.get("identity") != ident or not isinstance(rec.get("results"), dict):
+        return {}
+    if rec.get("check") != _check(ident, rec["results"]):
+        return {}                  # edited or damaged: the answers are not the ones a child gave
+    results = {}
+    for precision, widths in rec["results"].items():
+        if precision in ("single", "double") and isinstance(widths, dict):
+            results[precision] = {w: a for w, a in widths.items()
+                                  if isinstance(a, dict) and isinstance(a.get("ok"), bool)
+                                  and isinstance(a.get("reason", ""), str) and isinstance(a.get("seconds", 0.0), (int, float))}
+    return {k: v for k, v in results.items() if v}
+
+
+def _check(ident: dict, results) -> str:
+    """The record's own check: a digest of its identity and answers."""
+    return hashlib.sha256(json.dumps([ident, results], sort_keys=True).encode()).hexdigest()[:16]
 
 
 def _store(ident: dict, results: dict) -> None:
-    text = json.dumps({"identity": ident, "results": results}, indent=1)
+    """The record, written whole (a temporary file renamed over whatever is there, a FIFO or
+    device included: it is clshade's own file)."""
+    text = json.dumps({"identity": ident, "results": results, "check": _check(ident, results)}, indent=1)
+    path = _record_path(ident)
     try:
-        write_atomic(str(_record_path(ident)), lambda tmp: Path(tmp).write_text(text))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
     except OSError:
-        pass                       # a read-only home: probe again next time
+        pass                       # a read-only cache: probe again next time
 
 
 _MEMO: dict = {}
@@ -247,7 +270,7 @@ def run_child(index: str, ident: dict, double: bool, lanes: int) -> ProbeResult:
     for every scene, so ``--no-specialize`` and the report's generic rows then compile nothing."""
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="clshade-probe-") as tmp:
-        env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1")
+        env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1", CLSHADE_RECORD_POCL="0")
         env.pop("CLSHADE_VECTOR_WIDTH", None)
         cmd = [sys.executable, "-m", "clshade.commands.probe_child", index, json.dumps(ident),
                "double" if double else "single", str(lanes)]
@@ -278,18 +301,15 @@ def _answer(done: subprocess.CompletedProcess, lanes: int, double: bool, seconds
 
 
 def pocl_cache_dir() -> Path:
-    """Where PoCL keeps its kernel cache: $POCL_CACHE_DIR, else $XDG_CACHE_HOME/pocl/kcache,
-    else ~/.cache/pocl/kcache."""
-    if os.environ.get("POCL_CACHE_DIR"):
-        return Path(os.environ["POCL_CACHE_DIR"])
-    return cache_home() / "pocl" / "kcache"
+    """Where PoCL keeps its kernel cache in this process (caches.choose)."""
+    return caches.choose().pocl
 
 
-def keep_builds(child_cache: Path) -> int:
+def keep_builds(child_cache: Path, dest: Path | None = None) -> int:
     """Copy each program of a passing child's PoCL cache (``XX/HASH/``: the bitcode and each
     kernel's compiled work-group function) into the user's PoCL cache where it is not there yet,
     whole or not at all (copied beside, then renamed). Returns how many programs joined."""
-    dest, joined = pocl_cache_dir(), 0
+    dest, joined = dest or pocl_cache_dir(), 0
     for entry in sorted(child_cache.glob("*/*")):
         target = dest / entry.parent.name / entry.name
         if not entry.is_dir() or target.exists():

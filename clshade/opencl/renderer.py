@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyopencl as cl
 
-from . import probe, stages
+from . import caches, probe, stages
 from .upload import FrameBuffers, upload
 from .devices import choose_device
 from .features import FeatureSet, features_of
@@ -166,6 +166,7 @@ class Renderer:
         frame.stats["uploaded_bytes"] = ds.uploaded_bytes
         frame.stats["fog_table_size"] = fs.fog_table_size
         frame.stats["vector_width"] = lanes
+        caches.note_good_run()           # what PoCL's cache holds now works: recorded at exit (caches.py)
         if read_back or aovs:           # one more frame that keeps the float colours
             image, _, _, vis, color = self._frame(ds, state, store_float=True)
             self._read_back(frame, ds, fs, vis, color)

@@ -204,8 +204,7 @@ def test_a_passing_childs_builds_join_the_users_pocl_cache(tmp_path, monkeypatch
         (child / name / "program.bc").write_text(text)
     (mine / "AB" / "PROGRAM2").mkdir(parents=True)
     (mine / "AB" / "PROGRAM2" / "program.bc").write_text("mine")
-    monkeypatch.setenv("POCL_CACHE_DIR", str(mine))
-    assert probe.keep_builds(child) == 2
+    assert probe.keep_builds(child, mine) == 2
     assert (mine / "AB" / "PROGRAM1" / "program.bc").read_text() == "new"
     assert (mine / "CD" / "PROGRAM3" / "shade").is_dir()
     assert (mine / "AB" / "PROGRAM2" / "program.bc").read_text() == "mine"     # never overwritten

@@ -1,0 +1,275 @@
+"""Where clshade, PoCL and pyopencl keep their caches, and what keeps a cache from failing a run.
+
+A cache is an optimisation, never a point of failure. Three caches serve a render: clshade's
+own (the probe's answers), PoCL's kernel cache (each program's bitcode and compiled work-group
+functions, ``POCL_CACHE_DIR``) and pytools' sqlite file of pyopencl's kernel invokers. Before
+the OpenCL platform starts (``choose()``, from devices.all_devices):
+
+- **Locations** are only ever under a real home: ``$CLSHADE_CACHE_DIR``, else
+  ``$XDG_CACHE_HOME/clshade`` (an absolute path), else ``$HOME/.cache/clshade`` ($HOME an
+  existing absolute folder). PoCL's cache is ``$POCL_CACHE_DIR``, else PoCL's own default
+  (``pocl/kcache`` in the same cache home). Where PoCL's cannot take new builds (no real home,
+  not a folder, read-only, under ``MIN_FREE_BYTES`` free), or clshade's cannot be read, this
+  run caches in a temporary folder, removed at exit, with one warning. clshade's own folder is
+  used read-only where it must be (the probe's answers are read; new ones are not kept).
+- **pytools' sqlite files** that are not sqlite databases (garbage, truncated) are removed.
+- **PoCL's entries** that clshade recorded after a good run (the manifest: each file's size
+  and modification time) and that have changed since (flipped bits, garbage, truncation, an
+  emptied file) are removed before PoCL can load them, so it builds them again: a damaged
+  shared object would take the process down (SIGSEGV) when PoCL loads it. What a run leaves
+  in PoCL's cache is recorded at exit (``note_good_run``).
+
+Programs.program (programs.py) covers the rest: a build that fails is built again past every
+cache before the device is declared unable.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import json
+import os
+import shutil
+import sqlite3
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+MIN_FREE_BYTES = 256 << 20        # a cache folder with less room would fail PoCL's builds half-way
+MANIFEST = "pocl_manifest.json"
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+try:
+    import fcntl
+except ImportError:               # pragma: no cover
+    fcntl = None
+
+
+@dataclass(frozen=True)
+class Caches:
+    clshade: Path                 # clshade's folder when PoCL's was chosen: the manifest
+    pocl: Path                    # PoCL's kernel cache (POCL_CACHE_DIR)
+    temporary: bool               # PoCL's is this run's own, removed at exit
+
+
+_STARTED = time.time()            # entries PoCL touched since were used by this process
+_CHOSEN: list = []                # the one Caches of this process (PoCL reads its folder once)
+_GOOD_RUN: list = []
+_SUBSTITUTES: dict = {}           # a folder that cannot be used -> this run's temporary one
+
+
+def unusable(path: Path, write: bool = True) -> str:
+    """Why ``path`` cannot hold a cache ('' where it can): made if missing, read, and (``write``)
+    written with room left. clshade's own folder is used read-only where it must (its writes
+    are optional); PoCL's must take new builds."""
+    if not path.is_absolute():
+        return "not an absolute path"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        return "not a folder"
+    except OSError as e:
+        if not (path.is_dir() and not write):
+            return e.strerror or str(e)
+    if not path.is_dir():
+        return "not a folder"
+    if not os.access(path, os.R_OK | os.X_OK):
+        return "not readable"
+    if not write:
+        return ""
+    if not os.access(path, os.W_OK) or _read_only_mount(path):
+        return "not writable"
+    try:
+        st = os.statvfs(path)
+        free = st.f_bavail * st.f_frsize
+    except OSError:
+        return ""
+    return f"only {free >> 20} MB free" if free < MIN_FREE_BYTES else ""
+
+
+def _read_only_mount(path: Path) -> bool:
+    """Whether ``path`` lies on a file system mounted read-only (os.access says yes to root)."""
+    try:
+        return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
+    except (OSError, AttributeError):
+        return False
+
+
+def home_cache() -> Path | None:
+    """$XDG_CACHE_HOME where absolute, else $HOME/.cache where $HOME is an existing absolute
+    folder, else None (HOME='' would put caches at /.cache)."""
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    if xdg and os.path.isabs(xdg):
+        return Path(xdg)
+    home = os.environ.get("HOME", "")
+    if home and os.path.isabs(home) and os.path.isdir(home):
+        return Path(home) / ".cache"
+    return None
+
+
+def _usable(path: Path | None, what: str, write: bool = True) -> Path:
+    """``path``, or (one warning) a temporary folder of this run in its place."""
+    if path is not None and str(path) in _SUBSTITUTES:
+        return _SUBSTITUTES[str(path)]
+    why = unusable(path, write) if path is not None else "there is no home folder: $HOME is not an existing absolute path"
+    if not why:
+        return path
+    tmp = Path(tempfile.mkdtemp(prefix=f"clshade-{what}-"))
+    atexit.register(shutil.rmtree, tmp, True)
+    print(f"clshade: warning: the {what} cache {path or '~/.cache'} cannot be used ({why}); this run caches "
+          "in a temporary folder (its first builds are slower)", file=sys.stderr)
+    _SUBSTITUTES[str(path)] = tmp
+    return tmp
+
+
+def clshade_dir() -> Path:
+    """$CLSHADE_CACHE_DIR, else <home cache>/clshade; a temporary folder where that cannot be used."""
+    own = os.environ.get("CLSHADE_CACHE_DIR", "")
+    home = home_cache()
+    return _usable(Path(own) if own else (home / "clshade" if home else None), "clshade", write=False)
+
+
+def choose() -> Caches:
+    """PoCL's cache for this process, chosen once before the platform starts (see the module's
+    docstring): POCL_CACHE_DIR is set to it, and XDG_CACHE_HOME to a usable folder where the
+    home's is not (pytools' invoker cache and platformdirs follow it)."""
+    if _CHOSEN:
+        return _CHOSEN[0]
+    home = home_cache()
+    if home is None or unusable(home):                     # pytools and platformdirs write there
+        os.environ["XDG_CACHE_HOME"] = str(_usable(home, "home"))
+    pocl_env = os.environ.get("POCL_CACHE_DIR", "")
+    wanted = Path(pocl_env) if pocl_env else (home / "pocl" / "kcache" if home else None)
+    pocl = _usable(wanted, "PoCL kernel")
+    os.environ["POCL_CACHE_DIR"] = str(pocl)
+    chosen = Caches(clshade=clshade_dir(), pocl=pocl, temporary=pocl != wanted)
+    _CHOSEN.append(chosen)
+    _clean_sqlite(Path(os.environ.get("XDG_CACHE_HOME") or home) / "pytools")
+    if not chosen.temporary:
+        _verify_pocl(chosen)
+    return chosen
+
+
+# ------------------------------------------------------------------------------------------------
+# pytools' sqlite files
+# ------------------------------------------------------------------------------------------------
+
+def _clean_sqlite(folder: Path) -> None:
+    """Remove pytools' cache files that are not whole sqlite databases (garbage or truncated:
+    pytools would raise sqlite3.DatabaseError in the middle of a render)."""
+    for f in folder.glob("pdict-*.sqlite") if folder.is_dir() else ():
+        try:
+            with open(f, "rb") as fh:
+                head = fh.read(len(SQLITE_MAGIC))
+            bad = f.stat().st_size > 0 and head != SQLITE_MAGIC
+            if not bad and f.stat().st_size > 0:
+                with contextlib.closing(sqlite3.connect(f"file:{f}?mode=ro", uri=True, timeout=1)) as db:
+                    bad = db.execute("pragma quick_check").fetchone()[0] != "ok"
+        except (OSError, sqlite3.Error):
+            bad = True
+        if bad:
+            with contextlib.suppress(OSError):
+                f.unlink()
+
+
+# ------------------------------------------------------------------------------------------------
+# PoCL's entries, checked against what a good run left
+# ------------------------------------------------------------------------------------------------
+
+def _signature(entry: Path) -> dict:
+    """{file: [size, mtime_ns]} of an entry's files (PoCL rewrites last_accessed on every use)."""
+    out = {}
+    for root, _, files in os.walk(entry):
+        for name in files:
+            if name == "last_accessed" or name.startswith("."):
+                continue
+            p = Path(root) / name
+            with contextlib.suppress(OSError):
+                st = p.stat()
+                out[str(p.relative_to(entry))] = [st.st_size, st.st_mtime_ns]
+    return out
+
+
+@contextlib.contextmanager
+def _manifest(caches: Caches):
+    """The manifest {entry: signature}, locked against other processes; written back whole."""
+    path = caches.clshade / MANIFEST
+    try:
+        lock = open(caches.clshade / f".{MANIFEST}.lock", "a")
+    except OSError:
+        yield {}
+        return
+    with lock:
+        if fcntl is not None:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            data = json.loads(path.read_text()) if path.is_file() and path.stat().st_size < (64 << 20) else {}
+            entries = data.get(str(caches.pocl), {}) if isinstance(data, dict) else {}
+            entries = entries if isinstance(entries, dict) else {}
+        except (OSError, ValueError):
+            data, entries = {}, {}
+        before = json.dumps(entries, sort_keys=True)
+        yield entries
+        if json.dumps(entries, sort_keys=True) != before:
+            data = {k: v for k, v in (data if isinstance(data, dict) else {}).items() if Path(k).is_dir()}
+            data[str(caches.pocl)] = entries
+            with contextlib.suppress(OSError):
+                fd, tmp = tempfile.mkstemp(prefix=f".{MANIFEST}.", dir=caches.clshade)
+                with os.fdopen(fd, "w") as f:
+                    json.dump(data, f)
+                os.replace(tmp, path)
+
+
+def _verify_pocl(caches: Caches) -> int:
+    """Remove the recorded entries whose files changed since; how many. One stat per recorded
+    file (about 10 microseconds each; 6000 files, a heavy test machine's, take 70 ms)."""
+    removed = 0
+    with _manifest(caches) as entries:
+        for rel, recorded in list(entries.items()):
+            entry = os.path.join(caches.pocl, rel)
+            if not isinstance(recorded, dict):
+                entries.pop(rel)
+                continue
+            for f, sig in recorded.items():
+                try:
+                    st = os.stat(os.path.join(entry, f))
+                    same = [st.st_size, st.st_mtime_ns] == sig
+                except OSError:
+                    same = False
+                if not same:
+                    shutil.rmtree(entry, ignore_errors=True)
+                    entries.pop(rel)
+                    removed += 1
+                    break
+    return removed
+
+
+def note_good_run() -> None:
+    """A frame rendered: record PoCL's entries at exit (what they hold now is what works)."""
+    if not _GOOD_RUN and _CHOSEN and not _CHOSEN[0].temporary and os.environ.get("CLSHADE_RECORD_POCL") != "0":
+        _GOOD_RUN.append(True)
+        atexit.register(record_pocl, _CHOSEN[0])
+
+
+def record_pocl(caches: Caches) -> int:
+    """Record the signature of each PoCL entry that this process used (PoCL touches an entry's
+    last_accessed on use) or that is not recorded yet; how many entries are recorded."""
+    if not caches.pocl.is_dir():
+        return 0
+    with _manifest(caches) as entries:
+        for sub in os.scandir(caches.pocl):
+            if not sub.is_dir() or sub.name.startswith("."):
+                continue
+            for entry in os.scandir(sub.path):
+                rel = f"{sub.name}/{entry.name}"
+                if entry.name.startswith(".") or not entry.is_dir():
+                    continue
+                try:
+                    used = os.stat(os.path.join(entry.path, "last_accessed")).st_mtime >= _STARTED
+                except OSError:
+                    used = True
+                if used or rel not in entries:
+                    entries[rel] = _signature(Path(entry.path))
+        return len(entries)
