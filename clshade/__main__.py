@@ -1,7 +1,13 @@
-"""python -m clshade: the command line. SIGTERM and SIGHUP end the process with one line from
-the very start (before the heavy imports); commands/cli.py main() takes over once it runs."""
+"""The command line's entry (the `clshade` script and `python -m clshade`): what must happen
+before the heavy imports. SIGTERM and SIGHUP end the process with one line from the very start
+(commands/cli.py main() takes over once it runs), and an address space too small for clshade's
+libraries (``ulimit -v``) is one line, not a crash: measured on a 2-core EPYC, under 1 GB the
+imports of USD and PoCL crash (SIGSEGV), under 1.5 GB PoCL's platform does not start, 2 GB
+renders the demos."""
 import signal
 import sys
+
+MIN_ADDRESS_SPACE = 2 << 30
 
 
 def _early_exit(signum, frame):
@@ -9,10 +15,29 @@ def _early_exit(signum, frame):
     sys.exit(128 + signum)
 
 
-for _sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):
-    if _sig is not None:
-        signal.signal(_sig, _early_exit)
+def _address_space_too_small() -> str:
+    try:
+        import resource
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    except (ImportError, OSError, ValueError, AttributeError):
+        return ""
+    if soft == resource.RLIM_INFINITY or soft >= MIN_ADDRESS_SPACE:
+        return ""
+    return (f"clshade: the address space is limited to {soft >> 20} MB (ulimit -v); clshade needs at least "
+            f"{MIN_ADDRESS_SPACE >> 20} MB (USD's and PoCL's libraries, PoCL's threads and compiler)")
 
-from .commands.cli import main  # noqa: E402
 
-sys.exit(main())
+def run() -> None:
+    for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):
+        if sig is not None:
+            signal.signal(sig, _early_exit)
+    too_small = _address_space_too_small()
+    if too_small:
+        print(too_small, file=sys.stderr)
+        sys.exit(2)
+    from .commands.cli import main
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    run()

@@ -19,9 +19,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import queue
 import sys
+import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -184,11 +186,13 @@ class Loop:
         self.renderer, self.said, self.failed = None, set(), []
         self.claims: set = set()                    # placeholders this run made and has not filled yet
         self.timings = Timings(job.timings, single=job.frames is None)
-        self.loader, self.writer = ThreadPoolExecutor(1), ThreadPoolExecutor(1)
+        self.loader, self.writer = Background(), ThreadPoolExecutor(1)
         self.bar = _progress(n, job.quiet)
 
     def run(self, frames: list) -> int:
-        pending_load = self.loader.submit(self.load, *frames[0]) if frames else None
+        # the first frame loads here, on the main thread: the stage is opened there, where a
+        # signal can end a long call into USD (usd/reader.py signals_end_the_process)
+        pending_load = done_now(self.load, *frames[0]) if frames else None
         pending_write = None
         for k, (t, out) in enumerate(frames):
             try:
@@ -294,14 +298,60 @@ class Loop:
         return 0
 
     def close(self):
-        self.loader.shutdown(wait=True, cancel_futures=True)
-        self.writer.shutdown(wait=True)
+        self.loader.shutdown()                      # a load still running only reads: not waited for
+        self.writer.shutdown(wait=True)             # a frame being written is finished whole
         self.cache.clear()
         for out in list(self.claims):               # interrupted: nothing half-claimed stays
             _unclaim(out)
         if self.bar is not None:
             self.bar.close()
         self.timings.close()
+
+
+def done_now(fn, *args) -> Future:
+    """fn(*args) called here, as a finished Future (its exception kept, as a pool's would be)."""
+    f = Future()
+    try:
+        f.set_result(fn(*args))
+    except Exception as e:                         # noqa: BLE001  (KeyboardInterrupt passes on)
+        f.set_exception(e)
+    return f
+
+
+class Background:
+    """One daemon thread that runs the calls submitted to it in order, each a Future. A daemon,
+    unlike a pool's thread, does not hold up the process's exit: a load stuck in one long call
+    into USD when a signal ends clshade is left behind, not waited for."""
+
+    def __init__(self):
+        self.queue = queue.Queue()
+        threading.Thread(target=self._serve, daemon=True, name="clshade-loader").start()
+
+    def submit(self, fn, *args) -> Future:
+        f = Future()
+        self.queue.put((f, fn, args))
+        return f
+
+    def shutdown(self) -> None:
+        """Cancel what has not started; the thread ends after the call it is in."""
+        while True:
+            try:
+                item = self.queue.get_nowait()
+            except queue.Empty:
+                break
+            if item is not None:
+                item[0].cancel()
+        self.queue.put(None)
+
+    def _serve(self):
+        while (item := self.queue.get()) is not None:
+            f, fn, args = item
+            if not f.set_running_or_notify_cancel():
+                continue
+            try:
+                f.set_result(fn(*args))
+            except BaseException as e:             # noqa: BLE001  handed to the waiting thread
+                f.set_exception(e)
 
 
 def _unclaim(out: str) -> None:

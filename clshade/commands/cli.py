@@ -293,11 +293,33 @@ def _values_that_start_with_a_dash(parser: argparse.ArgumentParser, argv: list) 
 
 
 class Terminated(BaseException):
-    """SIGTERM, raised where the process is, so that files being written are removed whole."""
+    """SIGTERM or SIGHUP, raised where the process is, so that files being written are removed
+    whole (write_atomic) and the frames finished so far are kept."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
 
 
-def _on_sigterm(signum, frame):
-    raise Terminated()
+SIGNAL_LINES = {"SIGINT": "interrupted", "SIGTERM": "terminated", "SIGHUP": "hung up"}
+
+
+def _on_signal(signum, frame):
+    """The first SIGINT, SIGTERM or SIGHUP: the probe's children are stopped (their answers are
+    not kept), further signals are ignored while the clean-up runs (a second Ctrl-C would
+    otherwise interrupt it with a traceback), and the exception unwinds the command."""
+    import signal
+    for name in SIGNAL_LINES:
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
+    probe, caches = sys.modules.get("clshade.opencl.probe"), sys.modules.get("clshade.opencl.caches")
+    if probe is not None:
+        probe.stop_children()
+    if caches is not None:
+        caches.interrupted()           # a build cut short is not recorded as good
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    raise Terminated(signum)
 
 
 def main(argv=None) -> int:
@@ -313,15 +335,19 @@ def main(argv=None) -> int:
         os.environ["PYOPENCL_COMPILER_OUTPUT"] = "1"
     if args.quiet:
         os.environ["CLSHADE_QUIET"] = "1"             # the probe's first-use line too
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    signals = [getattr(signal, n) for n in SIGNAL_LINES if hasattr(signal, n)]
+    previous = {sig: signal.signal(sig, _on_signal) for sig in signals}
     try:
         return args.func(args)
-    except KeyboardInterrupt:
-        print("clshade: interrupted (files are written whole or not at all)", file=sys.stderr)
-        return 130
-    except Terminated:
-        print("clshade: terminated (files are written whole or not at all)", file=sys.stderr)
-        return 143
+    except (KeyboardInterrupt, Terminated) as e:
+        signum = e.signum if isinstance(e, Terminated) else signal.SIGINT
+        print(f"clshade: {SIGNAL_LINES[signal.Signals(signum).name]} (the files finished so far are kept whole; "
+              "nothing partial is left)", file=sys.stderr)
+        return 128 + signum
+    except MemoryError:
+        print("clshade: out of memory: the scene needs more than this machine has (see CLSHADE_MEMORY_GB "
+              "in docs/cli.md)", file=sys.stderr)
+        return 2
     except SceneError as e:
         print(f"clshade: {e}", file=sys.stderr)
         return 2
@@ -336,8 +362,11 @@ def main(argv=None) -> int:
               "(see 'clshade devices')", file=sys.stderr)
         return 1
     finally:
-        if previous is not None:                   # None: not set from Python, nothing to restore
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            # None: not set from Python, nothing to restore; after a signal they stay ignored
+            # while the process ends (exit handlers run), so a second Ctrl-C cannot break them
+            if handler is not None and signal.getsignal(sig) is not signal.SIG_IGN:
+                signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

@@ -76,6 +76,9 @@ class RendererPlugin(_WorkerPlugin):
             _RENDERER = Renderer(self.device)
 
 
+CONNECT_S = 20               # seconds to reach a scheduler before the address is refused
+
+
 def client_for(scheduler: str, split: tuple | None = None):
     """(a Client, the cluster this started or None): ``local`` (W x C = ``split``, else
     local_split()) or a scheduler's address."""
@@ -84,7 +87,11 @@ def client_for(scheduler: str, split: tuple | None = None):
     except ImportError:
         raise RuntimeError("frames on Dask need dask.distributed: pip install 'clshade[dask]'") from None
     if scheduler != "local":
-        return Client(scheduler), None
+        try:
+            return Client(scheduler, timeout=CONNECT_S), None
+        except (ValueError, OSError, TimeoutError) as e:        # a malformed address, or no scheduler there
+            raise SceneError("--scheduler", "", "", f"no Dask scheduler at {scheduler!r} ({str(e).splitlines()[0][:120]}); "
+                             "give 'local' or an address such as tcp://HOST:8786") from None
     workers, threads = split or local_split()
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                            env={"POCL_MAX_PTHREAD_COUNT": str(threads), "CLSHADE_PNG_THREADS": str(threads),

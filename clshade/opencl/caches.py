@@ -33,6 +33,7 @@ import shutil
 import sqlite3
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -253,10 +254,15 @@ def note_good_run() -> None:
         atexit.register(record_pocl, _CHOSEN[0])
 
 
+def interrupted() -> None:
+    """A signal ends the run: what PoCL was writing may be cut short, so nothing is recorded."""
+    _GOOD_RUN.append(False)
+
+
 def record_pocl(caches: Caches) -> int:
     """Record the signature of each PoCL entry that this process used (PoCL touches an entry's
     last_accessed on use) or that is not recorded yet; how many entries are recorded."""
-    if not caches.pocl.is_dir():
+    if not caches.pocl.is_dir() or False in _GOOD_RUN:
         return 0
     with _manifest(caches) as entries:
         for sub in os.scandir(caches.pocl):
@@ -273,3 +279,23 @@ def record_pocl(caches: Caches) -> int:
                 if used or rel not in entries:
                     entries[rel] = _signature(Path(entry.path))
         return len(entries)
+
+
+def keep_builds(child_cache: Path, dest: Path | None = None) -> int:
+    """Copy each program of a passing child's PoCL cache (``XX/HASH/``: the bitcode and each
+    kernel's compiled work-group function) into the user's PoCL cache where it is not there yet,
+    whole or not at all (copied beside, then renamed). Returns how many programs joined."""
+    dest, joined = dest or choose().pocl, 0
+    for entry in sorted(child_cache.glob("*/*")):
+        target = dest / entry.parent.name / entry.name
+        if not entry.is_dir() or target.exists():
+            continue
+        staging = target.with_name(f".{entry.name}.{os.getpid()}.{threading.get_ident()}")
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copytree(entry, staging)
+            os.rename(staging, target)
+            joined += 1
+        except OSError:            # no room, read-only, or another process put it there first
+            shutil.rmtree(staging, ignore_errors=True)
+    return joined

@@ -30,7 +30,6 @@ import contextlib
 import hashlib
 import json
 import os
-import shutil
 import stat
 import subprocess
 import sys
@@ -269,20 +268,54 @@ def run_child(index: str, ident: dict, double: bool, lanes: int) -> ProbeResult:
     passes join the user's PoCL cache: the generic build (every term compiled in) is the same
     for every scene, so ``--no-specialize`` and the report's generic rows then compile nothing."""
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="clshade-probe-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="clshade-probe-", ignore_cleanup_errors=True) as tmp:
         env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1", CLSHADE_RECORD_POCL="0")
         env.pop("CLSHADE_VECTOR_WIDTH", None)
         cmd = [sys.executable, "-m", "clshade.commands.probe_child", index, json.dumps(ident),
                "double" if double else "single", str(lanes)]
+        child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        with _CHILDREN_LOCK:
+            _CHILDREN.add(child)
         try:
-            done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout_s())
+            out, err = child.communicate(timeout=timeout_s())
         except subprocess.TimeoutExpired:
+            child.kill()
+            child.communicate()
             return ProbeResult(lanes, double, False, f"no answer within {timeout_s():g} s",
                                time.perf_counter() - t0)
+        finally:
+            with _CHILDREN_LOCK:
+                _CHILDREN.discard(child)
+            if child.poll() is None:             # interrupted here: the child goes before its folder
+                child.kill()
+                child.wait()
+        if STOPPED.is_set():
+            raise Interrupted(f"the check of width {lanes} was stopped")
+        done = subprocess.CompletedProcess(cmd, child.returncode, out, err)
         result = _answer(done, lanes, double, time.perf_counter() - t0)
         if result.ok:
-            keep_builds(Path(tmp))
+            caches.keep_builds(Path(tmp))
     return result
+
+
+class Interrupted(Exception):
+    """A probe stopped by stop_children (a signal): nothing is recorded of it."""
+
+
+STOPPED = threading.Event()
+_CHILDREN: set = set()
+_CHILDREN_LOCK = threading.Lock()
+
+
+def stop_children() -> None:
+    """Kill the probe's running children (SIGINT, SIGTERM or SIGHUP to clshade): the threads
+    waiting on them return at once, their temporary folders are removed, and their answers
+    (a killed child looks like a crashed compiler) are not recorded."""
+    STOPPED.set()
+    with _CHILDREN_LOCK:
+        for child in list(_CHILDREN):
+            with contextlib.suppress(OSError):
+                child.kill()
 
 
 def _answer(done: subprocess.CompletedProcess, lanes: int, double: bool, seconds: float) -> ProbeResult:
@@ -298,31 +331,6 @@ def _answer(done: subprocess.CompletedProcess, lanes: int, double: bool, seconds
             tail = (done.stderr.strip().splitlines() or ["no output"])[-1][:160]
             reason = f"exit status {done.returncode}: {tail}"
         return ProbeResult(lanes, double, False, reason, seconds)
-
-
-def pocl_cache_dir() -> Path:
-    """Where PoCL keeps its kernel cache in this process (caches.choose)."""
-    return caches.choose().pocl
-
-
-def keep_builds(child_cache: Path, dest: Path | None = None) -> int:
-    """Copy each program of a passing child's PoCL cache (``XX/HASH/``: the bitcode and each
-    kernel's compiled work-group function) into the user's PoCL cache where it is not there yet,
-    whole or not at all (copied beside, then renamed). Returns how many programs joined."""
-    dest, joined = dest or pocl_cache_dir(), 0
-    for entry in sorted(child_cache.glob("*/*")):
-        target = dest / entry.parent.name / entry.name
-        if not entry.is_dir() or target.exists():
-            continue
-        staging = target.with_name(f".{entry.name}.{os.getpid()}.{threading.get_ident()}")
-        try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copytree(entry, staging)
-            os.rename(staging, target)
-            joined += 1
-        except OSError:            # no room, read-only, or another process put it there first
-            shutil.rmtree(staging, ignore_errors=True)
-    return joined
 
 
 # ------------------------------------------------------------------------------------------------

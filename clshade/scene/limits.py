@@ -20,10 +20,14 @@ import time
 
 from ..errors import SceneError, environment_number
 
+# measured peaks (resident set of `clshade render`, 2-core EPYC): a grid mesh of 10^6 points and
+# 10^6 quads takes 520 MB above an empty scene; 10^6 instances of a cube (24 points, 12
+# triangles) take 3.8 GB
 BYTES_PER_INSTANCE = 600        # a placed draw: its matrix and copies, its path, the per-draw lists
-BYTES_PER_TRIANGLE = 160        # a world-space triangle: indices, material, shading, prim, upload
-BYTES_PER_VERTEX = 200          # a world-space vertex: position, normal, colour, st, and copies
-BYTES_PER_FACE = 60             # a mesh face while it is triangulated (counts, indices, fan)
+BYTES_PER_TRIANGLE = 80         # a placed triangle: indices, material, shading, prim, upload
+BYTES_PER_VERTEX = 100          # a placed vertex: position, normal, colour, st, upload
+BYTES_PER_FACE = 260            # a mesh face while it is read and triangulated (counts, indices, fan)
+BYTES_PER_TEXEL = 16            # RGBA, its mip chain, the packed texels and their upload
 GIB = 1 << 30
 
 

@@ -13,6 +13,7 @@ import numpy as np
 from pxr import Ar
 
 from ..scene.textures import mip_chain, srgb_decode
+from ..scene import limits
 from .reader import Reader
 
 MAX_TEXTURE_BYTES = 512 << 20                     # larger files are not read
@@ -59,8 +60,11 @@ def read_image(rd: Reader, prim, path: str, name: str):
     elif not is_member and (not os.path.isfile(path) or os.path.getsize(path) > MAX_TEXTURE_BYTES):
         rd.warn("textures that are not regular files of at most 512 MB (their fallback used)", prim, path)
     else:
+        budget = rd.__dict__.setdefault("texture_bytes", [0])          # what this load's images will take
         try:
-            img = _cached(("image", path, _stamp(path)), lambda: _decode(path), lambda v: v[0].nbytes)
+            img = _cached(("image", path, _stamp(path)), lambda: _decode(path, budget), lambda v: v[0].nbytes)
+        except OverBudget as e:
+            rd.warn("textures beyond the memory budget (their fallback used; CLSHADE_MEMORY_GB)", prim, f"{name}: {e}")
         except Exception as e:  # noqa: BLE001  any unreadable image falls back, with a warning
             rd.warn("textures that cannot be read (their fallback used)", prim, f"{name}: {str(e)[:80]}")
     if img is None:
@@ -68,7 +72,12 @@ def read_image(rd: Reader, prim, path: str, name: str):
     return img
 
 
-def _decode(path: str):
+class OverBudget(OSError):
+    """An image whose texels would pass the memory budget (scene/limits.py) with those before it."""
+
+
+def _decode(path: str, budget: list):
+    """The image, decoded once its header's size fits the budget with the load's images before it."""
     from PIL import Image
     data = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(path))
     if data is None or data.GetSize() > MAX_TEXTURE_BYTES:
@@ -79,6 +88,11 @@ def _decode(path: str):
         with Image.open(io.BytesIO(blob)) as im:
             if im.width * im.height > MAX_TEXTURE_PIXELS:
                 raise OSError(f"{im.width}x{im.height} is too large")
+            need = budget[0] + im.width * im.height * limits.BYTES_PER_TEXEL
+            if need > limits.budget_bytes():
+                raise OverBudget(f"{im.width}x{im.height}: {need / limits.GIB:.3g} GiB with the images before it, "
+                                 f"more than the {limits.budget_bytes() / limits.GIB:.3g} GiB budget")
+            budget[0] = need
             eight_bit_rgb = im.mode in ("RGB", "RGBA", "P", "PA", "CMYK", "YCbCr")
             if im.mode.startswith("I;16") or im.mode == "I":
                 a = np.asarray(im, np.float64)

@@ -16,6 +16,7 @@ from pxr import UsdGeom, UsdShade
 from ..scene import Material, ShadingMode
 from . import gprims
 from .materials import Materials, PrimvarColor
+from ..scene import limits
 from .reader import Reader, token
 from .texture_slots import st_name
 
@@ -118,6 +119,9 @@ def _mesh_polys(rd: Reader, prim) -> Polys | None:
     mesh, t = UsdGeom.Mesh(prim), rd.time
     points = mesh.GetPointsAttr().Get(t)
     counts = mesh.GetFaceVertexCountsAttr().Get(t)
+    if points is not None and counts is not None:            # before the indices and any copy
+        limits.check_bytes(len(counts) * limits.BYTES_PER_FACE + len(points) * limits.BYTES_PER_VERTEX,
+                           rd.file, str(prim.GetPath()), "faceVertexCounts", f"{len(counts):.3g} faces")
     indices = mesh.GetFaceVertexIndicesAttr().Get(t)
     if points is None or counts is None or indices is None or len(points) == 0:
         return None

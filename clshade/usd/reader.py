@@ -3,7 +3,11 @@ settings prim, and attributes checked as they are read (finite, of the expected 
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import math
+import signal
+import threading
 
 from pathlib import Path
 
@@ -143,10 +147,13 @@ def open_stage(path: str, session_layer: str | None = None, mask=()):
             raise SceneError(name, "", "", "no such file")
         if not Path(name).is_file():
             raise SceneError(name, "", "", "is not a regular file (a folder, device or FIFO)")
+    for name in [path] + ([session_layer] if session_layer else []):
+        check_layer(name)
     collector = UsdUtils.CoalescingDiagnosticDelegate()
     open_before = Sdf.Layer.Find(str(path)) is not None
     try:
-        stage = _open(path, session_layer, mask)
+        with signals_end_the_process():
+            stage = _open(path, session_layer, mask)
         if stage is not None and open_before:
             # USD keeps a layer that something (a stage, a traceback) still holds, and would give
             # its old contents to this open: read again whatever changed on disk since
@@ -159,6 +166,77 @@ def open_stage(path: str, session_layer: str | None = None, mask=()):
     if stage is None:
         raise SceneError(path, "", "", "cannot be read as USD")
     return stage, [" ".join(d.commentary.split()) for d in diagnostics]
+
+
+MAX_CLIP_TIMES = 1_000_000      # clip times a value-clip template may span (USD lists each one)
+
+
+MAX_DEPTH = 10_000              # nested blocks of a text layer (USD's parser recurses: 10^5 crash it)
+
+
+def check_layer(path: str) -> None:
+    """What USD cannot be asked, in a text layer, refused before USD reads it: blocks nested
+    deeper than MAX_DEPTH (USD's parser overflows its stack, SIGSEGV, at 10^5; 3*10^4 parse)
+    and value-clip templates of more than MAX_CLIP_TIMES times (USD expands the template into
+    every clip time while it composes the stage: 10^9 of them grow the process by 8 MB/s, inside
+    one call that no signal handler can interrupt). The bytes are scanned as numbers (3 ms per
+    MB); only a layer with a template's keys is walked."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError:
+        return
+    if not data.startswith(b"#usda"):
+        return
+    a = np.frombuffer(data, np.uint8)
+    depth = np.cumsum((a == ord("{")).astype(np.int32) - (a == ord("}")))
+    if len(depth) and depth.max() > MAX_DEPTH:
+        line = data.count(b"\n", 0, int(np.argmax(depth > MAX_DEPTH))) + 1
+        raise SceneError(path, "", "", f"line {line}: blocks nested more than {MAX_DEPTH} deep (prims within prims)")
+    if b"templateEndTime" in data:
+        _check_clip_templates(path)
+
+
+def _check_clip_templates(path: str) -> None:
+    layer = Sdf.Layer.FindOrOpen(str(path))
+    stack = list(layer.pseudoRoot.nameChildren) if layer else []
+    while stack:
+        spec = stack.pop()
+        stack.extend(spec.nameChildren)
+        if "clips" not in spec.ListInfoKeys():
+            continue
+        for clip_set in dict(spec.GetInfo("clips")).values():
+            t = dict(clip_set) if hasattr(clip_set, "keys") else {}
+            if "templateEndTime" not in t:
+                continue
+            start, end = float(t.get("templateStartTime", 0)), float(t["templateEndTime"])
+            stride = float(t.get("templateStride", 1))
+            count = (end - start) / stride + 1 if stride > 0 else math.inf
+            if not math.isfinite(count) or count > MAX_CLIP_TIMES:
+                raise SceneError(path, str(spec.path), "clips",
+                                 f"the value-clip template spans {count:.3g} clip times (at most {MAX_CLIP_TIMES:.0e})")
+
+
+@contextlib.contextmanager
+def signals_end_the_process():
+    """Inside one long call into USD, Python's signal handlers cannot run until it returns: the
+    default actions of SIGINT, SIGTERM and SIGHUP are restored meanwhile, so a signal ends the
+    process there (with its status, 130, 143 or 129) instead of waiting. Only on the main thread,
+    and only while a stage is opened (no output is being written then)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    before = {n: signal.getsignal(getattr(signal, n)) for n in names}
+    for n in names:
+        if before[n] is not signal.SIG_IGN:
+            signal.signal(getattr(signal, n), signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        for n in names:
+            if before[n] is not None:
+                signal.signal(getattr(signal, n), before[n])
 
 
 def usd_error_text(e: Exception) -> str:

@@ -183,6 +183,11 @@ def test_usd_syntax_errors_name_the_line_not_the_parser(capsys, tmp_path):
     assert "pxrInternal" not in line and "textParserHelpers" not in line
 
 
+def test_a_scheduler_address_that_is_not_one(capsys, tmp_path):
+    refused(capsys, "render", scene(tmp_path), "-o", tmp_path / "f_#.png", "--frames", "1:2", "--scheduler", "0",
+            naming=("--scheduler", "tcp://HOST:8786"))
+
+
 def test_option_values_that_start_with_a_dash(capsys, tmp_path):
     s = scene(tmp_path)
     refused(capsys, "render", s, "--device", "-1:-1", "-o", tmp_path / "o.png", naming=("--device", "-1:-1"))
@@ -246,3 +251,103 @@ def test_a_scene_without_triangles_reads_back_and_writes_its_aovs(capsys, tmp_pa
                   "--aov", "depth,normal,primId")
     assert rc == 0 and err == []
     assert np.asarray(Image.open(out))[..., 3].max() == 0
+
+
+# --- what USD cannot be asked --------------------------------------------------------------------
+
+CLIPS = '''#usda 1.0
+def Xform "Model" (
+    clips = {
+        dictionary default = {
+            string templateAssetPath = "clip.#.usda"
+            double templateStartTime = 0
+            double templateEndTime = %s
+            double templateStride = %s
+            string primPath = "/Model"
+        }
+    }
+)
+{
+}
+def Sphere "S"
+{
+}
+'''
+
+
+@pytest.mark.parametrize("end, stride", [("1000000000", "1"), ("1", "1e-9"), ("10", "0")])
+def test_a_value_clip_template_of_a_billion_times_is_refused_before_usd_expands_it(capsys, tmp_path, end, stride):
+    (tmp_path / "clip.usda").write_text(CLIPS % (end, stride))
+    refused(capsys, "render", tmp_path / "clip.usda", "-o", tmp_path / "o.png", naming=("/Model.clips", "clip times"))
+
+
+def test_prims_nested_deeper_than_usds_parser_can_go_are_refused(capsys, tmp_path):
+    n = 100_000                                          # USD's parser: SIGSEGV
+    (tmp_path / "deep.usda").write_text("#usda 1.0\n" + 'def "P"\n{\n' * n + "}\n" * n)
+    refused(capsys, "render", tmp_path / "deep.usda", "-o", tmp_path / "o.png", naming=("nested more than",))
+    (tmp_path / "ok.usda").write_text("#usda 1.0\n" + 'def "P"\n{\n' * 1000 + "}\n" * 1000)
+    rc, err = run(capsys, "render", tmp_path / "ok.usda", "-o", tmp_path / "o.png", "-q", "--resolution", "16x12")
+    assert rc == 0 and err == []
+
+
+@pytest.mark.parametrize("megabytes", [600, 1500])
+def test_an_address_space_too_small_for_the_libraries_is_one_line(tmp_path, megabytes):
+    import resource
+    limit = megabytes << 20
+    done = subprocess.run([sys.executable, "-c", "from clshade.__main__ import run; run()", "render",
+                           str(scene(tmp_path)), "-o", str(tmp_path / "o.png")],
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)), capture_output=True, text=True,
+                          preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (limit, limit)))
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and "ulimit -v" in lines[0], done.stderr
+
+
+# --- the command line's options and the environment, fuzzed ----------------------------------------
+
+from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+
+HOSTILE = ["0", "-1", "1e30", "-1e30", "1e-310", "nan", "inf", "-inf", "abc", "", " ", "16x12", "0x0", "-1:-1",
+           "²", "/Cam\n", "1:2", "phong", "exp2", "a" * 300, "../x", "\x00", "9" * 40, "1,2,3", "/", "-"]
+# options whose every value is cheap to try (not the outputs, frames, shards, or repeats that a
+# user may legitimately make long, nor a scheduler's address, which takes 20 s to give up on)
+SKIPPED = {"-o", "--output", "--timings", "--frames", "--shard", "--repeat", "--aov", "-h", "--help", "--version",
+           "--scheduler"}
+ENVIRONMENT = ["CLSHADE_VECTOR_WIDTH", "CLSHADE_SMALL_AREA", "CLSHADE_PNG_THREADS", "CLSHADE_PROBE_TIMEOUT",
+               "CLSHADE_MEMORY_GB", "CLSHADE_DEVICE", "CLSHADE_CLUSTER_CULL", "CLSHADE_LIGHT_TILES",
+               "CLSHADE_VERBOSE", "POCL_MAX_PTHREAD_COUNT", "CLSHADE_QUIET"]
+
+
+def _render_options():
+    from clshade.commands.cli import build_parser
+    import argparse
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices["render"]
+    return sorted(o for a in sub._actions for o in a.option_strings if o.startswith("--") and o not in SKIPPED
+                  and a.nargs is None and not isinstance(a, (argparse._StoreConstAction, argparse._HelpAction)))
+
+
+@settings(max_examples=int(os.environ.get('FUZZ_EXAMPLES', 40)), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(options=st.lists(st.tuples(st.sampled_from(_render_options()), st.sampled_from(HOSTILE)), max_size=3),
+       environment=st.lists(st.tuples(st.sampled_from(ENVIRONMENT), st.sampled_from(HOSTILE)), max_size=2))
+def test_fuzz_the_options_and_the_environment(capsys, tmp_path, monkeypatch, options, environment):
+    """Any value of any option (and of the variables clshade reads) gives exit status 0, 1 or 2
+    with at most a line or two, never a traceback; a refused render writes nothing."""
+    monkeypatch.chdir(tmp_path)
+    for name, value in environment:
+        if "\x00" not in value:
+            monkeypatch.setenv(name, value)
+    out = tmp_path / "fuzz.png"
+    if out.exists():
+        out.unlink()
+    argv = ["render", str(scene(tmp_path)), "-o", str(out), "-q"]
+    for name, value in options:
+        argv += [name, value]
+    argv += ["--resolution", "16x12", "--no-specialize"]      # small, and one build for every option
+    try:
+        rc = main(argv)
+    except SystemExit as e:                                   # argparse: its one line, status 2
+        rc = e.code
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip() and "warning" not in line]
+    assert rc in (0, 1, 2), (argv, environment, err)
+    assert len(err) <= (0 if rc == 0 else 2) and not any("Traceback" in line for line in err), (argv, environment, err)
+    assert (rc == 0) == out.exists(), (argv, environment, err)

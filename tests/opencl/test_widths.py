@@ -10,7 +10,7 @@ import numpy as np
 import pyopencl as cl
 import pytest
 
-from clshade.opencl import programs as kernels, probe
+from clshade.opencl import caches, programs as kernels, probe
 
 from clshade.reference import shading as reference
 from clshade.opencl.devices import all_devices, choose_device
@@ -204,7 +204,7 @@ def test_a_passing_childs_builds_join_the_users_pocl_cache(tmp_path, monkeypatch
         (child / name / "program.bc").write_text(text)
     (mine / "AB" / "PROGRAM2").mkdir(parents=True)
     (mine / "AB" / "PROGRAM2" / "program.bc").write_text("mine")
-    assert probe.keep_builds(child, mine) == 2
+    assert caches.keep_builds(child, mine) == 2
     assert (mine / "AB" / "PROGRAM1" / "program.bc").read_text() == "new"
     assert (mine / "CD" / "PROGRAM3" / "shade").is_dir()
     assert (mine / "AB" / "PROGRAM2" / "program.bc").read_text() == "mine"     # never overwritten
@@ -226,10 +226,12 @@ def test_a_forced_width_that_fails_is_refused_with_the_reason(fresh_probe, monke
 def test_a_crashing_child_is_a_failed_width_not_a_crash(tmp_path, monkeypatch):
     """The real child, made to die by a signal as a compiler crash would."""
     import subprocess
+    import sys
+    popen = subprocess.Popen
 
-    def run(cmd, **kw):
-        return subprocess.CompletedProcess(cmd, -11, "", "")
-    monkeypatch.setattr(subprocess, "run", run)
+    def crashing(cmd, **kw):
+        return popen([sys.executable, "-c", "import os, signal; os.kill(os.getpid(), signal.SIGSEGV)"], **kw)
+    monkeypatch.setattr(subprocess, "Popen", crashing)
     r = probe.run_child("0:0", {}, False, 16)
     assert not r.ok and "signal 11" in r.reason
 

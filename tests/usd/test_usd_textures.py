@@ -196,7 +196,7 @@ def test_images_are_decoded_once_across_loads(checker, monkeypatch):
     calls = []
     decode = images._decode
     monkeypatch.setattr(images, "_cache", type(images._cache)())
-    monkeypatch.setattr(images, "_decode", lambda path: calls.append(path) or decode(path))
+    monkeypatch.setattr(images, "_decode", lambda path, budget: calls.append(path) or decode(path, budget))
     for _ in range(3):
         s = _write(checker, textured() + quad_with(ST))
         assert s.textures.num_bindings == 1

@@ -1,0 +1,109 @@
+"""SIGINT, SIGTERM and SIGHUP to a real clshade process (issue 33): every command ends with one
+line and exit status 130, 143 or 129, the frames finished so far kept whole, nothing partial
+left, and nothing learnt from an interrupted probe kept."""
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+ROOT = Path(__file__).resolve().parents[2]
+CAROUSEL = ROOT / "scenes_usd" / "carousel.usda"
+# the console script's entry (pyproject's [project.scripts])
+CONSOLE = [sys.executable, "-c", "from clshade.__main__ import run; run()"]
+
+
+def start(argv, **env):
+    return subprocess.Popen(CONSOLE + [str(a) for a in argv], env=dict(os.environ, PYTHONPATH=str(ROOT), **env),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def wait_for(condition, timeout=120):
+    end = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < end, "the process never got there"
+        time.sleep(0.05)
+
+
+def ended(proc, timeout=60):
+    out, err = proc.communicate(timeout=timeout)
+    lines = [line for line in err.splitlines() if line.strip() and "%|" not in line]
+    return proc.returncode, lines
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
+def test_a_range_of_frames_ends_on_a_signal_with_its_finished_frames_whole(tmp_path, sig):
+    proc = start(["render", CAROUSEL, "--frames", "1:48", "-o", tmp_path / "f_####.png", "--resolution", "320x180"])
+    wait_for(lambda: len(list(tmp_path.glob("f_*.png"))) >= 2)
+    proc.send_signal(sig)
+    rc, lines = ended(proc)
+    assert rc == 128 + sig and len(lines) == 1 and "Traceback" not in lines[0], lines
+    frames = sorted(tmp_path.glob("f_*.png"))
+    assert 2 <= len(frames) < 48
+    for f in frames:
+        assert Image.open(f).size == (320, 180) and Image.open(f).load()      # whole
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]      # no temporary left
+
+
+def test_ctrl_c_twice_is_still_one_line(tmp_path):
+    proc = start(["render", CAROUSEL, "--frames", "1:48", "-o", tmp_path / "g_####.png", "--resolution", "320x180"])
+    wait_for(lambda: list(tmp_path.glob("g_*.png")))
+    os.killpg(proc.pid, signal.SIGINT)                    # as a terminal sends it: to the process group
+    time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    rc, lines = ended(proc)
+    assert rc == 130 and len(lines) == 1 and "Traceback" not in lines[0], lines
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_report_ends_on_sigterm_and_leaves_no_partial_file(tmp_path):
+    out = tmp_path / "report"
+    proc = start(["report", ROOT / "scenes_usd" / "three_shadings.usda", "-o", out, "--quick"])
+    time.sleep(6)
+    proc.send_signal(signal.SIGTERM)
+    rc, lines = ended(proc)
+    assert rc == 143 and len(lines) == 1, lines
+    assert not out.exists() or not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_ctrl_c_during_the_probe_leaves_nothing_and_keeps_no_answer(tmp_path):
+    """A fresh cache folder makes clshade probe the device (children building every stage);
+    Ctrl-C to the process group kills the children too: none of their folders is left, and no
+    width is recorded as failing because its child was killed."""
+    cache = tmp_path / "cache"
+    before = set(Path(tempfile.gettempdir()).glob("clshade-probe-*"))
+    proc = start(["render", ROOT / "scenes_usd" / "three_shadings.usda", "-o", tmp_path / "p.png"],
+                 CLSHADE_CACHE_DIR=str(cache))
+    wait_for(lambda: set(Path(tempfile.gettempdir()).glob("clshade-probe-*")) - before, timeout=60)
+    time.sleep(1.0)
+    os.killpg(proc.pid, signal.SIGINT)
+    rc, lines = ended(proc, timeout=30)
+    probe_line = [line for line in lines if "first use of" in line]
+    assert rc == 130 and len(lines) - len(probe_line) == 1, lines
+    assert not set(Path(tempfile.gettempdir()).glob("clshade-probe-*")) - before
+    assert not list((cache / "probe").glob("*.json"))
+    assert not (tmp_path / "p.png").exists()
+
+
+def test_a_signal_ends_a_long_call_into_usd(tmp_path):
+    """A clip template of 10^9 times in a sublayer (the pre-check reads only the layers named on
+    the command line): USD expands it inside one call, where Python's handlers cannot run; the
+    default actions are in place there, and the signal ends the process at once."""
+    (tmp_path / "clip.usda").write_text(
+        '#usda 1.0\ndef Xform "Model" (\n    clips = {\n        dictionary default = {\n'
+        '            string templateAssetPath = "clip.#.usda"\n            double templateStartTime = 0\n'
+        '            double templateEndTime = 1000000000\n            double templateStride = 1\n'
+        '            string primPath = "/Model"\n        }\n    }\n)\n{\n}\n')
+    (tmp_path / "root.usda").write_text('#usda 1.0\n(\n    subLayers = [@./clip.usda@]\n)\n')
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        proc = start(["render", tmp_path / "root.usda", "-o", tmp_path / "o.png"])
+        time.sleep(4)
+        proc.send_signal(sig)
+        proc.communicate(timeout=20)
+        assert proc.returncode == -sig                   # the shell reports 128 + sig
+        assert not (tmp_path / "o.png").exists()
