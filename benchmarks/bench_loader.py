@@ -1,7 +1,11 @@
 """USD loading against scene size: many small meshes, native instances and a PointInstancer
 (prints a table; asserts nothing).
 
-    python benchmarks/bench_loader.py [--sizes 1000,10000,100000]
+    python benchmarks/bench_loader.py [--sizes 1000,10000,100000] [--published]
+
+``--published`` loads the OpenChessSet (../shared/real_scenes: 21 meshes, 1.4 M triangles, 30
+2048² textures through MaterialX) in a new process each time, cold (an empty clshade cache
+folder: every mip chain built) and warm (the same folder again: the chains read back).
 
 Each scene is written to benchmarks/out/ (not committed) and loaded with clshade.usd.load in
 this process; the figure is the wall time of the load (open, traverse, flatten, world space),
@@ -59,10 +63,34 @@ def measure(path: Path, n: int, what: str):
     print(f"| {what} | {n:,} | {scene.num_triangles:,} | {s:.2f} | {1e3 * s / n:.3f} |")
 
 
+CHESS = Path(__file__).resolve().parents[2] / "shared" / "real_scenes" / "OpenChessSet" / "chess_set.usda"
+
+
+def published():
+    """The OpenChessSet's load, cold then warm, each in a new process (no image in memory)."""
+    import os
+    import subprocess
+    import tempfile
+    if not CHESS.exists():
+        print(f"(no {CHESS}: skipped)")
+        return
+    code = ("import time; t = time.perf_counter(); from clshade import usd; s = usd.load(%r); "
+            "print(f'{time.perf_counter() - t:.2f} {s.num_triangles} {s.textures.num_bindings}')" % str(CHESS))
+    print("| OpenChessSet | load s (import included) | triangles | texture bindings |\n|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, CLSHADE_CACHE_DIR=cache, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+        for what in ("cold", "warm", "warm"):
+            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True).stdout.split()
+            print(f"| {what} | {out[0]} | {int(out[1]):,} | {out[2]} |")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", default="1000,10000,100000")
+    ap.add_argument("--published", action="store_true", help="only the OpenChessSet, cold and warm")
     args = ap.parse_args()
+    if args.published:
+        return published()
     OUT.mkdir(exist_ok=True)
     sizes = [int(x) for x in args.sizes.split(",")]
     print("| scene | prims | triangles | load s | ms per prim |\n|---|---|---|---|---|")

@@ -1,7 +1,7 @@
 """The wings' boundaries (docs/architecture.md): data flows one way, scene -> usd | reference |
 opencl -> commands, and each outside library stays in its wing.
 
-- A module of a wing imports its own wing, the ground modules (errors, output) and wings below
+- A module of a wing imports its own wing, the ground modules (errors, output, cachedir) and wings below
   it; never a wing beside it (usd, reference and opencl do not know each other) or above it.
 - ``pxr`` is imported in usd/ only, ``pyopencl`` in opencl/ only; scene/ and reference/ use
   numpy and the standard library only.
@@ -16,7 +16,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RANK = {"scene": 0, "usd": 1, "reference": 1, "opencl": 1, "commands": 2}
-GROUND = {"clshade.errors", "clshade.output"}          # below every wing: errors and file writing
+GROUND = {"clshade.errors", "clshade.output", "clshade.cachedir"}   # below every wing: errors, files, caches
 ONLY_IN = {"pxr": "usd", "pyopencl": "opencl"}          # an outside library and the one wing that uses it
 NUMPY_ONLY = {"scene", "reference"}
 
@@ -74,7 +74,7 @@ def crossings(g: dict) -> list:
                 continue
             other = wing_of(dep)
             if other is None:
-                bad.append((module, dep, "a wing imports no top-level module but errors and output"))
+                bad.append((module, dep, "a wing imports no top-level module but errors, output and cachedir"))
             elif other != wing and RANK[other] >= RANK[wing]:
                 bad.append((module, dep, f"{wing}/ may not import {other}/ (beside or above it)"))
     return bad

@@ -13,6 +13,8 @@ Everything a renderer needs is a flat numpy array (or a plain scalar) in frozen 
     lights.py     each light's reach (light culling) and the exposure scale
     materials.py  Storm's UsdPreviewSurface mapping onto the lecture's material
     clip.py       the camera's clipping planes applied to geometry
+    limits.py     what a scene may need of the machine's memory, estimated before it is made
+    rows.py       the distinct rows of a table (vertices split by normal, colour, st, material)
     generate.py   scenes from plain lists, and the generated test scenes
 """
 

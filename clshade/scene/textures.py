@@ -147,7 +147,7 @@ def mip_chain(rgba8: np.ndarray, decode: bool) -> list:
     levels = [np.ascontiguousarray(rgba8, np.uint8)]
     lut = decode_lut().astype(np.float32)                  # each code's value (float32 suffices
     lin = np.empty(rgba8.shape, np.float32)                # for 8-bit levels)
-    lin[..., :3] = lut[rgba8[..., :3].astype(np.int32) + (256 if decode else 0)]
+    lin[..., :3] = lut[256:][rgba8[..., :3]] if decode else lut[:256][rgba8[..., :3]]   # uint8 codes index it
     lin[..., 3] = lut[rgba8[..., 3]]
     while lin.shape[0] > 1 or lin.shape[1] > 1:
         lin = _halve(_halve(lin, 0), 1)

@@ -4,14 +4,17 @@ frame from the same decoded images and mip chains)."""
 
 from __future__ import annotations
 
+import hashlib
 import io
 import os
+import tempfile
 import warnings
 from collections import OrderedDict
 
 import numpy as np
 from pxr import Ar
 
+from .. import cachedir
 from ..scene.textures import mip_chain, srgb_decode
 from ..scene import limits
 from .reader import Reader
@@ -83,6 +86,7 @@ def _decode(path: str, budget: list):
     if data is None or data.GetSize() > MAX_TEXTURE_BYTES:
         raise OSError("cannot be opened")
     blob = bytes(memoryview(data.GetBuffer())[:data.GetSize()])
+    _DIGESTS[path] = hashlib.blake2b(blob, digest_size=16).hexdigest()       # the disk cache's key
     with warnings.catch_warnings():
         warnings.simplefilter("error", Image.DecompressionBombWarning)
         with Image.open(io.BytesIO(blob)) as im:
@@ -109,9 +113,63 @@ def decodes(color_space: str, eight_bit_rgb: bool) -> bool:
 
 
 def mip_levels(path: str, rgba8: np.ndarray, decode: bool) -> list:
-    """The image's mip chain (textures.mip_chain: rows bottom first), built once per process."""
-    return _cached(("levels", path, _stamp(path), decode), lambda: mip_chain(rgba8[::-1], decode),
+    """The image's mip chain (textures.mip_chain: rows bottom first), built once per process and
+    kept on disk, keyed by the image file's bytes (a 2048² chain takes 250-450 ms to build, 5 ms
+    to read back)."""
+    return _cached(("levels", path, _stamp(path), decode), lambda: _disk_levels(path, rgba8, decode),
                    lambda levels: sum(x.nbytes for x in levels))
+
+
+_DIGESTS: dict = {}                                  # resolved path -> digest of the file's bytes
+DISK_CACHE_BYTES = 2 << 30                           # the mip chains kept on disk at most
+
+
+def _disk_levels(path: str, rgba8: np.ndarray, decode: bool) -> list:
+    """Levels 1.. from clshade's cache folder (mips/DIGEST.D.npy, all levels' texels in one
+    array), else built and written there (whole or not at all; oldest removed past
+    DISK_CACHE_BYTES). Level 0 is the image itself."""
+    base = rgba8[::-1]                               # a view: the texels are copied once, into the scene's buffer
+    digest = _DIGESTS.get(path)
+    folder = cachedir.clshade_dir() / "mips"
+    file = folder / f"{digest}.{int(decode)}.{base.shape[0]}x{base.shape[1]}.npy"
+    shapes = [(h, w) for h, w in _level_shapes(*base.shape[:2])][1:]
+    if digest is not None and file.is_file():
+        try:
+            flat = np.load(file, allow_pickle=False)
+            if flat.dtype == np.uint8 and flat.size == sum(h * w * 4 for h, w in shapes):
+                cuts = np.cumsum([0] + [h * w * 4 for h, w in shapes])
+                return [base] + [flat[a:b].reshape(h, w, 4) for (a, b), (h, w) in zip(zip(cuts[:-1], cuts[1:]), shapes)]
+        except (OSError, ValueError):
+            pass                                     # damaged: built again and rewritten
+    levels = [base] + mip_chain(base, decode)[1:]
+    if digest is not None:
+        _keep(folder, file, np.concatenate([x.ravel() for x in levels[1:]]) if len(levels) > 1 else np.zeros(0, np.uint8))
+    return levels
+
+
+def _level_shapes(h: int, w: int) -> list:
+    """(height, width) of each level, as mip_chain halves them (odd sizes round down)."""
+    shapes = [(h, w)]
+    while h > 1 or w > 1:
+        h, w = max(1, h // 2), max(1, w // 2)
+        shapes.append((h, w))
+    return shapes
+
+
+def _keep(folder, file, flat: np.ndarray) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{file.name}.", dir=folder)
+        with os.fdopen(fd, "wb") as f:
+            np.save(f, flat, allow_pickle=False)
+        os.replace(tmp, file)
+        kept = sorted(folder.glob("*.npy"), key=lambda p: p.stat().st_mtime)
+        total = sum(p.stat().st_size for p in kept)
+        while kept and total > DISK_CACHE_BYTES:
+            total -= kept[0].stat().st_size
+            kept.pop(0).unlink()
+    except OSError:
+        pass                                         # a cache that cannot be written: built next time
 
 
 def image_mean(rd: Reader, prim, path: str, name: str, color_space: str = "raw") -> np.ndarray | None:
@@ -120,11 +178,30 @@ def image_mean(rd: Reader, prim, path: str, name: str, color_space: str = "raw")
     if img is None:
         return None
     rgba, eight = img
-    flat = rgba.reshape(-1, 4)
+    hist = _cached(("histogram", path, _stamp(path)), lambda: _histogram(path, rgba), lambda h: h.nbytes)
     codes = np.arange(256) / 255.0
     value = [srgb_decode(codes) if decodes(color_space, eight) and ch < 3 else codes for ch in range(4)]
     # the mean through each channel's histogram: one pass over the texels, no float copy
-    return np.array([np.bincount(flat[:, ch], minlength=256) @ value[ch] for ch in range(4)]) / len(flat)
+    return np.array([hist[ch] @ value[ch] for ch in range(4)]) / hist[0].sum()
+
+
+def _histogram(path: str, rgba: np.ndarray) -> np.ndarray:
+    """(4, 256) int64: how many texels have each code in each channel; kept on disk beside the
+    mip chains (mips/DIGEST.hist.npy), keyed by the file's bytes."""
+    digest = _DIGESTS.get(path)
+    file = cachedir.clshade_dir() / "mips" / f"{digest}.hist.npy"
+    if digest is not None and file.is_file():
+        try:
+            hist = np.load(file, allow_pickle=False)
+            if hist.shape == (4, 256) and hist.dtype == np.int64 and hist[0].sum() == rgba.shape[0] * rgba.shape[1]:
+                return hist
+        except (OSError, ValueError):
+            pass
+    flat = rgba.reshape(-1, 4)
+    hist = np.stack([np.bincount(flat[:, ch], minlength=256) for ch in range(4)]).astype(np.int64)
+    if digest is not None:
+        _keep(file.parent, file, hist)
+    return hist
 
 
 def environment(rd: Reader, prim, path: str, name: str, color_space: str = "auto") -> np.ndarray | None:

@@ -17,6 +17,7 @@ from ..scene import Material, ShadingMode
 from . import gprims
 from .materials import Materials, PrimvarColor
 from ..scene import limits
+from ..scene.rows import unique_rows
 from .reader import Reader, token
 from .texture_slots import st_name
 
@@ -265,12 +266,10 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
     corner_uv = _corner_uv(rd, prim, mats, face_mat, face_of_corner, len(polys.points), polys.indices)
     uv_idx = None
     if corner_uv is not None:
-        uv_vals, uv_idx = np.unique(corner_uv, axis=0, return_inverse=True)
-        uv_idx = uv_idx.ravel()
+        uv_vals, uv_idx = unique_rows(corner_uv)
     col_idx = None
     if corner_col is not None:
-        col_vals, col_idx = np.unique(corner_col, axis=0, return_inverse=True)
-        col_idx = col_idx.ravel()
+        col_vals, col_idx = unique_rows(corner_col)
     indices = polys.indices
     shading = int(token(rd, prim, "clshade:shading", ShadingMode, default_shading)
                   if polys.authored is None or "clshade:shading" in polys.authored else default_shading)
@@ -289,8 +288,7 @@ def flatten(rd: Reader, prim, polys: Polys, mats: Materials, default_shading) ->
     key_cols = [indices, n_idx] + [x for x in (col_idx, uv_idx) if x is not None] + [corner_mat]
     used = np.unique(corner_tri.ravel())
     keys = np.stack([c[used] for c in key_cols], axis=1)
-    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
-    inverse = inverse.ravel()
+    uniq, inverse = unique_rows(keys)
     corner_to_vertex = np.full(len(indices), -1, np.int64)
     corner_to_vertex[used] = inverse
     first_corner = np.zeros(len(uniq), np.int64)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from clshade import cachedir
 from clshade.opencl import caches, probe
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -28,7 +29,7 @@ def render(tmp_path, name, **env):
 
 def real_caches() -> dict:
     """This machine's caches (the probe's answers, PoCL's builds), so a test starts nothing cold."""
-    return {"CLSHADE_CACHE_DIR": str(caches.clshade_dir()), "POCL_CACHE_DIR": str(caches.choose().pocl)}
+    return {"CLSHADE_CACHE_DIR": str(cachedir.clshade_dir()), "POCL_CACHE_DIR": str(caches.choose().pocl)}
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +44,7 @@ def test_damaged_pocl_entries_are_removed_and_built_again(tmp_path, reference_im
     would crash PoCL (SIGSEGV, abort, 'file too short'); recorded after a good run, each is
     found changed, removed and built again, and the image is the same."""
     pocl = tmp_path / "kcache"
-    env = {"CLSHADE_CACHE_DIR": str(caches.clshade_dir()), "POCL_CACHE_DIR": str(pocl)}
+    env = {"CLSHADE_CACHE_DIR": str(cachedir.clshade_dir()), "POCL_CACHE_DIR": str(pocl)}
     done, first = render(tmp_path, "first", **env)
     assert done.returncode == 0 and first == reference_image, done.stderr
     objects, bitcode = sorted(pocl.rglob("*.so")), sorted(pocl.rglob("program.bc"))
@@ -90,21 +91,21 @@ def test_probe_records_that_do_not_parse_are_ignored_and_rewritten(tmp_path, mon
 def test_cache_folders_are_only_under_a_real_home(monkeypatch, tmp_path):
     monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
     monkeypatch.setenv("HOME", "")
-    assert caches.home_cache() is None                   # not /.cache
+    assert cachedir.home_cache() is None                   # not /.cache
     monkeypatch.setenv("HOME", str(tmp_path / "missing"))
-    assert caches.home_cache() is None
+    assert cachedir.home_cache() is None
     monkeypatch.setenv("HOME", str(tmp_path))
     monkeypatch.setenv("XDG_CACHE_HOME", "relative/cache")       # the XDG spec: ignored where relative
-    assert caches.home_cache() == tmp_path / ".cache"
-    assert caches.unusable(Path("/dev/null")) == "not a folder"
-    assert caches.unusable(Path("relative")) == "not an absolute path"
+    assert cachedir.home_cache() == tmp_path / ".cache"
+    assert cachedir.unusable(Path("/dev/null")) == "not a folder"
+    assert cachedir.unusable(Path("relative")) == "not an absolute path"
 
 
 def test_a_clshade_cache_that_is_not_a_folder_is_replaced_for_the_run(monkeypatch, capsys):
     """(In this process: a new one would probe the device again, a minute.)"""
     monkeypatch.setenv("CLSHADE_CACHE_DIR", "/dev/null")
-    first = caches.clshade_dir()
-    assert first.is_dir() and first != Path("/dev/null") and caches.clshade_dir() == first
+    first = cachedir.clshade_dir()
+    assert first.is_dir() and first != Path("/dev/null") and cachedir.clshade_dir() == first
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and "/dev/null cannot be used (not a folder)" in err[0], err
 
@@ -151,7 +152,7 @@ def test_a_pocl_cache_that_cannot_take_builds_is_bypassed(tmp_path, kind, refere
                     f.write(b"\x00" * (4 << 20))
                 except OSError:
                     pass                                  # no space left: that is the point
-        done, image = render(tmp_path, kind, CLSHADE_CACHE_DIR=str(caches.clshade_dir()), POCL_CACHE_DIR=str(mount))
+        done, image = render(tmp_path, kind, CLSHADE_CACHE_DIR=str(cachedir.clshade_dir()), POCL_CACHE_DIR=str(mount))
         warnings = [line for line in done.stderr.splitlines() if line.strip()]
         assert done.returncode == 0 and image == reference_image, done.stderr[-600:]
         assert len(warnings) == 1 and ("not writable" in warnings[0] or "MB free" in warnings[0]), warnings

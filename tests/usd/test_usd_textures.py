@@ -201,3 +201,26 @@ def test_images_are_decoded_once_across_loads(checker, monkeypatch):
         s = _write(checker, textured() + quad_with(ST))
         assert s.textures.num_bindings == 1
     assert len(calls) == 1
+
+
+def test_mip_chains_are_kept_on_disk_by_the_images_bytes(checker, monkeypatch):
+    """A new process reads an image's mip chain and histogram back from clshade's cache folder
+    (keyed by the file's bytes: a changed image is a new key); a damaged entry is built again."""
+    from clshade.usd import images
+    monkeypatch.setenv("CLSHADE_CACHE_DIR", str(checker / "cache"))
+    Image.fromarray(np.random.default_rng(0).integers(0, 256, (37, 64, 3), np.uint8)).save(checker / "checker.png")
+
+    def fresh_load():
+        monkeypatch.setattr(images, "_cache", type(images._cache)())      # as a new process starts
+        return _write(checker, textured() + quad_with(ST)).textures
+    built = fresh_load()
+    kept = sorted((checker / "cache" / "mips").glob("*.npy"))
+    assert [p.name.split(".", 1)[1] for p in kept] == ["1.37x64.npy", "hist.npy"]
+    monkeypatch.setattr(images, "mip_chain", lambda *a: pytest.fail("built again"))
+    read = fresh_load()
+    assert np.array_equal(read.texels, built.texels) and np.array_equal(read.levels, built.levels)
+    monkeypatch.undo()
+    monkeypatch.setenv("CLSHADE_CACHE_DIR", str(checker / "cache"))
+    chain = next(p for p in kept if "x64" in p.name)
+    chain.write_bytes(chain.read_bytes()[:50])                              # damaged
+    assert np.array_equal(fresh_load().texels, built.texels)
