@@ -43,7 +43,13 @@ def cmd_info(args) -> int:
     from ..opencl import probe
     from ..opencl.devices import choose_device
     from .info import describe_scene
-    print(describe_scene(_scene(args)))
+    import time
+    t0 = time.perf_counter()
+    scene = _scene(args)
+    print(describe_scene(scene))
+    if args.timings:
+        print(f"loading    {time.perf_counter() - t0:.3f} s: "
+              + ", ".join(f"{name} {seconds:.3f} s" for name, seconds in scene.load_seconds))
     info, device = choose_device(args.device)
     widths = [f"{probe.lanes(device, info.index, False)} in single precision"]
     if info.fp64:
@@ -217,6 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="what a scene holds and which features it needs")
     add_scene_options(i)
+    i.add_argument("--timings", action="store_true", help="also the loader's own costs, part by part")
     add_device_option(i)
     i.set_defaults(func=cmd_info)
 

@@ -116,6 +116,7 @@ class SceneBuffers:
     tri_prim: np.ndarray | None = None   # (T,) int32: each triangle's prim, an index into mesh_paths
     domes: tuple = ()            # textured dome lights (dome.DomeMap): diffuse light by normal
     inputs: tuple = ()           # real paths of the files it was read from: layers and images
+    load_seconds: tuple = ()     # (part, seconds) of the loader's own costs (clshade info --timings)
 
     @property
     def num_vertices(self) -> int:

@@ -49,8 +49,10 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
     path = str(path)
     if camera_light not in CAMERA_LIGHTS:
         raise ValueError(f"camera_light must be one of {', '.join(CAMERA_LIGHTS)}, got {camera_light!r}")
+    clock = Clock()
     collector = UsdUtils.CoalescingDiagnosticDelegate()     # USD's own warnings: one line in the end
     stage, composition = _stage(path, session_layer, mask, tuple(variants), cache)
+    clock.lap("open the stage")
     rd = Reader(path, time_code(stage, time))
     composition = [c for c in composition if not (".mtlx" in c and _have_materialx())]
     if composition:
@@ -64,7 +66,9 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
     walk = Walk(rd, mats, settings.shading, out, set(purposes))
     walk.subtree(stage.GetPseudoRoot(), None, None, cameras)
     walk.progress.close()
+    clock.lap("read meshes and materials")
     geometry = out.finish()
+    clock.lap("place in world space")
     positions = geometry["positions"]
     cam_prim = _camera_prim(rd, stage, rs, cameras, camera)
     settings, camera = _view(rd, stage, settings, cam_prim, positions, image_width, framing, framed, conform)
@@ -74,6 +78,7 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
             settings = dataclasses.replace(settings, exposure=float(rd.value(cam_prim, "exposure", 0.0)))
 
     lights, global_ambient, domes = read_lights(rd, stage, settings.global_ambient, cache)
+    clock.lap("camera and lights")
     if camera_light == "on" or (camera_light == "auto" and not lights and not _has_dome(stage, rd)):
         lights.append(camera_light_at(camera, RECORD_AMBIENT if camera_light == "on" else 0.0))
         if camera_light == "on":
@@ -92,6 +97,7 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
     if mats.cut:
         geometry = _without_materials(geometry, mats.cut)
     textures = build_textures(rd, mats.slots, len(materials), mats.prims)
+    clock.lap("textures: decode, mip chains, texels")
     for m, (prim, name) in mats.missing_st.items():
         if textures is not None and textures.mat_slots[m].max() >= 0:
             rd.warn("textured meshes without their st primvar (st = (0, 0) used)", prim, name)
@@ -103,6 +109,7 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
         light_paths=tuple(light.path for light in lights), material_names=tuple(m.name for m in materials),
         material_inputs=tuple(mats.sources.get(i, {}) for i in range(len(materials))),
         warnings=tuple(rd.warnings), textures=textures, domes=domes, inputs=_inputs(stage, rd),
+        load_seconds=clock.laps,
     )
 
 
@@ -196,6 +203,20 @@ def _camera_prim(rd: Reader, stage, rs, cameras, camera: str | None):
             rd.error(rs, "camera", f"target {target} is not a Camera prim")
         return prim
     return cameras[0] if cameras else None
+
+
+class Clock:
+    """The loader's own costs, part by part: ``lap(name)`` adds the time since the last lap."""
+
+    def __init__(self):
+        import time
+        self.now, self.laps = time.perf_counter, ()
+        self.last = self.now()
+
+    def lap(self, name: str) -> None:
+        t = self.now()
+        self.laps += ((name, t - self.last),)
+        self.last = t
 
 
 class Progress:

@@ -287,3 +287,12 @@ def test_real_textures_are_sampled(tmp_path, renderer):
         mean = renderer.render(dataclasses.replace(scene, textures=None)).image[..., :3].astype(int)
         lit = textured.max(axis=2) > 20
         assert np.abs(textured - mean)[lit].mean() > 3, path.name
+
+
+def test_info_timings_prints_the_loaders_own_costs(capsys):
+    from pathlib import Path
+    scene = Path(__file__).resolve().parents[2] / "scenes_usd" / "textured.usda"
+    assert main(["info", str(scene), "--timings"]) == 0
+    line = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("loading"))
+    for part in ("open the stage", "read meshes and materials", "place in world space", "camera and lights", "textures"):
+        assert part in line, line
