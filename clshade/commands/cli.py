@@ -81,6 +81,10 @@ def cmd_devices(args) -> int:
             except DeviceError as e:
                 w = f"none ({e})"
             print(f"      width   {w} in {'double' if double else 'single'} precision")
+        try:                     # a node's warm-up: the generic builds too (--no-specialize, report)
+            print(f"      width   {probe.lanes(d, info.index, False, generic=True)} for the generic builds")
+        except DeviceError as e:
+            print(f"      width   none for the generic builds ({e})")
     print(f"* default: {why}; --device P:D or CLSHADE_DEVICE picks another")
     return 0
 

@@ -1,7 +1,10 @@
 """The probe's child process: build every stage at one vector width, render small scenes that
 use every stage and term, and compare them with the references (see clshade/opencl/probe.py).
 
-    python -m clshade.commands.probe_child P:D IDENTITY_JSON single|double WIDTH
+    python -m clshade.commands.probe_child P:D IDENTITY_JSON single|double WIDTH [specialized|generic] [SCENES]
+
+(SCENES: which of probe_scenes(), as "0,1,2"; the builds: each scene's own, or the generic
+builds that serve every scene)
 
 prints one line of JSON, {"ok": ..., "reason": ...}; a crash is the parent's to read.
 """
@@ -47,13 +50,14 @@ def probe_scenes():
     return first, second, third
 
 
-def check_width(index: str, double: bool, width: int) -> tuple[bool, str]:
-    """In the child: render the probe scenes at ``width`` and compare with the reference."""
+def check_width(index: str, double: bool, width: int, builds=(False, True), which=(0, 1, 2)) -> tuple[bool, str]:
+    """In the child: render the probe scenes ``which`` at ``width`` with the ``builds``
+    (specialised: True, generic: False) and compare with the reference."""
     renderer = Renderer(index, lanes=width)
     precision = "double" if double else "single"
     tol = 1e-9 if double else 1e-4
-    scenes = [(scene, reference.rasterize(scene)[0]) for scene in probe_scenes()]
-    for (scene, ref_tri), specialize in itertools.product(scenes, (False, True)):
+    scenes = [(scene, reference.rasterize(scene)[0]) for k, scene in enumerate(probe_scenes()) if k in which]
+    for (scene, ref_tri), specialize in itertools.product(scenes, builds):
         frame = renderer.render(scene, precision=precision, specialize=specialize, read_back=True)
         covered = frame.vis_tri >= 0
         same = float(np.mean(frame.vis_tri == ref_tri))
@@ -77,7 +81,9 @@ def child_main(argv) -> int:
         print(json.dumps({"ok": False, "reason": f"device {index} is another device in the child"}))
         return 0
     try:
-        ok, reason = check_width(index, precision == "double", width)
+        builds = {"specialized": (True,), "generic": (False,)}.get(argv[4] if len(argv) > 4 else "", (False, True))
+        which = tuple(int(k) for k in argv[5].split(",")) if len(argv) > 5 else (0, 1, 2)
+        ok, reason = check_width(index, precision == "double", width, builds, which)
     except Exception as e:                  # noqa: BLE001 -- any failure rejects the width
         ok, reason = False, f"{type(e).__name__}: {str(e).splitlines()[0][:160] if str(e) else ''}"
     print(json.dumps({"ok": ok, "reason": reason}), flush=True)

@@ -8,12 +8,15 @@ most CPUs have no AVX-512 at all), `exp` on a float16 segfaults or breaks kernel
 compiler crash cannot be caught inside the process, so each width is tried in a child process
 (``python -m clshade.commands.probe_child``, probe_child.py) the first time a device is used:
 
-1. build every stage at that width, generic (every term compiled in) and specialised to each
-   of three small scenes (a specialised build is other code: on PoCL 3.0 one hung the
-   compiler where the generic build did not),
+1. build every stage at that width, specialised to each of three small scenes (each scene's
+   own builds, as a render makes them), in two children side by side on two cores,
 2. render the scenes, which use every stage, light type, shading mode and fog path, and
 3. compare their visibility with the reference rasterizer and their colours with the float64
    reference (``clshade/reference/shading.py``).
+
+The generic builds (every term compiled in: ``--no-specialize``, the report) are other code,
+checked apart the first time a generic render asks (their kernels take PoCL 27 s at width 16:
+docs/devices.md has the figures of a first run).
 
 A crash, a time-out, a failed build or a wrong pixel rejects the width, and the next narrower
 one is tried. The answers are kept on disk (``cache_dir()``), keyed by the device's platform,
@@ -31,20 +34,19 @@ import hashlib
 import json
 import os
 import stat
-import subprocess
 import sys
 import tempfile
 import threading
-import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
 
 import pyopencl as cl
 
-from . import caches, pocl_cpu
-from ..errors import DeviceError, environment_number
+from . import pocl_cpu
+from .. import cachedir
+from ..errors import DeviceError
 from .programs import device_label, kernel_digest
+from .probe_children import ProbeResult, run_child, stop_children, timeout_s  # noqa: F401  (the CLI's, the tests')
 
 try:
     import fcntl                   # POSIX: the lock between processes (xdist's workers, two clshades)
@@ -53,7 +55,6 @@ except ImportError:                # pragma: no cover
 
 LANE_CHOICES = (16, 8, 4, 2, 1)
 PROBE_VERSION = 3            # raise when the check or the builds change: every device is probed again
-TIMEOUT_S = 120.0             # seconds a width's check may take (CLSHADE_PROBE_TIMEOUT)
 
 # LLVM CPU names (the end of PoCL's "HSTR:" target string) with and without 512-bit vectors.
 # They only order the widths tried first: an unknown name starts at 16 and falls back.
@@ -65,18 +66,6 @@ _AVX2 = ("haswell", "broadwell", "skylake", "znver", "alderlake", "raptorlake", 
          "core-avx2", "x86-64-v3", "sandybridge", "ivybridge", "bdver", "btver2")
 _128 = ("aarch64", "arm", "neon", "x86-64-v2", "nehalem", "westmere", "silvermont", "goldmont",
         "core2", "penryn", "btver1", "riscv", "ppc", "power")
-
-
-@dataclass(frozen=True)
-class ProbeResult:
-    lanes: int
-    double: bool
-    ok: bool
-    reason: str          # why it failed ("" when ok)
-    seconds: float       # how long the child took
-
-    def describe(self) -> str:
-        return f"width {self.lanes}: " + ("runs" if self.ok else f"fails ({self.reason})")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -129,8 +118,8 @@ def candidate_lanes(device: cl.Device, double: bool) -> tuple:
 # ------------------------------------------------------------------------------------------------
 
 def cache_dir() -> Path:
-    """clshade's cache folder (caches.py: $CLSHADE_CACHE_DIR, else under a real home)."""
-    return caches.clshade_dir()
+    """clshade's cache folder (cachedir.py: $CLSHADE_CACHE_DIR, else under a real home)."""
+    return cachedir.clshade_dir()
 
 
 def _record_path(ident: dict) -> Path:
@@ -209,31 +198,39 @@ def _key(double: bool) -> str:
     return "double" if double else "single"
 
 
-def _known(ident: dict, double: bool, lanes: int) -> ProbeResult | None:
-    known = _load(ident).get(_key(double), {}).get(str(lanes))
+def _width_key(lanes: int, generic: bool) -> str:
+    """The record's key of a width's answer: "16" for the specialised builds, "16/generic"."""
+    return f"{lanes}/generic" if generic else str(lanes)
+
+
+def _known(ident: dict, double: bool, lanes: int, generic: bool = False) -> ProbeResult | None:
+    known = _load(ident).get(_key(double), {}).get(_width_key(lanes, generic))
     if known is None:
         return None
     return ProbeResult(lanes, double, bool(known["ok"]), known.get("reason", ""), known.get("seconds", 0.0))
 
 
-def probe(device: cl.Device, index: str, double: bool, lanes: int) -> ProbeResult:
+def probe(device: cl.Device, index: str, double: bool, lanes: int, generic: bool = False) -> ProbeResult:
     """Whether ``lanes`` runs on the device (the one at ``index``, as 'clshade devices' lists
-    it), from memory, disk, or a child process."""
+    it), from memory, disk, or a child process; ``generic``: the generic builds (every term
+    compiled in: --no-specialize, the report's generic rows), checked apart and only when asked
+    for, since they take a child twice as long as the specialised ones."""
     ident = identity(device)
-    memo_key = (json.dumps(ident, sort_keys=True), double, lanes)
+    memo_key = (json.dumps(ident, sort_keys=True), double, lanes, generic)
     if memo_key in _MEMO:
         return _MEMO[memo_key]
-    r = _known(ident, double, lanes)
+    r = _known(ident, double, lanes, generic)
     if r is None:
         record = _record_path(ident)
-        with _locked(record.parent / "locks" / f"{record.stem}.{_key(double)}.{lanes}"):
-            r = _known(ident, double, lanes)           # another asker may have probed it meanwhile
+        kind = ".generic" if generic else ""
+        with _locked(record.parent / "locks" / f"{record.stem}.{_key(double)}.{lanes}{kind}"):
+            r = _known(ident, double, lanes, generic)   # another asker may have probed it meanwhile
             if r is None:
                 _first_use_notice(device)
-                r = run_child(index, ident, double, lanes)
+                r = run_child(index, ident, double, lanes, generic=True) if generic else run_child(index, ident, double, lanes)
                 with _locked(record.parent / "locks" / record.stem):
                     results = _load(ident)             # the answers of other widths, as they are now
-                    results.setdefault(_key(double), {})[str(lanes)] = {
+                    results.setdefault(_key(double), {})[_width_key(lanes, generic)] = {
                         "ok": r.ok, "reason": r.reason, "seconds": round(r.seconds, 2)}
                     _store(ident, results)
     _MEMO[memo_key] = r
@@ -250,87 +247,16 @@ def _first_use_notice(device: cl.Device) -> None:
         return
     _NOTICED.add(device.int_ptr)
     print(f"clshade: first use of {device_label(device)}: checking which vector widths its compiler runs "
-          "correctly (once per device and clshade version; about a minute on 2 cores)", file=sys.stderr, flush=True)
+          "correctly (once per device and clshade version; 10-20 s on 2 cores)", file=sys.stderr, flush=True)
 
 
-def probe_lanes(device: cl.Device, index: str, double: bool, choices=LANE_CHOICES) -> dict:
+def probe_lanes(device: cl.Device, index: str, double: bool, choices=LANE_CHOICES, generic: bool = False) -> dict:
     """{width: ProbeResult} for several widths, the children that are needed running side by
     side, one per core (each child's compiler is single-threaded): the tests that render at
     every width ask for all of them."""
     workers = max(1, min(len(choices), os.cpu_count() or 1))
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return dict(zip(choices, pool.map(lambda w: probe(device, index, double, w), choices)))
-
-
-def run_child(index: str, ident: dict, double: bool, lanes: int) -> ProbeResult:
-    """Try one width in ``python -m clshade.commands.probe_child``, with its own PoCL kernel cache (a crashed
-    build must not leave a bad entry in the user's) and a time limit. The builds of a width that
-    passes join the user's PoCL cache: the generic build (every term compiled in) is the same
-    for every scene, so ``--no-specialize`` and the report's generic rows then compile nothing."""
-    t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="clshade-probe-", ignore_cleanup_errors=True) as tmp:
-        env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1", CLSHADE_RECORD_POCL="0")
-        env.pop("CLSHADE_VECTOR_WIDTH", None)
-        cmd = [sys.executable, "-m", "clshade.commands.probe_child", index, json.dumps(ident),
-               "double" if double else "single", str(lanes)]
-        child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        with _CHILDREN_LOCK:
-            _CHILDREN.add(child)
-        try:
-            out, err = child.communicate(timeout=timeout_s())
-        except subprocess.TimeoutExpired:
-            child.kill()
-            child.communicate()
-            return ProbeResult(lanes, double, False, f"no answer within {timeout_s():g} s",
-                               time.perf_counter() - t0)
-        finally:
-            with _CHILDREN_LOCK:
-                _CHILDREN.discard(child)
-            if child.poll() is None:             # interrupted here: the child goes before its folder
-                child.kill()
-                child.wait()
-        if STOPPED.is_set():
-            raise Interrupted(f"the check of width {lanes} was stopped")
-        done = subprocess.CompletedProcess(cmd, child.returncode, out, err)
-        result = _answer(done, lanes, double, time.perf_counter() - t0)
-        if result.ok:
-            caches.keep_builds(Path(tmp))
-    return result
-
-
-class Interrupted(Exception):
-    """A probe stopped by stop_children (a signal): nothing is recorded of it."""
-
-
-STOPPED = threading.Event()
-_CHILDREN: set = set()
-_CHILDREN_LOCK = threading.Lock()
-
-
-def stop_children() -> None:
-    """Kill the probe's running children (SIGINT, SIGTERM or SIGHUP to clshade): the threads
-    waiting on them return at once, their temporary folders are removed, and their answers
-    (a killed child looks like a crashed compiler) are not recorded."""
-    STOPPED.set()
-    with _CHILDREN_LOCK:
-        for child in list(_CHILDREN):
-            with contextlib.suppress(OSError):
-                child.kill()
-
-
-def _answer(done: subprocess.CompletedProcess, lanes: int, double: bool, seconds: float) -> ProbeResult:
-    """The child's verdict: its last line of JSON, else how it ended."""
-    last = done.stdout.strip().splitlines()[-1:] or [""]
-    try:
-        answer = json.loads(last[0])
-        return ProbeResult(lanes, double, bool(answer["ok"]), answer.get("reason", ""), seconds)
-    except (ValueError, KeyError, TypeError):
-        if done.returncode < 0:
-            reason = f"the compiler crashed (signal {-done.returncode})"
-        else:
-            tail = (done.stderr.strip().splitlines() or ["no output"])[-1][:160]
-            reason = f"exit status {done.returncode}: {tail}"
-        return ProbeResult(lanes, double, False, reason, seconds)
+        return dict(zip(choices, pool.map(lambda w: probe(device, index, double, w, generic), choices)))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -342,10 +268,6 @@ def known(devices) -> bool:
     return all(_load(identity(d)).get("single") for _, d in devices)
 
 
-def timeout_s() -> float:
-    return environment_number("CLSHADE_PROBE_TIMEOUT", TIMEOUT_S, low=1, high=86400)
-
-
 def forced_lanes() -> int | None:
     text = os.environ.get("CLSHADE_VECTOR_WIDTH", "").strip()
     if not text:
@@ -355,21 +277,22 @@ def forced_lanes() -> int | None:
     return int(text)
 
 
-def lanes(device: cl.Device, index: str, double: bool) -> int:
+def lanes(device: cl.Device, index: str, double: bool, generic: bool = False) -> int:
     """The width the shading stages use on this device: CLSHADE_VECTOR_WIDTH if set (and the
-    probe accepts it), else the widest candidate that the probe accepts."""
+    probe accepts it), else the widest candidate that the probe accepts (``generic``: for the
+    generic builds)."""
     forced = forced_lanes()
     if forced is not None:
-        r = probe(device, index, double, forced)
+        r = probe(device, index, double, forced, generic)
         if not r.ok:
-            runs = [w for w in LANE_CHOICES if w < forced and probe(device, index, double, w).ok][:1]
+            runs = [w for w in LANE_CHOICES if w < forced and probe(device, index, double, w, generic).ok][:1]
             raise DeviceError(f"CLSHADE_VECTOR_WIDTH={forced} does not run on {device_label(device)} "
                               f"in {_key(double)} precision ({r.reason})"
                               + (f"; width {runs[0]} does" if runs else ""))
         return forced
     tried = []
     for w in candidate_lanes(device, double):
-        r = probe(device, index, double, w)
+        r = probe(device, index, double, w, generic)
         if r.ok:
             return w
         tried.append(r.describe())

@@ -116,11 +116,12 @@ class Renderer:
         """Forget the frame states met so far: the next frame of each runs its warm-up again."""
         self._states.clear()
 
-    def lanes(self, double: bool = False) -> int:
-        """Elements per work-item of the shading stages in this precision (clshade/opencl/probe.py)."""
+    def lanes(self, double: bool = False, generic: bool = False) -> int:
+        """Elements per work-item of the shading stages in this precision, for the specialised or
+        the generic builds (clshade/opencl/probe.py)."""
         if self._lanes is not None:
             return self._lanes
-        return probe.lanes(self.device, self.device_info.index, double)
+        return probe.lanes(self.device, self.device_info.index, double, generic)
 
     def render(self, scene: SceneBuffers, *, precision: str = "single", specialize: bool = True,
                repeat: int = 1, read_back: bool = False, aovs: bool = False) -> Frame:
@@ -130,7 +131,7 @@ class Renderer:
         if precision == "double" and not self.fp64:
             raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
         fs = features_of(scene, precision, specialize)
-        lanes = self.lanes(fs.double)
+        lanes = self.lanes(fs.double, generic=not fs.specialized)
         compile0 = self.programs.compile_s
         t0 = time.perf_counter()
         ds = self._upload(scene, fs, lanes, aovs)

@@ -10,7 +10,7 @@ import numpy as np
 import pyopencl as cl
 import pytest
 
-from clshade.opencl import caches, programs as kernels, probe
+from clshade.opencl import caches, programs as kernels, probe, probe_children
 
 from clshade.reference import shading as reference
 from clshade.opencl.devices import all_devices, choose_device
@@ -282,3 +282,42 @@ def test_a_build_that_keeps_failing_is_one_line_naming_device_and_stage(renderer
     text = str(e.value)
     assert "'shade' stage" in text and renderer.device.name.strip() in text and "--device" in text
     assert "\n" not in text
+
+
+def test_the_generic_builds_are_checked_apart_and_only_when_asked_for(tmp_path, monkeypatch):
+    """A first render waits for the specialised check only; the generic builds (--no-specialize,
+    the report) get their own answer, here failing at 16, so that generic renders use 8 while
+    specialised ones keep 16."""
+    monkeypatch.setenv("CLSHADE_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("CLSHADE_VECTOR_WIDTH", raising=False)
+    monkeypatch.setattr(probe, "_MEMO", {})
+    monkeypatch.setattr(probe, "candidate_lanes", lambda d, double: (16, 8, 4, 2, 1))
+    calls = []
+
+    def child(index, ident, double, width, generic=False):
+        calls.append((width, generic))
+        ok = width <= 8 or not generic
+        return probe.ProbeResult(width, double, ok, "" if ok else "the compiler crashed (signal 11)", 0.0)
+    monkeypatch.setattr(probe, "run_child", child)
+    info, device = all_devices()[0]
+    assert probe.lanes(device, info.index, False) == 16 and calls == [(16, False)]
+    assert probe.lanes(device, info.index, False, generic=True) == 8
+    assert calls == [(16, False), (16, True), (8, True)]
+    monkeypatch.setattr(probe, "_MEMO", {})                # a new process: both answers on disk
+    assert (probe.lanes(device, info.index, False), probe.lanes(device, info.index, False, generic=True)) == (16, 8)
+    assert len(calls) == 3
+
+
+def test_the_specialised_check_runs_as_two_children_on_two_cores(monkeypatch):
+    parts = []
+    monkeypatch.setattr(probe_children, "_run_part", lambda index, ident, double, lanes, generic, scenes:
+                        parts.append((generic, scenes)) or probe.ProbeResult(lanes, double, scenes != (1, 2), "x", 1.0))
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    r = probe_children.run_child("0:0", {}, False, 16)
+    assert sorted(parts) == [(False, (0,)), (False, (1, 2))] and not r.ok      # one part failing fails the width
+    parts.clear()
+    assert probe_children.run_child("0:0", {}, False, 16, generic=True).ok and parts == [(True, (0, 1, 2))]
+    parts.clear()
+    monkeypatch.setattr("os.cpu_count", lambda: 1)
+    probe_children.run_child("0:0", {}, False, 16)
+    assert parts == [(False, (0, 1, 2))]
