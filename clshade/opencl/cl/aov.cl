@@ -27,14 +27,11 @@ kernel void aovs(global const ulong *vis, global const int *tris, global const r
     if (first >= npix) return;
     intv tri = pixel_triangles(vis, first, npix);
     intv covered = tri >= 0;
-    intv t = SELECT((intv)(0), tri, covered);
-    intv i0, i1, i2;
-    triangle_corners(tris, t, &i0, &i1, &i2);
-    vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);
-    realv b1, b2;                                        /* where the pixel's ray meets the triangle */
-    pixel_barycentrics(params, first, npix, width, height, PROJECTION, p0, p1, p2, &b1, &b2);
-    realv b0 = 1 - b1 - b2;
-    vec3v p = add3(add3(scale3(p0, b0), scale3(p1, b1)), scale3(p2, b2));
+    intv t, i0, i1, i2;
+    vec3v p0, p1, p2, p;
+    realv b0, b1, b2;
+    pixel_surface(tris, pos, params, tri, first, npix, width, height, PROJECTION, &t, &i0, &i1, &i2,
+                  &p0, &p1, &p2, &b0, &b1, &b2, &p);
     realv z = dotv(p, v3_uniform(READ3(params, PARAM_FORWARD)));            /* along the view */
     vec3v n = add3(add3(scale3(gather3(nrm, i0), b0), scale3(gather3(nrm, i1), b1)), scale3(gather3(nrm, i2), b2));
     vec3v zero = v3((realv)(0), (realv)(0), (realv)(0));

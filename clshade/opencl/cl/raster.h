@@ -180,6 +180,26 @@ INLINE void pixel_barycentrics(global const real *params, int first, int npix, i
     ray_barycentrics(p0, p1, p2, o, d, b1, b2);
 }
 
+/* The visible surface at the lanes' pixels, as the shading stage and the AOVs read it from the
+ * lanes' triangles tri (pixel_triangles): t, each lane's triangle (0 on the background, whose
+ * lanes compute triangle 0 and are replaced afterwards), its corners i0..i2 and their
+ * eye-relative positions p0..p2, the barycentrics b0..b2 of the pixel centre (where its ray
+ * meets the triangle) and the interpolated position p = b0 p0 + b1 p1 + b2 p2. */
+INLINE void pixel_surface(global const int *tris, global const real *pos, global const real *params, intv tri,
+                          int first, int npix, int width, int height, const int projection, intv *t, intv *i0,
+                          intv *i1, intv *i2, vec3v *p0, vec3v *p1, vec3v *p2, realv *b0, realv *b1, realv *b2,
+                          vec3v *p)
+{
+    *t = SELECT((intv)(0), tri, tri >= 0);
+    triangle_corners(tris, *t, i0, i1, i2);
+    *p0 = gather3(pos, *i0);
+    *p1 = gather3(pos, *i1);
+    *p2 = gather3(pos, *i2);
+    pixel_barycentrics(params, first, npix, width, height, projection, *p0, *p1, *p2, b1, b2);
+    *b0 = 1 - *b1 - *b2;
+    *p = add3(add3(scale3(*p0, *b0), scale3(*p1, *b1)), scale3(*p2, *b2));
+}
+
 
 
 #endif

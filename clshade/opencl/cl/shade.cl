@@ -258,15 +258,12 @@ kernel void shade(global const ulong *vis, global const int *tris, global const 
         store_colors(rgba, color, store_float, v3_uniform(background), covered, first, npix, rt);
         return;
     }
-    intv t = SELECT((intv)(0), tri, covered);
     real3 forward = READ3(params, PARAM_FORWARD);
-    intv i0, i1, i2;
-    triangle_corners(tris, t, &i0, &i1, &i2);
-    vec3v p0 = gather3(pos, i0), p1 = gather3(pos, i1), p2 = gather3(pos, i2);
-    realv b1, b2;                                        /* where the pixel's ray meets the triangle */
-    pixel_barycentrics(params, first, npix, width, height, PROJECTION, p0, p1, p2, &b1, &b2);
-    realv b0 = 1 - b1 - b2;
-    vec3v p = add3(add3(scale3(p0, b0), scale3(p1, b1)), scale3(p2, b2));   /* interpolated position */
+    intv t, i0, i1, i2;
+    vec3v p0, p1, p2, p;
+    realv b0, b1, b2;
+    pixel_surface(tris, pos, params, tri, first, npix, width, height, PROJECTION, &t, &i0, &i1, &i2,
+                  &p0, &p1, &p2, &b0, &b1, &b2, &p);
     realv side = 1;                                      /* -1 on the back of a two-sided face */
 #if TWO_SIDED
     side = facing(crossv(sub3(p1, p0), sub3(p2, p0)), p0, forward, PROJECTION);
@@ -333,12 +330,11 @@ kernel void resolve_visibility(global const ulong *vis, global const int *tris, 
     int first = get_global_id(0) * LANES;
     if (first >= npix) return;
     intv tri = pixel_triangles(vis, first, npix);
-    intv t = SELECT((intv)(0), tri, tri >= 0);
-    realv b1, b2;
-    intv i0, i1, i2;
-    triangle_corners(tris, t, &i0, &i1, &i2);
-    pixel_barycentrics(params, first, npix, width, height, PROJECTION, gather3(pos, i0), gather3(pos, i1),
-                       gather3(pos, i2), &b1, &b2);
+    intv t, i0, i1, i2;
+    vec3v p0, p1, p2, p;
+    realv b0, b1, b2;
+    pixel_surface(tris, pos, params, tri, first, npix, width, height, PROJECTION, &t, &i0, &i1, &i2,
+                  &p0, &p1, &p2, &b0, &b1, &b2, &p);                    /* the shading stage's surface, read back */
     maskv cov = convert_maskv(tri >= 0);
     realv_lanes B1 = {SELECT((realv)(0), b1, cov)}, B2 = {SELECT((realv)(0), b2, cov)};
     intv_lanes tl = {tri};
