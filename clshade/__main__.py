@@ -36,7 +36,18 @@ def run() -> None:
         print(too_small, file=sys.stderr)
         sys.exit(2)
     from .commands.cli import main
-    sys.exit(main())
+    code = main()
+    if code in (128 + signal.SIGINT, 128 + signal.SIGTERM, 128 + getattr(signal, "SIGHUP", 1)):
+        # ended by a signal: the exit handlers run (frames being written are finished, temporary
+        # folders removed), then the process ends without C++'s static destructors, which abort
+        # ("terminate called without an active exception") where a thread is still inside USD
+        import atexit
+        import os
+        atexit._run_exitfuncs()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
 
 
 if __name__ == "__main__":

@@ -325,15 +325,17 @@ class Background:
 
     def __init__(self):
         self.queue = queue.Queue()
-        threading.Thread(target=self._serve, daemon=True, name="clshade-loader").start()
+        self.thread = threading.Thread(target=self._serve, daemon=True, name="clshade-loader")
+        self.thread.start()
 
     def submit(self, fn, *args) -> Future:
         f = Future()
         self.queue.put((f, fn, args))
         return f
 
-    def shutdown(self) -> None:
-        """Cancel what has not started; the thread ends after the call it is in."""
+    def shutdown(self, wait_s: float = 10.0) -> None:
+        """Cancel what has not started, and wait up to ``wait_s`` for the call the thread is in (a
+        load takes well under a second; one stuck in USD is left behind)."""
         while True:
             try:
                 item = self.queue.get_nowait()
@@ -342,6 +344,7 @@ class Background:
             if item is not None:
                 item[0].cancel()
         self.queue.put(None)
+        self.thread.join(wait_s)
 
     def _serve(self):
         while (item := self.queue.get()) is not None:
