@@ -22,8 +22,9 @@ def add_parser(sub, add_scene_options, add_device_option):
                                                                "101:110x2, 110:101, 1:2,5:6 (and A:B:STEP)")
     r.add_argument("--bits", type=int, choices=(8, 16, 32), help="bits a channel: 16 for 16-bit PNG or TIFF; "
                                                                  ".exr: 16 = half (default) or 32 = float")
-    r.add_argument("--aov", metavar="depth,normal,primId", help="also write these per-pixel values (EXR channels, "
-                                                                 "or .exr files beside the image)")
+    r.add_argument("--aov", metavar="depth,normal,primId", action="append",
+                   help="also write these per-pixel values (EXR channels, or .exr files beside the image); "
+                        "repeatable: --aov depth --aov normal")
     r.add_argument("--precision", choices=("single", "double"), default="single")
     add_device_option(r)
     r.add_argument("--repeat", type=int, default=1, help="render N frames, report the best and median")
@@ -79,7 +80,7 @@ def cmd_render(args) -> int:
     if args.repeat < 1:
         raise SceneError(args.scene, "", "", f"--repeat must be at least 1, got {args.repeat}")
     try:
-        aovs = parse_aovs(args.aov or "")
+        aovs = parse_aovs(",".join(args.aov or []))
     except ValueError as e:
         raise SceneError(output, "", "", f"--aov: {e}") from None
     from .animate import Job

@@ -351,3 +351,11 @@ def test_fuzz_the_options_and_the_environment(capsys, tmp_path, monkeypatch, opt
     assert rc in (0, 1, 2), (argv, environment, err)
     assert len(err) <= (0 if rc == 0 else 2) and not any("Traceback" in line for line in err), (argv, environment, err)
     assert (rc == 0) == out.exists(), (argv, environment, err)
+
+
+def test_repeated_aov_options_add_up(capsys, tmp_path):
+    out = tmp_path / "a.png"
+    rc, err = run(capsys, "render", scene(tmp_path), "-o", out, "-q", "--resolution", "16x12",
+                  "--aov", "depth", "--aov", "normal,primId")
+    assert rc == 0 and err == []
+    assert {p.name for p in tmp_path.glob("a.*.exr")} == {"a.depth.exr", "a.normal.exr", "a.primId.exr"}
