@@ -6,6 +6,8 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
+import os
+import re
 import signal
 import threading
 
@@ -180,7 +182,18 @@ def check_layer(path: str) -> None:
     and value-clip templates of more than MAX_CLIP_TIMES times (USD expands the template into
     every clip time while it composes the stage: 10^9 of them grow the process by 8 MB/s, inside
     one call that no signal handler can interrupt). The bytes are scanned as numbers (3 ms per
-    MB); only a layer with a template's keys is walked."""
+    MB); only a layer with a template's keys is walked. The text layers it names (sublayers,
+    references, payloads: any ``@asset@`` that is a file beginning ``#usda``) are checked too,
+    MAX_LAYERS at most; binary layers (.usdc) are not read."""
+    _check_text_layer(path, set())
+
+
+MAX_LAYERS = 1000
+_ASSET = re.compile(rb"@([^@\n]+)@")
+
+
+def _check_text_layer(path: str, seen: set) -> None:
+    seen.add(os.path.realpath(path))
     try:
         with open(path, "rb") as f:
             data = f.read()
@@ -195,6 +208,20 @@ def check_layer(path: str) -> None:
         raise SceneError(path, "", "", f"line {line}: blocks nested more than {MAX_DEPTH} deep (prims within prims)")
     if b"templateEndTime" in data:
         _check_clip_templates(path)
+    for m in _ASSET.finditer(data):
+        name = os.fsdecode(m.group(1)).strip()
+        if "://" in name or name.startswith("{") or len(seen) >= MAX_LAYERS:
+            continue
+        child = os.path.realpath(os.path.join(os.path.dirname(os.path.abspath(path)), name))
+        if child in seen or not os.path.isfile(child):
+            continue
+        try:
+            with open(child, "rb") as f:
+                text = f.read(5) == b"#usda"
+        except OSError:
+            continue
+        if text:
+            _check_text_layer(child, seen)
 
 
 def _check_clip_templates(path: str) -> None:

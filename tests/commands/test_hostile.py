@@ -281,6 +281,12 @@ def test_a_value_clip_template_of_a_billion_times_is_refused_before_usd_expands_
     refused(capsys, "render", tmp_path / "clip.usda", "-o", tmp_path / "o.png", naming=("/Model.clips", "clip times"))
 
 
+def test_the_text_layers_a_scene_names_are_checked_too(capsys, tmp_path):
+    (tmp_path / "clip.usda").write_text(CLIPS % ("1000000000", "1"))
+    (tmp_path / "root.usda").write_text('#usda 1.0\n(\n    subLayers = [@./clip.usda@]\n)\n')
+    refused(capsys, "render", tmp_path / "root.usda", "-o", tmp_path / "o.png", naming=("clip.usda:/Model.clips",))
+
+
 def test_prims_nested_deeper_than_usds_parser_can_go_are_refused(capsys, tmp_path):
     n = 100_000                                          # USD's parser: SIGSEGV
     (tmp_path / "deep.usda").write_text("#usda 1.0\n" + 'def "P"\n{\n' * n + "}\n" * n)

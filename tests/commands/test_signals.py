@@ -91,15 +91,17 @@ def test_ctrl_c_during_the_probe_leaves_nothing_and_keeps_no_answer(tmp_path):
 
 
 def test_a_signal_ends_a_long_call_into_usd(tmp_path):
-    """A clip template of 10^9 times in a sublayer (the pre-check reads only the layers named on
-    the command line): USD expands it inside one call, where Python's handlers cannot run; the
-    default actions are in place there, and the signal ends the process at once."""
-    (tmp_path / "clip.usda").write_text(
-        '#usda 1.0\ndef Xform "Model" (\n    clips = {\n        dictionary default = {\n'
-        '            string templateAssetPath = "clip.#.usda"\n            double templateStartTime = 0\n'
-        '            double templateEndTime = 1000000000\n            double templateStride = 1\n'
-        '            string primPath = "/Model"\n        }\n    }\n)\n{\n}\n')
-    (tmp_path / "root.usda").write_text('#usda 1.0\n(\n    subLayers = [@./clip.usda@]\n)\n')
+    """A clip template of 10^9 times in a binary sublayer (the pre-check reads text layers
+    only): USD expands it inside one call, where Python's handlers cannot run; the default
+    actions are in place there, and the signal ends the process at once."""
+    from pxr import Sdf
+    layer = Sdf.Layer.CreateNew(str(tmp_path / "clip.usdc"))
+    spec = Sdf.CreatePrimInLayer(layer, "/Model")
+    spec.specifier, spec.typeName = Sdf.SpecifierDef, "Xform"
+    spec.SetInfo("clips", {"default": {"templateAssetPath": "clip.#.usda", "templateStartTime": 0.0,
+                                       "templateEndTime": 1e9, "templateStride": 1.0, "primPath": "/Model"}})
+    layer.Save()
+    (tmp_path / "root.usda").write_text('#usda 1.0\n(\n    subLayers = [@./clip.usdc@]\n)\n')
     for sig in (signal.SIGINT, signal.SIGTERM):
         proc = start(["render", tmp_path / "root.usda", "-o", tmp_path / "o.png"])
         time.sleep(4)
