@@ -8,6 +8,7 @@ as docs/spec.md §5 says, `clshade:` attributes overriding them exactly. Bad inp
 SceneError naming the file, the prim and the attribute.
 
     reader.py         the stage, its settings and checked attribute reads
+    precheck.py       what USD cannot be asked (deep nesting, huge clip templates), refused first
     loader.py         the whole stage -> SceneBuffers
     mesh.py, world.py, gprims.py, instancer.py    meshes, implicit surfaces, point instancers
     lights.py         UsdLux lights             camera.py    cameras and usdview's framing
