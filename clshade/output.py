@@ -58,6 +58,19 @@ def write_atomic(path: str, write):
     if _special(target):
         write(str(target))                               # a device or FIFO: through it
         return
+    _beside(target, write)
+
+
+def replace_whole(path, write) -> None:
+    """Write one of clshade's own cache files whole or not at all: ``write(tmp)`` fills a
+    temporary beside ``path``, renamed over whatever stands at the name (a link, a FIFO or a
+    device there is replaced, never followed or written through). Raises OSError."""
+    _beside(Path(path), write)
+
+
+def _beside(target: Path, write) -> None:
+    """write(tmp) into a temporary file beside ``target``, then renamed over it; the temporary
+    is removed if anything fails."""
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(target), suffix=target.suffix, dir=target.parent)
     os.close(fd)

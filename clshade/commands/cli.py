@@ -333,6 +333,9 @@ def _on_signal(signum, frame):
     raise Terminated(signum)
 
 
+_on_signal.clshade_command = True      # usd/reader.py: a long call into USD may end the process
+
+
 def main(argv=None) -> int:
     import os
     import signal

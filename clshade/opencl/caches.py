@@ -32,13 +32,13 @@ import os
 import shutil
 import sqlite3
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..cachedir import clshade_dir, home_cache, unusable, usable
+from ..output import replace_whole
 
 MANIFEST = "pocl_manifest.json"
 SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -93,8 +93,8 @@ def _clean_sqlite(folder: Path) -> None:
         try:
             with open(f, "rb") as fh:
                 head = fh.read(len(SQLITE_MAGIC))
-            bad = f.stat().st_size > 0 and head != SQLITE_MAGIC
-            if not bad and f.stat().st_size > 0:
+            bad = bool(head) and head != SQLITE_MAGIC          # empty: pytools makes it anew
+            if not bad and head:
                 with contextlib.closing(sqlite3.connect(f"file:{f}?mode=ro", uri=True, timeout=1)) as db:
                     bad = db.execute("pragma quick_check").fetchone()[0] != "ok"
         except (OSError, sqlite3.Error):
@@ -146,10 +146,7 @@ def _manifest(caches: Caches):
             data = {k: v for k, v in (data if isinstance(data, dict) else {}).items() if Path(k).is_dir()}
             data[str(caches.pocl)] = entries
             with contextlib.suppress(OSError):
-                fd, tmp = tempfile.mkstemp(prefix=f".{MANIFEST}.", dir=caches.clshade)
-                with os.fdopen(fd, "w") as f:
-                    json.dump(data, f)
-                os.replace(tmp, path)
+                replace_whole(path, lambda tmp: Path(tmp).write_text(json.dumps(data)))
 
 
 def _verify_pocl(caches: Caches) -> int:

@@ -9,6 +9,7 @@ from ..scene import dome, fogtables
 from .layout import FogRecord, FrameParams, LightBounds, LightRecord, MaterialRecord
 from ..scene import LightModel, LightType, Projection, SceneBuffers
 from ..scene.lights import exposure_scale, light_ranges
+from ..scene.rows import row_lengths
 
 
 def saturate(a: np.ndarray, real) -> np.ndarray:
@@ -63,8 +64,7 @@ def _within_reach(rel: np.ndarray, attenuation: np.ndarray, real) -> tuple:
     without fall-off, which then acts as the directional light it nearly is)."""
     far = float(np.sqrt(np.finfo(real).max)) / 64
     with np.errstate(over="ignore", invalid="ignore"):
-        biggest = np.abs(rel).max(axis=1)
-        distance = biggest * np.linalg.norm(rel / np.maximum(biggest, 1e-300)[:, None], axis=1)
+        distance = row_lengths(rel)
         moved = distance > far
         if not np.any(moved):
             return rel, np.ones(len(rel))

@@ -35,7 +35,6 @@ import json
 import os
 import stat
 import sys
-import tempfile
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -44,6 +43,7 @@ import pyopencl as cl
 
 from . import pocl_cpu
 from .. import cachedir
+from ..output import replace_whole
 from ..errors import DeviceError
 from .programs import device_label, kernel_digest
 from .probe_children import ProbeResult, run_child, stop_children, timeout_s  # noqa: F401  (the CLI's, the tests')
@@ -135,7 +135,8 @@ def _load(ident: dict) -> dict:
     record (a list, a key missing, /dev/zero, a FIFO), which the next answer rewrites."""
     path = _record_path(ident)
     try:
-        if not stat.S_ISREG(os.stat(path).st_mode) or os.stat(path).st_size > RECORD_MAX_BYTES:
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > RECORD_MAX_BYTES:
             return {}
         rec = json.loads(path.read_text())
     except (OSError, ValueError, UnicodeDecodeError):
@@ -162,13 +163,8 @@ def _store(ident: dict, results: dict) -> None:
     """The record, written whole (a temporary file renamed over whatever is there, a FIFO or
     device included: it is clshade's own file)."""
     text = json.dumps({"identity": ident, "results": results, "check": _check(ident, results)}, indent=1)
-    path = _record_path(ident)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
+        replace_whole(_record_path(ident), lambda tmp: Path(tmp).write_text(text))
     except OSError:
         pass                       # a read-only cache: probe again next time
 

@@ -18,6 +18,7 @@ import numpy as np
 from ..scene import dome
 from ..scene.fogtables import table_range
 from ..scene.lights import light_ranges, material_ranges
+from ..scene.rows import row_lengths
 from .raster import rasterize
 from .texture import slot_values
 from ..scene.textures import TextureSlot, srgb_encode
@@ -28,18 +29,9 @@ BIG = np.finfo(np.float64).max
 A_CAP = 1e30                 # the factor A of textured Gouraud and flat shading saturates here
 
 
-def _length(x: np.ndarray, keepdims: bool = False) -> np.ndarray:
-    """|x| of each row, scaled by its largest component first, so that a row of 1e200 does not
-    overflow in its squares (a light 10^200 away is still in a direction)."""
-    big = np.abs(x).max(axis=-1, keepdims=True)
-    safe = np.where(big > 0, big, 1.0)
-    length = big * np.linalg.norm(x / safe, axis=-1, keepdims=True)
-    return length if keepdims else length[..., 0]
-
-
 def _unit(x: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     """Rows of x normalised; rows of zero (or non-finite) length take the fallback."""
-    length = _length(x, keepdims=True)
+    length = row_lengths(x, keepdims=True)
     ok = (length > 0) & np.isfinite(length)
     return np.where(ok, x / np.where(ok, length, 1.0), fallback)
 
@@ -92,7 +84,7 @@ def lighting(p, n, v, m_amb, m_diff, m_spec, m_emi, m_shi, scene: SceneBuffers,
             r = np.zeros(len(p))
         else:
             to_light = s_pos - p
-            r = _length(to_light)
+            r = row_lengths(to_light)
             l = _unit(to_light, n)
 
         # distance attenuation (positional lights); a zero denominator saturates

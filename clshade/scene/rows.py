@@ -1,4 +1,6 @@
-"""Rows of arrays: the distinct rows of a table, fast (the loader splits a mesh's vertices by them)."""
+"""Rows of arrays: the distinct rows of a table, fast (the loader splits a mesh's vertices by
+them), and the lengths of rows of vectors without overflow (the reference and the packing of
+far lights)."""
 
 from __future__ import annotations
 
@@ -27,3 +29,12 @@ def unique_rows(a: np.ndarray) -> tuple:
         return uniq.view(np.float64).reshape(-1, 2), inverse.ravel()
     uniq, inverse = np.unique(a, axis=0, return_inverse=True)
     return uniq, inverse.ravel()
+
+
+def row_lengths(x: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """|x| of each row, scaled by its largest component first, so that a row of 1e200 does not
+    overflow in its squares (a light 10^200 away is still in a direction)."""
+    big = np.abs(x).max(axis=-1, keepdims=True)
+    safe = np.where(big > 0, big, 1.0)
+    length = big * np.linalg.norm(x / safe, axis=-1, keepdims=True)
+    return length if keepdims else length[..., 0]

@@ -7,7 +7,6 @@ from __future__ import annotations
 import hashlib
 import io
 import os
-import tempfile
 import warnings
 from collections import OrderedDict
 
@@ -15,6 +14,7 @@ import numpy as np
 from pxr import Ar
 
 from .. import cachedir
+from ..output import replace_whole
 from ..scene.textures import mip_chain, srgb_decode
 from ..scene import limits
 from .reader import Reader
@@ -92,10 +92,10 @@ def _decode(path: str, budget: list):
         with Image.open(io.BytesIO(blob)) as im:
             if im.width * im.height > MAX_TEXTURE_PIXELS:
                 raise OSError(f"{im.width}x{im.height} is too large")
-            need = budget[0] + im.width * im.height * limits.BYTES_PER_TEXEL
-            if need > limits.budget_bytes():
+            need, room = budget[0] + im.width * im.height * limits.BYTES_PER_TEXEL, limits.budget_bytes()
+            if need > room:
                 raise OverBudget(f"{im.width}x{im.height}: {need / limits.GIB:.3g} GiB with the images before it, "
-                                 f"more than the {limits.budget_bytes() / limits.GIB:.3g} GiB budget")
+                                 f"more than the {room / limits.GIB:.3g} GiB budget")
             budget[0] = need
             eight_bit_rgb = im.mode in ("RGB", "RGBA", "P", "PA", "CMYK", "YCbCr")
             if im.mode.startswith("I;16") or im.mode == "I":
@@ -130,8 +130,7 @@ def _disk_levels(path: str, rgba8: np.ndarray, decode: bool) -> list:
     DISK_CACHE_BYTES). Level 0 is the image itself."""
     base = rgba8[::-1]                               # a view: the texels are copied once, into the scene's buffer
     digest = _DIGESTS.get(path)
-    folder = cachedir.clshade_dir() / "mips"
-    file = folder / f"{digest}.{int(decode)}.{base.shape[0]}x{base.shape[1]}.npy"
+    file = cachedir.clshade_dir() / "mips" / f"{digest}.{int(decode)}.{base.shape[0]}x{base.shape[1]}.npy"
     shapes = [(h, w) for h, w in _level_shapes(*base.shape[:2])][1:]
     if digest is not None and file.is_file():
         try:
@@ -143,7 +142,7 @@ def _disk_levels(path: str, rgba8: np.ndarray, decode: bool) -> list:
             pass                                     # damaged: built again and rewritten
     levels = [base] + mip_chain(base, decode)[1:]
     if digest is not None:
-        _keep(folder, file, np.concatenate([x.ravel() for x in levels[1:]]) if len(levels) > 1 else np.zeros(0, np.uint8))
+        _keep(file, np.concatenate([x.ravel() for x in levels[1:]]) if len(levels) > 1 else np.zeros(0, np.uint8))
     return levels
 
 
@@ -156,14 +155,13 @@ def _level_shapes(h: int, w: int) -> list:
     return shapes
 
 
-def _keep(folder, file, flat: np.ndarray) -> None:
+def _keep(file, array: np.ndarray) -> None:
+    """``array`` as ``file`` in the mips folder (whole or not at all), the oldest files removed
+    past DISK_CACHE_BYTES (not the temporaries, dot-named, that other processes are writing)."""
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{file.name}.", dir=folder)
-        with os.fdopen(fd, "wb") as f:
-            np.save(f, flat, allow_pickle=False)
-        os.replace(tmp, file)
-        kept = sorted(folder.glob("*.npy"), key=lambda p: p.stat().st_mtime)
+        replace_whole(file, lambda tmp: np.save(tmp, array, allow_pickle=False))
+        kept = sorted((p for p in file.parent.glob("*.npy") if not p.name.startswith(".")),
+                      key=lambda p: p.stat().st_mtime)
         total = sum(p.stat().st_size for p in kept)
         while kept and total > DISK_CACHE_BYTES:
             total -= kept[0].stat().st_size
@@ -200,7 +198,7 @@ def _histogram(path: str, rgba: np.ndarray) -> np.ndarray:
     flat = rgba.reshape(-1, 4)
     hist = np.stack([np.bincount(flat[:, ch], minlength=256) for ch in range(4)]).astype(np.int64)
     if digest is not None:
-        _keep(file.parent, file, hist)
+        _keep(file, hist)
     return hist
 
 

@@ -54,7 +54,7 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
     stage, composition = _stage(path, session_layer, mask, tuple(variants), cache)
     clock.lap("open the stage")
     rd = Reader(path, time_code(stage, time))
-    composition = [c for c in composition if not (".mtlx" in c and _have_materialx())]
+    composition = _without_mtlx_notes(composition)
     if composition:
         first = composition[0].split(" -- ")[1] if " -- " in composition[0] else composition[0]
         rd.summary(f"USD composition warnings: {len(composition)}, the first: {first[:200]}")
@@ -89,7 +89,7 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
 
     diagnostics = [" ".join(d.commentary.split()) for d in collector.TakeUncoalescedDiagnostics()]
     del collector
-    diagnostics = [d for d in diagnostics if not (".mtlx" in d and _have_materialx())]   # read by usd/mtlx.py
+    diagnostics = _without_mtlx_notes(diagnostics)
     if diagnostics:
         rd.summary(f"USD warnings while reading: {len(diagnostics)}, the first: {diagnostics[0][:200]}")
     if not any(m.vertex_color for m in materials):
@@ -241,6 +241,14 @@ class Progress:
     def close(self):
         if self.bar is not None:
             self.bar.close()
+
+
+def _without_mtlx_notes(lines: list) -> list:
+    """USD's lines without those about .mtlx files, where the MaterialX library reads them
+    (usd/mtlx.py: usd-core cannot compose them)."""
+    if not any(".mtlx" in line for line in lines) or not _have_materialx():
+        return lines
+    return [line for line in lines if ".mtlx" not in line]
 
 
 def _have_materialx() -> bool:

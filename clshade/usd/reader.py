@@ -172,9 +172,12 @@ def open_stage(path: str, session_layer: str | None = None, mask=()):
 def signals_end_the_process():
     """Inside one long call into USD, Python's signal handlers cannot run until it returns: the
     default actions of SIGINT, SIGTERM and SIGHUP are restored meanwhile, so a signal ends the
-    process there (with its status, 130, 143 or 129) instead of waiting. Only on the main thread,
-    and only while a stage is opened (no output is being written then)."""
-    if threading.current_thread() is not threading.main_thread():
+    process there (with its status, 130, 143 or 129) instead of waiting. Only in the clshade
+    command (whose SIGINT handler says so: ``clshade_command``), not in a library's caller (a
+    notebook's interrupt must not kill its kernel); on the main thread, and only while a stage is
+    opened (no output is being written then)."""
+    if threading.current_thread() is not threading.main_thread() \
+            or not getattr(signal.getsignal(signal.SIGINT), "clshade_command", False):
         yield
         return
     names = [n for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]

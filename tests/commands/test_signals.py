@@ -109,3 +109,12 @@ def test_a_signal_ends_a_long_call_into_usd(tmp_path):
         proc.communicate(timeout=20)
         assert proc.returncode == -sig                   # the shell reports 128 + sig
         assert not (tmp_path / "o.png").exists()
+
+
+def test_a_library_caller_keeps_its_own_signal_handlers():
+    """From Python (a notebook, a test harness) a stage opens under the caller's handlers: its
+    interrupt stays a KeyboardInterrupt, never the default action that would end the kernel."""
+    from clshade.usd.reader import signals_end_the_process
+    before = signal.getsignal(signal.SIGINT)
+    with signals_end_the_process():
+        assert signal.getsignal(signal.SIGINT) is before
