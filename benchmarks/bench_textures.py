@@ -10,7 +10,6 @@ a 2048 x 2048 8-bit RGB image with its mip chain (22 MB in RGBA8), uploaded once
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 import time
@@ -19,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from make_benchmark_scene import add_arguments, load as benchmark_scene  # noqa: E402
+from make_benchmark_scene import from_command_line  # noqa: E402
 from clshade.opencl.renderer import Renderer  # noqa: E402
 from clshade.scene import ShadingMode  # noqa: E402
 from clshade.scene.textures import TextureFilter  # noqa: E402
@@ -36,11 +35,7 @@ def image_2048() -> np.ndarray:
 
 
 def main():
-    p = argparse.ArgumentParser()
-    add_arguments(p)
-    a = p.parse_args()
-    w, h = (int(x) for x in a.resolution.split("x"))
-    scene = benchmark_scene(a.scene, (w, h))
+    a, scene, (w, h) = from_command_line(__doc__)
     t = time.perf_counter()
     tex = single_texture(image_2048(), len(scene.mat_diffuse))
     build_s = time.perf_counter() - t

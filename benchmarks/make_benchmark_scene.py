@@ -28,6 +28,16 @@ def add_arguments(p, repeat: int = 5):
     p.add_argument("--repeat", type=int, default=repeat)
 
 
+def from_command_line(doc: str = "", repeat: int = 5):
+    """(arguments, the benchmark scene at their resolution, (width, height)) of a frame benchmark."""
+    import argparse
+    p = argparse.ArgumentParser(description=doc)
+    add_arguments(p, repeat)
+    a = p.parse_args()
+    w, h = (int(x) for x in a.resolution.split("x"))
+    return a, load(a.scene, (w, h)), (w, h)
+
+
 def load(path=DEFAULT, resolution=(1920, 1080)):
     """The benchmark scene as SceneBuffers, built first if the file is missing."""
     from clshade import usd

@@ -44,7 +44,8 @@ def camera(stage, rs, eye, target, focal=35.0, clipping=(0.1, 100.0)):
     return cam
 
 
-def material(stage, path, diffuse, specular=(0.0, 0.0, 0.0), roughness=0.5, emissive=(0, 0, 0), shininess=None):
+def material(stage, path, diffuse, specular=(0.0, 0.0, 0.0), roughness=0.5, emissive=(0, 0, 0), shininess=None,
+             opacity=None):
     mat = UsdShade.Material.Define(stage, path)
     sh = UsdShade.Shader.Define(stage, f"{path}/Surface")
     sh.CreateIdAttr("UsdPreviewSurface")
@@ -53,6 +54,8 @@ def material(stage, path, diffuse, specular=(0.0, 0.0, 0.0), roughness=0.5, emis
     sh.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*specular))
     sh.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(roughness)
     sh.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*emissive))
+    if opacity is not None:                                  # below 1: blended (docs/spec.md §8)
+        sh.CreateInput("opacity", Sdf.ValueTypeNames.Float).Set(opacity)
     mat.CreateSurfaceOutput().ConnectToSource(sh.ConnectableAPI(), "surface")
     if shininess is not None:
         mat.GetPrim().CreateAttribute("clshade:shininess", Sdf.ValueTypeNames.Float).Set(shininess)
@@ -377,6 +380,8 @@ def carousel(frames=48):
 
 
 if __name__ == "__main__":
+    from make_glass import glass                 # (beside this file: it uses the helpers above)
+    glass()
     carousel()
     textured()
     city_street()

@@ -15,8 +15,13 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..scene import (CullStyle, Display, FogDistance, FogEvaluation, FogMode, LightModel, Material, SceneBuffers,
                      ShadingMode, check_resolution, cull_style_from_name, enum_from_name, fogtables)
+from ..scene.buffers import MAX_LAYERS
+from ..scene.enums import Transparency
+from ..scene.samples import check_samples
 from ..scene.textures import TextureFilter, mean_slot_warnings
 
 
@@ -114,6 +119,27 @@ def _bool(value):
     raise ValueError(f"expected True or False, got {value!r}")
 
 
+def _samples(value):
+    if isinstance(value, bool) or not isinstance(value, (int, str, np.integer)):
+        raise ValueError(f"expected a sample count, got {value!r}")
+    try:
+        n = int(value)
+    except ValueError:
+        raise ValueError(f"expected a sample count, got {value!r}") from None
+    return check_samples(n)
+
+
+def _transparency(value):
+    """exact | layers=N (1 <= N <= MAX_LAYERS): (Transparency, layers)."""
+    text = str(value).strip().lower()
+    if text == "exact":
+        return Transparency.EXACT, 0
+    name, sep, count = text.partition("=")
+    if name == "layers" and sep and count.isdigit() and 1 <= int(count) <= MAX_LAYERS:
+        return Transparency.LAYERS, int(count)
+    raise ValueError(f"{value!r} is not 'exact' or 'layers=N' with N from 1 to {MAX_LAYERS}")
+
+
 def _camera(value):
     text = str(value)
     if not text or text != text.strip() or any(c in text for c in "\n\r\t\0"):
@@ -163,6 +189,10 @@ OPTIONS = (
                                                 "step (also clshade:lightCull)", "optional-bool"),
     Option("texture_filter", "--texture-filter", _enum(TextureFilter),
            "nearest | bilinear | trilinear (default: trilinear, with mipmaps)"),
+    Option("samples", "--samples", _samples, "coverage samples per pixel, anti-aliasing: 1 | 4 | 8 | 16 "
+                                             "(default 1; clshade record: 4, as Storm)"),
+    Option("transparency", "--transparency", _transparency,
+           "translucent surfaces: exact (every layer, sorted per pixel; the default) | layers=N (the nearest N)"),
     Option("variants", "--variant", _variants, "select variant NAME of variant set SET wherever it appears "
                                                "(repeatable)", "append"),
     Option("purposes", "--purposes", _purposes, "purposes drawn besides default, comma- or space-separated "
@@ -193,6 +223,8 @@ class Options:
     display: Display | None = None
     light_cull: bool | None = None
     texture_filter: TextureFilter | None = None
+    samples: int | None = None
+    transparency: tuple | None = None      # (Transparency, layers)
     variants: tuple = ()
     purposes: tuple = ("proxy",)
     cull_style: CullStyle = CullStyle.BACK_UNLESS_DOUBLE_SIDED
@@ -297,9 +329,11 @@ def apply_overrides(scene: SceneBuffers, o: Options) -> SceneBuffers:
     if "mode" in fog and f.mode != FogMode.NONE and not params_given and not f.authored:
         # fog switched on with no parameters anywhere: fitted to the scene (docs/spec.md §5)
         scene = scene.with_settings(fog=fogtables.fitted_fog(f, scene.camera, scene.positions))
-    for name in ("exposure", "display", "texture_filter", "light_cull"):
+    for name in ("exposure", "display", "texture_filter", "light_cull", "samples"):
         if getattr(o, name) is not None:
             scene = scene.with_settings(**{name: getattr(o, name)})
+    if o.transparency is not None:
+        scene = scene.with_settings(transparency=o.transparency[0], transparency_layers=o.transparency[1])
     scene = scene.with_cull_style(o.cull_style)
     extra = mean_slot_warnings(scene)
     return dataclasses.replace(scene, warnings=scene.warnings + extra) if extra else scene

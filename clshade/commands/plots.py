@@ -62,7 +62,8 @@ def error_vs_time(rows, front_rms, front_max, scene: SceneBuffers, path: str):
     fig = _figure(figsize=(15, 5.8), dpi=110)
     grid = fig.add_gridspec(1, 3, width_ratios=[1, 1, 0.55])
     axes = [fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])]
-    colors = {"flat": "tab:red", "gouraud": "tab:orange", "phong": "tab:blue", "authored": "tab:green"}
+    colors = {"flat": "tab:red", "gouraud": "tab:orange", "phong": "tab:blue", "authored": "tab:green",
+              "samples": "tab:purple", "transparency": "tab:brown"}    # the last two: edges' / layers' error
     number = {r["config"]: i + 1 for i, r in enumerate(rows)}
     on_front = {r["config"] for r in front_rms}
     for ax, key, front, title in ((axes[0], "error_rms", front_rms, "RMS error"),

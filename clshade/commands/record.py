@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import SceneError
 from ..scene import Display, Material
-from .options import Options, _camera, _purposes
+from .options import OPTIONS, Options, _argparse_type, _camera, _purposes
 
 COMPLEXITIES = {"low": 0, "medium": 1, "high": 2, "veryhigh": 3}      # Storm's refine levels
 COLOR_CORRECTION = ("disabled", "sRGB", "openColorIO")
@@ -61,6 +61,9 @@ def add_parser(sub):
     r.add_argument("--traceFormat", choices=("chrome", "trace"), help="accepted")
     r.add_argument("--memstats", action="store_true", help="accepted")
     r.add_argument("--device", help="OpenCL device (clshade's own option)")
+    r.add_argument("--samples", type=_argparse_type(next(o for o in OPTIONS if o.name == "samples")), default=4,
+                   help="coverage samples per pixel, 1 | 4 | 8 | 16 (clshade's own option; default 4, as Storm's "
+                        "multisampling)")
     r.add_argument("-q", "--quiet", action="store_true", help="print nothing but warnings and errors")
     from .render import add_farm_options
     add_farm_options(r)
@@ -81,7 +84,7 @@ def options_of(args) -> Options:
                    display=display, camera_light="off" if args.disableCameraLight else "on",
                    image_width=max(args.imageWidth, 1), framing="usdrecord", fallback_material=RECORD_FALLBACK,
                    session_layer=args.sessionLayer, mask=mask,
-                   render_settings=args.renderSettingsPrimPath or _pass_settings(args))
+                   render_settings=args.renderSettingsPrimPath or _pass_settings(args), samples=args.samples)
 
 
 def _pass_settings(args) -> str | None:

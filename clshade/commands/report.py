@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..scene import fogtables
+from . import report_coverage
 from ..reference import shading as reference
 from ..scene.generate import sphere_scene
 from ..output import write_atomic
@@ -168,8 +169,10 @@ def measure(renderer, scene: SceneBuffers, config: Config, exact: _Exact, timing
 
 
 def pareto(rows: list[dict], key: str = "error_rms") -> list[dict]:
-    """The configurations that no other beats on both time and error."""
+    """The shading configurations that no other beats on both time and error (the coverage and
+    transparency rows measure their error over other pixels: report_coverage.py)."""
     front, best = [], math.inf
+    rows = [r for r in rows if r.get("shading") not in report_coverage.GROUPS]
     for r in sorted(rows, key=lambda r: (r["frame_median_ms"], r[key])):
         if r[key] < best:
             front.append(r)
@@ -239,6 +242,7 @@ def run(scene: SceneBuffers, renderer, *, configs=None, sweep=True, sweep_rings=
         rows.append(measure(renderer, scene, c, exact, timing, keep_images=True))
         if progress:
             progress()
+    rows += report_coverage.rows(renderer, scene, timing)       # samples at the edges, translucent layers
     sweep_rows = tessellation_sweep(renderer, sweep_rings, light_model=scene.settings.light_model,
                                     timing=timing, progress=progress) if sweep else []
     return {"rows": rows, "sweep": sweep_rows, "seconds": time.perf_counter() - t0, "timing": timing,
@@ -268,7 +272,7 @@ def write(result: dict, scene: SceneBuffers, out_dir: str, renderer) -> list[str
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rows = sorted(result["rows"], key=lambda r: r["frame_median_ms"])
-    front = {r["config"] for r in pareto(rows)}
+    front = {r["config"] for r in pareto(rows)}      # (shading rows only: the others measure other pixels)
     written = []
 
     # every file written whole, and only the files this report writes (the folder may hold others)
@@ -295,7 +299,10 @@ def write(result: dict, scene: SceneBuffers, out_dir: str, renderer) -> list[str
                        f"about {result['timing'].seconds:g} s of them; the median is reported",
             "exact": "float64 reference, Phong, exact per-pixel fog" + (
                 ", textures as their footprint mean (16x16 bilinear lookups per pixel)" if has_textures(scene) else "")
-            + ", on each configuration's own visibility buffer"}
+            + ", on each configuration's own visibility buffer; the sample counts' rows: the box-filtered, "
+            "depth-sorted image (analytic or 32x32-supersampled coverage) over the edge pixels; the transparency "
+            "rows: the pixel centres' sorted composite, over the pixels no silhouette crosses",
+            "coverage_note": report_coverage.too_large(scene)}
     clean = lambda r: {k: v for k, v in r.items() if not k.startswith("_")}  # noqa: E731
     doc = {**meta, "configurations": [clean(r) | {"pareto": r["config"] in front} for r in rows],
            "tessellation_sweep": [clean(r) for r in result["sweep"]], "dome_irradiance": result.get("dome")}
@@ -314,6 +321,7 @@ def markdown(rows, front, sweep, meta, heat) -> str:
              + ", ".join(f"{v} {k}" for k, v in meta["lights"].items() if v) + f", fog {meta['fog']}",
              f"- exact image: {meta['exact']}",
              f"- cost: {meta['repeats']}; compile time apart",
+             *([f"- {meta['coverage_note']}"] if meta.get("coverage_note") else []),
              "- error: over covered pixels and channels, in 8-bit steps against the unquantised exact value "
              "(rounding to 8 bits alone gives up to 0.5)",
              "- ★ = on the Pareto front (no configuration is both faster and more accurate, by RMS error)", "",

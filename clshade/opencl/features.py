@@ -18,7 +18,7 @@ from ..scene.fogtables import resolved_table_size
 from ..scene.lights import light_ranges
 from ..scene.textures import TextureFilter, TextureSlot
 from ..scene import (Display, FogEvaluation, FogMode, LightModel, LightType, Projection, SceneBuffers,
-                    ShadingMode)
+                    ShadingMode, Transparency)
 
 TILE = 16  # rasterizer tile edge in pixels (work-group of TILE x TILE)
 
@@ -63,6 +63,10 @@ class FeatureSet:
     shininess_set: tuple = ()                  # else the materials' 2-4 integer exponents, each compiled
     spot_exponent_int: int = 0                 # the one every spot light shares, 0 = none
     dome: bool = False                         # textured dome lights: diffuse light by normal (scene/dome.py)
+    samples: int = 1                           # coverage samples per pixel (scene/samples.py)
+    blend: bool = False                        # translucent triangles, composited in depth order
+    layers: int = 0                            # translucent layers kept (0: every one, up to MAX_LAYERS)
+    cut_textures: bool = True                  # some textured opacity has a threshold (a cut-out)
 
     @property
     def num_lights(self) -> int:
@@ -80,7 +84,8 @@ class FeatureSet:
     @property
     def cutouts(self) -> bool:
         """Opacity cut-outs: the visibility is peeled where a cut-out pixel won (renderer.py)."""
-        return not self.specialized or (self.textures and TextureSlot.OPACITY in self.texture_slots)
+        return not self.specialized or (self.textures and TextureSlot.OPACITY in self.texture_slots
+                                        and self.cut_textures)
 
     @property
     def modulate(self) -> bool:
@@ -127,7 +132,7 @@ class FeatureSet:
                  "two_sided": self.two_sided, "fog_table": self.needs_fog_table,
                  "vertex_fog": self.needs_vertex_fog, "fog": self.fog_mode != FogMode.NONE,
                  "exposure": self.exposure, "textures": self.textures, "light_culling": self.light_ranges,
-                 "dome": self.dome,
+                 "dome": self.dome, "samples": self.samples > 1, "blending": self.blend,
                  "cluster_culling": self.cluster_cull}
         for slot in TextureSlot:
             flags[f"texture_{slot.name.lower()}"] = self.textures and slot in self.texture_slots
@@ -190,6 +195,11 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
     textured_shininess = TextureSlot.SHININESS in slots
     shininess = 0 if textured_shininess else shared_int_exponent(scene.mat_shininess[lit])
     shininess_set = () if textured_shininess else int_exponent_set(scene.mat_shininess[lit])
+    blend = bool(scene.translucent_triangles().any())
+    textured_opacity = TextureSlot.OPACITY in slots
+    cut_textures = textured_opacity and bool((~scene.textures.blended_materials()[used]
+                                              & (scene.textures.mat_slots[used, TextureSlot.OPACITY] >= 0)).any())
+    samples = int(s.samples)
     return FeatureSet(
         light_counts=scene.light_counts(),
         attenuation=bool(len(atten) and np.any(atten != np.array([1, 0, 0], np.float32))),
@@ -215,7 +225,10 @@ def features_of(scene: SceneBuffers, precision: str = "single", specialize: bool
         shininess_set=shininess_set if specialize else (),
         spot_exponent_int=shared_int_exponent(scene.light_spot_exponent[scene.light_type == LightType.SPOT])
         if specialize else 0,
-        light_tiles=culled and specialize and ShadingMode.PHONG in modes
+        samples=samples, blend=blend, cut_textures=cut_textures,
+        layers=int(s.transparency_layers) if blend and s.transparency == Transparency.LAYERS else 0,
+        # the tiles' depth ranges come from one opaque plane: only where that is every surface
+        light_tiles=culled and specialize and ShadingMode.PHONG in modes and samples == 1 and not blend
         and scene.camera.projection == Projection.PERSPECTIVE and os.environ.get("CLSHADE_LIGHT_TILES", "1") != "0",
         cluster_cull=specialize and scene.camera.projection == Projection.PERSPECTIVE
         and not bool(np.all(scene.tri_double_sided)) and os.environ.get("CLSHADE_CLUSTER_CULL", "1") != "0",
@@ -250,6 +263,10 @@ def defines(fs: FeatureSet) -> dict:
     d = {"TILE": str(TILE), **light_defines(fs)}
     if fs.double:
         d["CLS_DOUBLE"] = "1"
+    if fs.samples > 1:              # left out at one sample: today's build, no sample loop
+        d["SAMPLES"] = str(fs.samples)
+    if fs.blend:                    # left out without translucency: no blending code
+        d["BLEND"] = "1"
     if fs.specialized:
         d.update({
             "HAS_ATTENUATION": b(fs.attenuation), "HAS_LIGHT_AMBIENT": b(fs.light_ambient),
@@ -297,13 +314,17 @@ STAGE_DEFINES = {
     "transform": ("CLS_DOUBLE",),
     "clear": (),
     "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT",      # which used-marks it writes
-                                 "CLUSTER_CULL"),
+                                 "CLUSTER_CULL", "BLEND"),
     "bin": ("TILE",),
-    "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT"),
+    "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT", "BLEND"),
     "light_tiles": ("TILE", "CLS_DOUBLE", "MASK_WORDS"),
     "clusters": ("CLS_DOUBLE", "TWO_SIDED"),
     "aov": ("CLS_DOUBLE", "PROJECTION"),
 }
+
+# Defines of the frame rather than the scene, read by these stages only (the light and fog
+# stages, which take every other define, are not rebuilt for another sample count).
+FRAME_DEFINES = {"SAMPLES": ("shade",), "BLEND": ("setup", "raster", "shade")}
 
 
 # The stages that compute colours flush denormal floats to zero (docs/NOTES.md): a term
@@ -319,5 +340,8 @@ def stage_options(fs: FeatureSet, stage: str) -> tuple:
     keep = STAGE_DEFINES.get(stage)
     if keep is not None:
         d = {k: v for k, v in d.items() if k in keep}
+    for name, readers in FRAME_DEFINES.items():
+        if stage not in readers:
+            d.pop(name, None)
     flush = ("-cl-denorms-are-zero",) if stage in FLUSH_DENORMALS else ()
     return tuple(f"-D{k}={v}" for k, v in sorted(d.items())) + flush

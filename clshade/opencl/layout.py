@@ -44,6 +44,7 @@ class MaterialRecord:
     EMISSIVE = 9
     SHININESS = 12
     VERTEX_COLOR = 13      # 1: ambient and diffuse come from the vertex colours
+    OPACITY = 14           # alpha of a blended surface (1: opaque)
     STRIDE = 16
 
 

@@ -32,6 +32,7 @@ def pack_materials(scene: SceneBuffers, real) -> np.ndarray:
     m[:, R.EMISSIVE:R.EMISSIVE + 3] = scene.mat_emissive
     m[:, R.SHININESS] = scene.mat_shininess
     m[:, R.VERTEX_COLOR] = scene.mat_vertex_color
+    m[:, R.OPACITY] = scene.opacity()
     return saturate(m, real)
 
 

@@ -18,15 +18,17 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyopencl as cl
 
-from . import caches, probe, stages
+from . import caches, planes, probe, stages
 from .upload import FrameBuffers, upload
 from .devices import choose_device
 from .features import FeatureSet, features_of
 from .programs import Programs
 from .stages import StageContext
 from ..scene import SceneBuffers, ShadingMode
+from ..scene.samples import sample_offsets
 
 MAX_PEELS = 8          # opacity cut-outs seen through: at most this many layers per pixel
+ALL_ONES = 0xFFFFFFFFFFFFFFFF   # a peeling floor that takes every word
 STATES_KEPT = 16       # frame states (a feature set, width, size, triangle count) kept per Renderer
 
 
@@ -131,6 +133,7 @@ class Renderer:
         if precision == "double" and not self.fp64:
             raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
         fs = features_of(scene, precision, specialize)
+        planes.check_frame_memory(fs, scene, self.device)
         lanes = self.lanes(fs.double, generic=not fs.specialized)
         compile0 = self.programs.compile_s
         t0 = time.perf_counter()
@@ -267,30 +270,54 @@ class Renderer:
             return out
 
         clip = stage("transform", stages.transform)
-        vis = stage("clear", stages.clear_visibility)
-        floor = stages.peel_floor(ctx) if fs.cutouts else None
-        used = stages.used_marks(ctx)             # what the lighting stages need
+        vis = stage("clear", planes.planes, "vis_packed", 0)          # a plane per coverage sample
+        # the peeling floor (the cut-outs'; with blending, the build reads one in every pass)
+        floor = planes.planes(ctx, "floor", ALL_ONES) if fs.cutouts or fs.blend else None
+        # what the lighting stages need (with blending, every vertex and face: the translucent
+        # layers are rasterized after the lighting)
+        used = stages.used_marks(ctx) if not fs.blend else (None, None)
         passes = []
-        for peel in range(MAX_PEELS + 1):
+
+        def rasterize(s, into, below, layer_pass=0):
             # setup rasterizes the small triangles too; the tiles take the larger pieces
-            large, n_large = stage("setup", stages.setup_triangles, clip, self._setup_size[fs.double], vis,
-                                   state.large_cap, floor, used)
+            large, n_large = stage("setup", stages.setup_triangles, clip, self._setup_size[fs.double], into,
+                                   state.large_cap, below, used, offsets[s], layer_pass)
             gate.open()
-            passes.append(stage("raster", stages.bin_and_rasterize, large, n_large, state.large_cap, vis, floor,
+            passes.append(stage("raster", stages.bin_and_rasterize, large, n_large, state.large_cap, into, below,
                                 0 if state.chunked else state.pair_cap))
-            # cut-out pixels lose their word (the background, after the last pass)
-            n_cut = stage("cutout", stages.cutout, clip, vis, floor) if fs.cutouts else 0
-            stats["peels"] = peel
-            if n_cut == 0:
-                break
+
+        offsets = sample_offsets(fs.samples)
+        for s in range(fs.samples):
+            for peel in range(MAX_PEELS + 1):
+                rasterize(s, vis.views[s], floor.views[s] if floor else None)
+                # cut-out pixels lose their word (the background, after the last pass)
+                n_cut = stage("cutout", stages.cutout, clip, vis.views[s], floor.views[s]) if fs.cutouts else 0
+                stats["peels"] = max(stats.get("peels", 0), peel)
+                if n_cut == 0:
+                    break
         stats["small_area"] = ds.small_area
         table = stage("fog_table", stages.fog_table) if fs.needs_fog_table and fs.fog_table_size else None
         vfog = stage("vertex_fog", stages.vertex_fog, table) if fs.needs_vertex_fog else None
         vcolor = stage("light_vertices", stages.light_vertices, used[0]) if fs.needs_vertex_lighting else None
         fcolor = stage("light_faces", stages.light_faces, used[1]) if fs.needs_face_lighting else None
-        tiles = stage("light_tiles", stages.light_tiles, vis) if fs.light_tiles else None
-        rgba, color = stage("shade", stages.shade, vis, vcolor, fcolor, table, vfog, clip, store_float, tiles)
-        return rgba, color, vis, passes
+        tiles = stage("light_tiles", stages.light_tiles, vis.buffer) if fs.light_tiles else None
+        accum = None
+        if fs.blend:
+            accum = planes.layer_accumulator(ctx)
+            below, into = planes.planes(ctx, "layer_b", ALL_ONES), planes.planes(ctx, "layer_a", 0)
+            limit = fs.layers or planes.MAX_LAYERS        # the bound: farther layers are left out
+            for k in range(limit):            # front to back: each layer behind the one before
+                planes.copy_planes(ctx, vis, into)
+                for s in range(fs.samples):
+                    rasterize(s, into.views[s], below.views[s], layer_pass=1)
+                found = stage("blend", planes.blend_layer, vis, into, accum, vcolor, fcolor, table, vfog, clip)
+                stats["layers"], stats["layer_samples_left"] = k + (found > 0), found if k + 1 == limit else 0
+                if not found:
+                    break
+                below, into = into, below
+        rgba, color = stage("shade", stages.shade, vis.buffer, vcolor, fcolor, table, vfog, clip, store_float, tiles,
+                            vis.plane, accum)
+        return rgba, color, vis.buffer, passes
 
     def _read_aovs(self, frame: Frame, ds, vis):
         h, w = ds.height, ds.width

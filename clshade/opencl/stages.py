@@ -142,18 +142,22 @@ def cluster_bounds(ctx: StageContext) -> cl.Buffer:
 
 
 def setup_triangles(ctx: StageContext, clip: cl.Buffer, record_size: int, vis: cl.Buffer, cap: int,
-                    floor=None, used=(None, None)) -> tuple[cl.Buffer, Count]:
+                    floor=None, used=(None, None), sample=(0, 0), layer_pass: int = 0) -> tuple[cl.Buffer, Count]:
     """Clip, cull and set up every triangle; the small ones are rasterized into ``vis`` at
-    once, and the drawn ones marked in ``used`` (used_marks). Returns (the buffer of the larger
-    pieces, room for ``cap``; their number, which may exceed cap: the frame then runs again with
-    more room, and the small triangles' max is idempotent)."""
+    once, and the drawn ones marked in ``used`` (used_marks). ``sample``: the coverage sample's
+    offset from the pixel centre in sub-pixels (scene/samples.py); ``layer_pass`` with blending:
+    0 the opaque triangles, 1 the translucent ones. Returns (the buffer of the larger pieces,
+    room for ``cap``; their number, which may exceed cap: the frame then runs again with more
+    room, and the small triangles' max is idempotent)."""
     large = ctx.buffers.get("large", record_size * cap)
     n_large = ctx.buffers.get("n_large", 4)
     cl.enqueue_fill_buffer(ctx.queue, n_large, np.int32(0), 0, 4)
     ctx.run("setup", "setup_triangles", _lanes(ctx.scene.nt, ctx.scene.lanes), (LOCAL_1D,),
             clip=clip, large=large, n_large=n_large, vis=vis, peel_floor=_or_dummy(ctx, floor),
             vertex_used=_or_dummy(ctx, used[0]), tri_used=_or_dummy(ctx, used[1]),
-            marks=np.int32((used[0] is not None) | (used[1] is not None) << 1), cap=np.int32(cap))
+            marks=np.int32((used[0] is not None) | (used[1] is not None) << 1), cap=np.int32(cap),
+            tri_translucent=ctx.scene.args["tri_translucent"], layer_pass=np.int32(layer_pass),
+            sample_x=np.int32(sample[0]), sample_y=np.int32(sample[1]))
     return large, Count(n_large)
 
 
@@ -164,17 +168,10 @@ def first_caps(ds: DeviceScene) -> tuple[int, int]:
     return large, min(4 * large, MAX_PAIRS)
 
 
-def _clear_words(ctx: StageContext, words: cl.Buffer, n: int, value: int) -> None:
+def clear_words(ctx: StageContext, words: cl.Buffer, n: int, value: int) -> None:
     """words[0 .. n) = value (clear.cl: faster than a fill on PoCL)."""
     ctx.run("clear", "clear_words", _lanes(n, ctx.scene.lanes), (LOCAL_1D,), words=words, n=np.int32(n),
             lo=np.uint32(value & 0xFFFFFFFF), hi=np.uint32(value >> 32))
-
-
-def clear_visibility(ctx: StageContext) -> cl.Buffer:
-    """The packed visibility words (depth key over ~triangle id), all 0 = background."""
-    vis = ctx.buffers.get("vis_packed", 8 * ctx.scene.npix)
-    _clear_words(ctx, vis, ctx.scene.npix, 0)
-    return vis
 
 
 def resolve_visibility(ctx: StageContext, vis: cl.Buffer):
@@ -186,13 +183,6 @@ def resolve_visibility(ctx: StageContext, vis: cl.Buffer):
     ctx.run("shade", "resolve_visibility", _lanes(npix, ctx.scene.lanes), (LOCAL_1D,), vis=vis,
             vis_tri=vis_tri, vis_bary=vis_bary)
     return vis_tri, vis_bary
-
-
-def peel_floor(ctx: StageContext) -> cl.Buffer:
-    """The cut-outs' floor words, all ones: the first pass takes every word."""
-    floor = ctx.buffers.get("floor", 8 * ctx.scene.npix)
-    _clear_words(ctx, floor, ctx.scene.npix, 0xFFFFFFFFFFFFFFFF)
-    return floor
 
 
 def cutout(ctx: StageContext, clip, vis, floor) -> int:
@@ -324,16 +314,17 @@ def light_tiles(ctx: StageContext, vis: cl.Buffer) -> cl.Buffer:
 
 
 def shade(ctx: StageContext, vis: cl.Buffer, vcolor, fcolor, table, vfog, clip=None, store_float: bool = False,
-          tiles=None) -> tuple:
+          tiles=None, plane: int = 0, accum=None) -> tuple:
     """The image from the visibility words ``vis`` (the barycentrics come from each pixel's ray,
-    shade.cl): ((the (H, W, 4) uint8 image, a host array reused by the next frame, and the
-    buffer over it that the kernel writes: the image is there after the driver reads the
-    buffer into it), the float colour buffer, written only with ``store_float``)."""
+    shade.cl; with several samples, planes of ``plane`` words each; ``accum``: the translucent
+    layers composited in front, planes.py): ((the (H, W, 4) uint8 image, a host array reused by
+    the next frame, and the buffer over it that the kernel writes: the image is there after the
+    driver reads the buffer into it), the float colour buffer, written only with ``store_float``)."""
     ds = ctx.scene
     image, rgba = ctx.buffers.host("image", (ds.height, ds.width, 4), np.uint8)
     color = ctx.buffers.get("color", 4 * _real_size(ds.fs) * ds.npix) if store_float else None
     ctx.run("shade", "shade", _lanes(ds.npix, ds.lanes), (LOCAL_1D,), vis=vis, vcolor=_or_dummy(ctx, vcolor),
             fcolor=_or_dummy(ctx, fcolor), fog_table=_or_dummy(ctx, table), vfog=_or_dummy(ctx, vfog),
             clip=_or_dummy(ctx, clip), tile_lights=_or_dummy(ctx, tiles), rgba=rgba, color=_or_dummy(ctx, color),
-            store_float=np.int32(store_float))
+            store_float=np.int32(store_float), plane=np.int32(plane), accum=_or_dummy(ctx, accum))
     return (image, rgba), _or_dummy(ctx, color)

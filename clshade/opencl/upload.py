@@ -23,7 +23,7 @@ MF = cl.mem_flags
 # Every buffer the scene may upload, by the kernels' argument names; one the features leave out
 # is bound to a small dummy buffer (its kernel reads it only in code that the build leaves out).
 SCENE_BUFFERS = ("pos", "tris", "nrm", "colors", "vertex_material", "tri_material", "tri_shading",
-                 "tri_double_sided", "materials", "lights", "mat_ranges", "light_bounds", "params", "fog",
+                 "tri_double_sided", "tri_translucent", "materials", "lights", "mat_ranges", "light_bounds", "params", "fog",
                  "uv", "texels", "levels", "bindings", "mat_slots", "lut", "clusters", "tri_prim")
 
 
@@ -130,6 +130,8 @@ def upload(ctx: cl.Context, scene: SceneBuffers, fs: FeatureSet, lanes: int, sma
         put("tri_shading", scene.tri_shading)
     if fs.two_sided or not fs.specialized:
         put("tri_double_sided", scene.tri_double_sided)
+    if fs.blend:
+        put("tri_translucent", scene.translucent_triangles().astype(np.uint8))
     put("materials", pack_materials(scene, real))
     lights = pack_lights(scene, real)
     put("lights", lights)
@@ -195,6 +197,14 @@ class FrameBuffers:
             self.bufs[name] = cl.Buffer(self.ctx, MF.READ_WRITE, nbytes)
             self.sizes[name] = nbytes
         return self.bufs[name]
+
+    def view(self, name: str, buf: cl.Buffer, offset: int, nbytes: int) -> cl.Buffer:
+        """A sub-buffer of ``buf`` (one of its planes, planes.py), kept while ``buf`` is."""
+        key = ("view", name, offset, nbytes)
+        kept = self.bufs.get(key)
+        if kept is None or kept[0] is not buf:
+            kept = self.bufs[key] = (buf, buf.get_sub_region(offset, nbytes))
+        return kept[1]
 
     def host(self, name: str, shape: tuple, dtype) -> tuple[np.ndarray, cl.Buffer]:
         """A host array reused from frame to frame (a new 8 MB array a frame cost 2-3 ms of

@@ -66,9 +66,11 @@ def _snap(q: np.ndarray, width: int, height: int, perspective: bool):
     return int(np.rint(sx * F(SUBPIXEL))), int(np.rint(sy * F(SUBPIXEL))), key
 
 
-def _setup(q3, two_sided: bool, width: int, height: int, perspective: bool):
-    """setup.cl's setup_one: (edges a, b, c, keys, box, inv_area), or None if it covers nothing."""
+def _setup(q3, two_sided: bool, width: int, height: int, perspective: bool, sample=(0, 0)):
+    """setup.cl's setup_one: (edges a, b, c, keys, box, inv_area), or None if it covers nothing;
+    ``sample``: the coverage sample's offset in sub-pixels, taken by moving the corners by minus it."""
     X, Y, key = zip(*(_snap(q, width, height, perspective) for q in q3))
+    X, Y = tuple(x - sample[0] for x in X), tuple(y - sample[1] for y in Y)
     area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0])
     if area2 == 0 or (area2 > 0 and not two_sided):
         return None                                    # degenerate, or a culled back face
@@ -107,8 +109,9 @@ def _pieces(q3):
     return [(poly[0], poly[i], poly[i + 1]) for i in range(1, len(poly) - 1)]
 
 
-def visibility_words(scene: SceneBuffers) -> np.ndarray:
-    """(H, W) uint64: the kernels' visibility words, 0 = background."""
+def visibility_words(scene: SceneBuffers, sample=(0, 0)) -> np.ndarray:
+    """(H, W) uint64: the kernels' visibility words, 0 = background; ``sample``: the coverage
+    sample's offset from the pixel centre in 1/SUBPIXEL pixels (scene/samples.py)."""
     s, cam = scene.settings, scene.camera
     W, H = s.width, s.height
     perspective = cam.projection == Projection.PERSPECTIVE
@@ -117,7 +120,7 @@ def visibility_words(scene: SceneBuffers) -> np.ndarray:
     vis = np.zeros((H, W), np.uint64)
     for t, corners in enumerate(scene.triangles):
         for piece in _pieces([clip[i] for i in corners]):
-            setup = _setup(piece, bool(scene.tri_double_sided[t]), W, H, perspective)
+            setup = _setup(piece, bool(scene.tri_double_sided[t]), W, H, perspective, sample)
             if setup is None:
                 continue
             edges, (x0, y0, x1, y1), inv_area = setup

@@ -261,8 +261,16 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
     covered = np.nonzero(tri >= 0)[0]
     if len(covered) == 0:
         return image.reshape(h, w, 3)
-    t = tri[covered]
-    b = vis_bary.reshape(-1, 2)[covered].astype(np.float64)
+    image[covered] = shade_fragments(scene, tri[covered], vis_bary.reshape(-1, 2)[covered], covered % w,
+                                     covered // w, shading, fog_table_n, texture_filter)
+    return image.reshape(h, w, 3)
+
+
+def shade_fragments(scene: SceneBuffers, t: np.ndarray, b: np.ndarray, px: np.ndarray, py: np.ndarray,
+                    shading: ShadingMode | None = None, fog_table_n: int = 0, texture_filter=None) -> np.ndarray:
+    """(N, 3) float64 colours of triangles ``t`` at barycentrics ``b`` (N, 2: b1, b2) seen
+    through pixels (px, py), as shade_visibility computes them (its other arguments)."""
+    b = np.asarray(b, np.float64)
     bary = np.stack([1 - b[:, 0] - b[:, 1], b[:, 0], b[:, 1]], axis=1)      # (N, 3)
     corners = scene.triangles[t]                                            # (N, 3)
     P = scene.positions
@@ -270,7 +278,7 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
     side, g = _facing(scene, t)
     modes = (np.full(len(t), int(shading)) if shading is not None else scene.tri_shading[t].astype(int))
     color = np.zeros((len(t), 3))
-    tex = slot_values(scene, t, covered % w, covered // w,
+    tex = slot_values(scene, t, px, py,
                       scene.settings.texture_filter if texture_filter is None else texture_filter)
     t_diff, t_has = tex.get(TextureSlot.DIFFUSE, (np.ones((len(t), 3)), np.zeros(len(t), bool)))
 
@@ -322,8 +330,7 @@ def shade_visibility(scene: SceneBuffers, vis_tri: np.ndarray, vis_bary: np.ndar
             f = _fog_at(scene, fog_distance(scene, p), fog_table_n, z_range)
         f = np.clip(f, 0.0, 1.0)[:, None]
         color = f * color + (1 - f) * np.asarray(fog.color, np.float64)     # c_p = f c_s + (1 - f) c_f
-    image[covered] = color
-    return image.reshape(h, w, 3)
+    return color
 
 
 def display(scene: SceneBuffers, color: np.ndarray) -> np.ndarray:

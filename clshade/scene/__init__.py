@@ -15,17 +15,18 @@ Everything a renderer needs is a flat numpy array (or a plain scalar) in frozen 
     clip.py       the camera's clipping planes applied to geometry
     limits.py     what a scene may need of the machine's memory, estimated before it is made
     rows.py       the distinct rows of a table (vertices split by normal, colour, st, material)
+    samples.py    the coverage samples' pattern (anti-aliasing)
     generate.py   scenes from plain lists, and the generated test scenes
 """
 
 from .buffers import HEADLIGHT, MAX_PIXELS, MAX_SIDE, Fog, SceneBuffers, Settings, check_resolution
 from .camera import Camera, look_at, make_camera, perspective_matrix
 from .enums import (CullStyle, Display, FogDistance, FogEvaluation, FogMode, LightModel, LightType, Projection,
-                    ShadingMode, cull_style_from_name, enum_from_name)
+                    ShadingMode, Transparency, cull_style_from_name, enum_from_name)
 from .model import F32_MAX, Light, Material, light_arrays, material_arrays
 
 __all__ = ["HEADLIGHT", "MAX_PIXELS", "MAX_SIDE", "Fog", "SceneBuffers", "Settings", "check_resolution",
            "Camera", "look_at", "make_camera", "perspective_matrix", "CullStyle", "Display", "FogDistance",
-           "FogEvaluation", "FogMode", "LightModel", "LightType", "Projection", "ShadingMode",
+           "FogEvaluation", "FogMode", "LightModel", "LightType", "Projection", "ShadingMode", "Transparency",
            "cull_style_from_name", "enum_from_name", "F32_MAX", "Light", "Material", "light_arrays",
            "material_arrays"]

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .camera import Camera
-from .enums import CullStyle, Display, FogDistance, FogEvaluation, FogMode, LightModel, LightType, ShadingMode
+from .enums import (CullStyle, Display, FogDistance, FogEvaluation, FogMode, LightModel, LightType, ShadingMode,
+                    Transparency)
 from .model import Light, light_arrays
 from .textures import TextureFilter, Textures
 
@@ -48,8 +49,12 @@ class Settings:
     display: Display = Display.NONE
     texture_filter: TextureFilter = TextureFilter.TRILINEAR
     light_cull: bool = False     # skip a positional light where it adds under half a step (lights.py)
+    samples: int = 1             # coverage samples per pixel (samples.py: 1, 4, 8, 16)
+    transparency: Transparency = Transparency.EXACT
+    transparency_layers: int = 0  # with Transparency.LAYERS: the nearest this many translucent layers
 
 
+MAX_LAYERS = 64                    # translucent layers composited per pixel at most; farther ones left out
 MAX_SIDE = 16384                   # the largest image side, and
 MAX_PIXELS = 8192 * 8192           # the most pixels (about 40 bytes each on the device)
 
@@ -106,6 +111,8 @@ class SceneBuffers:
     # --- textures (docs/spec.md §7) ------------------------------------------------------------
     uv: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.float32))  # (V, 2) float32 st, or (0, 2)
     textures: Textures | None = None   # images, mip chains and bindings; None: no textures
+    # --- transparency (docs/spec.md §8) ----------------------------------------------------------
+    mat_opacity: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))  # (M,) float32 alpha, or (0,): all 1
     # --- names, for messages and `clshade info` -------------------------------------------------
     source: str = "<memory>"
     mesh_paths: tuple = ()
@@ -135,6 +142,28 @@ class SceneBuffers:
         if self.tri_prim is not None and len(self.tri_prim) == self.num_triangles:
             return np.ascontiguousarray(self.tri_prim, np.int32)
         return np.zeros(self.num_triangles, np.int32)
+
+    def opacity(self) -> np.ndarray:
+        """(M,) float32: each material's opacity (1 where the scene gives none)."""
+        if len(self.mat_opacity) == len(self.mat_diffuse):
+            return self.mat_opacity
+        return np.ones(len(self.mat_diffuse), np.float32)
+
+    def translucent_materials(self) -> np.ndarray:
+        """(M,) bool: the materials drawn blended: an opacity below 1, or one a texture feeds
+        without an opacityThreshold."""
+        out = self.opacity() < 1
+        if self.textures is not None and len(self.uv):
+            blended = self.textures.blended_materials()
+            if len(blended) == len(out):
+                out |= blended
+        return out
+
+    def translucent_triangles(self) -> np.ndarray:
+        """(T,) bool: the triangles drawn blended (translucent_materials)."""
+        if self.num_triangles == 0:
+            return np.zeros(0, bool)
+        return self.translucent_materials()[self.tri_material]
 
     def light_counts(self) -> tuple:
         """The number of lights of each LightType, indexed by it (the lights are stored so)."""

@@ -45,6 +45,13 @@ class Projection(enum.IntEnum):
     ORTHOGRAPHIC = 1
 
 
+class Transparency(enum.IntEnum):
+    """How translucent surfaces (opacity < 1, no threshold) are composited (docs/spec.md §8):
+    exact sorts every layer per pixel (depth peeling); layers keeps the nearest N."""
+    EXACT = 0
+    LAYERS = 1
+
+
 class CullStyle(enum.IntEnum):
     """Storm's cull styles (Python only: applied to the scene's triangles by ``with_cull_style``)."""
     BACK_UNLESS_DOUBLE_SIDED = 0

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import (Camera, Material, SceneBuffers, Settings, ShadingMode, light_arrays, make_camera,
-                    material_arrays)
+from . import (Camera, Material, Projection, SceneBuffers, Settings, ShadingMode, light_arrays, look_at,
+               make_camera, material_arrays)
 
 
 def uv_sphere(center=(0.0, 0.0, 0.0), radius=1.0, rings=16, segments=32):
@@ -69,6 +69,44 @@ def quad_scene(lights, material=None, size=(64, 48), z=0.0, eye_z=3.0, **kw):
     settings = kw.pop("settings", Settings(width=size[0], height=size[1]))
     return make_scene(pos, [(0, 1, 2), (0, 2, 3)], normals=[(0, 0, 1)] * 4, camera=cam, lights=lights,
                       materials=[material or Material()], settings=settings, **kw)
+
+
+def halfplane_scene(angle_deg: float, size=(64, 48)) -> SceneBuffers:
+    """One emissive white quad whose upper edge crosses the image's centre at ``angle_deg`` to
+    the horizontal (image y down: the covered half is below the line y = H/2 + tan(a) (x - W/2)),
+    seen by an orthographic camera whose world units are pixels; the quad's other sides lie
+    outside the image. Every pixel's covered area is known in closed form (the anti-aliasing
+    test)."""
+    W, H = size
+    slope = np.tan(np.radians(angle_deg))
+    line = lambda x: H / 2 + slope * (x - W / 2)                 # noqa: E731  image y of the edge
+    xs = (-0.5 * W, 1.5 * W)
+    image = [(xs[0], line(xs[0])), (xs[0], 1.5 * H), (xs[1], 1.5 * H), (xs[1], line(xs[1]))]
+    pos = [(x - W / 2, H / 2 - y, 0.0) for x, y in image]        # counter-clockwise seen from +z
+    proj = np.diag([2.0 / W, 2.0 / H, -2.0 / 9.0, 1.0])
+    proj[2, 3] = -11.0 / 9.0                                     # z in [-10, -1] of eye space
+    cam = Camera(eye=np.array([0.0, 0.0, 5.0]), rotation=look_at((0, 0, 5), (0, 0, 0)), projection_matrix=proj,
+                 near=1.0, far=10.0, projection=Projection.ORTHOGRAPHIC)
+    mat = Material(ambient=(0, 0, 0), diffuse=(0, 0, 0), emissive=(1, 1, 1))
+    return make_scene(pos, [(0, 1, 2), (0, 2, 3)], normals=[(0, 0, 1)] * 4, camera=cam, materials=[mat],
+                      settings=Settings(width=W, height=H, global_ambient=(0, 0, 0)))
+
+
+def layered_quads(layers, size=(32, 24), background=(0.0, 0.0, 0.0), extent=1.0, **kw):
+    """Overlapping quads facing the viewer, one per (z, emissive colour, opacity) in ``layers``
+    (in that order in the buffers), unlit: each shows its emission exactly. The viewer sits at
+    z = 4 looking down -z; quad k spans [-extent, extent]^2 shifted by ``kw['shifts'][k]``."""
+    shifts = kw.pop("shifts", [(0.0, 0.0)] * len(layers))
+    cam = make_camera((0, 0, 4), (0, 0, 0), fovy=45, aspect=size[0] / size[1], near=0.1, far=100)
+    pos, tris, mats = [], [], []
+    for k, ((z, color, opacity), (dx, dy)) in enumerate(zip(layers, shifts)):
+        e = extent
+        pos += [(-e + dx, -e + dy, z), (e + dx, -e + dy, z), (e + dx, e + dy, z), (-e + dx, e + dy, z)]
+        tris += [(4 * k, 4 * k + 1, 4 * k + 2), (4 * k, 4 * k + 2, 4 * k + 3)]
+        mats.append(Material(ambient=(0, 0, 0), diffuse=(0, 0, 0), emissive=tuple(color), opacity=float(opacity)))
+    settings = Settings(width=size[0], height=size[1], global_ambient=(0, 0, 0), background=tuple(background))
+    return make_scene(pos, tris, normals=[(0, 0, 1)] * len(pos), camera=cam, materials=mats,
+                      tri_material=np.repeat(np.arange(len(layers)), 2), settings=settings)
 
 
 # ------------------------------------------------------------------------------------------------

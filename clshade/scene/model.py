@@ -39,11 +39,12 @@ class Material:
     shininess: float = 0.0
     vertex_color: bool = False    # ambient and diffuse come from the vertex colours
     name: str = ""                # where it came from (a material path), for `info`
+    opacity: float = 1.0          # below 1: blended over what lies behind (docs/spec.md §8)
 
     def values(self) -> tuple:
         """What makes two materials the same (the name aside)."""
         return (tuple(self.ambient), tuple(self.diffuse), tuple(self.specular), tuple(self.emissive),
-                float(self.shininess), bool(self.vertex_color))
+                float(self.shininess), bool(self.vertex_color), float(self.opacity))
 
 
 def _f32(values) -> np.ndarray:
@@ -57,7 +58,8 @@ def material_arrays(materials) -> dict:
     rgb = lambda attr: _f32([getattr(x, attr) for x in m]).reshape(-1, 3)  # noqa: E731
     return dict(mat_ambient=rgb("ambient"), mat_diffuse=rgb("diffuse"), mat_specular=rgb("specular"),
                 mat_emissive=rgb("emissive"), mat_shininess=_f32([x.shininess for x in m]),
-                mat_vertex_color=np.array([x.vertex_color for x in m], np.uint8))
+                mat_vertex_color=np.array([x.vertex_color for x in m], np.uint8),
+                mat_opacity=np.clip(_f32([x.opacity for x in m]), 0, 1).astype(np.float32))
 
 
 def light_arrays(lights) -> dict:

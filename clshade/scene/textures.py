@@ -95,6 +95,15 @@ class Textures:
         used = self.mat_slots[np.asarray(materials, np.int64)] >= 0
         return frozenset(TextureSlot(s) for s in np.nonzero(used.any(axis=0))[0])
 
+    def blended_materials(self) -> np.ndarray:
+        """(M,) bool: the materials whose opacity a texture feeds without a threshold: blended
+        with the texture's value (docs/spec.md §8), where a threshold makes a cut-out."""
+        if not len(self.mat_slots):
+            return np.zeros(0, bool)
+        b = self.mat_slots[:, TextureSlot.OPACITY]
+        threshold = self.bindings[np.maximum(b, 0), BindingRecord.THRESHOLD] if len(self.bindings) else np.zeros(len(b))
+        return (b >= 0) & (threshold <= 0)
+
     @property
     def nbytes(self) -> int:
         return int(self.texels.nbytes + self.levels.nbytes + self.bindings.nbytes)

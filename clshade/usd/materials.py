@@ -128,7 +128,7 @@ def material_record(rd: Reader, material) -> MaterialRecord:
         rd.warn("materials without a UsdPreviewSurface surface (MaterialX or another shader?): "
                 "the default material used", prim)
         return MaterialRecord(None, None, {}, {})
-    sources, slots, cut = {}, {}, False
+    sources, slots, cut, alpha = {}, {}, False, 1.0
     diffuse, emissive, specular, shininess, from_primvar = PREVIEW_DIFFUSE, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 68.0, None
     if shader is not None:
         inputs = Inputs(rd, prim)
@@ -149,8 +149,11 @@ def material_record(rd: Reader, material) -> MaterialRecord:
         threshold = float(inputs.value(shader, "opacityThreshold", 0.0))
         tex = inputs.textures()
         cut = threshold > 0 and opacity < threshold and "opacity" not in tex and "opacity" not in inputs.sources
-        if threshold <= 0 and (opacity < 1 or "opacity" in inputs.sources):
-            rd.warn("translucent materials (opacity below 1 without an opacityThreshold) drawn opaque", prim)
+        if threshold <= 0 and opacity < 1:
+            alpha = float(np.clip(opacity, 0.0, 1.0))         # blended (docs/spec.md §8)
+        if threshold <= 0 and "opacity" in inputs.sources and "opacity" not in tex:
+            rd.warn("opacity from a primvar without an opacityThreshold: blended with the input's constant "
+                    f"value ({opacity:g}) instead", prim)
         slots = preview_slots(rd, prim, tex, {"diffuseColor": diffuse, "metallic": metallic,
                                               "opacityThreshold": threshold},
                               specular_workflow=specular_workflow, overrides=overrides,
@@ -163,7 +166,8 @@ def material_record(rd: Reader, material) -> MaterialRecord:
             rec[i] = overrides[k]                  # read as a float or a colour of 3: checked already
     if rec[4] < 0:
         rd.error(prim, "clshade:shininess", f"must not be negative, got {rec[4]}")
-    return MaterialRecord(Material(*rec, vertex_color=from_primvar is not None, name=str(prim.GetPath())),
+    return MaterialRecord(Material(*rec, vertex_color=from_primvar is not None, name=str(prim.GetPath()),
+                                   opacity=alpha),
                           from_primvar, sources, slots, cut)
 
 

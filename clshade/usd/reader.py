@@ -15,6 +15,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom, UsdRender, UsdUtils
 
 from ..errors import SceneError
 from .precheck import check_layer
+from ..scene.samples import check_samples
 from ..scene.fogtables import MAX_TABLE
 from ..scene import check_resolution
 from ..scene import Display, Fog, FogDistance, FogEvaluation, FogMode, LightModel, Settings, ShadingMode, enum_from_name
@@ -314,7 +315,17 @@ def read_settings(rd: Reader, prim, resolution) -> Settings:
         exposure=float(rd.value(prim, "clshade:exposure", s.exposure)),
         display=token(rd, prim, "clshade:display", Display, s.display),
         light_cull=bool(rd.value(prim, "clshade:lightCull", s.light_cull)),
+        samples=_samples(rd, prim, s.samples),
     )
+
+
+def _samples(rd, prim, default: int) -> int:
+    """clshade:samples, coverage samples per pixel (docs/spec.md §8)."""
+    n = rd.value(prim, "clshade:samples", default)
+    try:
+        return check_samples(int(n))
+    except (TypeError, ValueError) as e:
+        rd.error(prim, "clshade:samples", str(e))
 
 
 def select_variants(stage, path: str, variants) -> None:

@@ -40,7 +40,7 @@ def preview_slots(rd, prim, tex: dict, const: dict, *, specular_workflow: bool, 
     if "diffuseColor" in tex and "metallic" in tex and not specular_workflow:
         rd.warn("materials with a textured diffuseColor and metallic (the metallic texture's mean used)", prim)
     threshold = float(const.get("opacityThreshold", 0.0))
-    textured = {name for name in tex if name != "opacity" or threshold > 0}
+    textured = set(tex)          # an opacity texture: a cut-out with a threshold, else blended
     affine = textured_slots(textured, const, specular_workflow=specular_workflow, diffuse_k=diffuse_k,
                             diffuse_c=diffuse_c, emissive_k=float(const.get("emissiveWeight", 1.0)))
     out = {slot: SlotSpec(tex[f.input], f.k, f.c, threshold if slot == TextureSlot.OPACITY else 0.0)

@@ -25,7 +25,8 @@ VALUES = {
     "fog_distance": ("depth", ["depth"]), "fog_evaluation": ("vertex", ["vertex"]), "fog_table": (16, ["16"]),
     "fog_tolerance": (0.01, ["0.01"]), "fog_density": (0.2, ["0.2"]), "fog_start": (1.0, ["1"]),
     "fog_end": (9.0, ["9"]), "exposure": (-0.5, ["-0.5"]), "display": ("srgb", ["srgb"]),
-    "light_cull": (True, []), "texture_filter": ("nearest", ["nearest"]),
+    "light_cull": (True, []), "texture_filter": ("nearest", ["nearest"]), "samples": (4, ["4"]),
+    "transparency": ("layers=2", ["layers=2"]),
     "variants": ({"look": "shiny"}, ["look=shiny"]), "purposes": (("render", "proxy"), ["render,proxy"]),
     "cull_style": ("nothing", ["nothing"]),
 }

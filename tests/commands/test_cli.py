@@ -296,3 +296,28 @@ def test_info_timings_prints_the_loaders_own_costs(capsys):
     line = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("loading"))
     for part in ("open the stage", "read meshes and materials", "place in world space", "camera and lights", "textures"):
         assert part in line, line
+
+
+def test_samples_and_transparency_options(tmp_path):
+    scene = write(tmp_path, 'def DistantLight "Sun" {\n color3f clshade:diffuse = (1, 1, 1)\n}', eye_z=60.0)
+    one = render(tmp_path, scene)
+    four = render(tmp_path, scene, "--samples", "4")
+    assert set(np.unique(one[..., 3])) <= {0, 255}
+    assert len(set(np.unique(four[..., 3])) - {0, 255}) > 0          # fractional coverage at the edges
+    assert np.array_equal(render(tmp_path, scene, "--transparency", "layers=2"), one)   # nothing translucent
+    for flag, value in (("--samples", "3"), ("--transparency", "layers=0"), ("--transparency", "sorted")):
+        r = run_cli("render", str(scene), "-o", str(tmp_path / "never.png"), flag, value)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and flag in r.stderr
+    settings = write(tmp_path, 'def DistantLight "Sun" {\n color3f clshade:diffuse = (1, 1, 1)\n}',
+                     settings="int clshade:samples = 5", name="bad.usda")
+    r = run_cli("render", str(settings), "-o", str(tmp_path / "never.png"))
+    assert r.returncode == 2 and "clshade:samples" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_record_multisamples_as_storm():
+    from clshade.commands.cli import build_parser
+    from clshade.commands.record import options_of
+    args = build_parser().parse_args(["record", "in.usda", "out.png"])
+    assert options_of(args).samples == 4
+    args = build_parser().parse_args(["record", "in.usda", "out.png", "--samples", "1"])
+    assert options_of(args).samples == 1

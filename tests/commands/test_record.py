@@ -114,7 +114,9 @@ def test_usdrecords_lighting_and_alpha(stage, tmp_path):
     assert record(stage, scene, str(stage / "on.png"), "--camera", "Wide", "-w", "120") == 0
     assert record(stage, scene, str(stage / "off.png"), "--camera", "Wide", "-w", "120", "--disableCameraLight") == 0
     on, off = (np.asarray(Image.open(stage / f"{n}.png")).astype(int) for n in ("on", "off"))
-    assert np.all(on[..., 3][on[..., 3] < 255] == 0) and (on[..., 3] == 0).any()     # alpha: coverage
+    alpha = on[..., 3]
+    assert (alpha == 0).any() and (alpha == 255).any()                              # alpha: coverage,
+    assert ((alpha > 0) & (alpha < 255)).any()                                      # Storm's 4 samples at edges
     covered = on[..., 3] == 255
     assert on[covered][:, :3].mean() > off[covered][:, :3].mean() + 5              # the camera light, lights or not
     assert main(["render", scene, str(stage / "render.png"), "--camera", "/World/Wide", "--resolution", "120x50",

@@ -78,7 +78,8 @@ def test_report_end_to_end(tmp_path):
         assert (out / name).stat().st_size > 0, name
     doc = json.loads((out / "report.json").read_text())
     rows = {r["config"]: r for r in doc["configurations"]}
-    assert len(rows) == len(doc["configurations"]) == 26                 # 24, and light culling on in two modes
+    # 24, light culling on in two modes, and 1, 4, 8 and 16 samples at the edges
+    assert len(rows) == len(doc["configurations"]) == 30
     assert sum("lights culled" in name for name in rows) == 2
     times = [r["frame_median_ms"] for r in doc["configurations"]]
     assert times == sorted(times)                                       # sorted by time
@@ -91,7 +92,9 @@ def test_report_end_to_end(tmp_path):
     assert rows["phong, fog table 8, single"]["error_max"] > rows["phong, fog table 128, single"]["error_max"]
     assert any(r["pareto"] for r in doc["configurations"])
     heat = sorted(p.name for p in out.glob("heatmap_*.png"))
-    assert len(heat) == 3                                               # one per shading mode
+    assert len(heat) == 4                                               # one per shading mode, one of samples
+    edges = [rows[f"phong, {n} sample{'s' * (n > 1)} (edges)"]["error_rms"] for n in (1, 4, 8, 16)]
+    assert edges == sorted(edges, reverse=True) and edges[-1] < edges[0] / 2
     md = (out / "report.md").read_text()
     assert "| 1 |" in md and "Pareto" in md and "Tessellation sweep" in md
     sweep = doc["tessellation_sweep"]
@@ -101,6 +104,16 @@ def test_report_end_to_end(tmp_path):
     assert all(r["error_max"] <= 0.5 + 0.01 for r in phong)
     areas = [r["pixels_per_triangle"] for r in gouraud]
     assert areas == sorted(areas, reverse=True)
+
+
+def test_report_measures_the_translucent_layers(tmp_path):
+    out = tmp_path / "g"
+    assert main(["report", str(ROOT / "scenes_usd" / "glass.usda"), "--resolution", "96x54", "--quick", "--no-sweep",
+                 "-q", "-o", str(out)]) == 0
+    rows = {r["config"]: r for r in json.loads((out / "report.json").read_text())["configurations"]}
+    exact, one = rows["phong, transparency exact (sorted layers)"], rows["phong, transparency layers=1"]
+    assert exact["error_max"] <= 0.5 + 0.01                             # sorted: only the rounding to 8 bits
+    assert one["error_rms"] > exact["error_rms"] and one["layers"] == 1 and exact["layers"] >= 2
 
 
 @pytest.mark.parametrize("path", DEMOS, ids=lambda p: p.stem)

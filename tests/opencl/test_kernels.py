@@ -65,8 +65,10 @@ def test_a_changed_kernel_tree_is_built_anew(renderer, kernels_at):
     renderer = Renderer(lanes=renderer.lanes())      # the width fixed: no probe of the copies
     kernels_at("before")
     before = renderer.render(scene).image
-    shade = kernels_at("after") / "shade.cl"
-    shade.write_text(shade.read_text().replace("c = clamp01v(c);", "c = clamp01v(scale3(c, (realv)(0.5)));"))
+    surface = kernels_at("after") / "surface.h"
+    text = surface.read_text()
+    assert "return clamp01v(c);" in text
+    surface.write_text(text.replace("return clamp01v(c);", "return clamp01v(scale3(c, (realv)(0.5)));"))
     kernels.kernel_digest.cache_clear()
     after = renderer.render(scene).image
     assert after[..., :3].astype(int).sum() < 0.6 * before[..., :3].astype(int).sum()

@@ -43,7 +43,6 @@ KNOWN_MISSES = {
     "BasicDrawing_clipped": "BasisCurves (not drawn) and the driver's -clipPlane (not applied)",
     "BasicDrawing_id": "BasisCurves in the scene (not drawn)",
     "subdivTagsRefined": "subdivision refinement (-complexity 1.4): Storm draws the limit surface",
-    "OpacityThreshold": "the cut-outs match; the quad of threshold 0 is blended by Storm and drawn whole here (docs/spec.md §8: opacity without a threshold blends)",
     "pi_varying": "instances covering under 0.5 % of the image (one ring of edge pixels decides the "
                   "IoU), and instancers of purpose render that Storm draws",
     "pi_pi_time": "instances covering 1.5 % of the image: a ring of edge pixels",
@@ -268,13 +267,21 @@ def run(renderer, case: Case) -> dict:
         width, height = im.size
         base = np.asarray(im.convert("RGB"), np.float64) / 255
     storm = baseline_coverage(case)
-    scene = scene_of(case, width, height).with_settings(display=Display.NONE)   # the driver corrects no colour
-    brightness = colour = specular = float("nan")
+    # the driver corrects no colour; Storm multisamples its render buffers (hdx taskController.cpp)
+    clear = tuple(float(x) for x in case.flags.get("-clear", ["1", "0.5", "0.1", "1"])[:3])
+    # over the driver's clear colour, as translucent surfaces and edges blend with it in Storm's
+    scene = scene_of(case, width, height).with_settings(display=Display.NONE, samples=STORM_SAMPLES,
+                                                        background=clear)
+    brightness = colour = specular = alpha = float("nan")
     if scene.num_triangles == 0:
         ours = np.zeros_like(storm)
     else:
         frame = renderer.render(scene, read_back=True)
-        ours = frame.vis_tri >= 0
+        # coverage from the pixel centres (one sample: the half-way rule's reading of Storm's
+        # edges is a threshold, which sampled coverage meets best at the centre), the colours
+        # and the fractional coverage (alpha) from Storm's 4 samples
+        ours = covered(renderer.render(scene.with_settings(samples=1)).image[..., 3])
+        alpha = alpha_difference(case, frame.image[..., 3] / 255.0)
         both = interior(ours & storm)
         if both.any():        # where both cover (edges aside: Storm's are anti-aliased)
             mine = frame.image[..., :3][both].astype(np.float64)
@@ -283,8 +290,40 @@ def run(renderer, case: Case) -> dict:
             colour = float(np.abs(mine - theirs).mean())
             specular = specular_share(renderer, scene, frame, both, theirs)
     return {"case": case.name, "iou": iou(ours, storm), "ours": float(ours.mean()), "storm": float(storm.mean()),
-            "brightness": brightness, "colour": colour, "specular": specular, "scope": case.scope,
+            "brightness": brightness, "colour": colour, "specular": specular, "alpha": alpha, "scope": case.scope,
             "warnings": scene.warnings}
+
+
+STORM_SAMPLES = 4               # hdx/taskController.cpp MSAA_SAMPLE_COUNT
+
+
+def covered(alpha: np.ndarray) -> np.ndarray:
+    """Our covered pixels, read by baseline_coverage's rule with the 8-bit alpha (coverage
+    times opacity) as the contrast: a pixel of alpha above 6, and where it lies beside an
+    uncovered one (an edge), above half the largest alpha of its 3x3 neighbourhood (by more than
+    the rounding of a half). Opaque surfaces at one sample: the pixels whose centre they cover;
+    a translucent surface as Storm's shows it (a textured opacity's soft cut too)."""
+    a = np.asarray(alpha, np.int32)
+    h, w = a.shape
+    differs = a > 6
+    pad, pad_bg = np.pad(a, 1, mode="edge"), np.pad(~differs, 1, mode="edge")
+    windows = [(dy, dx) for dy in range(3) for dx in range(3)]
+    near_max = np.max([pad[dy:dy + h, dx:dx + w] for dy, dx in windows], axis=0)
+    edge = np.any([pad_bg[dy:dy + h, dx:dx + w] for dy, dx in windows], axis=0)
+    return differs & (~edge | (2 * a > near_max + 1))
+
+
+def alpha_difference(case: Case, ours: np.ndarray) -> float:
+    """Where the baseline keeps alpha (a clear colour of alpha below 1): the mean absolute
+    difference of the covered fraction, in 8-bit steps, over the pixels either side covers only
+    in part (the edges); NaN otherwise."""
+    from PIL import Image
+    clear = [float(x) for x in case.flags.get("-clear", ["1", "0.5", "0.1", "1"])]
+    if clear[3] >= 1:
+        return float("nan")
+    theirs = np.asarray(Image.open(case.baseline).convert("RGBA"), np.float64)[..., 3] / 255.0
+    part = ((theirs > 0) & (theirs < 1)) | ((ours > 0) & (ours < 1))
+    return float(np.abs(ours - theirs)[part].mean() * 255) if part.any() else 0.0
 
 
 def interior(mask: np.ndarray) -> np.ndarray:

@@ -26,14 +26,15 @@ def results(renderer):
 
 
 def table(results) -> str:
-    lines = [f"{'case':64s} {'IoU':>6s} {'ours':>6s} {'Storm':>6s} {'bright':>6s} {'colour':>6s} {'no-hl':>6s}  note   "
-             "(ours, Storm: covered fraction; bright: our mean sRGB value over Storm's; colour: mean absolute "
-             "sRGB difference in steps; no-hl: the same without either image's brightest tenth)"]
+    lines = [f"{'case':64s} {'IoU':>6s} {'ours':>6s} {'Storm':>6s} {'bright':>6s} {'colour':>6s} {'no-hl':>6s} "
+             f"{'alpha':>6s}  note   (ours, Storm: covered fraction; bright: our mean sRGB value over Storm's; colour: "
+             "mean absolute sRGB difference in steps; no-hl: the same without either image's brightest tenth; alpha: "
+             "where the baseline has alpha, the mean difference of fractional coverage at the edges, in steps)"]
     for r in results.values():
         note = (S.OUT_OF_SCOPE.get(r["scope"], "") if r["scope"] else
                 "" if r["iou"] >= THRESHOLD else "MISS: " + (S.known_miss(r["case"]) or "?"))
         lines.append(f"{r['case'][:64]:64s} {r['iou']:6.3f} {r['ours']:6.3f} {r['storm']:6.3f} {r['brightness']:6.2f} "
-                     f"{r['colour']:6.1f} {r['specular']:6.1f}  {note}")
+                     f"{r['colour']:6.1f} {r['specular']:6.1f} {r['alpha']:6.1f}  {note}")
     in_scope = [r for r in results.values() if not r["scope"]]
     passed = sum(r["iou"] >= THRESHOLD for r in in_scope)
     coloured = [r for r in in_scope if r["colour"] == r["colour"]]

@@ -155,7 +155,7 @@ def Xform "R" {{
     assert sorted(s.mesh_paths) == ["/R/Inherits", "/R/Own"]
 
 
-def test_translucent_materials_say_they_are_drawn_opaque(tmp_path):
+def test_translucent_materials_are_blended_with_their_opacity(tmp_path):
     body = '''
 def Material "Glass" { token outputs:surface.connect = </Glass/S.outputs:surface>
   def Shader "S" { uniform token info:id = "UsdPreviewSurface"
@@ -169,7 +169,11 @@ def Mesh "M" (prepend apiSchemas = ["MaterialBindingAPI"]) {
 }
 '''
     s = usd.load(write(tmp_path, body))
-    assert any("translucent" in w and "/Glass" in w for w in s.warnings)
+    assert np.allclose(s.opacity()[s.tri_material], 0.3) and s.translucent_triangles().all()
+    assert not any("opacity" in w for w in s.warnings)
+    threshold = body.replace("float inputs:opacity = 0.3", "float inputs:opacity = 0.3\n    float inputs:opacityThreshold = 0.1")
+    s = usd.load(write(tmp_path, threshold))                  # a cut-out material is not blended
+    assert not s.translucent_triangles().any()
 
 
 def test_a_file_changed_on_disk_is_read_again_while_a_stage_still_holds_it(tmp_path):

@@ -5,7 +5,7 @@ import pytest
 from PIL import Image
 
 from clshade.scene.textures import BindingRecord as R
-from clshade.scene.textures import Channel, TextureSlot, Wrap
+from clshade.scene.textures import Channel, TextureFilter, TextureSlot, Wrap
 
 
 ST = ('texCoord2f[] primvars:st = [(0, 0), (2, 0), (2, 2), (0, 2)] (interpolation = "faceVarying")\n'
@@ -224,3 +224,22 @@ def test_mip_chains_are_kept_on_disk_by_the_images_bytes(checker, monkeypatch):
     chain = next(p for p in kept if "x64" in p.name)
     chain.write_bytes(chain.read_bytes()[:50])                              # damaged
     assert np.array_equal(fresh_load().texels, built.texels)
+
+
+def test_a_textured_opacity_without_threshold_blends_with_the_texture(checker, renderer):
+    """Half the texture opaque, half at alpha 0.25: the quad shows its colour where opaque and a
+    quarter of it over the black background elsewhere (docs/spec.md §8), against the exact image."""
+    from clshade.reference.coverage import exact_image
+    alpha = np.full((4, 4, 4), 255, np.uint8)
+    alpha[:2, :, 3] = 64
+    Image.fromarray(alpha).save(checker / "alpha.png")
+    s = _write(checker, textured("./alpha.png", output="a", input_name="opacity") + quad_with(ST))
+    s = s.with_settings(width=48, height=36, texture_filter=TextureFilter.NEAREST)
+    assert s.translucent_triangles().all() and not s.warnings
+    frame = renderer.render(s, read_back=True)
+    a = frame.color[..., 3][frame.color[..., 3] > 0]           # (the opaque plane, vis_tri, is empty)
+    assert np.isclose(a, 64 / 255, atol=1 / 255).any() and np.isclose(a, 1.0).any()
+    exact, ex_alpha, edge = exact_image(s)
+    inside = ~edge & (ex_alpha > 0)
+    assert np.abs(frame.color[..., 3] - ex_alpha)[inside].max() <= 1 / 255
+    assert np.abs(frame.color[..., :3] - exact)[inside].max() <= 1 / 255

@@ -82,7 +82,8 @@
 #define MAT_EMISSIVE 9            /* 3 */
 #define MAT_SHININESS 12
 #define MAT_VERTEX_COLOR 13       /* 1: ambient and diffuse come from the vertex colours */
-#define MAT_STRIDE 16             /* two reals of padding */
+#define MAT_OPACITY 14            /* alpha of a blended surface (1: opaque) */
+#define MAT_STRIDE 16             /* one real of padding */
 /* fog parameters. FOG_LINEAR_SCALE = 1 / (end - start) from float64 on the host, clamped to
  * +-REAL_MAX, and 0 for the step start = end (so start and end that differ only below
  * float32's range still give the right side of the ramp) */

@@ -21,7 +21,8 @@
  *   tile_list   (cap)      int       in      indices into large, grouped by tile
  *   vis         (H*W)      ulong     in/out  max with the tile's pieces (each tile has one
  *                                            work-item: no atomics)
- *   peel_floor  (H*W)      ulong     in      with CUTOUT: only words below it (cutout.cl)
+ *   peel_floor  (H*W)      ulong     in      with CUTOUT or BLEND: only words below it (cutout.cl,
+ *                                            and the translucent layers' peeling, renderer.py)
  *   n_tiles, cap           int       in      nothing is drawn where the pairs exceed cap
  *                                            (bin.cl: the frame runs again)
  *   width, height, tiles_x int       in
@@ -42,6 +43,10 @@
 #ifndef CUTOUT
 #define CUTOUT 0
 #endif
+#ifndef BLEND
+#define BLEND 0
+#endif
+#define PEEL (CUTOUT || BLEND)      /* the visibility is peeled: a floor per pixel */
 
 /* The tile's words as two planes of 32 bits: the depth key's bits (hi) and ~triangle (lo). */
 typedef union { uintv v[TILE * TILE / LANES]; uint s[TILE * TILE]; } TilePlane;
@@ -59,7 +64,7 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
     int tx = (tile % tiles_x) * TILE, ty = (tile / tiles_x) * TILE;
     int nx = MIN_(TILE, width - tx), ny = MIN_(TILE, height - ty);    /* its pixels in the image */
     TilePlane hi, lo;
-#if CUTOUT
+#if PEEL
     TilePlane below_hi, below_lo;       /* peeling (cutout.cl): only words below the floor */
 #endif
     for (int y = 0; y < TILE; ++y)
@@ -68,7 +73,7 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
             ulong w = in ? vis[(ty + y) * width + tx + x] : 0;
             hi.s[y * TILE + x] = (uint)(w >> 32);
             lo.s[y * TILE + x] = (uint)w;
-#if CUTOUT
+#if PEEL
             ulong f = in ? peel_floor[(ty + y) * width + tx + x] : 0;
             below_hi.s[y * TILE + x] = (uint)(f >> 32);
             below_lo.s[y * TILE + x] = (uint)f;
@@ -110,7 +115,7 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
                 int at = (y - ty) * (TILE / LANES) + c;
                 uintv h = hi.v[at], l = lo.v[at];
                 intv wins = in & (key >= key_min) & (kh > h | (kh == h & id > l));   /* the larger word */
-#if CUTOUT
+#if PEEL
                 wins &= kh < below_hi.v[at] | (kh == below_hi.v[at] & id < below_lo.v[at]);
 #endif
                 hi.v[at] = SELECT(h, kh, wins);

@@ -24,6 +24,12 @@
  *                                           lighting skips the rest)
  *   tri_used      (T)     uchar     out     with HAS_FLAT: 1 at those triangles (face lighting)
  *   marks         int               in      which of the two to write: 1 vertex_used, 2 tri_used
+ *   tri_translucent (T)   uchar     in      with BLEND: 1 = the triangle is blended (its material's
+ *                                           opacity below 1)
+ *   layer_pass    int               in      with BLEND: 0 draws the opaque triangles only, 1 the
+ *                                           translucent ones only (renderer.py peels them)
+ *   sample_x, sample_y  int         in      the coverage sample's offset from the pixel centre, in
+ *                                           1/SUBPIXEL pixels (scene/samples.py; 0, 0 for one sample)
  *   cap, nt, width, height   int    in
  *   key_min       float             in      keys below it lie beyond the far plane
  *   rt            int16             in      runtime modes of the generic build (PROJECTION)
@@ -33,6 +39,10 @@
  * pixel bounding box holds at most SMALL_AREA pixels (most triangles of a dense mesh) walks
  * that box at once; this needs cl_khr_int64_extended_atomics, and SMALL_AREA = 0 sends every
  * piece to the tiles instead.
+ *
+ * A coverage sample at the pixel centre plus (sample_x, sample_y) is taken by moving the snapped
+ * corners by minus that offset: whole sub-pixels, so the edge functions stay exact and the
+ * reference (clshade/reference/raster.py) gets the same words.
  */
 #include "common.h"
 
@@ -43,6 +53,10 @@
 #ifndef CUTOUT
 #define CUTOUT 0
 #endif
+#ifndef BLEND
+#define BLEND 0
+#endif
+#define PEEL (CUTOUT || BLEND)      /* the visibility is peeled: a floor per pixel */
 #ifndef HAS_GOURAUD
 #define HAS_GOURAUD 0
 #endif
@@ -89,13 +103,15 @@ INLINE float plane_distance(int k, float4 q)
 
 /* Project one triangle and fill *t; returns 0 (and leaves *t alone) if it covers no pixel. */
 INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2, int two_sided,
-                     int width, int height, const int projection)
+                     int width, int height, const int projection, int2 sample)
 {
     float4 q[3] = {q0, q1, q2};
     long X[3], Y[3];
     float key[3];
     for (int i = 0; i < 3; ++i) {
         snap(q[i], width, height, projection, X + i, Y + i);
+        X[i] -= sample.x;                           /* the sample's point moved to the pixel centre */
+        Y[i] -= sample.y;
         float iw = 1.0f / (projection == PROJECTION_PERSPECTIVE ? q[i].w : 1.0f);
         key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - q[i].z * iw);
     }
@@ -152,7 +168,7 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
                     if (key >= key_min) {
                         ulong word = pack_visibility(key, piece.tri);
                         volatile global ulong *v = vis + y * width + x;
-#if CUTOUT
+#if PEEL
                         if (word >= peel_floor[y * width + x]) word = 0;         /* peeled: behind the cut only */
 #endif
                         if (word > *v) ATOM_MAX(v, word);   /* a plain read first: most lose */
@@ -175,7 +191,7 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
 INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided, global SetupTri *large,
                          global int *n_large, const int cap, volatile global ulong *vis,
                          global const ulong *peel_floor, const int width, const int height, const float key_min,
-                         const int projection)
+                         const int projection, int2 sample)
 {
     int out_any = 0;
     float4 q[3] = {q0, q1, q2};
@@ -184,7 +200,7 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
     SetupTri piece;
     int drawn = 0;
     if (!out_any) {                             /* nothing to clip */
-        if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, projection)) {
+        if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, projection, sample)) {
             emit(piece, large, n_large, cap, vis, peel_floor, width, key_min);
             drawn = 1;
         }
@@ -208,133 +224,21 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
         for (int i = 0; i < n; ++i) pq[i] = nq[i];
     }
     for (int i = 1; i + 1 < n; ++i)             /* fan the clipped polygon */
-        if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, projection)) {
+        if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, projection, sample)) {
             emit(piece, large, n_large, cap, vis, peel_floor, width, key_min);
             drawn = 1;
         }
     return drawn;
 }
 
-/* floor(a / SUBPIXEL) for lanes, and integer min and max inline */
-#define FLOOR_SUB(a) ((a) >> SUBPIXEL_BITS)
-#define VMIN(a, b) SELECT(a, b, (b) < (a))
-#define VMAX(a, b) SELECT(a, b, (b) > (a))
-
-/* The lanes' corners snapped (raster.h snapv) with their depth keys, as setup_one computes
- * them; the lanes not in `take` get a harmless corner (no conversion out of range). */
-INLINE void snap_corners(intv take, floatv *qx, floatv *qy, floatv *qz, floatv *qw, int width, int height,
-                         const int projection, intv *X, intv *Y, floatv *key)
-{
-    for (int i = 0; i < 3; ++i) {
-        floatv x = SELECT((floatv)(0), qx[i], take), y = SELECT((floatv)(0), qy[i], take);
-        floatv w = projection == PROJECTION_PERSPECTIVE ? SELECT((floatv)(1), qw[i], take) : (floatv)(1);
-        snapv(x, y, w, width, height, X + i, Y + i);
-        floatv iw = 1.0f / w;
-        key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - SELECT((floatv)(0), qz[i], take) * iw);
-    }
-}
-
-/* The lanes in `lanes_hit` (a bit each) take the max of their word and pixel pix's. */
-INLINE void max_words(uint lanes_hit, intv pix, floatv key, intv tri, volatile global ulong *vis,
-                      global const ulong *peel_floor)
-{
-    intv_lanes pl = {pix}, tl = {tri};
-    union { floatv v; float s[LANES]; } ks = {key};
-    /* the words now first, all loads in flight together (each atomic below waits for the
-       memory operations before it), then the atomics, only where they may win */
-    ulong now[LANES];
-    for (uint b = lanes_hit; b; b &= b - 1) {
-        int k = CTZ(b);
-        now[k] = vis[pl.s[k]];
-    }
-    for (uint b = lanes_hit; b; b &= b - 1) {
-        int k = CTZ(b), p = pl.s[k];
-        ulong word = pack_visibility(ks.s[k], tl.s[k]);
-#if CUTOUT
-        if (word >= peel_floor[p]) word = 0;                       /* peeled: behind the cut only */
-#endif
-        if (word > now[k]) ATOM_MAX(vis + p, word);           /* most that lose skip it */
-    }
-}
-
-/* Small triangles in lanes: snap, cull, set up and rasterize LANES of them at once, with the
- * same arithmetic as setup_one and emit (the same words, bit for bit). Lanes whose triangle
- * does not fit the 32-bit edge functions (extent of 128 pixels or more) or whose box holds
- * more than SMALL_AREA pixels are returned in the mask for the scalar path. */
-INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy, floatv *qz, floatv *qw, intv two_sided,
-                        volatile global ulong *vis, global const ulong *peel_floor, const int width,
-                        const int height, const float key_min, const int projection)
-{
-    intv X[3], Y[3];
-    floatv key[3];
-    snap_corners(fast, qx, qy, qz, qw, width, height, projection, X, Y, key);
-    intv minx = VMIN(X[0], VMIN(X[1], X[2])), maxx = VMAX(X[0], VMAX(X[1], X[2]));
-    intv miny = VMIN(Y[0], VMIN(Y[1], Y[2])), maxy = VMAX(Y[0], VMAX(Y[1], Y[2]));
-    intv x0 = VMAX(-FLOOR_SUB(-(minx - SUBPIXEL / 2)), (intv)(0));
-    intv x1 = VMIN(FLOOR_SUB(maxx - SUBPIXEL / 2), (intv)(width - 1));
-    intv y0 = VMAX(-FLOOR_SUB(-(miny - SUBPIXEL / 2)), (intv)(0));
-    intv y1 = VMIN(FLOOR_SUB(maxy - SUBPIXEL / 2), (intv)(height - 1));
-    /* below 2^15 in extent, every product below is under 2^30: exact in 32 bits */
-    intv fits = maxx - minx < (1 << 15) && maxy - miny < (1 << 15)
-                && (x1 - x0 + 1) * (y1 - y0 + 1) <= SMALL_AREA;
-    intv scalar = fast & !fits;
-    fast &= fits;
-    fast &= x0 <= x1 && y0 <= y1;               /* some pixel centre inside the bounds */
-    for (int i = 0; i < 3; ++i) {               /* and no product below overflows in the others */
-        X[i] = SELECT((intv)(0), X[i], fast);
-        Y[i] = SELECT((intv)(0), Y[i], fast);
-    }
-    intv area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
-    fast &= area2 != 0 && (area2 < 0 || two_sided != 0);   /* degenerate, or a culled back face */
-    *drawn = fast;
-    if (!ANY(fast)) return scalar;
-
-    intv flip = area2 < 0;                      /* make the interior positive: corners 1 and 2 swap */
-    intv X1 = SELECT(X[1], X[2], flip), X2 = SELECT(X[2], X[1], flip);
-    intv Y1 = SELECT(Y[1], Y[2], flip), Y2 = SELECT(Y[2], Y[1], flip);
-    floatv k1 = SELECT(key[1], key[2], flip), k2 = SELECT(key[2], key[1], flip);
-    X[1] = X1; X[2] = X2; Y[1] = Y1; Y[2] = Y2; key[1] = k1; key[2] = k2;
-    area2 = SELECT(area2, -area2, flip);
-    intv A[3], B[3], bias[3], EX[3], EY[3];
-    for (int e = 0; e < 3; ++e) {               /* edge e is opposite vertex e */
-        int ia = (e + 1) % 3, ib = (e + 2) % 3;
-        A[e] = Y[ia] - Y[ib];
-        B[e] = X[ib] - X[ia];
-        intv dy = -A[e], dx = B[e];
-        bias[e] = SELECT((intv)(1), (intv)(0), dy < 0 || (dy == 0 && dx > 0));   /* top-left rule */
-        EX[e] = X[ia];                          /* E_e(P) = A (Px - X[ia]) + B (Py - Y[ia]) - bias */
-        EY[e] = Y[ia];
-    }
-    floatv inv_area = 1.0f / CONVERT(float, area2);
-
-    /* walk the boxes together, one pixel of each lane's box a step */
-    intv n_box = SELECT((intv)(0), (x1 - x0 + 1) * (y1 - y0 + 1), fast);
-    intv_lanes nb = {n_box};
-    int steps = 0;
-    for (int k = 0; k < LANES; ++k) steps = MAX_(steps, nb.s[k]);
-    intv x = x0, y = y0;
-    for (int j = 0; j < steps; ++j) {
-        intv px = x * SUBPIXEL + SUBPIXEL / 2, py = y * SUBPIXEL + SUBPIXEL / 2;
-        intv e0 = A[0] * (px - EX[0]) + B[0] * (py - EY[0]) - bias[0];
-        intv e1 = A[1] * (px - EX[1]) + B[1] * (py - EY[1]) - bias[1];
-        intv e2 = A[2] * (px - EX[2]) + B[2] * (py - EY[2]) - bias[2];
-        floatv kv = (CONVERT(float, e0) * key[0] + CONVERT(float, e1) * key[1]
-                     + CONVERT(float, e2) * key[2]) * inv_area;
-        intv hit = j < n_box && (e0 | e1 | e2) >= 0 && kv >= key_min;   /* inside all three edges */
-        uint lanes_hit = LANE_BITS(hit);
-        if (lanes_hit) max_words(lanes_hit, y * width + x, kv, tri, vis, peel_floor);
-        intv wrap = x >= x1, more = j + 1 < n_box;  /* next pixel of the box, row by row; none past it */
-        x = SELECT(x, SELECT(x + 1, x0, wrap), more);
-        y = SELECT(y, SELECT(y, y + 1, wrap), more);
-    }
-    return scalar;
-}
+#include "setup_lanes.h"
 
 kernel void setup_triangles(global const int *tris, global const float *clusters, global const float4 *clip,
                             global const uchar *tri_double_sided, global SetupTri *large,
                             global int *n_large, volatile global ulong *vis,
                             global const ulong *peel_floor, global uchar *vertex_used,
-                            global uchar *tri_used, const int marks, const int cap,
+                            global uchar *tri_used, const int marks, global const uchar *tri_translucent,
+                            const int layer_pass, const int sample_x, const int sample_y, const int cap,
                             const int nt, const int width, const int height, const float key_min,
                             const int16 rt)
 {
@@ -371,13 +275,19 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     }
     intv live = (intv)LANE_IOTA + first < nt && finite
                 && !(out_xp || out_xn || out_yp || out_yn || out_zp || out_zn);
+#if BLEND
+    intv_lanes blended, tb = {tri};
+    for (int k = 0; k < LANES; ++k) blended.s[k] = tri_translucent[tb.s[k]];
+    live &= blended.v == layer_pass;           /* this pass's triangles only */
+#endif
+    int2 sample = (int2)(sample_x, sample_y);
     intv scalar = live, drawn = 0;
 #if SMALL_AREA > 0
     /* most triangles: not clipped, small, in lanes */
     scalar = live & clipped;
     if (ANY(live & !clipped))
         scalar |= setup_lanes(&drawn, live & !clipped, tri, qx, qy, qz, qw, two_sided, vis, peel_floor, width, height,
-                              key_min, PROJECTION);
+                              key_min, PROJECTION, sample);
 #endif
     if (!ANY(drawn | scalar)) return;
     intv_lanes sl = {scalar}, dl = {drawn}, tl2 = {tri}, tw = {two_sided};
@@ -385,7 +295,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
         int t = tl2.s[k], d = dl.s[k];
         if (sl.s[k])
             d = setup_scalar(t, clip[tris[4 * t]], clip[tris[4 * t + 1]], clip[tris[4 * t + 2]], tw.s[k],
-                             large, n_large, cap, vis, peel_floor, width, height, key_min, PROJECTION);
+                             large, n_large, cap, vis, peel_floor, width, height, key_min, PROJECTION, sample);
         if (!d) continue;
         /* what the lighting stages need: the corners (Gouraud) or faces (flat) drawn */
         if (HAS_GOURAUD && (marks & 1))

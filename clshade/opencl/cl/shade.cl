@@ -1,7 +1,10 @@
-/* shade.cl: the image, one colour per pixel from the visibility buffer.
+/* shade.cl: the image, one colour per pixel from the visibility buffer (surface.h colours the
+ * surfaces).
  *
  * kernel shade (one work-item per LANES consecutive pixels)
- *   vis          (P)      ulong  in   visibility words (raster.h): the nearest triangle, 0 = background
+ *   vis          (S*plane) ulong in   visibility words (raster.h): the nearest opaque triangle, 0 =
+ *                                     background; one plane of `plane` words per coverage sample
+ *                                     (SAMPLES of them)
  *   tris         (T*4)    int    in   corner indices, rows of 4 (the 4th unused)
  *   pos          (V*4)    real   in   eye-relative positions (rows of 4, the 4th unused)
  *   nrm          (V*4)    real   in   normals (read only by Phong; rows of 4)
@@ -19,13 +22,28 @@
  *   tile_lights  (tiles*MASK_WORDS) uint in  with LIGHT_TILES: each tile's positional lights
  *                                     (light_tiles.cl); tiles_x tiles a row
  *   mat_ranges   (M*L)    real   in   with HAS_LIGHT_RANGE: the materials' squared light ranges (light.cl)
+ *   accum        (S*plane) real4 in   with BLEND: per sample, the translucent layers in front of the
+ *                                     opaque surface composited (premultiplied colour, transmittance)
  *   rgba         (P)      uchar4 out  the image: round(255 c) after the display transform (DISPLAY:
- *                                     none | srgb), alpha 255 where a surface covers the pixel, 0 on
- *                                     the background (docs/spec.md §8)
- *   color        (P)      real4  out  with store_float (read back): the linear colour in [0, 1] and
- *                                     the alpha (1 covered, 0 background)
- *   store_float           int
+ *                                     none | srgb), alpha round(255 a), a the covered fraction times
+ *                                     opacity: 0 on the background (docs/spec.md §8)
+ *   color        (P)      real4  out  with store_float (read back): the linear colour in [0, 1] and a
+ *   store_float, plane    int
  *   npix, width, height   int
+ *   rt           int16
+ *
+ * With SAMPLES > 1 the pixel's samples are resolved with a box filter in linear light: each
+ * distinct triangle among them is shaded once (at the pixel centre, moved onto the triangle:
+ * raster.h ray_barycentrics) and weighs as the samples it covers, as multisampling does.
+ *
+ * kernel blend_layer (with BLEND; one work-item per LANES consecutive pixels)
+ *   vis          (S*plane) ulong in   the opaque surface's words, as above
+ *   layer        (S*plane) ulong in   the next translucent layer's words: where they differ from
+ *                                     vis, a translucent surface lies in front (renderer.py peels)
+ *   accum        (S*plane) real4 in/out  under-composited front to back: c += T a colour, T *= 1 - a
+ *   n_layer      (1)      int    in/out  samples that had a layer, counted (0: the peeling ends)
+ *   tris .. mat_ranges           in   as for shade
+ *   plane, npix, width, height   int
  *   rt           int16
  *
  * kernel resolve_visibility (read back only: the triangle and barycentrics that shade uses;
@@ -45,53 +63,7 @@
  * TEX_MODULATE) and the pixel is clamp(E + S + t A), t sampled per pixel (docs/spec.md §7).
  */
 #include "common.h"
-
-#define N_MODES (HAS_FLAT + HAS_GOURAUD + HAS_PHONG)
-
-/* Gouraud colours of the lanes' corners: vertex k's front (or, with TWO_SIDED, back) colour;
- * `part` 0 is the colour (E + S where the diffuse colour is textured), 1 the factor A. */
-INLINE vec3v vertex_colors(global const real *vcolor, intv i, maskv back, const int part)
-{
-    vec3v front = gather3_rows(vcolor, i, VC_STRIDE, 4 * part);
-#if TWO_SIDED
-    if (!ANY(back)) return front;
-    vec3v rear = gather3_rows(vcolor, i, VC_STRIDE, 4 * (VC_PARTS + part));
-    return select3(front, rear, back);
-#else
-    return front;
-#endif
-}
-
-#if HAS_TEXTURES
-/* The textured inputs of the lanes' materials replace their constants (docs/spec.md §7). */
-INLINE Material textured(Material m, TexRefs tex, intv mat, StFrame f, const int filter)
-{
-    intv b;
-    maskv has;
-#define SLOT_VALUE(slot) (b = slot_binding(tex, mat, slot), has = convert_maskv(b >= 0), \
-                          ANY(has) ? sample_binding(tex, max(b, 0), f, filter) : m.diffuse)
-#if TEX_DIFFUSE
-    vec3v d = SLOT_VALUE(SLOT_DIFFUSE);
-    m.diffuse = select3(m.diffuse, d, has);
-    m.ambient = select3(m.ambient, d, has);
-#endif
-#if TEX_EMISSIVE
-    vec3v e = SLOT_VALUE(SLOT_EMISSIVE);
-    m.emissive = select3(m.emissive, e, has);
-#endif
-#if TEX_SPECULAR
-    vec3v sp = SLOT_VALUE(SLOT_SPECULAR);
-    m.specular = select3(m.specular, sp, has);
-#endif
-#if TEX_SHININESS
-    vec3v sh = SLOT_VALUE(SLOT_SHININESS);
-    m.shininess = SELECT(m.shininess, fmax_lanes(sh.x, (realv)(0)), has);
-    if (ANY(has)) m.int_shininess = 0;
-#endif
-#undef SLOT_VALUE
-    return m;
-}
-#endif
+#include "surface.h"
 
 #ifndef DISPLAY
 #define DISPLAY DISPLAY_NONE
@@ -119,15 +91,14 @@ INLINE uintv to_byte(realv c)
 }
 
 /* The lanes' pixels below npix, through the display transform (DISPLAY: none | srgb) to 8 bits:
- * rgba = round(255 c), alpha 255; with store_float also the linear colour (c, 1). */
+ * rgba = round(255 c), round(255 alpha); with store_float also the linear colour (c, alpha). */
 INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int store_float, vec3v c,
-                         intv covered, int first, int npix, const int16 rt)
+                         realv alpha, int first, int npix, const int16 rt)
 {
     if (store_float) {
-        realv_lanes x = {c.x}, y = {c.y}, z = {c.z};
-        intv_lanes a = {covered};
+        realv_lanes x = {c.x}, y = {c.y}, z = {c.z}, a = {alpha};
         for (int k = 0; k < LANES && first + k < npix; ++k)
-            color[first + k] = (real4)(x.s[k], y.s[k], z.s[k], a.s[k] != 0 ? 1 : 0);
+            color[first + k] = (real4)(x.s[k], y.s[k], z.s[k], a.s[k]);
     }
     if (DISPLAY == DISPLAY_SRGB) {                /* c in [0, 1]: so is its encoding, but for rounding */
         c.x = clamp01(srgb_encode(c.x));
@@ -137,8 +108,7 @@ INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int sto
     /* the pixels as little-endian words r | g << 8 | b << 16 | a << 24, stored at once where
        all lanes are pixels (rgba + first is aligned to the vector: first is a multiple of
        LANES) */
-    uintv alpha = SELECT((uintv)(0), (uintv)(0xff000000u), covered != 0);   /* coverage: 255 or 0 */
-    uintv word = to_byte(c.x) | to_byte(c.y) << 8 | to_byte(c.z) << 16 | alpha;
+    uintv word = to_byte(c.x) | to_byte(c.y) << 8 | to_byte(c.z) << 16 | to_byte(alpha) << 24;
 #ifdef __ENDIAN_LITTLE__
     if (first + LANES <= npix) {
         *(global uintv *)(rgba + first) = word;
@@ -150,178 +120,120 @@ INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int sto
         rgba[first + k] = (uchar4)(w.s[k] & 0xff, (w.s[k] >> 8) & 0xff, (w.s[k] >> 16) & 0xff, w.s[k] >> 24);
 }
 
-#if LIGHT_TILES
-/* The positional lights that may reach any of the lanes' pixels: their tiles' lists, or'ed. */
-INLINE void lanes_tile_mask(global const uint *tile_lights, int first, int npix, int width, int tiles_x,
-                            uint *mask)
-{
-    intv px, py;
-    pixel_coords(first, npix, width, &px, &py);
-    intv tile = py / TILE * tiles_x + px / TILE;
-    int t0 = FIRST_LANE(tile);
-    for (int i = 0; i < MASK_WORDS; ++i) mask[i] = tile_lights[t0 * MASK_WORDS + i];
-    if (ALL(tile == t0)) return;
-    intv_lanes tl = {tile};
-    for (int k = 1; k < LANES; ++k)
-        for (int i = 0; i < MASK_WORDS; ++i) mask[i] |= tile_lights[tl.s[k] * MASK_WORDS + i];
-}
+
+#ifndef SAMPLES
+#define SAMPLES 1
 #endif
 
-/* Phong: the lighting equation at the pixel, with the interpolated position and normal (and
- * vertex colour), the normal renormalised and turned towards the viewer. */
-INLINE vec3v phong_lanes(vec3v p, realv side, realv b0, realv b1, realv b2, intv i0, intv i1, intv i2,
-                         intv mat, global const real *nrm, global const real *colors,
-                         global const real *materials, global const real *mat_ranges, TexRefs tex,
-                         StFrame f, global const real *lights, global const real *params,
-                         global const uint *tile_lights, int tiles_x, int first, int npix, int width,
-                         const int16 rt)
-{
-    const uint *tile_mask = 0;                           /* 0: every light */
-#if LIGHT_TILES
-    uint mask[MASK_WORDS];                               /* the lanes' tiles' lights only */
-    lanes_tile_mask(tile_lights, first, npix, width, tiles_x, mask);
-    tile_mask = mask;
-#endif
-    vec3v v = view_vector(p, READ3(params, PARAM_FORWARD));
-    vec3v n_interp = add3(add3(scale3(gather3(nrm, i0), b0), scale3(gather3(nrm, i1), b1)),
-                          scale3(gather3(nrm, i2), b2));
-    vec3v n = safe_normalize(scale3(n_interp, side), v);   /* renormalised, turned to the viewer */
-    vec3v col = v3((realv)(0), (realv)(0), (realv)(0));
-#if VERTEX_COLOR
-    col = add3(add3(scale3(gather3(colors, i0), b0), scale3(gather3(colors, i1), b1)),
-               scale3(gather3(colors, i2), b2));
-#endif
-    Material m = load_material(materials, mat, col, mat_ranges);
-#if HAS_TEXTURES
-    m = textured(m, tex, mat, f, TEX_FILTER);
-#endif
-    return lighting(p, n, v, m, lights, params, rt, tile_mask);
-}
+/* The kernels' surface buffers, as surface_color reads them */
+#define SURFACE_ARGS global const int *tris, global const real *pos, global const real *nrm, \
+    global const real *colors, global const int *tri_material, global const uchar *tri_shading, \
+    global const real *materials, global const real *lights, global const real *params, \
+    global const real *vcolor, global const real *fcolor, global const real *fog, \
+    global const real *fog_table, const int fog_table_size, global const real *vfog, \
+    global const float4 *clip, global const real *uv, global const uchar4 *texels, global const int *levels, \
+    global const real *bindings, global const int *mat_slots, global const real *lut, \
+    global const uint *tile_lights, const int tiles_x, global const real *mat_ranges
+#define SURFACE_REFS {tris, pos, nrm, colors, tri_material, tri_shading, materials, lights, params, vcolor, \
+    fcolor, fog, fog_table, vfog, mat_ranges, uv, clip, tile_lights, {texels, levels, bindings, mat_slots, lut}, \
+    fog_table_size, tiles_x, npix, width, height}
 
-/* docs/spec.md §7: clamp(E + S + t A) */
-INLINE vec3v modulated(vec3v es, vec3v a, vec3v t)
-{
-    return clamp01v(add3(es, v3(t.x * a.x, t.y * a.y, t.z * a.z)));
-}
-
-/* Gouraud: the vertex colours interpolated (with TEX_MODULATE E + S and A apart, then t A) */
-INLINE vec3v gouraud_lanes(global const real *vcolor, intv i0, intv i1, intv i2, realv b0, realv b1, realv b2,
-                           maskv back, vec3v t_diff)
-{
-    vec3v c = add3(add3(scale3(vertex_colors(vcolor, i0, back, 0), b0), scale3(vertex_colors(vcolor, i1, back, 0), b1)),
-                   scale3(vertex_colors(vcolor, i2, back, 0), b2));
-#if TEX_MODULATE
-    vec3v a = add3(add3(scale3(vertex_colors(vcolor, i0, back, 1), b0), scale3(vertex_colors(vcolor, i1, back, 1), b1)),
-                   scale3(vertex_colors(vcolor, i2, back, 1), b2));
-    c = modulated(c, a, t_diff);
-#endif
-    return c;
-}
-
-/* fog: c_p = f c_s + (1 - f) c_f, with the fog factor per pixel (exact or from the table) or
- * interpolated from the vertices' */
-INLINE vec3v fog_mix(vec3v c, vec3v p, real3 forward, realv b0, realv b1, realv b2, intv i0, intv i1,
-                     intv i2, global const real *fog, global const real *fog_table, const int fog_table_size,
-                     global const real *vfog, const int16 rt)
-{
-    realv f;
-    if (FOG_EVALUATION == FOG_VERTEX)
-        f = b0 * gather(vfog, i0, 1, 0) + b1 * gather(vfog, i1, 1, 0) + b2 * gather(vfog, i2, 1, 0);
-    else
-        f = fog_at(FOG_MODE, FOG_TABLE, fog_distance(FOG_DISTANCE, p, forward), fog, fog_table, fog_table_size);
-    f = clamp01(f);
-    return add3(scale3(c, f), scale3(v3_uniform(READ3(fog, FOG_COLOR)), 1 - f));   /* fog_factor mix */
-}
-
-kernel void shade(global const ulong *vis, global const int *tris, global const real *pos, global const real *nrm,
-                  global const real *colors, global const int *tri_material,
-                  global const uchar *tri_shading, global const real *materials,
-                  global const real *lights, global const real *params,
-                  global const real *vcolor, global const real *fcolor,
-                  global const real *fog, global const real *fog_table, const int fog_table_size,
-                  global const real *vfog, global const float4 *clip, global const real *uv,
-                  global const uchar4 *texels, global const int *levels, global const real *bindings,
-                  global const int *mat_slots, global const real *lut,
-                  global const uint *tile_lights, const int tiles_x, global const real *mat_ranges,
-                  global uchar4 *rgba, global real4 *color, const int store_float,
-                  const int npix, const int width, const int height, const int16 rt)
+kernel void shade(global const ulong *vis, SURFACE_ARGS, global const real4 *accum, global uchar4 *rgba,
+                  global real4 *color, const int store_float, const int plane, const int npix, const int width,
+                  const int height, const int16 rt)
 {
     int first = get_global_id(0) * LANES;
     if (first >= npix) return;
     real3 background = READ3(params, PARAM_BACKGROUND);
-
+    SurfaceRefs r = SURFACE_REFS;
+    realv opacity;                                       /* (opaque surfaces: 1) */
+#if SAMPLES == 1 && !BLEND
     /* the lanes' triangles; background lanes shade triangle 0, then are replaced by the
        background colour */
     intv tri = pixel_triangles(vis, first, npix);
-    intv covered = tri >= 0;
-    if (!ANY(covered)) {
-        store_colors(rgba, color, store_float, v3_uniform(background), covered, first, npix, rt);
+    maskv covered = convert_maskv(tri >= 0);
+    realv alpha = SELECT((realv)(0), (realv)(1), covered);
+    if (!ANY(tri >= 0)) {
+        store_colors(rgba, color, store_float, v3_uniform(background), alpha, first, npix, rt);
         return;
     }
-    real3 forward = READ3(params, PARAM_FORWARD);
-    intv t, i0, i1, i2;
-    vec3v p0, p1, p2, p;
-    realv b0, b1, b2;
-    pixel_surface(tris, pos, params, tri, first, npix, width, height, PROJECTION, &t, &i0, &i1, &i2,
-                  &p0, &p1, &p2, &b0, &b1, &b2, &p);
-    realv side = 1;                                      /* -1 on the back of a two-sided face */
-#if TWO_SIDED
-    side = facing(crossv(sub3(p1, p0), sub3(p2, p0)), p0, forward, PROJECTION);
-#endif
-
-    intv mat = gather_int(tri_material, t, 1, 0);
-    TexRefs tex = {texels, levels, bindings, mat_slots, lut};
-    StFrame f = {0, 0, 0, 0, 0, 0};
-#if HAS_TEXTURES
-    f = st_frame(clip, uv, i0, i1, i2, b0, b1, b2, first, npix, width, height, PROJECTION);
-#endif
-    vec3v t_diff = v3((realv)(1), (realv)(1), (realv)(1));  /* Gouraud and flat's textured diffuse */
-#if TEX_MODULATE
-    intv bd = slot_binding(tex, mat, SLOT_DIFFUSE);       /* (1 where there is none: A = 0 there) */
-    if (ANY(bd >= 0)) t_diff = select3(t_diff, sample_binding(tex, max(bd, 0), f, TEX_FILTER), convert_maskv(bd >= 0));
-#endif
-
-#if N_MODES > 1
-    /* mixed shading: each mode present among the lanes is computed, and selected per lane */
-    intv_lanes mode;
-    intv_lanes tl = {t};
-    for (int k = 0; k < LANES; ++k) mode.s[k] = tri_shading[tl.s[k]];
-#define MODE_IS(m) (mode.v == (m))
-#define PICK(c, value, m) c = select3(c, value, convert_maskv(mode.v == (m)))
+    vec3v c = surface_color(r, tri, first, rt, &opacity);
+    c = select3(v3_uniform(background), c, covered);
+    store_colors(rgba, color, store_float, c, alpha, first, npix, rt);
 #else
-#define MODE_IS(m) ((intv)(-1))
-#define PICK(c, value, m) c = value
+    /* Sample s sees the translucent layers in accum[s] (premultiplied colour, transmittance T_s)
+       and behind them its opaque triangle tri[s] or the background:
+           pixel = (1/S) sum_s (layers_s + T_s c(tri[s])),   alpha = (1/S) sum_s (1 - T_s [background]).
+       Each distinct triangle among the samples is shaded once and weighs sum of T_j over the
+       samples j it covers. */
+    intv tri[SAMPLES];
+    realv keep[SAMPLES];
+    vec3v sum = v3((realv)(0), (realv)(0), (realv)(0));
+    realv behind = 0;                                    /* sum of T_s where the background shows */
+    for (int s = 0; s < SAMPLES; ++s) {
+        tri[s] = pixel_triangles(vis + s * plane, first, npix);
+        keep[s] = 1;
+#if BLEND
+        realv_lanes ax, ay, az, at;
+        for (int k = 0; k < LANES; ++k) {
+            real4 a = accum[s * plane + MIN_(first + k, npix - 1)];
+            ax.s[k] = a.x; ay.s[k] = a.y; az.s[k] = a.z; at.s[k] = a.w;
+        }
+        sum = add3(sum, v3(ax.v, ay.v, az.v));
+        keep[s] = at.v;
 #endif
-    vec3v c = v3((realv)(0), (realv)(0), (realv)(0));
-#if HAS_PHONG
-    if (N_MODES == 1 || ANY(MODE_IS(SHADING_PHONG))) {
-        vec3v phong = phong_lanes(p, side, b0, b1, b2, i0, i1, i2, mat, nrm, colors, materials, mat_ranges,
-                                  tex, f, lights, params, tile_lights, tiles_x, first, npix, width, rt);
-        PICK(c, phong, SHADING_PHONG);
+        behind += SELECT((realv)(0), keep[s], convert_maskv(tri[s] < 0));
     }
-#endif
-#if HAS_GOURAUD
-    if (N_MODES == 1 || ANY(MODE_IS(SHADING_GOURAUD))) {
-        vec3v gouraud = gouraud_lanes(vcolor, i0, i1, i2, b0, b1, b2, side < 0, t_diff);
-        PICK(c, gouraud, SHADING_GOURAUD);
+    realv weight[SAMPLES];                               /* 0 where an earlier sample has the triangle */
+    for (int s = 0; s < SAMPLES; ++s) {
+        intv seen = tri[s] < 0;                          /* the background, or shaded already */
+        for (int j = 0; j < s; ++j) seen |= tri[j] == tri[s];
+        realv w = 0;
+        for (int j = s; j < SAMPLES; ++j) w += SELECT((realv)(0), keep[j], convert_maskv(tri[j] == tri[s]));
+        weight[s] = SELECT(w, (realv)(0), convert_maskv(seen));
     }
-#endif
-#if HAS_FLAT
-    if (N_MODES == 1 || ANY(MODE_IS(SHADING_FLAT))) {
-        vec3v flat = gather3_rows(fcolor, t, FC_STRIDE, 0);
-#if TEX_MODULATE
-        flat = modulated(flat, gather3_rows(fcolor, t, FC_STRIDE, 4), t_diff);
-#endif
-        PICK(c, flat, SHADING_FLAT);
+    for (int s = 0; s < SAMPLES; ++s) {
+        if (!ANY(weight[s] > 0)) continue;
+        vec3v c = surface_color(r, tri[s], first, rt, &opacity);
+        sum = add3(sum, scale3(c, weight[s]));
     }
+    sum = add3(sum, scale3(v3_uniform(background), behind));
+    const real inv = (real)1 / SAMPLES;
+    store_colors(rgba, color, store_float, clamp01v(scale3(sum, (realv)(inv))), clamp01(1 - behind * inv), first,
+                 npix, rt);
 #endif
-
-    if (FOG_MODE != FOG_NONE) c = fog_mix(c, p, forward, b0, b1, b2, i0, i1, i2, fog, fog_table, fog_table_size, vfog, rt);
-    /* every colour above is a convex mix of values in [0, 1]; the clamp removes rounding only */
-    c = clamp01v(c);
-    c = select3(v3_uniform(background), c, convert_maskv(covered));
-    store_colors(rgba, color, store_float, c, covered, first, npix, rt);
 }
+
+#if BLEND
+kernel void blend_layer(global const ulong *vis, global const ulong *layer, global real4 *accum,
+                        global int *n_layer, SURFACE_ARGS, const int plane, const int npix, const int width,
+                        const int height, const int16 rt)
+{
+    int first = get_global_id(0) * LANES;
+    if (first >= npix) return;
+    SurfaceRefs r = SURFACE_REFS;
+    int found = 0;
+    for (int s = 0; s < SAMPLES; ++s) {
+        intv under = pixel_triangles(vis + s * plane, first, npix);
+        intv tri = pixel_triangles(layer + s * plane, first, npix);
+        intv has = tri >= 0 && tri != under;             /* a translucent surface in front */
+        if (!ANY(has)) continue;
+        realv alpha;
+        vec3v c = surface_color(r, tri, first, rt, &alpha);
+        intv_lanes hl = {has};
+        realv_lanes cx = {c.x}, cy = {c.y}, cz = {c.z}, al = {alpha};
+        for (int k = 0; k < LANES && first + k < npix; ++k) {
+            if (!hl.s[k]) continue;
+            global real4 *a = accum + s * plane + first + k;
+            real4 v = *a;
+            real t = v.w * al.s[k];                      /* under: C += T a c, T *= 1 - a */
+            *a = (real4)(v.x + t * cx.s[k], v.y + t * cy.s[k], v.z + t * cz.s[k], v.w * (1 - al.s[k]));
+            ++found;
+        }
+    }
+    if (found) atomic_add(n_layer, found);
+}
+#endif
 
 kernel void resolve_visibility(global const ulong *vis, global const int *tris, global const real *pos,
                                global const real *params, global int *vis_tri, global real2 *vis_bary,

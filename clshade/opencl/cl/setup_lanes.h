@@ -1,0 +1,125 @@
+/* setup_lanes.h: setup.cl's path for small triangles, LANES of them at once (snapped, culled,
+ * set up and rasterized together with the same arithmetic as setup_one and emit). Included by
+ * setup.cl only, after its defines (SMALL_AREA, PEEL, ATOM_MAX).
+ */
+#ifndef CLSHADE_SETUP_LANES_H
+#define CLSHADE_SETUP_LANES_H
+
+/* floor(a / SUBPIXEL) for lanes, and integer min and max inline */
+#define FLOOR_SUB(a) ((a) >> SUBPIXEL_BITS)
+#define VMIN(a, b) SELECT(a, b, (b) < (a))
+#define VMAX(a, b) SELECT(a, b, (b) > (a))
+
+/* The lanes' corners snapped (raster.h snapv) with their depth keys, as setup_one computes
+ * them; the lanes not in `take` get a harmless corner (no conversion out of range). */
+INLINE void snap_corners(intv take, floatv *qx, floatv *qy, floatv *qz, floatv *qw, int width, int height,
+                         const int projection, int2 sample, intv *X, intv *Y, floatv *key)
+{
+    for (int i = 0; i < 3; ++i) {
+        floatv x = SELECT((floatv)(0), qx[i], take), y = SELECT((floatv)(0), qy[i], take);
+        floatv w = projection == PROJECTION_PERSPECTIVE ? SELECT((floatv)(1), qw[i], take) : (floatv)(1);
+        snapv(x, y, w, width, height, X + i, Y + i);
+        X[i] -= sample.x;
+        Y[i] -= sample.y;
+        floatv iw = 1.0f / w;
+        key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - SELECT((floatv)(0), qz[i], take) * iw);
+    }
+}
+
+/* The lanes in `lanes_hit` (a bit each) take the max of their word and pixel pix's. */
+INLINE void max_words(uint lanes_hit, intv pix, floatv key, intv tri, volatile global ulong *vis,
+                      global const ulong *peel_floor)
+{
+    intv_lanes pl = {pix}, tl = {tri};
+    union { floatv v; float s[LANES]; } ks = {key};
+    /* the words now first, all loads in flight together (each atomic below waits for the
+       memory operations before it), then the atomics, only where they may win */
+    ulong now[LANES];
+    for (uint b = lanes_hit; b; b &= b - 1) {
+        int k = CTZ(b);
+        now[k] = vis[pl.s[k]];
+    }
+    for (uint b = lanes_hit; b; b &= b - 1) {
+        int k = CTZ(b), p = pl.s[k];
+        ulong word = pack_visibility(ks.s[k], tl.s[k]);
+#if PEEL
+        if (word >= peel_floor[p]) word = 0;                       /* peeled: behind the cut only */
+#endif
+        if (word > now[k]) ATOM_MAX(vis + p, word);           /* most that lose skip it */
+    }
+}
+
+/* Small triangles in lanes: snap, cull, set up and rasterize LANES of them at once, with the
+ * same arithmetic as setup_one and emit (the same words, bit for bit). Lanes whose triangle
+ * does not fit the 32-bit edge functions (extent of 128 pixels or more) or whose box holds
+ * more than SMALL_AREA pixels are returned in the mask for the scalar path. */
+INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy, floatv *qz, floatv *qw, intv two_sided,
+                        volatile global ulong *vis, global const ulong *peel_floor, const int width,
+                        const int height, const float key_min, const int projection, int2 sample)
+{
+    intv X[3], Y[3];
+    floatv key[3];
+    snap_corners(fast, qx, qy, qz, qw, width, height, projection, sample, X, Y, key);
+    intv minx = VMIN(X[0], VMIN(X[1], X[2])), maxx = VMAX(X[0], VMAX(X[1], X[2]));
+    intv miny = VMIN(Y[0], VMIN(Y[1], Y[2])), maxy = VMAX(Y[0], VMAX(Y[1], Y[2]));
+    intv x0 = VMAX(-FLOOR_SUB(-(minx - SUBPIXEL / 2)), (intv)(0));
+    intv x1 = VMIN(FLOOR_SUB(maxx - SUBPIXEL / 2), (intv)(width - 1));
+    intv y0 = VMAX(-FLOOR_SUB(-(miny - SUBPIXEL / 2)), (intv)(0));
+    intv y1 = VMIN(FLOOR_SUB(maxy - SUBPIXEL / 2), (intv)(height - 1));
+    /* below 2^15 in extent, every product below is under 2^30: exact in 32 bits */
+    intv fits = maxx - minx < (1 << 15) && maxy - miny < (1 << 15)
+                && (x1 - x0 + 1) * (y1 - y0 + 1) <= SMALL_AREA;
+    intv scalar = fast & !fits;
+    fast &= fits;
+    fast &= x0 <= x1 && y0 <= y1;               /* some pixel centre inside the bounds */
+    for (int i = 0; i < 3; ++i) {               /* and no product below overflows in the others */
+        X[i] = SELECT((intv)(0), X[i], fast);
+        Y[i] = SELECT((intv)(0), Y[i], fast);
+    }
+    intv area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
+    fast &= area2 != 0 && (area2 < 0 || two_sided != 0);   /* degenerate, or a culled back face */
+    *drawn = fast;
+    if (!ANY(fast)) return scalar;
+
+    intv flip = area2 < 0;                      /* make the interior positive: corners 1 and 2 swap */
+    intv X1 = SELECT(X[1], X[2], flip), X2 = SELECT(X[2], X[1], flip);
+    intv Y1 = SELECT(Y[1], Y[2], flip), Y2 = SELECT(Y[2], Y[1], flip);
+    floatv k1 = SELECT(key[1], key[2], flip), k2 = SELECT(key[2], key[1], flip);
+    X[1] = X1; X[2] = X2; Y[1] = Y1; Y[2] = Y2; key[1] = k1; key[2] = k2;
+    area2 = SELECT(area2, -area2, flip);
+    intv A[3], B[3], bias[3], EX[3], EY[3];
+    for (int e = 0; e < 3; ++e) {               /* edge e is opposite vertex e */
+        int ia = (e + 1) % 3, ib = (e + 2) % 3;
+        A[e] = Y[ia] - Y[ib];
+        B[e] = X[ib] - X[ia];
+        intv dy = -A[e], dx = B[e];
+        bias[e] = SELECT((intv)(1), (intv)(0), dy < 0 || (dy == 0 && dx > 0));   /* top-left rule */
+        EX[e] = X[ia];                          /* E_e(P) = A (Px - X[ia]) + B (Py - Y[ia]) - bias */
+        EY[e] = Y[ia];
+    }
+    floatv inv_area = 1.0f / CONVERT(float, area2);
+
+    /* walk the boxes together, one pixel of each lane's box a step */
+    intv n_box = SELECT((intv)(0), (x1 - x0 + 1) * (y1 - y0 + 1), fast);
+    intv_lanes nb = {n_box};
+    int steps = 0;
+    for (int k = 0; k < LANES; ++k) steps = MAX_(steps, nb.s[k]);
+    intv x = x0, y = y0;
+    for (int j = 0; j < steps; ++j) {
+        intv px = x * SUBPIXEL + SUBPIXEL / 2, py = y * SUBPIXEL + SUBPIXEL / 2;
+        intv e0 = A[0] * (px - EX[0]) + B[0] * (py - EY[0]) - bias[0];
+        intv e1 = A[1] * (px - EX[1]) + B[1] * (py - EY[1]) - bias[1];
+        intv e2 = A[2] * (px - EX[2]) + B[2] * (py - EY[2]) - bias[2];
+        floatv kv = (CONVERT(float, e0) * key[0] + CONVERT(float, e1) * key[1]
+                     + CONVERT(float, e2) * key[2]) * inv_area;
+        intv hit = j < n_box && (e0 | e1 | e2) >= 0 && kv >= key_min;   /* inside all three edges */
+        uint lanes_hit = LANE_BITS(hit);
+        if (lanes_hit) max_words(lanes_hit, y * width + x, kv, tri, vis, peel_floor);
+        intv wrap = x >= x1, more = j + 1 < n_box;  /* next pixel of the box, row by row; none past it */
+        x = SELECT(x, SELECT(x + 1, x0, wrap), more);
+        y = SELECT(y, SELECT(y, y + 1, wrap), more);
+    }
+    return scalar;
+}
+
+#endif
