@@ -314,9 +314,9 @@ STAGE_DEFINES = {
     "transform": ("CLS_DOUBLE",),
     "clear": (),
     "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT",      # which used-marks it writes
-                                 "CLUSTER_CULL", "BLEND"),
+                                 "CLUSTER_CULL", "BLEND", "SAMPLES"),
     "bin": ("TILE",),
-    "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT", "BLEND"),
+    "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT", "BLEND", "SAMPLES"),
     "light_tiles": ("TILE", "CLS_DOUBLE", "MASK_WORDS"),
     "clusters": ("CLS_DOUBLE", "TWO_SIDED"),
     "aov": ("CLS_DOUBLE", "PROJECTION"),
@@ -324,7 +324,7 @@ STAGE_DEFINES = {
 
 # Defines of the frame rather than the scene, read by these stages only (the light and fog
 # stages, which take every other define, are not rebuilt for another sample count).
-FRAME_DEFINES = {"SAMPLES": ("shade",), "BLEND": ("setup", "raster", "shade")}
+FRAME_DEFINES = {"SAMPLES": ("setup", "raster", "shade"), "BLEND": ("setup", "raster", "shade")}
 
 
 # The stages that compute colours flush denormal floats to zero (docs/NOTES.md): a term

@@ -25,7 +25,6 @@ from .features import FeatureSet, features_of
 from .programs import Programs
 from .stages import StageContext
 from ..scene import SceneBuffers, ShadingMode
-from ..scene.samples import sample_offsets
 
 MAX_PEELS = 8          # opacity cut-outs seen through: at most this many layers per pixel
 ALL_ONES = 0xFFFFFFFFFFFFFFFF   # a peeling floor that takes every word
@@ -278,23 +277,23 @@ class Renderer:
         used = stages.used_marks(ctx) if not fs.blend else (None, None)
         passes = []
 
-        def rasterize(s, into, below, layer_pass=0):
-            # setup rasterizes the small triangles too; the tiles take the larger pieces
-            large, n_large = stage("setup", stages.setup_triangles, clip, self._setup_size[fs.double], into,
-                                   state.large_cap, below, used, offsets[s], layer_pass)
+        def rasterize(into, below, layer_pass=0):
+            # every sample's plane at once; setup rasterizes the small triangles too, the tiles
+            # take the larger pieces
+            large, n_large = stage("setup", stages.setup_triangles, clip, self._setup_size[fs.double], into.buffer,
+                                   state.large_cap, below.buffer if below else None, used, into.plane, layer_pass)
             gate.open()
-            passes.append(stage("raster", stages.bin_and_rasterize, large, n_large, state.large_cap, into, below,
-                                0 if state.chunked else state.pair_cap))
+            passes.append(stage("raster", stages.bin_and_rasterize, large, n_large, state.large_cap, into.buffer,
+                                below.buffer if below else None, 0 if state.chunked else state.pair_cap, into.plane))
 
-        offsets = sample_offsets(fs.samples)
-        for s in range(fs.samples):
-            for peel in range(MAX_PEELS + 1):
-                rasterize(s, vis.views[s], floor.views[s] if floor else None)
-                # cut-out pixels lose their word (the background, after the last pass)
-                n_cut = stage("cutout", stages.cutout, clip, vis.views[s], floor.views[s]) if fs.cutouts else 0
-                stats["peels"] = max(stats.get("peels", 0), peel)
-                if n_cut == 0:
-                    break
+        for peel in range(MAX_PEELS + 1):
+            rasterize(vis, floor)
+            # cut-out pixels lose their word (the background, after the last pass)
+            n_cut = sum(stage("cutout", stages.cutout, clip, v, f) for v, f in zip(vis.views, floor.views)) \
+                if fs.cutouts else 0
+            stats["peels"] = peel
+            if n_cut == 0:
+                break
         stats["small_area"] = ds.small_area
         table = stage("fog_table", stages.fog_table) if fs.needs_fog_table and fs.fog_table_size else None
         vfog = stage("vertex_fog", stages.vertex_fog, table) if fs.needs_vertex_fog else None
@@ -308,8 +307,7 @@ class Renderer:
             limit = fs.layers or planes.MAX_LAYERS        # the bound: farther layers are left out
             for k in range(limit):            # front to back: each layer behind the one before
                 planes.copy_planes(ctx, vis, into)
-                for s in range(fs.samples):
-                    rasterize(s, into.views[s], below.views[s], layer_pass=1)
+                rasterize(into, below, layer_pass=1)
                 found = stage("blend", planes.blend_layer, vis, into, accum, vcolor, fcolor, table, vfog, clip)
                 stats["layers"], stats["layer_samples_left"] = k + (found > 0), found if k + 1 == limit else 0
                 if not found:

@@ -142,13 +142,13 @@ def cluster_bounds(ctx: StageContext) -> cl.Buffer:
 
 
 def setup_triangles(ctx: StageContext, clip: cl.Buffer, record_size: int, vis: cl.Buffer, cap: int,
-                    floor=None, used=(None, None), sample=(0, 0), layer_pass: int = 0) -> tuple[cl.Buffer, Count]:
+                    floor=None, used=(None, None), plane: int = 0, layer_pass: int = 0) -> tuple[cl.Buffer, Count]:
     """Clip, cull and set up every triangle; the small ones are rasterized into ``vis`` at
-    once, and the drawn ones marked in ``used`` (used_marks). ``sample``: the coverage sample's
-    offset from the pixel centre in sub-pixels (scene/samples.py); ``layer_pass`` with blending:
-    0 the opaque triangles, 1 the translucent ones. Returns (the buffer of the larger pieces,
-    room for ``cap``; their number, which may exceed cap: the frame then runs again with more
-    room, and the small triangles' max is idempotent)."""
+    once (every sample's plane of ``plane`` words: planes.py), and the drawn ones marked in
+    ``used`` (used_marks). ``layer_pass`` with blending: 0 the opaque triangles, 1 the
+    translucent ones. Returns (the buffer of the larger pieces, room for ``cap``; their
+    number, which may exceed cap: the frame then runs again with more room, and the small
+    triangles' max is idempotent)."""
     large = ctx.buffers.get("large", record_size * cap)
     n_large = ctx.buffers.get("n_large", 4)
     cl.enqueue_fill_buffer(ctx.queue, n_large, np.int32(0), 0, 4)
@@ -156,8 +156,7 @@ def setup_triangles(ctx: StageContext, clip: cl.Buffer, record_size: int, vis: c
             clip=clip, large=large, n_large=n_large, vis=vis, peel_floor=_or_dummy(ctx, floor),
             vertex_used=_or_dummy(ctx, used[0]), tri_used=_or_dummy(ctx, used[1]),
             marks=np.int32((used[0] is not None) | (used[1] is not None) << 1), cap=np.int32(cap),
-            tri_translucent=ctx.scene.args["tri_translucent"], layer_pass=np.int32(layer_pass),
-            sample_x=np.int32(sample[0]), sample_y=np.int32(sample[1]))
+            layer_pass=np.int32(layer_pass), plane=np.int32(plane))
     return large, Count(n_large)
 
 
@@ -198,7 +197,7 @@ def cutout(ctx: StageContext, clip, vis, floor) -> int:
 
 
 def bin_and_rasterize(ctx: StageContext, large: cl.Buffer, n_large: Count, large_cap: int, vis: cl.Buffer,
-                      floor=None, pair_cap: int = 0) -> Raster:
+                      floor=None, pair_cap: int = 0, plane: int = 0) -> Raster:
     """Bin the larger set-up pieces into tiles and rasterize them per pixel into the packed
     visibility words (the small triangles are in them already, from setup_triangles).
 
@@ -227,7 +226,8 @@ def bin_and_rasterize(ctx: StageContext, large: cl.Buffer, n_large: Count, large
                 tile_start=tile_start, tile_fill=tile_fill, tile_list=tile_list, first=np.int32(first),
                 n=np.int32(n), cap=np.int32(cap))
         ctx.run("raster", "raster_tiles", (_round_up(n_tiles, TILE_GROUP),), (TILE_GROUP,), large=large,
-                tile_start=tile_start, tile_list=tile_list, vis=vis, peel_floor=_or_dummy(ctx, floor), cap=np.int32(cap))
+                tile_start=tile_start, tile_list=tile_list, vis_planes=vis, floor_planes=_or_dummy(ctx, floor),
+                cap=np.int32(cap), plane=np.int32(plane))
 
     if pair_cap:
         count(0, large_cap)

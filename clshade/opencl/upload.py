@@ -14,6 +14,7 @@ import pyopencl.cltypes as cltypes
 
 from ..scene import FogMode, Projection, SceneBuffers
 from ..scene.lights import material_ranges
+from ..scene.samples import sample_offsets
 from ..scene.textures import NUM_SLOTS, decode_lut
 from .features import STAGES, TILE, FeatureSet, runtime_vector, stage_options
 from .pack import pack_fog, pack_light_bounds, pack_lights, pack_materials, pack_params, saturate
@@ -23,7 +24,7 @@ MF = cl.mem_flags
 # Every buffer the scene may upload, by the kernels' argument names; one the features leave out
 # is bound to a small dummy buffer (its kernel reads it only in code that the build leaves out).
 SCENE_BUFFERS = ("pos", "tris", "nrm", "colors", "vertex_material", "tri_material", "tri_shading",
-                 "tri_double_sided", "tri_translucent", "materials", "lights", "mat_ranges", "light_bounds", "params", "fog",
+                 "tri_double_sided", "tri_translucent", "sample_offsets", "materials", "lights", "mat_ranges", "light_bounds", "params", "fog",
                  "uv", "texels", "levels", "bindings", "mat_slots", "lut", "clusters", "tri_prim")
 
 
@@ -132,6 +133,8 @@ def upload(ctx: cl.Context, scene: SceneBuffers, fs: FeatureSet, lanes: int, sma
         put("tri_double_sided", scene.tri_double_sided)
     if fs.blend:
         put("tri_translucent", scene.translucent_triangles().astype(np.uint8))
+    if fs.samples > 1:
+        put("sample_offsets", sample_offsets(fs.samples).ravel())
     put("materials", pack_materials(scene, real))
     lights = pack_lights(scene, real)
     put("lights", lights)

@@ -99,9 +99,9 @@ def test_one_sample_compiles_no_sample_loop(renderer):
     one, four = features_of(scene), features_of(scene.with_settings(samples=4))
     assert not any("SAMPLES" in o or "BLEND" in o for stage in ("setup", "raster", "shade", "light")
                    for o in stage_options(one, stage))
-    assert "-DSAMPLES=4" in stage_options(four, "shade")
-    # only the shading stage reads the sample count: the others build as for one sample
-    for stage in ("setup", "raster", "light", "fog", "cutout"):
+    for stage in ("setup", "raster", "shade"):                # the stages that loop over the samples
+        assert "-DSAMPLES=4" in stage_options(four, stage)
+    for stage in ("light", "fog", "cutout", "bin", "transform"):   # the others build as for one sample
         assert stage_options(four, stage) == stage_options(one, stage)
 
 

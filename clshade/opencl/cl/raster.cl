@@ -19,10 +19,13 @@
  *   large       (S)        SetupTri  in      the larger set-up pieces
  *   tile_start  (tiles+1)  int       in      where each tile's list begins in tile_list
  *   tile_list   (cap)      int       in      indices into large, grouped by tile
- *   vis         (H*W)      ulong     in/out  max with the tile's pieces (each tile has one
- *                                            work-item: no atomics)
- *   peel_floor  (H*W)      ulong     in      with CUTOUT or BLEND: only words below it (cutout.cl,
+ *   vis_planes  (S*plane)  ulong     in/out  max with the tile's pieces, a plane per sample (each
+ *                                            tile has one work-item: no atomics)
+ *   floor_planes (S*plane) ulong     in      with CUTOUT or BLEND: only words below it (cutout.cl,
  *                                            and the translucent layers' peeling, renderer.py)
+ *   sample_offsets (2*SAMPLES) int   in      with SAMPLES > 1: the samples' offsets (raster.h Samples);
+ *                                            the tile is drawn once per sample, into its plane
+ *   plane                  int       in      words of a plane
  *   n_tiles, cap           int       in      nothing is drawn where the pairs exceed cap
  *                                            (bin.cl: the frame runs again)
  *   width, height, tiles_x int       in
@@ -54,15 +57,11 @@ typedef union { uintv v[TILE * TILE / LANES]; uint s[TILE * TILE]; } TilePlane;
 /* Edge functions at a row's LANES pixel centres from their values r at the first: r + k a S */
 #define EDGES(T, r, a) ((r) + CONVERT(T, (intv)LANE_IOTA) * ((T)(a) * SUBPIXEL))
 
-kernel void raster_tiles(global const SetupTri *large, global const int *tile_start,
-                         global const int *tile_list, global ulong *vis, global const ulong *peel_floor,
-                         const int n_tiles, const int cap, const int width, const int height,
-                         const int tiles_x, const float key_min)
+/* Draw the tile's pieces into one sample's plane: its pixel centres moved by (dx, dy). */
+INLINE void draw_tile(global const SetupTri *large, global const int *tile_start, global const int *tile_list,
+                      global ulong *vis, global const ulong *peel_floor, int tile, int tx, int ty, int nx, int ny,
+                      const int width, const float key_min, int dx, int dy)
 {
-    int tile = get_global_id(0);
-    if (tile >= n_tiles || tile_start[n_tiles] > cap || tile_start[tile] == tile_start[tile + 1]) return;
-    int tx = (tile % tiles_x) * TILE, ty = (tile / tiles_x) * TILE;
-    int nx = MIN_(TILE, width - tx), ny = MIN_(TILE, height - ty);    /* its pixels in the image */
     TilePlane hi, lo;
 #if PEEL
     TilePlane below_hi, below_lo;       /* peeling (cutout.cl): only words below the floor */
@@ -86,9 +85,9 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
         int y0 = MAX_(t.y0, ty), y1 = MIN_(t.y1, ty + ny - 1);
         int c0 = (MAX_(t.x0, tx) - tx) / LANES, c1 = (MIN_(t.x1, tx + nx - 1) - tx) / LANES;
         for (int y = y0; y <= y1; ++y) {
-            long py = (long)y * SUBPIXEL + SUBPIXEL / 2;
+            long py = (long)y * SUBPIXEL + SUBPIXEL / 2 + dy;
             for (int c = c0; c <= c1; ++c) {
-                long px = (long)(tx + c * LANES) * SUBPIXEL + SUBPIXEL / 2;
+                long px = (long)(tx + c * LANES) * SUBPIXEL + SUBPIXEL / 2 + dx;
                 long r0 = t.a[0] * px + (t.b[0] * py + t.c[0]);
                 long r1 = t.a[1] * px + (t.b[1] * py + t.c[1]);
                 long r2 = t.a[2] * px + (t.b[2] * py + t.c[2]);
@@ -130,4 +129,19 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
             global ulong *v = vis + (ty + y) * width + tx + x;
             if (w != *v) *v = w;
         }
+}
+
+kernel void raster_tiles(global const SetupTri *large, global const int *tile_start,
+                         global const int *tile_list, global ulong *vis_planes, global const ulong *floor_planes,
+                         global const int *sample_offsets, const int plane, const int n_tiles, const int cap,
+                         const int width, const int height, const int tiles_x, const float key_min)
+{
+    int tile = get_global_id(0);
+    if (tile >= n_tiles || tile_start[n_tiles] > cap || tile_start[tile] == tile_start[tile + 1]) return;
+    int tx = (tile % tiles_x) * TILE, ty = (tile / tiles_x) * TILE;
+    int nx = MIN_(TILE, width - tx), ny = MIN_(TILE, height - ty);    /* its pixels in the image */
+    Samples sm = frame_samples(sample_offsets, plane);
+    for (int s = 0; s < SAMPLES; ++s)
+        draw_tile(large, tile_start, tile_list, vis_planes + s * plane, floor_planes + (PEEL ? s * plane : 0), tile,
+                  tx, ty, nx, ny, width, key_min, SAMPLE_DX(sm, s), SAMPLE_DY(sm, s));
 }

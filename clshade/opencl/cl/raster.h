@@ -58,6 +58,42 @@ INLINE bool lanes_face_away(global const float *clusters, int first, int nt)
     return true;
 }
 
+/* ---- coverage samples (clshade/scene/samples.py) ------------------------------------------ */
+/* With SAMPLES > 1 the rasterizing stages draw every sample's plane of the visibility in one
+ * pass: sample s sees the triangles moved by minus its offset (sample_offsets[2 s], [2 s + 1],
+ * in 1/SUBPIXEL pixels), which adds A dx + B dy to an edge function's value. A piece's box is
+ * the union of its samples' boxes. With one sample the offsets are 0 and every loop over the
+ * samples is one trip: the code of one sample. */
+#ifndef SAMPLES
+#define SAMPLES 1
+#endif
+typedef struct {
+    global const int *offsets;    /* (dx, dy) of each sample */
+    int plane;                    /* words of a plane of the visibility */
+    int dx_min, dx_max, dy_min, dy_max;
+} Samples;
+
+#if SAMPLES > 1
+#define SAMPLE_DX(sm, s) ((sm).offsets[2 * (s)])
+#define SAMPLE_DY(sm, s) ((sm).offsets[2 * (s) + 1])
+#else
+#define SAMPLE_DX(sm, s) 0
+#define SAMPLE_DY(sm, s) 0
+#endif
+
+/* The samples of a frame, with the extremes of their offsets (the union boxes' margins). */
+INLINE Samples frame_samples(global const int *offsets, int plane)
+{
+    Samples sm = {offsets, plane, 0, 0, 0, 0};
+    for (int s = 0; s < SAMPLES; ++s) {
+        sm.dx_min = MIN_(sm.dx_min, SAMPLE_DX(sm, s));
+        sm.dx_max = MAX_(sm.dx_max, SAMPLE_DX(sm, s));
+        sm.dy_min = MIN_(sm.dy_min, SAMPLE_DY(sm, s));
+        sm.dy_max = MAX_(sm.dy_max, SAMPLE_DY(sm, s));
+    }
+    return sm;
+}
+
 /* Window position of clip-space point q in fixed point (1/SUBPIXEL pixel), y down, pixel
  * centres at .5: the vertex snapping that coverage is exact for. */
 INLINE void snap(float4 q, int width, int height, const int projection, long *X, long *Y)

@@ -15,8 +15,8 @@
  *   n_large       (1)     int       in/out  how many (may exceed cap: the host then grows the
  *                                           buffer and runs again; the words below are a max,
  *                                           so running twice changes nothing)
- *   vis           (H*W)   ulong     in/out  visibility words (raster.cl): small pieces are
- *                                           rasterized here with an atomic max
+ *   vis           (S*plane) ulong   in/out  visibility words (raster.cl), a plane per sample:
+ *                                           small pieces are rasterized here with an atomic max
  *   peel_floor    (H*W)   ulong     in      with CUTOUT: only words below it are taken (the
  *                                           peeling of cut-out pixels, cutout.cl)
  *   vertex_used   (V)     uchar     out     with HAS_GOURAUD: 1 at the corners of every triangle
@@ -28,8 +28,9 @@
  *                                           opacity below 1)
  *   layer_pass    int               in      with BLEND: 0 draws the opaque triangles only, 1 the
  *                                           translucent ones only (renderer.py peels them)
- *   sample_x, sample_y  int         in      the coverage sample's offset from the pixel centre, in
- *                                           1/SUBPIXEL pixels (scene/samples.py; 0, 0 for one sample)
+ *   sample_offsets (2*SAMPLES) int  in      with SAMPLES > 1: each coverage sample's offset from the
+ *                                           pixel centre in 1/SUBPIXEL pixels (scene/samples.py)
+ *   plane         int               in      words of one sample's plane of vis and peel_floor
  *   cap, nt, width, height   int    in
  *   key_min       float             in      keys below it lie beyond the far plane
  *   rt            int16             in      runtime modes of the generic build (PROJECTION)
@@ -40,9 +41,10 @@
  * that box at once; this needs cl_khr_int64_extended_atomics, and SMALL_AREA = 0 sends every
  * piece to the tiles instead.
  *
- * A coverage sample at the pixel centre plus (sample_x, sample_y) is taken by moving the snapped
- * corners by minus that offset: whole sub-pixels, so the edge functions stay exact and the
- * reference (clshade/reference/raster.py) gets the same words.
+ * Every sample's plane is drawn in the one pass (raster.h Samples): a sample at the pixel centre
+ * plus (dx, dy) sees the snapped corners moved by minus that offset, whole sub-pixels, so the
+ * edge functions stay exact and the reference (clshade/reference/raster.py) gets the same
+ * words. Set-up pieces carry the union of their samples' boxes.
  */
 #include "common.h"
 
@@ -103,15 +105,13 @@ INLINE float plane_distance(int k, float4 q)
 
 /* Project one triangle and fill *t; returns 0 (and leaves *t alone) if it covers no pixel. */
 INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2, int two_sided,
-                     int width, int height, const int projection, int2 sample)
+                     int width, int height, const int projection, Samples sm)
 {
     float4 q[3] = {q0, q1, q2};
     long X[3], Y[3];
     float key[3];
     for (int i = 0; i < 3; ++i) {
         snap(q[i], width, height, projection, X + i, Y + i);
-        X[i] -= sample.x;                           /* the sample's point moved to the pixel centre */
-        Y[i] -= sample.y;
         float iw = 1.0f / (projection == PROJECTION_PERSPECTIVE ? q[i].w : 1.0f);
         key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - q[i].z * iw);
     }
@@ -123,11 +123,12 @@ INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2, int 
 
     long minx = MIN_(X[0], MIN_(X[1], X[2])), maxx = MAX_(X[0], MAX_(X[1], X[2]));
     long miny = MIN_(Y[0], MIN_(Y[1], Y[2])), maxy = MAX_(Y[0], MAX_(Y[1], Y[2]));
-    long x0 = MAX_(-floor_sub(-(minx - SUBPIXEL / 2)), 0L);
-    long x1 = MIN_(floor_sub(maxx - SUBPIXEL / 2), (long)width - 1);
-    long y0 = MAX_(-floor_sub(-(miny - SUBPIXEL / 2)), 0L);
-    long y1 = MIN_(floor_sub(maxy - SUBPIXEL / 2), (long)height - 1);
-    if (x0 > x1 || y0 > y1) return 0;               /* no pixel centre inside the bounds */
+    /* the union of the samples' boxes of pixel centres inside the bounds */
+    long x0 = MAX_(-floor_sub(-(minx - sm.dx_max - SUBPIXEL / 2)), 0L);
+    long x1 = MIN_(floor_sub(maxx - sm.dx_min - SUBPIXEL / 2), (long)width - 1);
+    long y0 = MAX_(-floor_sub(-(miny - sm.dy_max - SUBPIXEL / 2)), 0L);
+    long y1 = MIN_(floor_sub(maxy - sm.dy_min - SUBPIXEL / 2), (long)height - 1);
+    if (x0 > x1 || y0 > y1) return 0;               /* no sample inside the bounds */
 
     for (int e = 0; e < 3; ++e) {
         /* edge e is opposite vertex e: from o[e+1] to o[e+2] */
@@ -146,38 +147,50 @@ INLINE int setup_one(SetupTri *t, int tri, float4 q0, float4 q1, float4 q2, int 
     return 1;
 }
 
-/* Rasterize a small piece now, or hand it to the tiles. */
+#if SMALL_AREA > 0
+/* Rasterize a small piece into one sample's plane: its pixel centres moved by (dx, dy). */
+INLINE void draw_small(SetupTri piece, volatile global ulong *vis, global const ulong *peel_floor, const int width,
+                       const float key_min, int dx, int dy)
+{
+    /* walk the box with the edge functions stepped, not multiplied, from pixel to pixel */
+    long step_x[3], row[3];
+    long px = (long)piece.x0 * SUBPIXEL + SUBPIXEL / 2 + dx, py = (long)piece.y0 * SUBPIXEL + SUBPIXEL / 2 + dy;
+    for (int i = 0; i < 3; ++i) {
+        step_x[i] = (long)piece.a[i] * SUBPIXEL;
+        row[i] = piece.a[i] * px + piece.b[i] * py + piece.c[i];
+    }
+    for (int y = piece.y0; y <= piece.y1; ++y) {
+        long e0 = row[0], e1 = row[1], e2 = row[2];
+        for (int x = piece.x0; x <= piece.x1; ++x) {
+            if ((e0 | e1 | e2) >= 0) {                 /* inside all three edges */
+                float key = ((float)e0 * piece.key[0] + (float)e1 * piece.key[1]
+                             + (float)e2 * piece.key[2]) * piece.inv_area;
+                if (key >= key_min) {
+                    ulong word = pack_visibility(key, piece.tri);
+                    volatile global ulong *v = vis + y * width + x;
+#if PEEL
+                    if (word >= peel_floor[y * width + x]) word = 0;         /* peeled: behind the cut only */
+#endif
+                    if (word > *v) ATOM_MAX(v, word);   /* a plain read first: most lose */
+                }
+            }
+            e0 += step_x[0]; e1 += step_x[1]; e2 += step_x[2];
+        }
+        for (int i = 0; i < 3; ++i) row[i] += (long)piece.b[i] * SUBPIXEL;
+    }
+}
+#endif
+
+/* Rasterize a small piece now, into every sample's plane, or hand it to the tiles. */
 INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, const int cap,
-                 volatile global ulong *vis, global const ulong *peel_floor, const int width, const float key_min)
+                 volatile global ulong *vis, global const ulong *peel_floor, const int width,
+                 const float key_min, Samples sm)
 {
 #if SMALL_AREA > 0
     if (IS_SMALL(piece)) {
-        /* walk the box with the edge functions stepped, not multiplied, from pixel to pixel */
-        long step_x[3], row[3];
-        long px = (long)piece.x0 * SUBPIXEL + SUBPIXEL / 2, py = (long)piece.y0 * SUBPIXEL + SUBPIXEL / 2;
-        for (int i = 0; i < 3; ++i) {
-            step_x[i] = (long)piece.a[i] * SUBPIXEL;
-            row[i] = piece.a[i] * px + piece.b[i] * py + piece.c[i];
-        }
-        for (int y = piece.y0; y <= piece.y1; ++y) {
-            long e0 = row[0], e1 = row[1], e2 = row[2];
-            for (int x = piece.x0; x <= piece.x1; ++x) {
-                if ((e0 | e1 | e2) >= 0) {                 /* inside all three edges */
-                    float key = ((float)e0 * piece.key[0] + (float)e1 * piece.key[1]
-                                 + (float)e2 * piece.key[2]) * piece.inv_area;
-                    if (key >= key_min) {
-                        ulong word = pack_visibility(key, piece.tri);
-                        volatile global ulong *v = vis + y * width + x;
-#if PEEL
-                        if (word >= peel_floor[y * width + x]) word = 0;         /* peeled: behind the cut only */
-#endif
-                        if (word > *v) ATOM_MAX(v, word);   /* a plain read first: most lose */
-                    }
-                }
-                e0 += step_x[0]; e1 += step_x[1]; e2 += step_x[2];
-            }
-            for (int i = 0; i < 3; ++i) row[i] += (long)piece.b[i] * SUBPIXEL;
-        }
+        for (int s = 0; s < SAMPLES; ++s)
+            draw_small(piece, vis + s * sm.plane, peel_floor + (PEEL ? s * sm.plane : 0), width, key_min,
+                       SAMPLE_DX(sm, s), SAMPLE_DY(sm, s));
         return;
     }
 #endif
@@ -191,7 +204,7 @@ INLINE void emit(SetupTri piece, global SetupTri *large, global int *n_large, co
 INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided, global SetupTri *large,
                          global int *n_large, const int cap, volatile global ulong *vis,
                          global const ulong *peel_floor, const int width, const int height, const float key_min,
-                         const int projection, int2 sample)
+                         const int projection, Samples sample)
 {
     int out_any = 0;
     float4 q[3] = {q0, q1, q2};
@@ -201,7 +214,7 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
     int drawn = 0;
     if (!out_any) {                             /* nothing to clip */
         if (setup_one(&piece, tri, q0, q1, q2, two_sided, width, height, projection, sample)) {
-            emit(piece, large, n_large, cap, vis, peel_floor, width, key_min);
+            emit(piece, large, n_large, cap, vis, peel_floor, width, key_min, sample);
             drawn = 1;
         }
         return drawn;
@@ -225,7 +238,7 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
     }
     for (int i = 1; i + 1 < n; ++i)             /* fan the clipped polygon */
         if (setup_one(&piece, tri, pq[0], pq[i], pq[i + 1], two_sided, width, height, projection, sample)) {
-            emit(piece, large, n_large, cap, vis, peel_floor, width, key_min);
+            emit(piece, large, n_large, cap, vis, peel_floor, width, key_min, sample);
             drawn = 1;
         }
     return drawn;
@@ -238,7 +251,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
                             global int *n_large, volatile global ulong *vis,
                             global const ulong *peel_floor, global uchar *vertex_used,
                             global uchar *tri_used, const int marks, global const uchar *tri_translucent,
-                            const int layer_pass, const int sample_x, const int sample_y, const int cap,
+                            const int layer_pass, global const int *sample_offsets, const int plane, const int cap,
                             const int nt, const int width, const int height, const float key_min,
                             const int16 rt)
 {
@@ -249,6 +262,12 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     if (lanes_face_away(clusters, first, nt)) return;         /* seen from behind: no work at all */
 #endif
     intv tri = lane_index(first, nt);
+#if BLEND
+    intv_lanes blended, tb = {tri};
+    for (int k = 0; k < LANES; ++k) blended.s[k] = tri_translucent[tb.s[k]];
+    intv this_pass = blended.v == layer_pass;  /* this pass's triangles only */
+    if (!ANY(this_pass)) return;               /* none: no work at all */
+#endif
     floatv qx[3], qy[3], qz[3], qw[3];
     intv_lanes corner[3];
     triangle_corners(tris, tri, &corner[0].v, &corner[1].v, &corner[2].v);
@@ -276,11 +295,9 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     intv live = (intv)LANE_IOTA + first < nt && finite
                 && !(out_xp || out_xn || out_yp || out_yn || out_zp || out_zn);
 #if BLEND
-    intv_lanes blended, tb = {tri};
-    for (int k = 0; k < LANES; ++k) blended.s[k] = tri_translucent[tb.s[k]];
-    live &= blended.v == layer_pass;           /* this pass's triangles only */
+    live &= this_pass;
 #endif
-    int2 sample = (int2)(sample_x, sample_y);
+    Samples sample = frame_samples(sample_offsets, plane);
     intv scalar = live, drawn = 0;
 #if SMALL_AREA > 0
     /* most triangles: not clipped, small, in lanes */
