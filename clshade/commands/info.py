@@ -26,7 +26,9 @@ def describe_scene(scene: SceneBuffers) -> str:
         f"materials  {len(scene.mat_diffuse)}: {', '.join(scene.material_names[:6])}{' ...' if len(scene.material_names) > 6 else ''}",
         f"camera     {cam.path}: eye {np.round(cam.eye, 4).tolist()}, looking {np.round(cam.forward, 4).tolist()}, "
         f"{cam.projection.name.lower()}, clipping [{cam.near:g}, {cam.far:g}]",
-        f"image      {s.width}x{s.height}, background {s.background}",
+        f"image      {s.width}x{s.height}, background {s.background}, {s.samples} sample{'s' * (s.samples > 1)} a pixel"
+        + (f"; {int(scene.translucent_triangles().sum())} translucent triangles, transparency {d['transparency']}"
+           if fs.blend else ""),
         f"lighting   model {s.light_model.name.lower()}, global ambient {tuple(round(x, 4) for x in s.global_ambient)}, "
         f"exposure {s.exposure:g} EV, display {s.display.name.lower()}"
         + (", lights culled beyond their half-step range" if s.light_cull else ""),

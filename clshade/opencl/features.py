@@ -150,6 +150,8 @@ class FeatureSet:
                     "evaluation": ["pixel", "vertex"][int(self.fog_evaluation)],
                     "table": self.fog_table},
             "texture_filter": TextureFilter(self.texture_filter).name.lower() if self.textures else "none",
+            "samples": self.samples,
+            "transparency": ("none" if not self.blend else f"layers={self.layers}" if self.layers else "exact"),
             "exponents": {"shininess": self.shininess_int or list(self.shininess_set) or "per material",
                           "spot": self.spot_exponent_int or "per light"},
             "compiled_in": sorted(k for k, v in flags.items() if v or not self.specialized),
