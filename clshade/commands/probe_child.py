@@ -1,10 +1,11 @@
 """The probe's child process: build every stage at one vector width, render small scenes that
 use every stage and term, and compare them with the references (see clshade/opencl/probe.py).
 
-    python -m clshade.commands.probe_child P:D IDENTITY_JSON single|double WIDTH [specialized|generic] [SCENES]
+    python -m clshade.commands.probe_child P:D IDENTITY_JSON single|double WIDTH [specialized|generic|coverage] [SCENES]
 
-(SCENES: which of probe_scenes(), as "0,1,2"; the builds: each scene's own, or the generic
-builds that serve every scene)
+(SCENES: which of probe_scenes(), as "0,1,2"; the builds: each scene's own, the generic
+builds that serve every scene, or the coverage builds: several samples and blending, on
+coverage_scenes())
 
 prints one line of JSON, {"ok": ..., "reason": ...}; a crash is the parent's to read.
 """
@@ -22,7 +23,8 @@ from ..opencl import probe
 
 from ..reference import shading as reference
 from ..opencl.devices import choose_device
-from ..scene.generate import quad_scene, sphere_scene
+from ..reference.coverage import exact_image
+from ..scene.generate import halfplane_scene, layered_quads, quad_scene, sphere_scene
 from ..opencl.renderer import Renderer
 from ..scene import Fog, FogEvaluation, FogMode, Light, LightType, Material, Settings, ShadingMode
 
@@ -48,6 +50,37 @@ def probe_scenes():
     second = base.with_shading(ShadingMode.GOURAUD).with_fog(evaluation=FogEvaluation.VERTEX, table_size=32)
     third = quad_scene(lights[1:3], material, size=(40, 30), eye_z=2.2).with_settings(light_cull=True)
     return first, second, third
+
+
+def coverage_scenes():
+    """The builds of anti-aliasing and blending (docs/spec.md §8): a half-plane's edge at 20
+    degrees at 4 samples, whose covered areas are known in closed form; three translucent quads
+    over an opaque one, unlit, each one colour, at 4 samples."""
+    layers = [(0.2, (1, 0, 0), 0.5), (0.4, (0, 1, 0), 0.3), (0.6, (0.2, 0.4, 1), 0.6), (-0.5, (0.9, 0.9, 0.2), 1.0)]
+    quads = layered_quads(layers, size=(40, 30), shifts=[(0, 0), (0.35, 0.25), (-0.3, 0.3), (0, 0)],
+                          background=(0.1, 0.1, 0.1))
+    return halfplane_scene(20, (48, 36)).with_settings(samples=4), quads.with_settings(samples=4)
+
+
+def check_coverage(index: str, double: bool, width: int) -> tuple[bool, str]:
+    """In the child: the coverage builds at ``width`` against the closed form and the float64
+    sorted composite (reference/coverage.py)."""
+    renderer = Renderer(index, lanes=width)
+    precision = "double" if double else "single"
+    edge_scene, quads = coverage_scenes()
+    exact_alpha = exact_image(edge_scene)[1]
+    alpha = renderer.render(edge_scene, precision=precision).image[..., 3] / 255.0
+    part = (exact_alpha > 1e-9) & (exact_alpha < 1 - 1e-9)
+    err = np.abs(alpha - exact_alpha)[part]
+    if not part.any() or not (np.sqrt(np.mean(err ** 2)) < 0.13 and err.max() < 0.3):
+        return False, f"wrong coverage at 4 samples (largest error {err.max(initial=1):.3f})"
+    exact, exact_alpha, edge = exact_image(quads)
+    frame = renderer.render(quads, precision=precision, read_back=True)
+    inside = ~edge
+    err = float(max(np.abs(frame.color[..., :3] - exact)[inside].max(), np.abs(frame.color[..., 3] - exact_alpha)[inside].max()))
+    if not err <= (1e-9 if double else 1e-5):
+        return False, f"blended layers off the float64 composite by {err:.3g}"
+    return True, ""
 
 
 def check_width(index: str, double: bool, width: int, builds=(False, True), which=(0, 1, 2)) -> tuple[bool, str]:
@@ -81,9 +114,13 @@ def child_main(argv) -> int:
         print(json.dumps({"ok": False, "reason": f"device {index} is another device in the child"}))
         return 0
     try:
-        builds = {"specialized": (True,), "generic": (False,)}.get(argv[4] if len(argv) > 4 else "", (False, True))
-        which = tuple(int(k) for k in argv[5].split(",")) if len(argv) > 5 else (0, 1, 2)
-        ok, reason = check_width(index, precision == "double", width, builds, which)
+        kind = argv[4] if len(argv) > 4 else ""
+        if kind == "coverage":
+            ok, reason = check_coverage(index, precision == "double", width)
+        else:
+            builds = {"specialized": (True,), "generic": (False,)}.get(kind, (False, True))
+            which = tuple(int(k) for k in argv[5].split(",")) if len(argv) > 5 else (0, 1, 2)
+            ok, reason = check_width(index, precision == "double", width, builds, which)
     except Exception as e:                  # noqa: BLE001 -- any failure rejects the width
         ok, reason = False, f"{type(e).__name__}: {str(e).splitlines()[0][:160] if str(e) else ''}"
     print(json.dumps({"ok": ok, "reason": reason}), flush=True)

@@ -16,7 +16,10 @@ compiler crash cannot be caught inside the process, so each width is tried in a 
 
 The generic builds (every term compiled in: ``--no-specialize``, the report) are other code,
 checked apart the first time a generic render asks (their kernels take PoCL 27 s at width 16:
-docs/devices.md has the figures of a first run).
+docs/devices.md has the figures of a first run). So are the builds of several coverage samples
+and blended transparency (``--samples``, translucent materials: docs/spec.md §8), the first
+time a render needs them: a half-plane's edge against its closed-form coverage and blended
+layers against the float64 sorted composite, at 4 samples.
 
 A crash, a time-out, a failed build or a wrong pixel rejects the width, and the next narrower
 one is tried. The answers are kept on disk (``cache_dir()``), keyed by the device's platform,
@@ -194,39 +197,45 @@ def _key(double: bool) -> str:
     return "double" if double else "single"
 
 
-def _width_key(lanes: int, generic: bool) -> str:
-    """The record's key of a width's answer: "16" for the specialised builds, "16/generic"."""
-    return f"{lanes}/generic" if generic else str(lanes)
+def _width_key(lanes: int, generic: bool, coverage: bool = False) -> str:
+    """The record's key of a width's answer: "16" for the specialised builds, "16/generic",
+    "16/coverage" (several samples and blending)."""
+    return f"{lanes}/coverage" if coverage else f"{lanes}/generic" if generic else str(lanes)
 
 
-def _known(ident: dict, double: bool, lanes: int, generic: bool = False) -> ProbeResult | None:
-    known = _load(ident).get(_key(double), {}).get(_width_key(lanes, generic))
+def _known(ident: dict, double: bool, lanes: int, generic: bool = False, coverage: bool = False) -> ProbeResult | None:
+    known = _load(ident).get(_key(double), {}).get(_width_key(lanes, generic, coverage))
     if known is None:
         return None
     return ProbeResult(lanes, double, bool(known["ok"]), known.get("reason", ""), known.get("seconds", 0.0))
 
 
-def probe(device: cl.Device, index: str, double: bool, lanes: int, generic: bool = False) -> ProbeResult:
+def probe(device: cl.Device, index: str, double: bool, lanes: int, generic: bool = False,
+          coverage: bool = False) -> ProbeResult:
     """Whether ``lanes`` runs on the device (the one at ``index``, as 'clshade devices' lists
     it), from memory, disk, or a child process; ``generic``: the generic builds (every term
     compiled in: --no-specialize, the report's generic rows), checked apart and only when asked
-    for, since they take a child twice as long as the specialised ones."""
+    for, since they take a child twice as long as the specialised ones; ``coverage``: the
+    builds of several samples and blending (docs/spec.md §8), checked apart the first time a
+    render needs them."""
     ident = identity(device)
-    memo_key = (json.dumps(ident, sort_keys=True), double, lanes, generic)
+    memo_key = (json.dumps(ident, sort_keys=True), double, lanes, generic, coverage)
     if memo_key in _MEMO:
         return _MEMO[memo_key]
-    r = _known(ident, double, lanes, generic)
+    r = _known(ident, double, lanes, generic, coverage)
     if r is None:
         record = _record_path(ident)
-        kind = ".generic" if generic else ""
+        kind = ".coverage" if coverage else ".generic" if generic else ""
         with _locked(record.parent / "locks" / f"{record.stem}.{_key(double)}.{lanes}{kind}"):
-            r = _known(ident, double, lanes, generic)   # another asker may have probed it meanwhile
+            r = _known(ident, double, lanes, generic, coverage)   # another asker may have probed it meanwhile
             if r is None:
                 _first_use_notice(device)
-                r = run_child(index, ident, double, lanes, generic=True) if generic else run_child(index, ident, double, lanes)
+                r = (run_child(index, ident, double, lanes, coverage=True) if coverage else
+                     run_child(index, ident, double, lanes, generic=True) if generic else
+                     run_child(index, ident, double, lanes))
                 with _locked(record.parent / "locks" / record.stem):
                     results = _load(ident)             # the answers of other widths, as they are now
-                    results.setdefault(_key(double), {})[_width_key(lanes, generic)] = {
+                    results.setdefault(_key(double), {})[_width_key(lanes, generic, coverage)] = {
                         "ok": r.ok, "reason": r.reason, "seconds": round(r.seconds, 2)}
                     _store(ident, results)
     _MEMO[memo_key] = r
@@ -273,22 +282,26 @@ def forced_lanes() -> int | None:
     return int(text)
 
 
-def lanes(device: cl.Device, index: str, double: bool, generic: bool = False) -> int:
+def lanes(device: cl.Device, index: str, double: bool, generic: bool = False, coverage: bool = False) -> int:
     """The width the shading stages use on this device: CLSHADE_VECTOR_WIDTH if set (and the
     probe accepts it), else the widest candidate that the probe accepts (``generic``: for the
-    generic builds)."""
+    generic builds; ``coverage``: and for several samples and blending)."""
+    def check(w):
+        r = probe(device, index, double, w, generic)
+        return probe(device, index, double, w, coverage=True) if r.ok and coverage else r
+
     forced = forced_lanes()
     if forced is not None:
-        r = probe(device, index, double, forced, generic)
+        r = check(forced)
         if not r.ok:
-            runs = [w for w in LANE_CHOICES if w < forced and probe(device, index, double, w, generic).ok][:1]
+            runs = [w for w in LANE_CHOICES if w < forced and check(w).ok][:1]
             raise DeviceError(f"CLSHADE_VECTOR_WIDTH={forced} does not run on {device_label(device)} "
                               f"in {_key(double)} precision ({r.reason})"
                               + (f"; width {runs[0]} does" if runs else ""))
         return forced
     tried = []
     for w in candidate_lanes(device, double):
-        r = probe(device, index, double, w, generic)
+        r = check(w)
         if r.ok:
             return w
         tried.append(r.describe())

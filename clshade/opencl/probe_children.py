@@ -38,13 +38,17 @@ class ProbeResult:
         return f"width {self.lanes}: " + ("runs" if self.ok else f"fails ({self.reason})")
 
 
-def run_child(index: str, ident: dict, double: bool, lanes: int, generic: bool = False) -> ProbeResult:
+def run_child(index: str, ident: dict, double: bool, lanes: int, generic: bool = False,
+              coverage: bool = False) -> ProbeResult:
     """Try one width in children (``python -m clshade.commands.probe_child``), each with its own
     PoCL kernel cache (a crashed build must not leave a bad entry in the user's) and a time
     limit. The specialised check's three scenes run as two children side by side where there are
     two cores (each child's compiler is single-threaded: on 2 cores 12 s instead of 20 s); the
     generic check is one child (its builds serve every scene). The builds of a width that passes
-    join the user's PoCL cache, so the render that asked compiles only what is its own."""
+    join the user's PoCL cache, so the render that asked compiles only what is its own.
+    ``coverage``: the builds of several samples and blending, one child (coverage_scenes)."""
+    if coverage:
+        return _run_part(index, ident, double, lanes, False, (), coverage=True)
     parts = [PROBE_SCENES] if generic or (os.cpu_count() or 1) < 2 else [(0,), (1, 2)]
     if len(parts) == 1:
         return _run_part(index, ident, double, lanes, generic, parts[0])
@@ -57,14 +61,15 @@ def run_child(index: str, ident: dict, double: bool, lanes: int, generic: bool =
 PROBE_SCENES = (0, 1, 2)         # commands/probe_child.py probe_scenes()
 
 
-def _run_part(index: str, ident: dict, double: bool, lanes: int, generic: bool, scenes: tuple) -> ProbeResult:
+def _run_part(index: str, ident: dict, double: bool, lanes: int, generic: bool, scenes: tuple,
+              coverage: bool = False) -> ProbeResult:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="clshade-probe-", ignore_cleanup_errors=True) as tmp:
         env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1", CLSHADE_RECORD_POCL="0")
         env.pop("CLSHADE_VECTOR_WIDTH", None)
         cmd = [sys.executable, "-m", "clshade.commands.probe_child", index, json.dumps(ident),
-               "double" if double else "single", str(lanes), "generic" if generic else "specialized",
-               ",".join(map(str, scenes))]
+               "double" if double else "single", str(lanes),
+               "coverage" if coverage else "generic" if generic else "specialized", ",".join(map(str, scenes))]
         child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         with _CHILDREN_LOCK:
             _CHILDREN.add(child)

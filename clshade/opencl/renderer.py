@@ -117,12 +117,13 @@ class Renderer:
         """Forget the frame states met so far: the next frame of each runs its warm-up again."""
         self._states.clear()
 
-    def lanes(self, double: bool = False, generic: bool = False) -> int:
+    def lanes(self, double: bool = False, generic: bool = False, coverage: bool = False) -> int:
         """Elements per work-item of the shading stages in this precision, for the specialised or
-        the generic builds (clshade/opencl/probe.py)."""
+        the generic builds, and with ``coverage`` those of several samples or blending too
+        (clshade/opencl/probe.py)."""
         if self._lanes is not None:
             return self._lanes
-        return probe.lanes(self.device, self.device_info.index, double, generic)
+        return probe.lanes(self.device, self.device_info.index, double, generic, coverage)
 
     def render(self, scene: SceneBuffers, *, precision: str = "single", specialize: bool = True,
                repeat: int = 1, read_back: bool = False, aovs: bool = False) -> Frame:
@@ -133,7 +134,7 @@ class Renderer:
             raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
         fs = features_of(scene, precision, specialize)
         planes.check_frame_memory(fs, scene, self.device)
-        lanes = self.lanes(fs.double, generic=not fs.specialized)
+        lanes = self.lanes(fs.double, generic=not fs.specialized, coverage=fs.samples > 1 or fs.blend)
         compile0 = self.programs.compile_s
         t0 = time.perf_counter()
         ds = self._upload(scene, fs, lanes, aovs)

@@ -308,6 +308,35 @@ def test_the_generic_builds_are_checked_apart_and_only_when_asked_for(tmp_path, 
     assert len(calls) == 3
 
 
+def test_the_coverage_builds_are_checked_apart_and_only_when_asked_for(tmp_path, monkeypatch):
+    """Several samples and blending (docs/spec.md §8) get their own answer, asked for only by a
+    render that uses them: here failing at 16, so that such renders use 8, the others 16."""
+    monkeypatch.setenv("CLSHADE_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("CLSHADE_VECTOR_WIDTH", raising=False)
+    monkeypatch.setattr(probe, "_MEMO", {})
+    monkeypatch.setattr(probe, "candidate_lanes", lambda d, double: (16, 8, 4, 2, 1))
+    calls = []
+
+    def child(index, ident, double, width, generic=False, coverage=False):
+        calls.append((width, coverage))
+        ok = width <= 8 or not coverage
+        return probe.ProbeResult(width, double, ok, "" if ok else "blended layers off the float64 composite", 0.0)
+    monkeypatch.setattr(probe, "run_child", child)
+    info, device = all_devices()[0]
+    assert probe.lanes(device, info.index, False) == 16 and calls == [(16, False)]
+    assert probe.lanes(device, info.index, False, coverage=True) == 8
+    assert calls == [(16, False), (16, True), (8, False), (8, True)]
+    monkeypatch.setattr(probe, "_MEMO", {})                # a new process: the answers on disk
+    assert (probe.lanes(device, info.index, False), probe.lanes(device, info.index, False, coverage=True)) == (16, 8)
+    assert len(calls) == 4
+
+
+def test_the_coverage_check_passes_at_the_probes_width(renderer):
+    """The child's check of the coverage builds, in this process, at the width in use."""
+    from clshade.commands.probe_child import check_coverage
+    assert check_coverage(renderer.device_info.index, False, renderer.lanes()) == (True, "")
+
+
 def test_the_specialised_check_runs_as_two_children_on_two_cores(monkeypatch):
     parts = []
     monkeypatch.setattr(probe_children, "_run_part", lambda index, ident, double, lanes, generic, scenes:
