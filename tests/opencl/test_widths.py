@@ -284,7 +284,7 @@ def test_a_build_that_keeps_failing_is_one_line_naming_device_and_stage(renderer
     assert "\n" not in text
 
 
-def fresh_probe(tmp_path, monkeypatch, failing: str) -> list:
+def simulated_probe(tmp_path, monkeypatch, failing: str) -> list:
     """An empty probe record and a simulated child whose ``failing`` check ("generic" or
     "coverage") fails above width 8; returns the list of its calls, (width, that check)."""
     monkeypatch.setenv("CLSHADE_CACHE_DIR", str(tmp_path))
@@ -306,7 +306,7 @@ def test_the_generic_builds_are_checked_apart_and_only_when_asked_for(tmp_path, 
     """A first render waits for the specialised check only; the generic builds (--no-specialize,
     the report) get their own answer, here failing at 16, so that generic renders use 8 while
     specialised ones keep 16."""
-    calls = fresh_probe(tmp_path, monkeypatch, failing="generic")
+    calls = simulated_probe(tmp_path, monkeypatch, failing="generic")
     info, device = all_devices()[0]
     assert probe.lanes(device, info.index, False) == 16 and calls == [(16, False)]
     assert probe.lanes(device, info.index, False, generic=True) == 8
@@ -319,7 +319,7 @@ def test_the_generic_builds_are_checked_apart_and_only_when_asked_for(tmp_path, 
 def test_the_coverage_builds_are_checked_apart_and_only_when_asked_for(tmp_path, monkeypatch):
     """Several samples and blending (docs/spec.md §8) get their own answer, asked for only by a
     render that uses them: here failing at 16, so that such renders use 8, the others 16."""
-    calls = fresh_probe(tmp_path, monkeypatch, failing="coverage")
+    calls = simulated_probe(tmp_path, monkeypatch, failing="coverage")
     info, device = all_devices()[0]
     assert probe.lanes(device, info.index, False) == 16 and calls == [(16, False)]
     assert probe.lanes(device, info.index, False, coverage=True) == 8
