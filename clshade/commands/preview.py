@@ -46,8 +46,12 @@ if TYPE_CHECKING:
 SHADINGS = (None, ShadingMode.FLAT, ShadingMode.GOURAUD, ShadingMode.PHONG)
 
 
-def _rgb(colors: np.ndarray) -> np.ndarray:
-    return (np.clip(colors, 0, 1) * 255 + 0.5).astype(np.uint8)
+def _rgb(colors: np.ndarray, opacity: np.ndarray | None = None) -> np.ndarray:
+    """8-bit colours, with an alpha column where ``opacity`` (per row) is given."""
+    out = (np.clip(colors, 0, 1) * 255 + 0.5).astype(np.uint8)
+    if opacity is None:
+        return out
+    return np.concatenate([out, (np.clip(opacity, 0, 1) * 255 + 0.5).astype(np.uint8)[:, None]], axis=1)
 
 
 def _glyph_color(c) -> tuple:
@@ -289,14 +293,20 @@ class Preview:
         if self.mesh is not None:
             flat_only = self.state.shading == ShadingMode.FLAT
             colors = self.renderer.light_colors(scene, "faces" if flat_only else "vertices")
+            # translucent materials shown with their opacity (VTK blends them after the opaque ones)
+            translucent = scene.translucent_materials()
+            alpha = None
+            if translucent.any():
+                mat = scene.tri_material if flat_only else scene.vertex_material
+                alpha = np.where(translucent[mat], scene.opacity()[mat], 1.0)
             p.subplot(0, 0)
             self.mesh.clear_data()
             if flat_only:
-                self.mesh.cell_data["clshade"] = _rgb(colors)
+                self.mesh.cell_data["clshade"] = _rgb(colors, alpha)
             else:
-                self.mesh.point_data["clshade"] = _rgb(colors)
-            self.mesh_actor = p.add_mesh(self.mesh, scalars="clshade", rgb=True, lighting=False,
-                                         name="scene", reset_camera=False,
+                self.mesh.point_data["clshade"] = _rgb(colors, alpha)
+            self.mesh_actor = p.add_mesh(self.mesh, scalars="clshade", rgb=True,     # (RGBA where translucent)
+                                         lighting=False, name="scene", reset_camera=False,
                                          preference="cell" if flat_only else "point")
         t = time.perf_counter()
         frame = self.renderer.render(scene)

@@ -156,3 +156,14 @@ def test_off_screen_preview_prints_only_clshades_lines(tmp_path):
     r = subprocess.run([sys.executable, "-m", "clshade", "preview", str(ROOT / "scenes_usd" / "spotlight.usda"),
                         "--screenshot", str(out), "--window-size", "200x100"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stderr == "" and out.exists()
+
+
+def test_translucent_meshes_preview_with_their_opacity(renderer):
+    scene = usd.load(str(ROOT / "scenes_usd" / "glass.usda"), resolution=(96, 54))
+    pv = Preview(scene, renderer, off_screen=True, window_size=(192, 54))
+    try:
+        alpha = pv.mesh.point_data["clshade"][:, 3]
+        glass = scene.translucent_materials()[scene.vertex_material]
+        assert np.all(alpha[glass] < 255) and np.all(alpha[~glass] == 255)
+    finally:
+        pv.plotter.close()
