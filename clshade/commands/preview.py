@@ -294,11 +294,8 @@ class Preview:
             flat_only = self.state.shading == ShadingMode.FLAT
             colors = self.renderer.light_colors(scene, "faces" if flat_only else "vertices")
             # translucent materials shown with their opacity (VTK blends them after the opaque ones)
-            translucent = scene.translucent_materials()
-            alpha = None
-            if translucent.any():
-                mat = scene.tri_material if flat_only else scene.vertex_material
-                alpha = np.where(translucent[mat], scene.opacity()[mat], 1.0)
+            mat = scene.tri_material if flat_only else scene.vertex_material
+            alpha = scene.opacity()[mat] if scene.translucent_materials().any() else None
             p.subplot(0, 0)
             self.mesh.clear_data()
             if flat_only:
