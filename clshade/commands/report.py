@@ -29,6 +29,7 @@ import numpy as np
 
 from ..scene import fogtables
 from . import report_coverage
+from .measure import QUICK, Timing, image_error  # noqa: F401 -- (QUICK: the report's --quick, from here)
 from ..reference import shading as reference
 from ..scene.generate import sphere_scene
 from ..output import write_atomic
@@ -38,18 +39,6 @@ from ..scene import FogEvaluation, FogMode, Light, LightType, Material, SceneBuf
 from ..scene.textures import TextureFilter
 
 TABLE_SIZES = (8, 32, 128)                 # plus the size a half-step tolerance picks
-
-
-@dataclass(frozen=True)
-class Timing:
-    """How long each configuration is timed: warm frames until about ``seconds`` of them, at
-    least ``min_frames`` and at most ``max_frames``; the median is reported."""
-    min_frames: int = 5
-    max_frames: int = 30
-    seconds: float = 1.0
-
-
-QUICK = Timing(3, 10, 0.1)
 
 
 @dataclass(frozen=True)
@@ -119,17 +108,6 @@ def exact_scene(scene: SceneBuffers) -> SceneBuffers:
     return dataclasses.replace(scene, domes=tuple(d.integrated() for d in scene.domes)) if scene.domes else scene
 
 
-def image_error(image: np.ndarray, exact: np.ndarray, covered: np.ndarray) -> dict:
-    """8-bit image against the exact float image, over the covered pixels, in 8-bit steps."""
-    if not covered.any():
-        return {"max": 0.0, "rms": 0.0, "psnr": math.inf, "over_one_step": 0.0}
-    diff = np.abs(image[..., :3].astype(np.float64) - exact * 255.0)[covered]      # (N, 3)
-    rms = float(np.sqrt(np.mean(diff ** 2)))
-    return {"max": float(diff.max()), "rms": rms,
-            "psnr": float(20 * math.log10(255.0 / rms)) if rms > 0 else math.inf,
-            "over_one_step": float(np.mean(diff.max(axis=1) > 1.0))}
-
-
 class _Exact:
     """Exact images by visibility buffer (configurations that share one share the image)."""
 
@@ -149,7 +127,7 @@ def measure(renderer, scene: SceneBuffers, config: Config, exact: _Exact, timing
             keep_images=False) -> dict:
     s = config.apply(scene)
     first = renderer.render(s, precision=config.precision, specialize=config.specialize)   # compiles
-    repeats = int(min(timing.max_frames, max(timing.min_frames, math.ceil(timing.seconds / max(first.frame_s, 1e-6)))))
+    repeats = timing.repeats(first.frame_s)
     frame = renderer.render(s, precision=config.precision, specialize=config.specialize,
                             repeat=repeats, read_back=True)
     ref = exact(frame.vis_tri, frame.vis_bary)

@@ -14,7 +14,6 @@ pixel), and the report says so.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -22,6 +21,7 @@ from ..reference import shading as reference
 from ..reference.coverage import exact_image
 from ..scene import SceneBuffers, ShadingMode, Transparency
 from ..scene.samples import SAMPLE_COUNTS
+from .measure import image_error
 
 GROUPS = ("samples", "transparency")      # the rows' "shading" field: their points' colour in the plot
 MAX_TRIANGLES = 20000
@@ -38,21 +38,16 @@ def too_large(scene: SceneBuffers) -> str | None:
 
 
 def _error(image: np.ndarray, exact: np.ndarray, alpha: np.ndarray, mask: np.ndarray) -> dict:
-    if not mask.any():
-        return {"error_max": 0.0, "error_rms": 0.0, "error_psnr": math.inf, "error_over_one_step": 0.0,
-                "alpha_error_rms": 0.0}
-    diff = np.abs(image[..., :3].astype(np.float64) - exact * 255.0)[mask]
-    rms = float(np.sqrt(np.mean(diff ** 2)))
+    """measure.image_error over ``mask`` (as the report's error_* fields), and the alpha's RMS."""
+    out = {f"error_{k}": v for k, v in image_error(image, exact, mask).items()}
     da = (image[..., 3].astype(np.float64) - alpha * 255.0)[mask]
-    return {"error_max": float(diff.max()), "error_rms": rms,
-            "error_psnr": float(20 * math.log10(255.0 / rms)) if rms > 0 else math.inf,
-            "error_over_one_step": float(np.mean(diff.max(axis=1) > 1.0)),
-            "alpha_error_rms": float(np.sqrt(np.mean(da ** 2)))}
+    out["alpha_error_rms"] = float(np.sqrt(np.mean(da ** 2))) if mask.any() else 0.0
+    return out
 
 
 def _row(renderer, scene: SceneBuffers, name: str, group: str, exact, mask, timing) -> dict:
     first = renderer.render(scene)                                     # compiles
-    repeats = int(min(timing.max_frames, max(timing.min_frames, math.ceil(timing.seconds / max(first.frame_s, 1e-6)))))
+    repeats = timing.repeats(first.frame_s)
     frame = renderer.render(scene, repeat=repeats)
     color, alpha = exact
     shown = reference.display(scene, color)

@@ -30,14 +30,19 @@ from .stages import LOCAL_1D, StageContext, _lanes, _or_dummy, _real_size, clear
 
 @dataclass(frozen=True)
 class Planes:
-    """A buffer of ``count`` planes of ``plane`` 64-bit words, and a view of each."""
+    """A buffer (named ``name`` among the frame buffers) of ``count`` planes of ``plane`` 64-bit
+    words."""
     buffer: cl.Buffer
+    name: str
     plane: int
-    views: tuple
+    count: int
 
-    @property
-    def count(self) -> int:
-        return len(self.views)
+    def view(self, ctx: StageContext, s: int) -> cl.Buffer:
+        """Plane s on its own (a sub-buffer; the buffer itself where there is one plane), for
+        the stages that take one plane at a time (cutout.cl)."""
+        if self.count == 1:
+            return self.buffer
+        return ctx.buffers.view(self.name, self.buffer, 8 * self.plane * s, 8 * self.plane)
 
 
 BASE_PIXEL_BYTES = 40     # what one sample's frame takes a pixel (visibility, colours, image, tiles)
@@ -75,13 +80,14 @@ def plane_words(ctx: StageContext) -> int:
     return -(-npix // align) * align
 
 
-def planes(ctx: StageContext, name: str, value: int) -> Planes:
-    """``fs.samples`` planes named ``name``, every word ``value``."""
+def planes(ctx: StageContext, name: str, value: int | None = None) -> Planes:
+    """``fs.samples`` planes named ``name``, every word ``value`` (None: as they are, for a
+    stage that writes them whole)."""
     n, plane = ctx.scene.fs.samples, plane_words(ctx)
     buf = ctx.buffers.get(name, 8 * plane * n)
-    clear_words(ctx, buf, plane * n, value)
-    views = (buf,) if n == 1 else tuple(ctx.buffers.view(name, buf, 8 * plane * s, 8 * plane) for s in range(n))
-    return Planes(buf, plane, views)
+    if value is not None:
+        clear_words(ctx, buf, plane * n, value)
+    return Planes(buf, name, plane, n)
 
 
 def copy_planes(ctx: StageContext, src: Planes, dst: Planes) -> None:

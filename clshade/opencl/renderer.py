@@ -290,8 +290,8 @@ class Renderer:
         for peel in range(MAX_PEELS + 1):
             rasterize(vis, floor)
             # cut-out pixels lose their word (the background, after the last pass)
-            n_cut = sum(stage("cutout", stages.cutout, clip, v, f) for v, f in zip(vis.views, floor.views)) \
-                if fs.cutouts else 0
+            n_cut = sum(stage("cutout", stages.cutout, clip, vis.view(ctx, s), floor.view(ctx, s))
+                        for s in range(fs.samples)) if fs.cutouts else 0
             stats["peels"] = peel
             if n_cut == 0:
                 break
@@ -304,7 +304,10 @@ class Renderer:
         accum = None
         if fs.blend:
             accum = planes.layer_accumulator(ctx)
-            below, into = planes.planes(ctx, "layer_b", ALL_ONES), planes.planes(ctx, "layer_a", 0)
+            # the first layer's floor takes every word: the opaque passes' floor where no cut-out
+            # changed it; each layer's words start as a copy of the opaque ones
+            below = planes.planes(ctx, "layer_b", ALL_ONES) if fs.cutouts else floor
+            into = planes.planes(ctx, "layer_a")
             limit = fs.layers or planes.MAX_LAYERS        # the bound: farther layers are left out
             for k in range(limit):            # front to back: each layer behind the one before
                 planes.copy_planes(ctx, vis, into)

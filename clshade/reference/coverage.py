@@ -28,6 +28,7 @@ import numpy as np
 
 from ..scene import Projection, SceneBuffers
 from ..scene.textures import BindingRecord, TextureSlot
+from .raster import centre_barycentrics
 from .shading import shade_fragments
 from .texture import slot_values
 
@@ -224,13 +225,7 @@ def exact_image(scene: SceneBuffers, centre: bool = False) -> tuple:
 def _centre_barycentrics(scene: SceneBuffers, tri, px, py) -> np.ndarray:
     """(N, 2) perspective-correct (b1, b2) of the pixel centres in the triangles, moved onto the
     triangle where the centre lies outside it (b >= 0, b1 + b2 <= 1), as the kernels do."""
-    s, cam = scene.settings, scene.camera
-    P = np.stack([(px + 0.5) / s.width * 2 - 1, 1 - (py + 0.5) / s.height * 2, np.ones(len(px))], axis=1)
-    c = cam.world_to_clip(scene.positions)[scene.triangles[tri]][..., [0, 1, 3]]
-    if cam.projection != Projection.PERSPECTIVE:
-        c[..., 2] = 1.0
-    e = np.stack([np.einsum("nk,nk->n", np.cross(c[:, (i + 1) % 3], c[:, (i + 2) % 3]), P) for i in range(3)], 1)
-    b = e / e.sum(axis=1, keepdims=True)
+    b = centre_barycentrics(scene, tri, px, py)
     b1, b2 = np.maximum(b[:, 1], 0), np.maximum(b[:, 2], 0)
     over = b1 + b2 > 1
     total = np.where(over, b1 + b2, 1)

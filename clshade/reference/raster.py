@@ -140,22 +140,26 @@ def visibility_words(scene: SceneBuffers, sample=(0, 0)) -> np.ndarray:
 
 def rasterize(scene: SceneBuffers):
     """(vis_tri (H, W) int32, -1 = background, vis_bary (H, W, 2) float64 barycentrics b1, b2)."""
-    s, cam = scene.settings, scene.camera
+    s = scene.settings
     words = visibility_words(scene)
     vis_tri = np.where(words == 0, -1, (np.uint64(0xFFFFFFFF) - (words & np.uint64(0xFFFFFFFF))).astype(np.int64))
     vis_tri = vis_tri.astype(np.int32)
     vis_bary = np.zeros((s.height, s.width, 2))
     covered = vis_tri >= 0
     if covered.any():
-        # 2D homogeneous barycentrics (Olano and Greer 1997): e_i = (c_j x c_k) . P at the pixel
-        # centre P = (x_ndc, y_ndc, 1), over the float64 clip-space corners c = (x, y, w)
         ys, xs = np.nonzero(covered)
-        P = np.stack([(xs + 0.5) / s.width * 2 - 1, 1 - (ys + 0.5) / s.height * 2, np.ones(len(xs))], axis=1)
-        clip = cam.world_to_clip(scene.positions)
-        c = clip[scene.triangles[vis_tri[covered]]][..., [0, 1, 3]]            # (N, 3 corners, 3)
-        if cam.projection != Projection.PERSPECTIVE:
-            c[..., 2] = 1.0
-        e = np.stack([np.einsum("nk,nk->n", np.cross(c[:, (i + 1) % 3], c[:, (i + 2) % 3]), P) for i in range(3)], 1)
-        b = e / e.sum(axis=1, keepdims=True)
-        vis_bary[covered] = b[:, 1:]
+        vis_bary[covered] = centre_barycentrics(scene, vis_tri[covered], xs, ys)[:, 1:]
     return vis_tri, vis_bary
+
+
+def centre_barycentrics(scene: SceneBuffers, tri: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+    """(N, 3) float64 perspective-correct barycentrics of the centres of pixels (px, py) in the
+    triangles ``tri``, by 2D homogeneous barycentrics (Olano and Greer 1997): e_i = (c_j x c_k) . P
+    at the pixel centre P = (x_ndc, y_ndc, 1), over the float64 clip-space corners c = (x, y, w)."""
+    s, cam = scene.settings, scene.camera
+    P = np.stack([(px + 0.5) / s.width * 2 - 1, 1 - (py + 0.5) / s.height * 2, np.ones(len(px))], axis=1)
+    c = cam.world_to_clip(scene.positions)[scene.triangles[tri]][..., [0, 1, 3]]      # (N, 3 corners, 3)
+    if cam.projection != Projection.PERSPECTIVE:
+        c[..., 2] = 1.0
+    e = np.stack([np.einsum("nk,nk->n", np.cross(c[:, (i + 1) % 3], c[:, (i + 2) % 3]), P) for i in range(3)], 1)
+    return e / e.sum(axis=1, keepdims=True)

@@ -176,12 +176,19 @@ def baseline_coverage(case: Case) -> np.ndarray:
         return img[..., 3] >= 0.5
     diff = np.abs(img[..., :3] - clear[:3]).max(axis=2)
     differs = diff > 6 / 255
-    h, w = diff.shape
-    pad, pad_bg = np.pad(diff, 1, mode="edge"), np.pad(~differs, 1, mode="edge")
+    near_max, edge = neighbourhood(diff, differs)
+    return differs & (~edge | (diff >= 0.5 * near_max))
+
+
+def neighbourhood(contrast: np.ndarray, differs: np.ndarray) -> tuple:
+    """(the largest contrast of each pixel's 3x3 neighbourhood, whether a pixel lies beside one
+    that does not differ): the half-way rule's two parts."""
+    h, w = contrast.shape
+    pad, pad_bg = np.pad(contrast, 1, mode="edge"), np.pad(~differs, 1, mode="edge")
     windows = [(dy, dx) for dy in range(3) for dx in range(3)]
     near_max = np.max([pad[dy:dy + h, dx:dx + w] for dy, dx in windows], axis=0)
     edge = np.any([pad_bg[dy:dy + h, dx:dx + w] for dy, dx in windows], axis=0)
-    return differs & (~edge | (diff >= 0.5 * near_max))
+    return near_max, edge
 
 
 def iou(a: np.ndarray, b: np.ndarray) -> float:
@@ -304,12 +311,8 @@ def covered(alpha: np.ndarray) -> np.ndarray:
     the rounding of a half). Opaque surfaces at one sample: the pixels whose centre they cover;
     a translucent surface as Storm's shows it (a textured opacity's soft cut too)."""
     a = np.asarray(alpha, np.int32)
-    h, w = a.shape
     differs = a > 6
-    pad, pad_bg = np.pad(a, 1, mode="edge"), np.pad(~differs, 1, mode="edge")
-    windows = [(dy, dx) for dy in range(3) for dx in range(3)]
-    near_max = np.max([pad[dy:dy + h, dx:dx + w] for dy, dx in windows], axis=0)
-    edge = np.any([pad_bg[dy:dy + h, dx:dx + w] for dy, dx in windows], axis=0)
+    near_max, edge = neighbourhood(a, differs)
     return differs & (~edge | (2 * a > near_max + 1))
 
 
