@@ -81,7 +81,7 @@ def write_frame(path: str, frame, scene, *, bits: int | None = None, aovs=(), di
     display = scene.settings.display if display is None else display
     written = [path]
     if ext == ".exr":
-        _write_exr(path, frame, bits, aovs)
+        _write_exr(path, frame, scene.settings.background, bits, aovs)
     elif bits == 16:
         rgb = _display(frame.color[..., :3], display, transform)
         rgba = np.concatenate([rgb, frame.color[..., 3:4]], axis=2)
@@ -120,9 +120,11 @@ def _aov_channels(frame, name: str) -> dict:
     return {"primId": frame.prim_id.astype(np.float32)}
 
 
-def _write_exr(path: str, frame, bits: int, aovs) -> None:
+def _write_exr(path: str, frame, background, bits: int, aovs) -> None:
     alpha = frame.color[..., 3]
-    channels = {c: frame.color[..., k] * alpha for k, c in enumerate("RGB")}      # premultiplied
+    # premultiplied: the kernels composite over the background colour, c = premultiplied +
+    # (1 - alpha) background (docs/spec.md §8), so the background's share comes off
+    channels = {c: frame.color[..., k] - (1 - alpha) * np.float32(background[k]) for k, c in enumerate("RGB")}
     channels["A"] = alpha
     for name in aovs:
         channels.update(_aov_channels(frame, name))

@@ -41,6 +41,21 @@ def test_exr_holds_the_linear_image_and_its_aovs(tmp_path, frame):
     assert set(ids) == {str(i) for i in np.unique(frame.prim_id[covered])}
 
 
+def test_exr_of_partly_covered_pixels_is_premultiplied_without_the_background(tmp_path):
+    """A white surface over a coloured background at 4 samples: the EXR's colour is the
+    surface's share alone, alpha times white, whatever the background (docs/spec.md §8)."""
+    from clshade.commands.outputs import write_frame
+    from clshade.opencl.renderer import Renderer
+    from clshade.scene.generate import halfplane_scene
+    scene = halfplane_scene(20, (48, 36)).with_settings(samples=4, background=(0.2, 0.4, 0.6))
+    frame = Renderer().render(scene, read_back=True)
+    write_frame(str(tmp_path / "e.exr"), frame, scene, bits=32)
+    pixels, names = read_image(str(tmp_path / "e.exr"))
+    alpha = pixels[..., 3]
+    assert ((alpha > 0) & (alpha < 1)).any() and (alpha == 0).any()
+    assert np.abs(pixels[..., :3] - alpha[..., None]).max() < 1e-6
+
+
 def test_float_exr_and_16_bits(tmp_path, frame):
     assert main(["render", DEMO, str(tmp_path / "f.exr"), "--resolution", "120x48", "--bits", "32", "-q"]) == 0
     pixels, _ = read_image(str(tmp_path / "f.exr"))
