@@ -16,7 +16,9 @@ ball) at 640x360 and 1920x1080, frames per second four ways (prints figures; ass
 - **before** (with ``--before``): ``python -m clshade render --frames`` in another checkout.
 
 Target (issue 31): the pipelined wall time per frame within 1.3x of the slowest of load, render
-and write (each measured alone, in the parts-in-sequence run). Per-frame figures leave out the
+and write (each measured alone, in the parts-in-sequence run). The render alone keeps every
+core busy, so no schedule is faster than the process's CPU time a frame over the cores: the
+last line compares with that floor too. Per-frame figures leave out the
 first frame (a new Renderer, the programs from the cache, the warm-up frame: printed apart),
 except Dask's, which include each worker's first frame.
 """
@@ -25,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -77,17 +80,23 @@ def job(spec, size, folder, name):
                        output=os.path.join(folder, name + ".####.png"), quiet=True)
 
 
+def cpu_seconds():
+    """This process's CPU time, every thread's (PoCL's included), user and system."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 def pipelined(spec, size, folder):
-    """(wall seconds, records) of the pipelined loop."""
+    """(wall seconds, records, CPU seconds) of the pipelined loop."""
     j = job(spec, size, folder, "c")
     frames = animate.frame_list(j)
     loop = animate.Loop(j, len(frames))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), cpu_seconds()
     try:
         loop.run(frames)
     finally:
         loop.close()
-    return time.perf_counter() - t0, loop.timings.records
+    return time.perf_counter() - t0, loop.timings.records, cpu_seconds() - c0
 
 
 def on_dask(spec, size, folder, split):
@@ -145,9 +154,12 @@ def main():
                       f"| {write * 1e3:.1f} |")
                 if label == "parts in sequence":
                     slowest = max(load, render, write)
-            first, _ = pipelined(f"{times[0]:g}", size, folder)         # one frame: the Renderer, programs, warm-up
-            wall, records = pipelined(a.frames, size, folder)
-            per = (wall - first) / (n - 1)                                   # the frames after the first
+            _, _, cpu_first = pipelined(f"{times[0]:g}", size, folder)   # the Renderer and one frame
+            wall, records, cpu = pipelined(a.frames, size, folder)
+            first = records[0]["elapsed_s"]
+            per = (records[-1]["elapsed_s"] - first) / (n - 1)  # from the first frame's end to the last's
+            cpu = (cpu - cpu_first) / (n - 1)                    # CPU seconds a frame after the first
+            floor = cpu / cores                                  # the cores kept busy: no schedule beats it
             part = {k: mean([r[k] for r in records[1:]]) * 1e3 for k in ("load_s", "render_s", "write_s")}
             print(f"| pipelined (first frame {first:.2f} s apart) | {1 / per:.1f} | {per * 1e3:.1f} | {part['load_s']:.1f} | {part['render_s']:.1f} "
                   f"| {part['write_s']:.1f} |")
@@ -162,6 +174,8 @@ def main():
             ratio = per / slowest
             print(f"  pipelined / slowest part = {per * 1e3:.1f} / {slowest * 1e3:.1f} ms = {ratio:.2f}x "
                   f"(target <= 1.3x: {'met' if ratio <= 1.3 else f'missed by {ratio / 1.3:.2f}x'})")
+            print(f"  CPU per frame {cpu * 1e3:.1f} core-ms on {cores} cores: floor {floor * 1e3:.1f} ms a frame; "
+                  f"pipelined / max(slowest part, floor) = {per / max(slowest, floor):.2f}x")
         finally:
             shutil.rmtree(folder, ignore_errors=True)
 

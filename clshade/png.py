@@ -7,8 +7,13 @@ time in an animation. A rendered frame compresses as well with the one "sub" fil
 once, and deflate's output can be made of independently compressed pieces: each but the last
 ends with a sync flush (a byte-aligned, non-final block), so the pieces, compressed in parallel
 threads (zlib releases the GIL), concatenate into one valid zlib stream under one Adler-32, as
-pigz does. Same file size as Pillow's at level 1, about 40 ms in one thread, about half that in
-two (``CLSHADE_PNG_THREADS``: how many; a Dask worker gets its share of the cores). Every other format, bit depth and channel count goes through Pillow.
+pigz does. Levels 1-3 deflate with ISA-L (python-isal: a 1080p frame in about 10 ms in one
+thread, where zlib's level 1 takes about 38 ms, and a few percent smaller); level 0 (stored) and
+4-9 (smaller files, slower) with zlib, as does every level where isal is not installed. Pieces
+are deflated in ``CLSHADE_PNG_THREADS`` threads (default: one with ISA-L, whose 13 ms for a
+1080p frame a second thread cuts by 2 ms and an animation's render would lose; with zlib the
+cores, at most 8; a Dask worker gets its share of the cores). Every other format, bit depth and channel count goes through
+Pillow.
 """
 
 from __future__ import annotations
@@ -21,6 +26,11 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from .errors import environment_number
+
+try:                                # ISA-L's deflate: the same stream as zlib's, 3-4x faster
+    from isal import isal_zlib
+except ImportError:                 # pragma: no cover  (a dependency; zlib does the same work slower)
+    isal_zlib = None
 
 SIGNATURE = b"\x89PNG\r\n\x1a\n"
 COLOUR_TYPE = {3: 2, 4: 6}          # channels -> PNG colour type: truecolour, truecolour with alpha
@@ -45,18 +55,26 @@ def encode(image: np.ndarray, level: int = 1, threads: int | None = None) -> byt
     pieces = [data[i:i + step] for i in range(0, len(data), step)]
     last = len(pieces) - 1
 
-    def deflate(k):
-        z = zlib.compressobj(level, zlib.DEFLATED, -15)     # raw deflate: the header is written once below
-        return z.compress(pieces[k]) + z.flush(zlib.Z_FINISH if k == last else zlib.Z_SYNC_FLUSH)
+    codec = deflater(level)
 
-    threads = threads or environment_number("CLSHADE_PNG_THREADS", 0, integer=True, low=0, high=256) or min(os.cpu_count() or 1, 8)
+    def deflate(k):
+        z = codec.compressobj(level, codec.DEFLATED, -15)   # raw deflate: the header is written once below
+        return z.compress(pieces[k]) + z.flush(codec.Z_FINISH if k == last else codec.Z_SYNC_FLUSH)
+
+    threads = (threads or environment_number("CLSHADE_PNG_THREADS", 0, integer=True, low=0, high=256)
+               or (1 if codec is isal_zlib else min(os.cpu_count() or 1, 8)))
     if threads > 1 and len(pieces) > 1:
         compressed = b"".join(_pool(threads).map(deflate, range(len(pieces))))
     else:
         compressed = b"".join(deflate(k) for k in range(len(pieces)))
-    stream = b"\x78\x01" + compressed + struct.pack(">I", zlib.adler32(data))   # zlib header, deflate, Adler-32
+    stream = b"\x78\x01" + compressed + struct.pack(">I", (isal_zlib or zlib).adler32(data))   # zlib header, deflate, Adler-32
     header = struct.pack(">IIBBBBB", w, h, 8, COLOUR_TYPE[c], 0, 0, 0)
     return SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", stream) + _chunk(b"IEND", b"")
+
+
+def deflater(level: int):
+    """The module that deflates at zlib ``level``: isal_zlib for 1-3 (its levels), else zlib."""
+    return isal_zlib if isal_zlib is not None and 1 <= level <= 3 else zlib
 
 
 def _chunk(kind: bytes, body: bytes) -> bytes:

@@ -1,11 +1,15 @@
 """Frames: one image or a range, in one process at the speed of its slowest part, as shards
 of a farm, or on a Dask cluster (dask_frames.py).
 
-In one process the three parts of a frame overlap: a loader thread reads frame N+1 (the stage
-opened once per range, the lights that do not vary read once: usd/cache.py), the main thread
-renders frame N (the programs built for the first frame serve the rest, no warm-up frame
-after it), and a writer thread writes frame N-1 (zlib and Pillow release the GIL). A range's
-stage without a camera is framed at its first frame and the camera kept still.
+In one process the three parts of a frame overlap: the main thread renders frame N (the
+programs built for the first frame serve the rest, no warm-up frame after it) while a writer
+thread writes frame N-1 (ISA-L, zlib and Pillow release the GIL); frame N+1 is read (the stage
+opened once per range, what does not vary read once: usd/cache.py) in a loader thread while
+frame N renders where reading takes more CPU time than rendering (the first frame's render,
+which builds the programs, always), else on the main thread after the render, while the writer
+writes: a reader beside the kernels holds the GIL and the cores that the render needs, and on 2
+cores cost the render more than it hid (benchmarks/bench_frames.py). A range's stage without a
+camera is framed at its first frame and the camera kept still.
 
 For a farm: ``--shard I/N`` renders frames I, I + N, I + 2N, ... (``SLURM_ARRAY_TASK_ID`` and
 ``SLURM_ARRAY_TASK_COUNT`` where set), ``--no-overwrite`` skips a frame whose file exists and
@@ -19,11 +23,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import queue
 import sys
-import threading
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +33,7 @@ from ..errors import SceneError
 from ..output import PNG_COMPRESSION, check_output, write_atomic
 from . import frames as names
 from .options import Options, apply_overrides
+from .threads import Background, done_now
 from .outputs import aov_paths, check_bits, needs_float, write_frame
 
 
@@ -182,26 +185,31 @@ class Loop:
 
     def __init__(self, job: Job, n: int):
         from ..usd.cache import RangeCache
-        self.job, self.cache, self.framed = job, RangeCache(), None
+        self.job, self.cache, self.framed = job, RangeCache(meshes=job.frames is not None), None
         self.renderer, self.said, self.failed = None, set(), []
         self.claims: set = set()                    # placeholders this run made and has not filled yet
         self.timings = Timings(job.timings, single=job.frames is None)
         self.loader, self.writer = Background(), ThreadPoolExecutor(1)
         self.bar = _progress(n, job.quiet)
+        self.started, self.load_cpu_s = time.perf_counter(), 0.0
 
     def run(self, frames: list) -> int:
+        self.started = time.perf_counter()
         # the first frame loads here, on the main thread: the stage is opened there, where a
         # signal can end a long call into USD (usd/reader.py signals_end_the_process)
         pending_load = done_now(self.load, *frames[0]) if frames else None
-        pending_write = None
+        pending_write, ahead = None, True
         for k, (t, out) in enumerate(frames):
             try:
                 scene, load_s, claimed = pending_load.result()
             except (SceneError, OSError) as e:
                 scene, claimed = self.fail(t, out, e), False
-            if k + 1 < len(frames):              # frame N + 1 loads while frame N renders
-                pending_load = self.loader.submit(self.load, *frames[k + 1])
+            following = frames[k + 1] if k + 1 < len(frames) else None
+            if following and ahead:              # frame N + 1 loads while frame N renders
+                pending_load = self.loader.submit(self.load, *following)
             if scene is None:
+                if following and not ahead:
+                    pending_load = done_now(self.load, *following)
                 continue
             for name in frame_outputs(self.job, out):
                 refuse_inputs(name, scene.inputs, f"{self.job.scene}")
@@ -214,6 +222,9 @@ class Loop:
                 continue
             pending_write = self.settle(pending_write)
             pending_write = self.writer.submit(self.write, t, out, scene, frame, (load_s, render_s), claimed)
+            if following and not ahead:          # frame N + 1 loads here while frame N is written
+                pending_load = done_now(self.load, *following)
+            ahead = self.load_cpu_s > render_s
         self.settle(pending_write)
         return self.summary(len(frames))
 
@@ -225,7 +236,7 @@ class Loop:
             return None, 0.0, False                 # another machine has it
         if claimed:
             self.claims.add(out)
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), time.thread_time()
         options = dataclasses.replace(job.options, time=t) if job.frames is not None else job.options
         from .. import usd
         try:
@@ -237,6 +248,7 @@ class Loop:
             raise
         if job.frames is not None and self.framed is None and scene.camera.path.startswith("<"):
             self.framed = scene.camera              # framed once, at the range's first frame
+        self.load_cpu_s = time.thread_time() - cpu0      # (the wall time grows where it runs beside a render)
         return scene, time.perf_counter() - t0, claimed
 
     def render(self, scene):
@@ -264,7 +276,8 @@ class Loop:
         self.claims.discard(out)
         from .outputs import timings_dict
         record = {**timings_dict(scene, frame, self.renderer, load_s), "output": out, "time": t,
-                  "render_s": render_s, "write_s": time.perf_counter() - t0}
+                  "render_s": render_s, "write_s": time.perf_counter() - t0,
+                  "elapsed_s": time.perf_counter() - self.started}     # since the range began, at this frame's end
         self.timings.add(record)
         if self.bar is not None:
             self.bar.update(1)
@@ -306,55 +319,6 @@ class Loop:
         if self.bar is not None:
             self.bar.close()
         self.timings.close()
-
-
-def done_now(fn, *args) -> Future:
-    """fn(*args) called here, as a finished Future (its exception kept, as a pool's would be)."""
-    f = Future()
-    try:
-        f.set_result(fn(*args))
-    except Exception as e:                         # noqa: BLE001  (KeyboardInterrupt passes on)
-        f.set_exception(e)
-    return f
-
-
-class Background:
-    """One daemon thread that runs the calls submitted to it in order, each a Future. A daemon,
-    unlike a pool's thread, does not hold up the process's exit: a load stuck in one long call
-    into USD when a signal ends clshade is left behind, not waited for."""
-
-    def __init__(self):
-        self.queue = queue.Queue()
-        self.thread = threading.Thread(target=self._serve, daemon=True, name="clshade-loader")
-        self.thread.start()
-
-    def submit(self, fn, *args) -> Future:
-        f = Future()
-        self.queue.put((f, fn, args))
-        return f
-
-    def shutdown(self, wait_s: float = 10.0) -> None:
-        """Cancel what has not started, and wait up to ``wait_s`` for the call the thread is in (a
-        load takes well under a second; one stuck in USD is left behind)."""
-        while True:
-            try:
-                item = self.queue.get_nowait()
-            except queue.Empty:
-                break
-            if item is not None:
-                item[0].cancel()
-        self.queue.put(None)
-        self.thread.join(wait_s)
-
-    def _serve(self):
-        while (item := self.queue.get()) is not None:
-            f, fn, args = item
-            if not f.set_running_or_notify_cancel():
-                continue
-            try:
-                f.set_result(fn(*args))
-            except BaseException as e:             # noqa: BLE001  handed to the waiting thread
-                f.set_exception(e)
 
 
 def _unclaim(out: str) -> None:

@@ -13,6 +13,7 @@ from pxr import Sdf, Usd, UsdGeom, UsdUtils
 from ..errors import SceneError
 from ..scene import HEADLIGHT, Light, LightType, Material, SceneBuffers, check_resolution, material_arrays, light_arrays
 from ..scene.clip import clip_geometry
+from .cache import flattened
 from .camera import RECORD_APERTURE, aperture_aspect, clip_planes, default_camera, record_camera, usd_camera
 from .lights import read_lights
 from .materials import Materials
@@ -60,10 +61,10 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
         rd.summary(f"USD composition warnings: {len(composition)}, the first: {first[:200]}")
     rs = render_settings_prim(stage, render_settings, path)
     settings = read_settings(rd, rs, resolution)
-    mats = Materials(rd, fallback_material)
+    mats = Materials(rd, fallback_material, cache)
     out = MeshOut(path)
     cameras = []
-    walk = Walk(rd, mats, settings.shading, out, set(purposes))
+    walk = Walk(rd, mats, settings.shading, out, set(purposes), cache)
     walk.subtree(stage.GetPseudoRoot(), None, None, cameras)
     walk.progress.close()
     clock.lap("read meshes and materials")
@@ -267,8 +268,8 @@ class Walk:
 
     PROTOTYPE_PREDICATE = Usd.TraverseInstanceProxies(Usd.PrimIsActive & Usd.PrimIsLoaded & ~Usd.PrimIsAbstract)
 
-    def __init__(self, rd: Reader, mats: Materials, shading, out: MeshOut, purposes: set):
-        self.rd, self.mats, self.shading, self.out = rd, mats, shading, out
+    def __init__(self, rd: Reader, mats: Materials, shading, out: MeshOut, purposes: set, cache=None):
+        self.rd, self.mats, self.shading, self.out, self.range = rd, mats, shading, out, cache
         self.purposes = {"default"} | set(purposes)
         self.cache: dict = {}            # instance proxies of one prototype prim: flattened once
         self.progress = Progress()
@@ -340,14 +341,17 @@ class Walk:
             key = (str(prim.GetPrimInPrototype().GetPath()), self.mats.bound(prim))
         local = self.cache.get(key) if key else None
         if local is None:
-            polys = read_polys(self.rd, prim)
-            if polys is None:
-                if not prim.IsA(UsdGeom.Mesh):
-                    self.rd.warn(f"{prim.GetTypeName()} prims are not drawn (not supported)", prim)
-                return
-            local = flatten(self.rd, prim, polys, self.mats, self.shading)
+            local = flattened(self.range, self.rd, self.mats, prim, self.shading, lambda: self._flatten(prim))
             if local is None:
                 return
             if key:
                 self.cache[key] = local
         self.out.add(local, self._matrices(prim, space_root, to_world))
+
+    def _flatten(self, prim):
+        polys = read_polys(self.rd, prim)
+        if polys is None:
+            if not prim.IsA(UsdGeom.Mesh):
+                self.rd.warn(f"{prim.GetTypeName()} prims are not drawn (not supported)", prim)
+            return None
+        return flatten(self.rd, prim, polys, self.mats, self.shading)

@@ -189,8 +189,11 @@ class Materials:
     """Deduplicated Materials; index 0.. in order of first use. ``primvar[i]`` says where a
     material whose colours come from a primvar finds them."""
 
-    def __init__(self, rd, fallback: Material | None = None):
-        self.rd, self.materials, self.index = rd, [], {}
+    def __init__(self, rd, fallback: Material | None = None, cache=None):
+        self.rd, self.materials, self.index, self.keys = rd, [], {}, []
+        self.cache = cache               # a range's usd/cache.py RangeCache, or None
+        self.varying: set = set()        # material indices whose network may vary over time
+        self.trails: list = []           # open trails(): the indices handed out, in order
         self.fallback = fallback or DEFAULT_MATERIAL   # a gprim with neither material nor displayColor
         self.by_path: dict = {}
         self.primvar: dict = {}
@@ -215,6 +218,7 @@ class Materials:
         if key not in self.index:
             i = self.index[key] = len(self.materials)
             self.materials.append(material)
+            self.keys.append((material, primvar, sources, slots, prim, cut))
             if primvar is not None:
                 self.primvar[i] = primvar
             if sources:
@@ -224,7 +228,18 @@ class Materials:
             if cut:
                 self.cut.add(i)
             self.prims[i] = prim
-        return self.index[key]
+        return self._handed(self.index[key])
+
+    def _handed(self, i):
+        if i is not None:
+            for trail in self.trails:
+                trail.append(i)
+        return i
+
+    def again(self, key: tuple) -> int:
+        """A material of another frame's Materials (its ``keys[i]``) as an index of this one: the
+        index a fresh read would give it, where the reads before it were the same."""
+        return self.add(*key)
 
     def bound(self, prim) -> int | None:
         """Material index bound to prim (preview purpose, then all-purpose), or None."""
@@ -233,10 +248,26 @@ class Materials:
             return self._unresolved(prim, rel)
         path = str(mat.GetPath())
         if path not in self.by_path:
-            r = material_record(self.rd, mat)
+            r, static = self._record(mat)
             self.by_path[path] = None if r.material is None else self.add(r.material, r.primvar, r.sources, r.slots,
                                                                            mat.GetPrim(), r.cut)
-        return self.by_path[path]
+            if not static and self.by_path[path] is not None:
+                self.varying.add(self.by_path[path])
+        return self._handed(self.by_path[path])
+
+    def _record(self, mat) -> tuple:
+        """(the material's MaterialRecord, whether its network is static): read once a range
+        where it is static (usd/cache.py)."""
+        from .cache import record, replay
+        if self.cache is None:
+            return material_record(self.rd, mat), False
+        if not self.cache.network_static(mat.GetPrim()):
+            return material_record(self.rd, mat), False
+        path = mat.GetPath()
+        if path in self.cache.materials:
+            return replay(self.rd, self.cache.materials[path]), True
+        kept = self.cache.materials[path] = record(self.rd, lambda: material_record(self.rd, mat))
+        return kept.value, True
 
     def _unresolved(self, prim, rel) -> int | None:
         """A binding whose target does not exist: a MaterialX material (mtlx.py), else none."""
@@ -251,4 +282,4 @@ class Materials:
             if rec is None and not prim.GetStage().GetPrimAtPath(targets[0]):
                 self.rd.warn("bindings to materials that do not exist (the default material used)", prim, path)
             self.by_path[path] = None if rec is None else self.add(rec, slots=slots, prim=prim)
-        return self.by_path[path]
+        return self._handed(self.by_path[path])

@@ -47,6 +47,7 @@ class Reader:
         self.file, self.time = file, time
         self.kinds: dict = {}                        # warning kind -> [count, first prim, detail]
         self.xforms = UsdGeom.XformCache(time)       # local-to-world matrices, shared by prims
+        self.recordings: list = []                   # usd/cache.py record(): the warnings it keeps
 
     def local_to_world(self, prim) -> np.ndarray:
         """(4, 4) float64 local-to-world matrix (row vectors: p' = p M); refused if not finite."""
@@ -63,6 +64,8 @@ class Reader:
         prim (docs/spec.md §6: a scene of real assets prints a handful of lines)."""
         entry = self.kinds.setdefault(kind, [0, str(prim.GetPath()) if prim else "", detail])
         entry[0] += 1
+        for said in self.recordings:
+            said.append((kind, prim, detail))
 
     def summary(self, line: str):
         """A warning line of its own (a summary of USD's diagnostics), printed as it is."""
