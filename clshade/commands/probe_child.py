@@ -107,6 +107,18 @@ def check_width(index: str, double: bool, width: int, builds=(False, True), whic
     return True, ""
 
 
+def build_render(index: str, width: int, path: str) -> tuple[bool, str]:
+    """In the child: render the asking render's scene (probe.Prebuild's file) at ``width``, which
+    builds its programs and work-group functions into this child's PoCL cache; the image is not
+    looked at (the check beside it decides the width)."""
+    import pickle
+    with open(path, "rb") as f:
+        job = pickle.load(f)
+    Renderer(index, lanes=width).render(job["scene"], precision=job["precision"], specialize=job["specialize"],
+                                        aovs=job["aovs"])
+    return True, ""
+
+
 def child_main(argv) -> int:
     index, ident, precision, width = argv[0], json.loads(argv[1]), argv[2], int(argv[3])
     _, device = choose_device(index)
@@ -115,7 +127,9 @@ def child_main(argv) -> int:
         return 0
     try:
         kind = argv[4] if len(argv) > 4 else ""
-        if kind == "coverage":
+        if kind == "build":
+            ok, reason = build_render(index, width, argv[5])
+        elif kind == "coverage":
             ok, reason = check_coverage(index, precision == "double", width)
         else:
             builds = {"specialized": (True,), "generic": (False,)}.get(kind, (False, True))

@@ -21,6 +21,11 @@ and blended transparency (``--samples``, translucent materials: docs/spec.md §8
 time a render needs them: a half-plane's edge against its closed-form coverage and blended
 layers against the float64 sorted composite, at 4 samples.
 
+Beside the check, one more child renders the scene of the render that asked (``Prebuild``) at
+the width being checked: its compiles share the cores with the check's instead of following
+them, and where the check passes its builds join the user's PoCL cache with the check's, so the
+render finds its own programs built. Its answer never decides the width.
+
 A crash, a time-out, a failed build or a wrong pixel rejects the width, and the next narrower
 one is tried. The answers are kept on disk (``cache_dir()``), keyed by the device's platform,
 name, driver, version string (which carries the compiler's target) and the kernels' source
@@ -211,13 +216,13 @@ def _known(ident: dict, double: bool, lanes: int, generic: bool = False, coverag
 
 
 def probe(device: cl.Device, index: str, double: bool, lanes: int, generic: bool = False,
-          coverage: bool = False) -> ProbeResult:
+          coverage: bool = False, prebuild: "Prebuild | None" = None) -> ProbeResult:
     """Whether ``lanes`` runs on the device (the one at ``index``, as 'clshade devices' lists
     it), from memory, disk, or a child process; ``generic``: the generic builds (every term
     compiled in: --no-specialize, the report's generic rows), checked apart and only when asked
     for, since they take a child twice as long as the specialised ones; ``coverage``: the
     builds of several samples and blending (docs/spec.md §8), checked apart the first time a
-    render needs them."""
+    render needs them; ``prebuild``: the render that asked, built beside the check (Prebuild)."""
     ident = identity(device)
     memo_key = (json.dumps(ident, sort_keys=True), double, lanes, generic, coverage)
     if memo_key in _MEMO:
@@ -230,9 +235,10 @@ def probe(device: cl.Device, index: str, double: bool, lanes: int, generic: bool
             r = _known(ident, double, lanes, generic, coverage)   # another asker may have probed it meanwhile
             if r is None:
                 _first_use_notice(device)
-                r = (run_child(index, ident, double, lanes, coverage=True) if coverage else
-                     run_child(index, ident, double, lanes, generic=True) if generic else
-                     run_child(index, ident, double, lanes))
+                build = {} if prebuild is None or prebuild.file() is None else {"build": prebuild.file()}
+                r = (run_child(index, ident, double, lanes, coverage=True, **build) if coverage else
+                     run_child(index, ident, double, lanes, generic=True, **build) if generic else
+                     run_child(index, ident, double, lanes, **build))
                 with _locked(record.parent / "locks" / record.stem):
                     results = _load(ident)             # the answers of other widths, as they are now
                     results.setdefault(_key(double), {})[_width_key(lanes, generic, coverage)] = {
@@ -282,12 +288,14 @@ def forced_lanes() -> int | None:
     return int(text)
 
 
-def lanes(device: cl.Device, index: str, double: bool, generic: bool = False, coverage: bool = False) -> int:
+def lanes(device: cl.Device, index: str, double: bool, generic: bool = False, coverage: bool = False,
+          prebuild: "Prebuild | None" = None) -> int:
     """The width the shading stages use on this device: CLSHADE_VECTOR_WIDTH if set (and the
     probe accepts it), else the widest candidate that the probe accepts (``generic``: for the
-    generic builds; ``coverage``: and for several samples and blending)."""
+    generic builds; ``coverage``: and for several samples and blending; ``prebuild``: the
+    render that asked, whose programs a child builds beside the first check a width needs)."""
     def check(w):
-        r = probe(device, index, double, w, generic)
+        r = probe(device, index, double, w, generic, prebuild=prebuild)
         return probe(device, index, double, w, coverage=True) if r.ok and coverage else r
 
     forced = forced_lanes()
@@ -308,3 +316,32 @@ def lanes(device: cl.Device, index: str, double: bool, generic: bool = False, co
     raise DeviceError(f"no vector width runs on {device_label(device)} "
                       f"in {_key(double)} precision ({'; '.join(tried)}); try another --device "
                       "(see 'clshade devices')")
+
+
+class Prebuild:
+    """The render that asks for a width, as a file that a child renders at the width being
+    checked, beside the check (probe_children.run_child): on a first run its compiles share the
+    cores with the check's instead of following them (a fresh machine's first image, 2 cores:
+    benchmarks/bench_first_image.py). Only a scene of at most MAX_BYTES is written; a larger one
+    compiles after the check, as before. The file is removed at exit."""
+
+    MAX_BYTES = 32 << 20
+
+    def __init__(self, scene, precision: str, specialize: bool, aovs: bool = False):
+        self.job = {"scene": scene, "precision": precision, "specialize": specialize, "aovs": aovs}
+        self.path = None
+
+    def file(self) -> str | None:
+        if self.path is None:
+            import atexit
+            import pickle
+            import tempfile
+            data = pickle.dumps(self.job, protocol=pickle.HIGHEST_PROTOCOL)
+            if len(data) > self.MAX_BYTES:
+                self.path = ""
+                return None
+            fd, self.path = tempfile.mkstemp(prefix="clshade-prebuild-", suffix=".pickle")
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+            atexit.register(lambda path=self.path: Path(path).unlink(missing_ok=True))
+        return self.path or None

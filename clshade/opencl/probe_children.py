@@ -39,37 +39,58 @@ class ProbeResult:
 
 
 def run_child(index: str, ident: dict, double: bool, lanes: int, generic: bool = False,
-              coverage: bool = False) -> ProbeResult:
+              coverage: bool = False, build: str | None = None) -> ProbeResult:
     """Try one width in children (``python -m clshade.commands.probe_child``), each with its own
     PoCL kernel cache (a crashed build must not leave a bad entry in the user's) and a time
     limit. The specialised check's three scenes run as two children side by side where there are
     two cores (each child's compiler is single-threaded: on 2 cores 12 s instead of 20 s); the
     generic check is one child (its builds serve every scene). The builds of a width that passes
-    join the user's PoCL cache, so the render that asked compiles only what is its own.
-    ``coverage``: the builds of several samples and blending, one child (coverage_scenes)."""
+    join the user's PoCL cache. ``coverage``: the builds of several samples and blending, one
+    child (coverage_scenes). ``build``: the file of the render that asked (probe.Prebuild): one
+    more child renders it at this width beside the check, and its builds join the user's cache
+    too where the check passes, so that render finds its own programs built."""
     if coverage:
-        return _run_part(index, ident, double, lanes, False, (), coverage=True)
-    parts = [PROBE_SCENES] if generic or (os.cpu_count() or 1) < 2 else [(0,), (1, 2)]
-    if len(parts) == 1:
-        return _run_part(index, ident, double, lanes, generic, parts[0])
-    with ThreadPoolExecutor(max_workers=len(parts)) as pool:
-        results = list(pool.map(lambda scenes: _run_part(index, ident, double, lanes, generic, scenes), parts))
-    failed = [r for r in results if not r.ok]
+        parts = [("coverage", "")]
+    elif generic or (os.cpu_count() or 1) < 2:
+        parts = [("generic" if generic else "specialized", _scenes(PROBE_SCENES))]
+    else:
+        parts = [("specialized", _scenes((0,))), ("specialized", _scenes((1, 2)))]
+    answered, passed = threading.Event(), []
+
+    def check_passed(result: ProbeResult) -> bool:
+        answered.wait()
+        return result.ok and bool(passed)
+
+    with ThreadPoolExecutor(max_workers=len(parts) + (build is not None)) as pool:
+        if build is not None:               # its answer only decides whether its builds are kept
+            pool.submit(_run_part, index, ident, double, lanes, "build", build, check_passed)
+        try:
+            results = list(pool.map(lambda part: _run_part(index, ident, double, lanes, *part), parts))
+            failed = [r for r in results if not r.ok]
+            passed += [] if failed else [True]
+        finally:
+            answered.set()
     return failed[0] if failed else ProbeResult(lanes, double, True, "", max(r.seconds for r in results))
 
 
 PROBE_SCENES = (0, 1, 2)         # commands/probe_child.py probe_scenes()
 
 
-def _run_part(index: str, ident: dict, double: bool, lanes: int, generic: bool, scenes: tuple,
-              coverage: bool = False) -> ProbeResult:
+def _scenes(which: tuple) -> str:
+    return ",".join(map(str, which))
+
+
+def _run_part(index: str, ident: dict, double: bool, lanes: int, kind: str, what: str,
+              keep=lambda result: result.ok) -> ProbeResult:
+    """One child: ``kind`` (specialized, generic, coverage or build) of ``what`` (the probe
+    scenes' numbers, or the file to build); its builds join the user's PoCL cache where
+    ``keep(result)``."""
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="clshade-probe-", ignore_cleanup_errors=True) as tmp:
         env = dict(os.environ, POCL_CACHE_DIR=tmp, PYOPENCL_NO_CACHE="1", CLSHADE_RECORD_POCL="0")
         env.pop("CLSHADE_VECTOR_WIDTH", None)
         cmd = [sys.executable, "-m", "clshade.commands.probe_child", index, json.dumps(ident),
-               "double" if double else "single", str(lanes),
-               "coverage" if coverage else "generic" if generic else "specialized", ",".join(map(str, scenes))]
+               "double" if double else "single", str(lanes), kind, what]
         child = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         with _CHILDREN_LOCK:
             _CHILDREN.add(child)
@@ -90,7 +111,7 @@ def _run_part(index: str, ident: dict, double: bool, lanes: int, generic: bool, 
             raise Interrupted(f"the check of width {lanes} was stopped")
         done = subprocess.CompletedProcess(cmd, child.returncode, out, err)
         result = _answer(done, lanes, double, time.perf_counter() - t0)
-        if result.ok:
+        if keep(result):
             caches.keep_builds(Path(tmp))
     return result
 

@@ -117,13 +117,13 @@ class Renderer:
         """Forget the frame states met so far: the next frame of each runs its warm-up again."""
         self._states.clear()
 
-    def lanes(self, double: bool = False, generic: bool = False, coverage: bool = False) -> int:
+    def lanes(self, double: bool = False, generic: bool = False, coverage: bool = False, prebuild=None) -> int:
         """Elements per work-item of the shading stages in this precision, for the specialised or
         the generic builds, and with ``coverage`` those of several samples or blending too
-        (clshade/opencl/probe.py)."""
+        (clshade/opencl/probe.py; ``prebuild``: a probe.Prebuild of the render that asks)."""
         if self._lanes is not None:
             return self._lanes
-        return probe.lanes(self.device, self.device_info.index, double, generic, coverage)
+        return probe.lanes(self.device, self.device_info.index, double, generic, coverage, prebuild)
 
     def render(self, scene: SceneBuffers, *, precision: str = "single", specialize: bool = True,
                repeat: int = 1, read_back: bool = False, aovs: bool = False) -> Frame:
@@ -134,7 +134,8 @@ class Renderer:
             raise RuntimeError(f"{self.device_info.name} has no double precision (cl_khr_fp64)")
         fs = features_of(scene, precision, specialize)
         planes.check_frame_memory(fs, scene, self.device)
-        lanes = self.lanes(fs.double, generic=not fs.specialized, coverage=fs.samples > 1 or fs.blend)
+        lanes = self.lanes(fs.double, generic=not fs.specialized, coverage=fs.samples > 1 or fs.blend,
+                           prebuild=probe.Prebuild(scene, precision, specialize, aovs))
         compile0 = self.programs.compile_s
         t0 = time.perf_counter()
         ds = self._upload(scene, fs, lanes, aovs)
@@ -217,7 +218,7 @@ class Renderer:
         """Build what the frame needs: the record size of set-up triangles, then one frame."""
         key = fs.double
         if key not in self._setup_size:
-            self._setup_size[key] = stages.setup_size(self.programs, self.queue, fs, ds.lanes)
+            self._setup_size[key] = stages.setup_size(self.programs, self.queue, ds.options["setup"])
         self._frame(ds, state)
 
     def _frame(self, ds, state: "FrameState", store_float: bool = False):

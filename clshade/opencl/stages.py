@@ -19,7 +19,7 @@ import pyopencl as cl
 
 from ..errors import environment_number
 from .clusters import CLUSTER
-from .features import FeatureSet, stage_options
+from .features import FeatureSet
 from .layout import ClusterRecord
 from .programs import Programs
 from .upload import DeviceScene, FrameBuffers
@@ -107,11 +107,12 @@ def transform(ctx: StageContext) -> cl.Buffer:
     return clip
 
 
-def setup_size(programs: Programs, q, fs: FeatureSet, lanes: int) -> int:
-    """The size of a set-up triangle's record on the device (setup.cl SetupTri)."""
+def setup_size(programs: Programs, q, options: tuple) -> int:
+    """The size of a set-up triangle's record on the device (raster.h SetupTri, which no define
+    changes), from the setup program the frame builds anyway (``options``: its options)."""
     out = np.zeros(1, np.int32)
     buf = cl.Buffer(programs.context, cl.mem_flags.WRITE_ONLY, 4)
-    kern = programs.kernel("setup", "setup_size", stage_options(fs, "setup") + (f"-DLANES={lanes}",))
+    kern = programs.kernel("setup", "setup_size", options)
     kern(q, (1,), (1,), {}, out=buf)
     cl.enqueue_copy(q, out, buf)
     return int(out[0])

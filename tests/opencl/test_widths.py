@@ -211,6 +211,37 @@ def test_a_passing_childs_builds_join_the_users_pocl_cache(tmp_path, monkeypatch
     assert sorted(p.name for p in (mine / "AB").iterdir()) == ["PROGRAM1", "PROGRAM2"]   # nothing left beside
 
 
+@pytest.mark.parametrize("check_ok", [True, False])
+def test_the_asking_renders_builds_are_kept_only_where_the_check_passes(check_ok, monkeypatch):
+    """probe.Prebuild: the render that asked is built in one more child beside the check; its
+    builds join the user's PoCL cache only where the check passes, and it never decides it."""
+    ran, kept = [], []
+
+    def part(index, ident, double, lanes, kind, what, keep=lambda r: r.ok):
+        ran.append(kind)
+        r = probe.ProbeResult(lanes, double, kind == "build" or check_ok, "" if check_ok else "wrong", 0.1)
+        if keep(r):
+            kept.append(kind)
+        return r
+    monkeypatch.setattr(probe_children, "_run_part", part)
+    monkeypatch.setattr(probe_children.os, "cpu_count", lambda: 2)
+    r = probe_children.run_child("0:0", {}, False, 16, build="/the/render.pickle")
+    assert r.ok == check_ok and r.reason == ("" if check_ok else "wrong")
+    assert sorted(ran) == ["build", "specialized", "specialized"]
+    assert sorted(kept) == (["build", "specialized", "specialized"] if check_ok else [])
+
+
+def test_a_prebuild_writes_small_scenes_only(monkeypatch):
+    import pickle
+    from clshade.scene import generate
+    scene = generate.halfplane_scene(20.0, size=(8, 8))
+    pb = probe.Prebuild(scene, "single", True)
+    with open(pb.file(), "rb") as f:
+        assert pickle.load(f)["precision"] == "single"
+    monkeypatch.setattr(probe.Prebuild, "MAX_BYTES", 10)
+    assert probe.Prebuild(scene, "single", True).file() is None       # compiled after the check instead
+
+
 def test_a_forced_width_that_fails_is_refused_with_the_reason(fresh_probe, monkeypatch):
     info, device, _ = fresh_probe
     monkeypatch.setenv("CLSHADE_VECTOR_WIDTH", "16")
@@ -337,14 +368,14 @@ def test_the_coverage_check_passes_at_the_probes_width(renderer):
 
 def test_the_specialised_check_runs_as_two_children_on_two_cores(monkeypatch):
     parts = []
-    monkeypatch.setattr(probe_children, "_run_part", lambda index, ident, double, lanes, generic, scenes:
-                        parts.append((generic, scenes)) or probe.ProbeResult(lanes, double, scenes != (1, 2), "x", 1.0))
+    monkeypatch.setattr(probe_children, "_run_part", lambda index, ident, double, lanes, kind, scenes:
+                        parts.append((kind, scenes)) or probe.ProbeResult(lanes, double, scenes != "1,2", "x", 1.0))
     monkeypatch.setattr("os.cpu_count", lambda: 2)
     r = probe_children.run_child("0:0", {}, False, 16)
-    assert sorted(parts) == [(False, (0,)), (False, (1, 2))] and not r.ok      # one part failing fails the width
+    assert sorted(parts) == [("specialized", "0"), ("specialized", "1,2")] and not r.ok   # one part failing fails the width
     parts.clear()
-    assert probe_children.run_child("0:0", {}, False, 16, generic=True).ok and parts == [(True, (0, 1, 2))]
+    assert probe_children.run_child("0:0", {}, False, 16, generic=True).ok and parts == [("generic", "0,1,2")]
     parts.clear()
     monkeypatch.setattr("os.cpu_count", lambda: 1)
     probe_children.run_child("0:0", {}, False, 16)
-    assert parts == [(False, (0, 1, 2))]
+    assert parts == [("specialized", "0,1,2")]

@@ -96,11 +96,11 @@
 #if LANES > 1
 #define ALL_LANE_BITS ((uint)((1ul << LANES) - 1))
 #define DEF_FOLDS(T) \
-    inline __attribute__((always_inline, overloadable)) int any_lanes(VEC(T) m) { FOLD_LANES(T, m, |) return f < 0; } \
-    inline __attribute__((always_inline, overloadable)) int all_lanes(VEC(T) m) { FOLD_LANES(T, m, &) return f < 0; }
+    static inline __attribute__((always_inline, overloadable)) int any_lanes(VEC(T) m) { FOLD_LANES(T, m, |) return f < 0; } \
+    static inline __attribute__((always_inline, overloadable)) int all_lanes(VEC(T) m) { FOLD_LANES(T, m, &) return f < 0; }
 #define DEF_SIGN_BITS(T, bits) \
-    inline __attribute__((always_inline, overloadable)) int any_lanes(VEC(T) m) { return bits(m) != 0; } \
-    inline __attribute__((always_inline, overloadable)) int all_lanes(VEC(T) m) { return bits(m) == ALL_LANE_BITS; }
+    static inline __attribute__((always_inline, overloadable)) int any_lanes(VEC(T) m) { return bits(m) != 0; } \
+    static inline __attribute__((always_inline, overloadable)) int all_lanes(VEC(T) m) { return bits(m) == ALL_LANE_BITS; }
 #ifdef SIGN_BITS_INT
 DEF_SIGN_BITS(int, SIGN_BITS_INT)
 #else
@@ -142,7 +142,7 @@ typedef VEC(uint) uintv;
 #define LANE_BITS(m) ((uint)((m) != 0))
 #else
 #define LANE_BITS(m) lane_bits(m)
-inline __attribute__((always_inline)) uint lane_bits(intv m)
+static inline __attribute__((always_inline)) uint lane_bits(intv m)
 {
 #ifdef SIGN_BITS_INT
     return SIGN_BITS_INT(m);                 /* m is a mask: its sign bits are the lanes' bits */
@@ -202,7 +202,7 @@ typedef intv maskv;
  * below), where one call serves sixteen values; the scalar code left (setup, resolve) uses
  * these, which with CLS_BUILTINS (the host sets it for PoCL) are clang's __builtin_ forms:
  * LLVM intrinsics with the same IEEE results, inline. Elsewhere they are the builtins. */
-#define INLINE inline __attribute__((always_inline))
+#define INLINE static inline __attribute__((always_inline))
 #if CLS_BUILTINS
 #ifdef CLS_DOUBLE
 #define r_rint(x) __builtin_rint(x)
