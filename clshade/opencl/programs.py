@@ -4,9 +4,13 @@ Builds are quiet: the compiler's warnings (``-w``) and pyopencl's CompilerWarnin
 only with CLSHADE_VERBOSE=1 (``clshade --verbose``).
 
 Programs are cached in memory on an explicit key (stage source and header text, options,
-device), so a second frame or render in the same process compiles nothing; pyopencl keeps
-binaries on disk on the same inputs, and PoCL its own cache (POCL_CACHE_DIR), so a new process
-pays only a reload. ``Kernels.compile_s`` adds up the time spent building. A stage goes to
+device), so a second frame or render in the same process compiles nothing; PoCL keeps its
+builds on disk (POCL_CACHE_DIR: each program's bitcode and work-group functions), so a new
+process pays only a reload. pyopencl keeps no binaries for PoCL (it leaves caching to drivers
+that cache), and clshade keeps none either: asking PoCL for a program's binary
+(clGetProgramInfo) compiles every kernel's generic work-group function into it, 4 s more for
+the fog demo's first build (2.3 s from source, 6.2 s with the binaries kept), to save what
+PoCL's own cache already saves. ``Kernels.compile_s`` adds up the time spent building. A stage goes to
 the compiler with its headers inlined (``#line`` keeps the messages' files and lines), so no
 build option names where cl/ sits: a checkout or install elsewhere reuses those caches.
 
