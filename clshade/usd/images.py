@@ -4,11 +4,14 @@ frame from the same decoded images and mip chains)."""
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import os
+import threading
 import warnings
 from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from pxr import Ar
@@ -26,15 +29,20 @@ CACHE_BYTES = 2 << 30                             # decoded images and mip chain
 _cache: OrderedDict = OrderedDict()               # key -> (value, bytes), least recently used first
 
 
+_LOCK = threading.Lock()                          # the cache's bookkeeping, from build_levels' threads
+
+
 def _cached(key, make, nbytes):
     """make(), kept under ``key`` while the cache holds at most CACHE_BYTES (by ``nbytes``)."""
-    if key in _cache:
-        _cache.move_to_end(key)
-        return _cache[key][0]
+    with _LOCK:
+        if key in _cache:
+            _cache.move_to_end(key)
+            return _cache[key][0]
     value = make()
-    _cache[key] = (value, nbytes(value))
-    while len(_cache) > 1 and sum(size for _, size in _cache.values()) > CACHE_BYTES:
-        _cache.popitem(last=False)
+    with _LOCK:
+        _cache[key] = (value, nbytes(value))
+        while len(_cache) > 1 and sum(size for _, size in _cache.values()) > CACHE_BYTES:
+            _cache.popitem(last=False)
     return value
 
 
@@ -118,6 +126,23 @@ def mip_levels(path: str, rgba8: np.ndarray, decode: bool) -> list:
     to read back)."""
     return _cached(("levels", path, _stamp(path), decode), lambda: _disk_levels(path, rgba8, decode),
                    lambda levels: sum(x.nbytes for x in levels))
+
+
+def build_levels(images: list) -> None:
+    """The mip chains of several images, (path, rgba8, decode) each, built side by side, a thread
+    per core (numpy's array work releases the GIL: the OpenChessSet's 24 chains, cold, 3.7 s in
+    one thread), into the cache that mip_levels then reads. Nothing is said here: a chain that
+    fails is built again, and fails, where mip_levels asks for it."""
+    todo = list({(p, d): (p, rgba, d) for p, rgba, d in images}.values())
+    workers = min(len(todo), os.cpu_count() or 1, 8)
+    if workers < 2:
+        return
+
+    def build(item):
+        with contextlib.suppress(Exception):
+            mip_levels(*item)
+    with ThreadPoolExecutor(workers, thread_name_prefix="clshade-mips") as pool:
+        list(pool.map(build, todo))
 
 
 _DIGESTS: dict = {}                                  # resolved path -> digest of the file's bytes

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..scene.materials import textured_slots
 from ..scene.textures import Channel, TextureBuilder, TextureSlot, Textures, Wrap, no_textures
-from .images import decodes, mip_levels, read_image
+from .images import build_levels, decodes, mip_levels, read_image
 from .sources import TextureSource
 
 WRAP = {"repeat": Wrap.REPEAT, "mirror": Wrap.MIRROR, "clamp": Wrap.CLAMP, "black": Wrap.BLACK,
@@ -81,23 +81,25 @@ def build_textures(rd, slots_by_material: dict, n_materials: int, prims: dict) -
         return None
     tb = TextureBuilder()
     mat_slots = no_textures(n_materials).mat_slots.copy()
-    for m, slots in slots_by_material.items():
-        for slot, spec in slots.items():
-            src = spec.src
-            img = read_image(rd, prims.get(m), src.resolved, src.asset)
-            if img is None:
-                continue
-            rgba, eight = img
-            decode = decodes(src.color_space, eight)
-            image = tb.image(src.resolved, rgba, decode, mip_levels(src.resolved, rgba, decode))
-            ch = CHANNEL.get(src.channel, Channel.RGB)
-            scale, bias = np.asarray(src.scale, np.float64), np.asarray(src.bias, np.float64)
-            s, b = (scale[:3], bias[:3]) if ch == Channel.RGB else (scale[int(ch)], bias[int(ch)])
-            k, c = np.asarray(spec.k), np.asarray(spec.c)
-            mat_slots[m, slot] = tb.binding(
-                image, channel=ch, wrap=(WRAP[src.wrap[0]], WRAP[src.wrap[1]]), scale=k * s, bias=k * b + c,
-                decode=decode, transform=_transform(src), threshold=spec.threshold,
-                name=f"{src.node} ({src.asset})")
+    reads = [(m, slot, spec, read_image(rd, prims.get(m), spec.src.resolved, spec.src.asset))
+             for m, slots in slots_by_material.items() for slot, spec in slots.items()]
+    build_levels([(spec.src.resolved, img[0], decodes(spec.src.color_space, img[1]))
+                  for _, _, spec, img in reads if img is not None])
+    for m, slot, spec, img in reads:
+        src = spec.src
+        if img is None:
+            continue
+        rgba, eight = img
+        decode = decodes(src.color_space, eight)
+        image = tb.image(src.resolved, rgba, decode, mip_levels(src.resolved, rgba, decode))
+        ch = CHANNEL.get(src.channel, Channel.RGB)
+        scale, bias = np.asarray(src.scale, np.float64), np.asarray(src.bias, np.float64)
+        s, b = (scale[:3], bias[:3]) if ch == Channel.RGB else (scale[int(ch)], bias[int(ch)])
+        k, c = np.asarray(spec.k), np.asarray(spec.c)
+        mat_slots[m, slot] = tb.binding(
+            image, channel=ch, wrap=(WRAP[src.wrap[0]], WRAP[src.wrap[1]]), scale=k * s, bias=k * b + c,
+            decode=decode, transform=_transform(src), threshold=spec.threshold,
+            name=f"{src.node} ({src.asset})")
     if not tb.rows:
         return None
     return tb.build(mat_slots)

@@ -243,3 +243,22 @@ def test_a_textured_opacity_without_threshold_blends_with_the_texture(checker, r
     inside = ~edge & (ex_alpha > 0)
     assert np.abs(frame.color[..., 3] - ex_alpha)[inside].max() <= 1 / 255
     assert np.abs(frame.color[..., :3] - exact)[inside].max() <= 1 / 255
+
+
+def test_mip_chains_built_side_by_side_are_the_ones_built_alone(tmp_path, monkeypatch):
+    """usd/images.py build_levels: several images' chains on threads, into the cache that
+    mip_levels reads; each equal to its chain built alone, in one thread."""
+    from clshade.scene.textures import mip_chain
+    from clshade.usd import images
+    monkeypatch.setenv("CLSHADE_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(images, "_cache", images.OrderedDict())
+    monkeypatch.setattr(images.os, "cpu_count", lambda: 4)
+    rng = np.random.default_rng(3)
+    pictures = [rng.integers(0, 256, (64 + 8 * k, 32, 4), dtype=np.uint8) for k in range(5)]
+    items = [(str(tmp_path / f"t{k}.png"), p, k % 2 == 0) for k, p in enumerate(pictures)]
+    images.build_levels(items)
+    assert sum(1 for key in images._cache if key[0] == "levels") == len(items)
+    for path, rgba, decode in items:
+        kept = images.mip_levels(path, rgba, decode)
+        alone = [rgba[::-1]] + mip_chain(rgba[::-1], decode)[1:]
+        assert len(kept) == len(alone) and all(np.array_equal(a, b) for a, b in zip(kept, alone))
