@@ -336,12 +336,24 @@ class Prebuild:
             import atexit
             import pickle
             import tempfile
-            data = pickle.dumps(self.job, protocol=pickle.HIGHEST_PROTOCOL)
-            if len(data) > self.MAX_BYTES:
+            if _array_bytes(self.job["scene"]) > self.MAX_BYTES:
                 self.path = ""
                 return None
+            data = pickle.dumps(self.job, protocol=pickle.HIGHEST_PROTOCOL)
             fd, self.path = tempfile.mkstemp(prefix="clshade-prebuild-", suffix=".pickle")
             with os.fdopen(fd, "wb") as f:
                 f.write(data)
             atexit.register(lambda path=self.path: Path(path).unlink(missing_ok=True))
         return self.path or None
+
+
+def _array_bytes(value) -> int:
+    """The bytes of the numpy arrays in a dataclass and the dataclasses, tuples and lists in it."""
+    import dataclasses
+    if hasattr(value, "nbytes") and hasattr(value, "dtype"):
+        return int(value.nbytes)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return sum(_array_bytes(getattr(value, f.name)) for f in dataclasses.fields(value))
+    if isinstance(value, (tuple, list)):
+        return sum(_array_bytes(v) for v in value)
+    return 0
