@@ -106,6 +106,7 @@ class Renderer:
         self.programs = Programs(self.context, self.device)
         self.frame_buffers = FrameBuffers(self.context)
         self._setup_size: dict = {}
+        self._kept: dict = {}                 # upload.py: the texels that frames of a range share
         self._states: dict = {}                   # (features, lanes, size, triangles) -> FrameState
         self._lanes = lanes
 
@@ -209,7 +210,7 @@ class Renderer:
     def _upload(self, scene: SceneBuffers, fs: FeatureSet, lanes: int, aovs: bool = False):
         """The scene on the device, with its clusters' records where the build culls by them
         (clusters.cl, once per upload)."""
-        ds = upload(self.context, scene, fs, lanes, stages.small_area(self.device), aovs)
+        ds = upload(self.context, scene, fs, lanes, stages.small_area(self.device), aovs, self._kept)
         if fs.cluster_cull:
             ds = ds.with_buffer("clusters", stages.cluster_bounds(self._context(ds)))
         return ds

@@ -102,17 +102,25 @@ class DeviceScene:
 
 
 def upload(ctx: cl.Context, scene: SceneBuffers, fs: FeatureSet, lanes: int, small_area: int,
-           aovs: bool = False) -> DeviceScene:
+           aovs: bool = False, kept: dict | None = None) -> DeviceScene:
     """The buffers the features need, and the values every frame binds; ``small_area``: the
     largest box (in pixels) of a triangle that setup rasterizes itself (stages.small_area);
-    ``aovs``: also what the AOV stage reads (the normals, each triangle's prim)."""
+    ``aovs``: also what the AOV stage reads (the normals, each triangle's prim); ``kept``: the
+    renderer's {name: (array, buffer)} of the large read-only arrays that frames of a range
+    share (the texels): the same array object is not uploaded again."""
     real = np.float64 if fs.double else np.float32
     cam = scene.camera
     s = scene.settings
-    b = {}
+    b, shared = {}, set()
 
-    def put(name, array):
+    def put(name, array, share=False):
+        if share and kept is not None and name in kept and kept[name][0] is array:
+            b[name] = kept[name][1]
+            shared.add(name)
+            return
         b[name] = _buf(ctx, array)
+        if share and kept is not None:
+            kept[name] = (array, b[name])          # the array held too: its id is not reused
 
     # positions relative to the eye, subtracted in float64: far from the origin, float32
     # then keeps the scene's own precision instead of the offset's
@@ -150,7 +158,7 @@ def upload(ctx: cl.Context, scene: SceneBuffers, fs: FeatureSet, lanes: int, sma
         put("fog", pack_fog(scene, real))
     _upload_textures(put, scene, fs, real)
 
-    uploaded = sum(x.size for x in b.values())
+    uploaded = sum(x.size for name, x in b.items() if name not in shared)
     dummy = _buf(ctx, np.zeros(16, np.float64))
     args = {name: b.get(name, dummy) for name in SCENE_BUFFERS}
     args.update(
@@ -178,7 +186,7 @@ def _upload_textures(put, scene: SceneBuffers, fs: FeatureSet, real):
     put("uv", uv.astype(real))
     put("mat_slots", tex.mat_slots if tex is not None else np.full((n_mat, NUM_SLOTS), -1, np.int32))
     if tex is not None and tex.num_bindings:
-        put("texels", tex.texels)
+        put("texels", tex.texels, share=True)
         put("levels", tex.levels)
         put("bindings", saturate(tex.bindings, real))
         put("lut", decode_lut().astype(real))

@@ -8,7 +8,9 @@ what moves (transforms, points, the lights and materials that vary, the camera):
 - a light whose attributes and transform, its ancestors' included, are static;
 - a material whose network is static: its record (its inputs read, its textures' means);
 - a gprim whose own attributes, subsets and materials are static: its triangles in its own
-  space (usd/mesh.py LocalMesh), placed again each frame by that frame's transforms.
+  space (usd/mesh.py LocalMesh), placed again each frame by that frame's transforms;
+- the textures of the same texture slots (the same images, bindings and materials' count):
+  their texels, which the renderer then keeps on the device from frame to frame.
 
 A kept read is ``Recorded``: its value with the warnings it gave and the images it read (or
 failed to), said and noted again each frame it serves, so every frame's scene is the one a fresh load gives.
@@ -61,6 +63,7 @@ class RangeCache:
         self.materials: dict = {}         # material prim path -> Recorded MaterialRecord (static ones)
         self.keep_meshes = meshes         # False for one frame: nothing to share, memory kept low
         self.meshes: dict = {}            # (gprim key, default shading) -> Recorded usd.mesh.Flattened
+        self.textures: dict = {}          # (the materials' texture slots, their count) -> Recorded Textures
         self._static: dict = {}           # prim path -> whether nothing of it varies
         self._own: dict = {}              # prim path -> whether none of its own attributes varies
         self._gprims: dict = {}           # gprim path -> whether its triangles are fixed
@@ -68,7 +71,8 @@ class RangeCache:
     def clear(self) -> None:
         """Let go of the stages: USD keeps a layer that is still open and would give its old
         contents to the next open of the same file, changed or not."""
-        for d in (self.stages, self.lights, self.materials, self.meshes, self._static, self._own, self._gprims):
+        for d in (self.stages, self.lights, self.materials, self.meshes, self.textures, self._static, self._own,
+                  self._gprims):
             d.clear()
 
     def stage(self, key: tuple, open_stage):
@@ -188,3 +192,15 @@ def _again(rd, mats, f: Flattened):
     def mapped(m):
         return int(lookup[m]) if isinstance(m, (int, np.integer)) else lookup[m].astype(m.dtype)
     return dataclasses.replace(local, vmat=mapped(local.vmat), tmat=mapped(local.tmat))
+
+
+def textures(cache, rd, slots: dict, n_materials: int, build):
+    """build() (texture_slots.build_textures of ``slots``), or the Textures an earlier frame of
+    the range built from the same slots."""
+    if cache is None or not cache.keep_meshes:
+        return build()
+    key = (tuple(sorted((m, tuple(sorted(s.items()))) for m, s in slots.items())), n_materials)
+    if key in cache.textures:
+        return replay(rd, cache.textures[key])
+    kept = cache.textures[key] = record(rd, build)
+    return kept.value

@@ -13,7 +13,7 @@ from pxr import Sdf, Usd, UsdGeom, UsdUtils
 from ..errors import SceneError
 from ..scene import HEADLIGHT, Light, LightType, Material, SceneBuffers, check_resolution, material_arrays, light_arrays
 from ..scene.clip import clip_geometry
-from .cache import flattened
+from .cache import flattened, textures as kept_textures
 from .camera import RECORD_APERTURE, aperture_aspect, clip_planes, default_camera, record_camera, usd_camera
 from .lights import read_lights
 from .materials import Materials
@@ -97,7 +97,8 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
         geometry["colors"] = np.zeros((0, 3), np.float32)
     if mats.cut:
         geometry = _without_materials(geometry, mats.cut)
-    textures = build_textures(rd, mats.slots, len(materials), mats.prims)
+    textures = kept_textures(cache, rd, mats.slots, len(materials),
+                             lambda: build_textures(rd, mats.slots, len(materials), mats.prims))
     clock.lap("textures: decode, mip chains, texels")
     for m, (prim, name) in mats.missing_st.items():
         if textures is not None and textures.mat_slots[m].max() >= 0:

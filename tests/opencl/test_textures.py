@@ -213,3 +213,20 @@ def test_the_previews_colours_take_a_textures_mean(renderer, where):
     plain = floor_scene([SUN], None, material=mat, cells=(4, 4))
     a, b = renderer.light_colors(textured, where), renderer.light_colors(plain, where)
     assert a.shape == b.shape and np.abs(a - b).max() < 1e-5
+
+
+def test_frames_of_a_range_share_their_texels_on_the_device(renderer):
+    """The frames of a range share one Textures (usd/cache.py); its texels are uploaded once and
+    the later frames are the images a fresh upload gives."""
+    from pathlib import Path
+    from clshade import usd
+    from clshade.usd.cache import RangeCache
+    path = str(Path(__file__).resolve().parents[2] / "scenes_usd" / "textured.usda")
+    cache = RangeCache()
+    first, second = (usd.load(path, time=t, resolution=(96, 54), cache=cache) for t in (0, 1))
+    assert first.textures is second.textures
+    a, b = renderer.render(first), renderer.render(second)
+    texels = first.textures.texels.nbytes
+    assert a.stats["uploaded_bytes"] - b.stats["uploaded_bytes"] >= texels
+    fresh = renderer.render(usd.load(path, time=1, resolution=(96, 54)))   # a new Textures: uploaded again
+    assert fresh.stats["uploaded_bytes"] >= texels and np.array_equal(fresh.image, b.image)

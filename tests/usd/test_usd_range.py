@@ -146,8 +146,11 @@ def test_what_varies_is_read_again(tmp_path):
 
 @pytest.mark.parametrize("scene", ["carousel.usda", "city_street.usda", "textured.usda"])
 def test_demos_over_a_range(scene):
+    textures = set()
     for t, kept, fresh, _ in range_and_fresh(str(ROOT / "scenes_usd" / scene), [0, 5, 6, 30], resolution=(64, 36)):
         assert_same(kept, fresh, f"{scene} t={t}")
+        textures.add(id(kept.textures))
+    assert len(textures) == 1               # one Textures for the range: its texels stay on the device
 
 
 def test_one_frame_keeps_no_meshes(tmp_path):
