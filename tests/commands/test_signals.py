@@ -62,12 +62,17 @@ def test_ctrl_c_twice_is_still_one_line(tmp_path):
 
 
 def test_report_ends_on_sigterm_and_leaves_no_partial_file(tmp_path):
-    out = tmp_path / "report"
-    proc = start(["report", ROOT / "scenes_usd" / "three_shadings.usda", "-o", out, "--quick"])
-    time.sleep(6)
-    proc.send_signal(signal.SIGTERM)
-    rc, lines = ended(proc)
-    assert rc == 143 and len(lines) == 1, lines
+    """SIGTERM once the report measures its configurations (its progress on standard error)."""
+    out, err = tmp_path / "report", tmp_path / "stderr.txt"
+    with open(err, "w") as f:
+        proc = subprocess.Popen(CONSOLE + ["report", str(ROOT / "scenes_usd" / "three_shadings.usda"), "-o", str(out),
+                                           "--quick"], env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                                stdout=subprocess.PIPE, stderr=f, text=True, start_new_session=True)
+        wait_for(lambda: "config" in err.read_text() or proc.poll() is not None)
+        proc.send_signal(signal.SIGTERM)
+        proc.communicate(timeout=60)
+    lines = [line for line in err.read_text().splitlines() if line.strip() and "%|" not in line]
+    assert proc.returncode == 143 and len(lines) == 1, lines
     assert not out.exists() or not [p for p in out.iterdir() if p.name.startswith(".")]
 
 
