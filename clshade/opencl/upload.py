@@ -106,14 +106,15 @@ def upload(ctx: cl.Context, scene: SceneBuffers, fs: FeatureSet, lanes: int, sma
     """The buffers the features need, and the values every frame binds; ``small_area``: the
     largest box (in pixels) of a triangle that setup rasterizes itself (stages.small_area);
     ``aovs``: also what the AOV stage reads (the normals, each triangle's prim); ``kept``: the
-    renderer's {name: (array, buffer)} of the large read-only arrays that frames of a range
-    share (the texels): the same array object is not uploaded again."""
+    renderer's {name: (array, buffer)} of the large arrays that frames of a range share (the
+    texels, made read-only by scene/textures.py): the same array object is not uploaded again."""
     real = np.float64 if fs.double else np.float32
     cam = scene.camera
     s = scene.settings
     b, shared = {}, set()
 
     def put(name, array, share=False):
+        share = share and not array.flags.writeable       # an array that cannot change under its buffer
         if share and kept is not None and name in kept and kept[name][0] is array:
             b[name] = kept[name][1]
             shared.add(name)

@@ -227,6 +227,7 @@ class TextureBuilder:
                           np.int32).reshape(-1, 4)
         texels = (np.concatenate([lv.reshape(-1, 4) for lv in self.level_arrays]) if self.level_arrays
                   else np.zeros((0, 4), np.uint8))
+        texels.flags.writeable = False          # the frames of a range share them on the device (upload.py)
         bindings = np.array(self.rows, np.float64).reshape(-1, BindingRecord.STRIDE)
         return Textures(texels, levels, bindings, np.asarray(mat_slots, np.int32).reshape(-1, NUM_SLOTS),
                         tuple(self.names))

@@ -230,3 +230,10 @@ def test_frames_of_a_range_share_their_texels_on_the_device(renderer):
     assert a.stats["uploaded_bytes"] - b.stats["uploaded_bytes"] >= texels
     fresh = renderer.render(usd.load(path, time=1, resolution=(96, 54)))   # a new Textures: uploaded again
     assert fresh.stats["uploaded_bytes"] >= texels and np.array_equal(fresh.image, b.image)
+
+
+def test_shared_texels_cannot_change_under_their_buffer():
+    """The texels a renderer keeps on the device between frames are read-only on the host."""
+    tex = single_texture(checkerboard(8, 8, 2))
+    with pytest.raises(ValueError):
+        tex.texels[0] = 0
