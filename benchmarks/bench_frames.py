@@ -18,8 +18,8 @@ ball) at 640x360 and 1920x1080, frames per second four ways (prints figures; ass
 Target (issue 31): the pipelined wall time per frame within 1.3x of the slowest of load, render
 and write (each measured alone, in the parts-in-sequence run). The render alone keeps every
 core busy, so no schedule is faster than the process's CPU time a frame over the cores: the
-last line compares with that floor too. Per-frame figures leave out the
-first frame (a new Renderer, the programs from the cache, the warm-up frame: printed apart),
+last line compares with that floor too. Per-frame figures leave out the first frame (a new
+Renderer, the programs from the cache, the warm-up frame: printed apart),
 except Dask's, which include each worker's first frame.
 """
 

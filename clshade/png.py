@@ -12,8 +12,8 @@ thread, where zlib's level 1 takes about 38 ms, and a few percent smaller); leve
 4-9 (smaller files, slower) with zlib, as does every level where isal is not installed. Pieces
 are deflated in ``CLSHADE_PNG_THREADS`` threads (default: one with ISA-L, whose 13 ms for a
 1080p frame a second thread cuts by 2 ms and an animation's render would lose; with zlib the
-cores, at most 8; a Dask worker gets its share of the cores). Every other format, bit depth and channel count goes through
-Pillow.
+cores, at most 8; a Dask worker gets its share of the cores). Every other format, bit depth and
+channel count goes through Pillow.
 """
 
 from __future__ import annotations

@@ -191,19 +191,18 @@ class Loop:
         self.timings = Timings(job.timings, single=job.frames is None)
         self.loader, self.writer = Background(), ThreadPoolExecutor(1)
         self.bar = _progress(n, job.quiet)
-        self.started, self.load_cpu_s = time.perf_counter(), 0.0
 
     def run(self, frames: list) -> int:
-        self.started = time.perf_counter()
+        self.started = time.perf_counter()          # the timing records' elapsed_s count from here
         # the first frame loads here, on the main thread: the stage is opened there, where a
         # signal can end a long call into USD (usd/reader.py signals_end_the_process)
         pending_load = done_now(self.load, *frames[0]) if frames else None
         pending_write, ahead = None, True
         for k, (t, out) in enumerate(frames):
             try:
-                scene, load_s, claimed = pending_load.result()
+                scene, load_s, load_cpu_s, claimed = pending_load.result()
             except (SceneError, OSError) as e:
-                scene, claimed = self.fail(t, out, e), False
+                scene, claimed, load_cpu_s = self.fail(t, out, e), False, 0.0
             following = frames[k + 1] if k + 1 < len(frames) else None
             if following and ahead:              # frame N + 1 loads while frame N renders
                 pending_load = self.loader.submit(self.load, *following)
@@ -224,16 +223,17 @@ class Loop:
             pending_write = self.writer.submit(self.write, t, out, scene, frame, (load_s, render_s), claimed)
             if following and not ahead:          # frame N + 1 loads here while frame N is written
                 pending_load = done_now(self.load, *following)
-            ahead = self.load_cpu_s > render_s
+            ahead = load_cpu_s > render_s
         self.settle(pending_write)
         return self.summary(len(frames))
 
     def load(self, t, out):
-        """(scene, load seconds, whether this run claimed the output) of one frame."""
+        """(scene, load seconds, its CPU seconds, whether this run claimed the output) of one
+        frame; the CPU seconds are the load's own (its wall time grows beside a render)."""
         job = self.job
         claimed = job.no_overwrite and claim(out)
         if job.no_overwrite and not claimed:
-            return None, 0.0, False                 # another machine has it
+            return None, 0.0, 0.0, False            # another machine has it
         if claimed:
             self.claims.add(out)
         t0, cpu0 = time.perf_counter(), time.thread_time()
@@ -248,8 +248,7 @@ class Loop:
             raise
         if job.frames is not None and self.framed is None and scene.camera.path.startswith("<"):
             self.framed = scene.camera              # framed once, at the range's first frame
-        self.load_cpu_s = time.thread_time() - cpu0      # (the wall time grows where it runs beside a render)
-        return scene, time.perf_counter() - t0, claimed
+        return scene, time.perf_counter() - t0, time.thread_time() - cpu0, claimed
 
     def render(self, scene):
         for w in scene.warnings:

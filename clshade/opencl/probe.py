@@ -235,7 +235,8 @@ def probe(device: cl.Device, index: str, double: bool, lanes: int, generic: bool
             r = _known(ident, double, lanes, generic, coverage)   # another asker may have probed it meanwhile
             if r is None:
                 _first_use_notice(device)
-                build = {} if prebuild is None or prebuild.file() is None else {"build": prebuild.file()}
+                asking = prebuild.file() if prebuild is not None else None
+                build = {"build": asking} if asking else {}
                 r = (run_child(index, ident, double, lanes, coverage=True, **build) if coverage else
                      run_child(index, ident, double, lanes, generic=True, **build) if generic else
                      run_child(index, ident, double, lanes, **build))

@@ -55,11 +55,11 @@ def run_child(index: str, ident: dict, double: bool, lanes: int, generic: bool =
         parts = [("generic" if generic else "specialized", _scenes(PROBE_SCENES))]
     else:
         parts = [("specialized", _scenes((0,))), ("specialized", _scenes((1, 2)))]
-    answered, passed = threading.Event(), []
+    answered, passed = threading.Event(), threading.Event()
 
     def check_passed(result: ProbeResult) -> bool:
         answered.wait()
-        return result.ok and bool(passed)
+        return result.ok and passed.is_set()
 
     with ThreadPoolExecutor(max_workers=len(parts) + (build is not None)) as pool:
         if build is not None:               # its answer only decides whether its builds are kept
@@ -67,7 +67,8 @@ def run_child(index: str, ident: dict, double: bool, lanes: int, generic: bool =
         try:
             results = list(pool.map(lambda part: _run_part(index, ident, double, lanes, *part), parts))
             failed = [r for r in results if not r.ok]
-            passed += [] if failed else [True]
+            if not failed:
+                passed.set()
         finally:
             answered.set()
     return failed[0] if failed else ProbeResult(lanes, double, True, "", max(r.seconds for r in results))

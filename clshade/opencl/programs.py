@@ -10,8 +10,8 @@ process pays only a reload. pyopencl keeps no binaries for PoCL (it leaves cachi
 that cache), and clshade keeps none either: asking PoCL for a program's binary
 (clGetProgramInfo) compiles every kernel's generic work-group function into it, 4 s more for
 the fog demo's first build (2.3 s from source, 6.2 s with the binaries kept), to save what
-PoCL's own cache already saves. ``Kernels.compile_s`` adds up the time spent building. A stage goes to
-the compiler with its headers inlined (``#line`` keeps the messages' files and lines), so no
+PoCL's own cache already saves. ``Kernels.compile_s`` adds up the time spent building. A stage
+goes to the compiler with its headers inlined (``#line`` keeps the messages' files and lines), so no
 build option names where cl/ sits: a checkout or install elsewhere reuses those caches.
 
 Every program is built with ``-cl-kernel-arg-info``, so a ``Kernel`` knows its arguments' names

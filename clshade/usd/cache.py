@@ -13,8 +13,8 @@ what moves (transforms, points, the lights and materials that vary, the camera):
   their texels, which the renderer then keeps on the device from frame to frame.
 
 A kept read is ``Recorded``: its value with the warnings it gave and the images it read (or
-failed to), said and noted again each frame it serves, so every frame's scene is the one a fresh load gives.
-One cache serves one range in one thread.
+failed to), said and noted again each frame it serves, so every frame's scene is the one a
+fresh load gives. One cache serves one range in one thread.
 """
 
 from __future__ import annotations
@@ -56,6 +56,15 @@ def replay(rd, kept: Recorded):
     return kept.value
 
 
+def remembered(rd, store: dict, key, compute):
+    """compute(), read once a range: recorded into ``store`` under ``key`` the first time, replayed
+    from it after."""
+    if key in store:
+        return replay(rd, store[key])
+    kept = store[key] = record(rd, compute)
+    return kept.value
+
+
 class RangeCache:
     def __init__(self, meshes: bool = True):
         self.stages: dict = {}            # (path, session layer, mask, variants) -> (stage, composition warnings)
@@ -65,14 +74,12 @@ class RangeCache:
         self.meshes: dict = {}            # (gprim key, default shading) -> Recorded usd.mesh.Flattened
         self.textures: dict = {}          # (the materials' texture slots, their count) -> Recorded Textures
         self._static: dict = {}           # prim path -> whether nothing of it varies
-        self._own: dict = {}              # prim path -> whether none of its own attributes varies
-        self._gprims: dict = {}           # gprim path -> whether its triangles are fixed
+        self._own: dict = {}              # prim path -> the names of its own attributes that may vary
 
     def clear(self) -> None:
         """Let go of the stages: USD keeps a layer that is still open and would give its old
         contents to the next open of the same file, changed or not."""
-        for d in (self.stages, self.lights, self.materials, self.meshes, self.textures, self._static, self._own,
-                  self._gprims):
+        for d in (self.stages, self.lights, self.materials, self.meshes, self.textures, self._static, self._own):
             d.clear()
 
     def stage(self, key: tuple, open_stage):
@@ -80,12 +87,16 @@ class RangeCache:
             self.stages[key] = open_stage()
         return self.stages[key]
 
-    def own_static(self, prim) -> bool:
-        """Whether no attribute of ``prim`` itself can vary over time."""
+    def _varying(self, prim) -> frozenset:
+        """The names of ``prim``'s own attributes that can vary over time."""
         path = prim.GetPath()
         if path not in self._own:
-            self._own[path] = not any(a.ValueMightBeTimeVarying() for a in prim.GetAttributes())
+            self._own[path] = frozenset(a.GetName() for a in prim.GetAttributes() if a.ValueMightBeTimeVarying())
         return self._own[path]
+
+    def own_static(self, prim) -> bool:
+        """Whether no attribute of ``prim`` itself can vary over time."""
+        return not self._varying(prim)
 
     def static(self, prim) -> bool:
         """Whether no attribute of ``prim``, its visibility and no transform above it can vary."""
@@ -103,11 +114,7 @@ class RangeCache:
         """Whether a gprim's triangles in its own space are fixed: its attributes (but its
         visibility, which the walk reads each frame) and its children's (GeomSubsets) static.
         Its transform may move; its materials are checked apart."""
-        path = prim.GetPath()
-        if path not in self._gprims:
-            own = not any(a.ValueMightBeTimeVarying() for a in prim.GetAttributes() if a.GetName() != "visibility")
-            self._gprims[path] = own and all(self.own_static(c) for c in prim.GetAllChildren())
-        return self._gprims[path]
+        return self._varying(prim) <= {"visibility"} and all(self.own_static(c) for c in prim.GetAllChildren())
 
     def network_static(self, prim) -> bool:
         """Whether no attribute of a material's prims, nor of the prims they connect to outside
@@ -200,7 +207,4 @@ def textures(cache, rd, slots: dict, n_materials: int, build):
     if cache is None or not cache.keep_meshes:
         return build()
     key = (tuple(sorted((m, tuple(sorted(s.items()))) for m, s in slots.items())), n_materials)
-    if key in cache.textures:
-        return replay(rd, cache.textures[key])
-    kept = cache.textures[key] = record(rd, build)
-    return kept.value
+    return remembered(rd, cache.textures, key, build)

@@ -124,8 +124,12 @@ def mip_levels(path: str, rgba8: np.ndarray, decode: bool) -> list:
     """The image's mip chain (textures.mip_chain: rows bottom first), built once per process and
     kept on disk, keyed by the image file's bytes (a 2048² chain takes 250-450 ms to build, 5 ms
     to read back)."""
-    return _cached(("levels", path, _stamp(path), decode), lambda: _disk_levels(path, rgba8, decode),
+    return _cached(_levels_key(path, decode), lambda: _disk_levels(path, rgba8, decode),
                    lambda levels: sum(x.nbytes for x in levels))
+
+
+def _levels_key(path: str, decode: bool) -> tuple:
+    return ("levels", path, _stamp(path), decode)
 
 
 def build_levels(images: list) -> None:
@@ -133,7 +137,8 @@ def build_levels(images: list) -> None:
     per core (numpy's array work releases the GIL: the OpenChessSet's 24 chains, cold, 3.7 s in
     one thread), into the cache that mip_levels then reads. Nothing is said here: a chain that
     fails is built again, and fails, where mip_levels asks for it."""
-    todo = list({(p, d): (p, rgba, d) for p, rgba, d in images}.values())
+    todo = [item for (p, d), item in {(p, d): (p, rgba, d) for p, rgba, d in images}.items()
+            if _levels_key(p, d) not in _cache]          # (a range's later frames: every chain kept)
     workers = min(len(todo), os.cpu_count() or 1, 8)
     if workers < 2:
         return

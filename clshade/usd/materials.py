@@ -258,16 +258,10 @@ class Materials:
     def _record(self, mat) -> tuple:
         """(the material's MaterialRecord, whether its network is static): read once a range
         where it is static (usd/cache.py)."""
-        from .cache import record, replay
-        if self.cache is None:
+        from .cache import remembered
+        if self.cache is None or not self.cache.network_static(mat.GetPrim()):
             return material_record(self.rd, mat), False
-        if not self.cache.network_static(mat.GetPrim()):
-            return material_record(self.rd, mat), False
-        path = mat.GetPath()
-        if path in self.cache.materials:
-            return replay(self.rd, self.cache.materials[path]), True
-        kept = self.cache.materials[path] = record(self.rd, lambda: material_record(self.rd, mat))
-        return kept.value, True
+        return remembered(self.rd, self.cache.materials, mat.GetPath(), lambda: material_record(self.rd, mat)), True
 
     def _unresolved(self, prim, rel) -> int | None:
         """A binding whose target does not exist: a MaterialX material (mtlx.py), else none."""
