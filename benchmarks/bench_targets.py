@@ -5,6 +5,7 @@ nothing).
 
 - the benchmark scene (2.09 M triangles, 8 lights, exp2 fog) at 1920x1080: Phong <= 60 ms,
   Gouraud <= 50 ms, on the width the probe picks and at width 8 (within 1.5x of the widest);
+  and issue 32's goals at width 8: Phong <= 35 ms, Gouraud <= 30 ms;
 - 640x480 (47 k triangles): at least 2x Mesa's llvmpipe in both modes, measured beside it
   (bench_llvmpipe.py; needs `pip install PyOpenGL` and Mesa's EGL);
 - 256 lights (the city street, culled) in at most 2x its 8-light frame (bench_lights.py);
@@ -67,10 +68,15 @@ def frame_targets(repeat: int):
     if w != 8 and probe.probe(widest.device, widest.device_info.index, False, 8).ok:
         renderers["width 8"] = Renderer(lanes=8)
     targets = {ShadingMode.PHONG: 60.0, ShadingMode.GOURAUD: 50.0}
+    at_8 = {ShadingMode.PHONG: 35.0, ShadingMode.GOURAUD: 30.0}      # issue 32: at width 8, most CPUs' width
     best = best_frames({(label, mode): (lambda r=r, mode=mode: r.render(scene.with_shading(mode), repeat=repeat))
                         for label, r in renderers.items() for mode in targets})
     for (label, mode), f in best.items():
         verdict(f"1080p {mode.name.lower()}, {label}", f.frame_s * 1e3, targets[mode], "ms", note=stages(f))
+    for (label, mode), f in best.items():
+        if label == "width 8" or (w == 8 and "width 8" not in renderers):
+            verdict(f"1080p {mode.name.lower()} at width 8 (issue 32)", f.frame_s * 1e3, at_8[mode], "ms",
+                    note=stages(f))
     scene4k = benchmark_scene(DEFAULT, (3840, 2160)).with_shading(ShadingMode.PHONG)
     best = best_frames({"1080p": lambda: widest.render(scene.with_shading(ShadingMode.PHONG), repeat=repeat),
                         "4k": lambda: widest.render(scene4k, repeat=max(2, repeat // 2))})

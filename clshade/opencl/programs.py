@@ -84,11 +84,18 @@ def device_label(device: cl.Device) -> str:
     return f"{device.platform.name.strip()} / {device.name.strip()}"
 
 
+PREFETCH_WORK_ITEMS = 4      # how far ahead the shading stage prefetches on a CPU (cl/surface.h)
+
+
 def device_options(device: cl.Device) -> tuple:
     """Options that follow from the device, not the scene: CLS_BUILTINS on PoCL, whose
     OpenCL builtins are calls that cost 10-40x their arithmetic (see cl/lanes.h and
-    cl/lanes_math.h)."""
-    return ("-DCLS_BUILTINS=1",) if is_pocl(device) else ()
+    cl/lanes_math.h); CLS_PREFETCH on a CPU, whose work-items stall on each cache miss of the
+    shading's dependent loads (cl/surface.h prefetch_surfaces)."""
+    options = ("-DCLS_BUILTINS=1",) if is_pocl(device) else ()
+    if device.type & cl.device_type.CPU:
+        options += (f"-DCLS_PREFETCH={PREFETCH_WORK_ITEMS}",)
+    return options
 
 
 def is_pocl(device: cl.Device) -> bool:

@@ -1,13 +1,14 @@
 """The driver: the device starts a frame once its first stages are enqueued (clshade/opencl/renderer.py's gate)."""
 
 import threading
+from pathlib import Path
 
 import numpy as np
 import pyopencl as cl
 import pytest
 
 from clshade.opencl import stages as ops
-from clshade.opencl.renderer import Gate
+from clshade.opencl.renderer import Gate, Renderer
 from clshade.scene.generate import make_scene
 from clshade.scene import Light, LightType, Settings, make_camera
 
@@ -52,3 +53,24 @@ def test_a_gate_set_just_before_an_interrupt_opens_again_quietly(renderer):
     gate.event.set_status(cl.command_execution_status.COMPLETE)     # the first call, interrupted
     gate.open()
     renderer.queue.finish()
+
+
+DEMOS = Path(__file__).resolve().parents[2] / "scenes_usd"
+
+
+@pytest.mark.parametrize("demo", ["three_shadings.usda", "textured.usda"])
+def test_the_prefetches_change_no_pixel(renderer, monkeypatch, demo):
+    """On a CPU the shading stage prefetches the rows of the work-items ahead (cl/surface.h
+    prefetch_surfaces): hints, so the image is the same bytes with them and without."""
+    from clshade import usd
+    from clshade.opencl import programs
+
+    scene = usd.load(str(DEMOS / demo), resolution=(160, 120))
+    if renderer.device.type & cl.device_type.CPU:
+        assert f"-DCLS_PREFETCH={programs.PREFETCH_WORK_ITEMS}" in programs.device_options(renderer.device)
+    with_them = renderer.render(scene).image
+    monkeypatch.setattr(programs, "PREFETCH_WORK_ITEMS", 0)
+    assert not any(o.startswith("-DCLS_PREFETCH=") and o != "-DCLS_PREFETCH=0"
+                   for o in programs.device_options(renderer.device))
+    without = Renderer(lanes=renderer.lanes()).render(scene).image
+    assert np.array_equal(with_them, without)

@@ -203,6 +203,11 @@ typedef intv maskv;
  * these, which with CLS_BUILTINS (the host sets it for PoCL) are clang's __builtin_ forms:
  * LLVM intrinsics with the same IEEE results, inline. Elsewhere they are the builtins. */
 #define INLINE static inline __attribute__((always_inline))
+/* A loop of a few trips over corners or edges, unrolled before anything else: PoCL builds the
+ * program with such loops still rolled, so the arrays they index stay in memory, and its
+ * work-group loop then gives every work-item its own copy of them on the stack (setup.cl's
+ * triangles: 148 -> 83 KB of stack a work-group, setup 18 -> 16 ms on the 1080p benchmark). */
+#define UNROLL _Pragma("unroll")
 #if CLS_BUILTINS
 #ifdef CLS_DOUBLE
 #define r_rint(x) __builtin_rint(x)

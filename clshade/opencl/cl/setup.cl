@@ -271,7 +271,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     floatv qx[3], qy[3], qz[3], qw[3];
     intv_lanes corner[3];
     triangle_corners(tris, tri, &corner[0].v, &corner[1].v, &corner[2].v);
-    for (int i = 0; i < 3; ++i) gather_float4(clip, corner[i].v, &qx[i], &qy[i], &qz[i], &qw[i]);
+    UNROLL for (int i = 0; i < 3; ++i) gather_float4(clip, corner[i].v, &qx[i], &qy[i], &qz[i], &qw[i]);
     intv two_sided = 0;
 #if TWO_SIDED
     intv_lanes ds, tl = {tri};
@@ -283,7 +283,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
        clipped when a corner is outside the near plane or the guard band. */
     intv out_xp = -1, out_xn = -1, out_yp = -1, out_yn = -1, out_zp = -1, out_zn = -1;
     intv clipped = 0, finite = -1;
-    for (int i = 0; i < 3; ++i) {
+    UNROLL for (int i = 0; i < 3; ++i) {
         out_xp &= qx[i] > qw[i];  out_xn &= qx[i] < -qw[i];
         out_yp &= qy[i] > qw[i];  out_yn &= qy[i] < -qw[i];
         out_zp &= qz[i] > qw[i];  out_zn &= qz[i] < -qw[i];

@@ -15,7 +15,7 @@
 INLINE void snap_corners(intv take, floatv *qx, floatv *qy, floatv *qz, floatv *qw, int width, int height,
                          const int projection, intv *X, intv *Y, floatv *key)
 {
-    for (int i = 0; i < 3; ++i) {
+    UNROLL for (int i = 0; i < 3; ++i) {
         floatv x = SELECT((floatv)(0), qx[i], take), y = SELECT((floatv)(0), qy[i], take);
         floatv w = projection == PROJECTION_PERSPECTIVE ? SELECT((floatv)(1), qw[i], take) : (floatv)(1);
         snapv(x, y, w, width, height, X + i, Y + i);
@@ -77,7 +77,7 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
     intv scalar = fast & !fits;
     fast &= fits;
     fast &= x0 <= x1 && y0 <= y1;               /* some pixel centre inside the bounds */
-    for (int i = 0; i < 3; ++i) {               /* and no product below overflows in the others */
+    UNROLL for (int i = 0; i < 3; ++i) {               /* and no product below overflows in the others */
         X[i] = SELECT((intv)(0), X[i], fast);
         Y[i] = SELECT((intv)(0), Y[i], fast);
     }
@@ -93,7 +93,7 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
     X[1] = X1; X[2] = X2; Y[1] = Y1; Y[2] = Y2; key[1] = k1; key[2] = k2;
     area2 = SELECT(area2, -area2, flip);
     intv A[3], B[3], bias[3];
-    for (int e = 0; e < 3; ++e) {               /* edge e is opposite vertex e */
+    UNROLL for (int e = 0; e < 3; ++e) {               /* edge e is opposite vertex e */
         int ia = (e + 1) % 3, ib = (e + 2) % 3;
         A[e] = Y[ia] - Y[ib];
         B[e] = X[ib] - X[ia];
@@ -107,7 +107,7 @@ INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy
         int dx = SAMPLE_DX(sm, s), dy = SAMPLE_DY(sm, s);
         LANE_BOX(minx, maxx, miny, maxy, dx, dx, dy, dy, sx0, sx1, sy0, sy1);
         intv EX[3], EY[3];                      /* E_e(P) = A (Px - X[ia]) + B (Py - Y[ia]) - bias */
-        for (int e = 0; e < 3; ++e) {
+        UNROLL for (int e = 0; e < 3; ++e) {
             EX[e] = X[(e + 1) % 3] - dx;
             EY[e] = Y[(e + 1) % 3] - dy;
         }

@@ -157,6 +157,7 @@ kernel void shade(global const ulong *vis, SURFACE_ARGS, global const real4 *acc
         store_colors(rgba, color, store_float, v3_uniform(background), alpha, first, npix, rt);
         return;
     }
+    prefetch_surfaces(r, vis, first);                    /* the work-items ahead: CPUs only */
     vec3v c = surface_color(r, tri, first, rt, &opacity);
     c = select3(v3_uniform(background), c, covered);
     store_colors(rgba, color, store_float, c, alpha, first, npix, rt);

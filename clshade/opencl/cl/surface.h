@@ -154,6 +154,61 @@ typedef struct {
     int fog_table_size, tiles_x, npix, width, height;
 } SurfaceRefs;
 
+/* ---- prefetching (CPU devices: the host sets CLS_PREFETCH, a distance in work-items) -------
+ * A pixel's surface is a chain of dependent loads (its visibility word, its triangle's row,
+ * the corners' rows), and on a CPU one work-item's chain stalls on every cache miss: a
+ * work-item's out-of-order window does not reach the next one's loads. So each work-item
+ * asks for the rows that the work-items ahead will read: the triangles' rows 2 CLS_PREFETCH
+ * work-items ahead, and the corners' rows CLS_PREFETCH ahead (reading the triangle rows asked
+ * for before). The prefetches are hints: the pixels are the same with them or without
+ * (measured on the 1080p benchmark at width 8: Gouraud's shading 11.8 -> 7.2 ms, Phong's
+ * 16.8 -> 14.2). */
+#ifndef CLS_PREFETCH
+#define CLS_PREFETCH 0
+#endif
+#if CLS_PREFETCH && defined(__has_builtin)
+#if __has_builtin(__builtin_prefetch)
+#define PREFETCH(p) __builtin_prefetch(p, 0, 3)
+#endif
+#endif
+
+#ifdef PREFETCH
+/* The surfaces of the pixels CLS_PREFETCH and 2 CLS_PREFETCH work-items after first into the cache. */
+INLINE void prefetch_surfaces(SurfaceRefs r, global const ulong *vis, int first)
+{
+    int far = first + 2 * CLS_PREFETCH * LANES, near = first + CLS_PREFETCH * LANES;
+    if (far + LANES <= r.npix) {
+        intv_lanes t = {max(pixel_triangles(vis, far, r.npix), 0)};
+        for (int k = 0; k < LANES; ++k) {
+            PREFETCH(r.tris + 4 * t.s[k]);
+#if HAS_PHONG || HAS_TEXTURES
+            PREFETCH(r.tri_material + t.s[k]);
+#endif
+        }
+    }
+    if (near + LANES > r.npix) return;
+    intv_lanes c[3];
+    triangle_corners(r.tris, max(pixel_triangles(vis, near, r.npix), 0), &c[0].v, &c[1].v, &c[2].v);
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < LANES; ++k) {
+            int v = c[i].s[k];
+            PREFETCH(r.pos + 4 * v);
+#if HAS_PHONG
+            PREFETCH(r.nrm + 4 * v);
+#endif
+#if HAS_GOURAUD
+            PREFETCH(r.vcolor + VC_STRIDE * v);
+#endif
+#if HAS_TEXTURES
+            PREFETCH(r.clip + v);
+            PREFETCH(r.uv + 2 * v);
+#endif
+        }
+}
+#else
+#define prefetch_surfaces(r, vis, first) ((void)0)
+#endif
+
 /* The colour in [0, 1] of the lanes' triangles tri (>= 0; a background lane's value is
  * computed for triangle 0 and not used) at the pixels first .. first + LANES - 1, lit, textured
  * and fogged; *alpha: the surface's opacity (its material's, with BLEND; else 1). */
