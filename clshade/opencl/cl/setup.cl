@@ -269,9 +269,9 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     if (!ANY(this_pass)) return;               /* none: no work at all */
 #endif
     floatv qx[3], qy[3], qz[3], qw[3];
-    intv_lanes corner[3];
-    triangle_corners(tris, tri, &corner[0].v, &corner[1].v, &corner[2].v);
-    UNROLL for (int i = 0; i < 3; ++i) gather_float4(clip, corner[i].v, &qx[i], &qy[i], &qz[i], &qw[i]);
+    intv corner[3];
+    triangle_corners(tris, tri, &corner[0], &corner[1], &corner[2]);
+    UNROLL for (int i = 0; i < 3; ++i) gather_float4(clip, corner[i], &qx[i], &qy[i], &qz[i], &qw[i]);
     intv two_sided = 0;
 #if TWO_SIDED
     intv_lanes ds, tl = {tri};
@@ -307,16 +307,29 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
                               key_min, PROJECTION, sample);
 #endif
     if (!ANY(drawn | scalar)) return;
-    intv_lanes sl = {scalar}, dl = {drawn}, tl2 = {tri}, tw = {two_sided};
-    for (int k = 0; k < LANES; ++k) {
-        int t = tl2.s[k], d = dl.s[k];
-        if (sl.s[k])
-            d = setup_scalar(t, clip[tris[4 * t]], clip[tris[4 * t + 1]], clip[tris[4 * t + 2]], tw.s[k],
-                             large, n_large, cap, vis, peel_floor, width, height, key_min, PROJECTION, sample);
-        if (!d) continue;
-        /* what the lighting stages need: the corners (Gouraud) or faces (flat) drawn */
-        if (HAS_GOURAUD && (marks & 1))
-            vertex_used[corner[0].s[k]] = vertex_used[corner[1].s[k]] = vertex_used[corner[2].s[k]] = 1;
-        if (HAS_FLAT && (marks & 2)) tri_used[t] = 1;
+    if (ANY(scalar)) {                          /* the rest one at a time: clipped, or too large for the lanes */
+        intv_lanes sl = {scalar}, dl = {drawn}, tl = {tri}, tw = {two_sided};
+        for (int k = 0; k < LANES; ++k) {
+            int t = tl.s[k];
+            if (sl.s[k])
+                dl.s[k] = setup_scalar(t, clip[tris[4 * t]], clip[tris[4 * t + 1]], clip[tris[4 * t + 2]], tw.s[k],
+                                       large, n_large, cap, vis, peel_floor, width, height, key_min, PROJECTION,
+                                       sample);
+        }
+        drawn = dl.v;
+    }
+    /* what the lighting stages need: the corners (Gouraud) or faces (flat) drawn, lane by lane
+       in straight code (a loop over the lanes would keep the vectors in memory, one copy per
+       work-item: cl/lanes.h UNROLL) */
+    if (HAS_GOURAUD && (marks & 1)) {
+#define MARK_CORNERS(k) \
+        if (LANE(drawn, k)) vertex_used[LANE(corner[0], k)] = vertex_used[LANE(corner[1], k)] = vertex_used[LANE(corner[2], k)] = 1;
+        EACH_LANE(MARK_CORNERS)
+#undef MARK_CORNERS
+    }
+    if (HAS_FLAT && (marks & 2)) {
+#define MARK_FACE(k) if (LANE(drawn, k)) tri_used[LANE(tri, k)] = 1;
+        EACH_LANE(MARK_FACE)
+#undef MARK_FACE
     }
 }
