@@ -13,9 +13,9 @@ c = cos(theta + delta) and q = sqrt(|m|^2 - R^2) the test is
 
     m . a >= s q + c R   and   c q > s R     (cos(phi) >= sin(theta + delta + alpha) < 1)
 
-cl/clusters.cl builds the records once per upload and cl/raster.h
-(cluster_faces_away) evaluates the test per frame in float32; `pack_clusters` and `faces_away`
-below are the same in float64, the reference the tests compare them with.
+cl/clusters.cl builds the records once per upload and evaluates the test on each in float32
+(cl/raster.h cluster_faces_away), a verdict byte per cluster that setup reads; `pack_clusters`
+and `faces_away` below are the same in float64, the reference the tests compare them with.
 """
 
 from __future__ import annotations

@@ -208,11 +208,12 @@ class Renderer:
         return StageContext(self.programs, self.queue, ds, self.frame_buffers)
 
     def _upload(self, scene: SceneBuffers, fs: FeatureSet, lanes: int, aovs: bool = False):
-        """The scene on the device, with its clusters' records where the build culls by them
-        (clusters.cl, once per upload)."""
+        """The scene on the device, with its clusters' records and verdicts where the build
+        culls by them (clusters.cl, once per upload)."""
         ds = upload(self.context, scene, fs, lanes, stages.small_area(self.device), aovs, self._kept)
         if fs.cluster_cull:
-            ds = ds.with_buffer("clusters", stages.cluster_bounds(self._context(ds)))
+            records, away = stages.cluster_bounds(self._context(ds))
+            ds = ds.with_buffer("clusters", records).with_buffer("cluster_away", away)
         return ds
 
     def _warm(self, fs: FeatureSet, ds, state: "FrameState"):

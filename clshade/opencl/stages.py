@@ -132,14 +132,16 @@ def used_marks(ctx: StageContext) -> tuple:
     return tuple(out)
 
 
-def cluster_bounds(ctx: StageContext) -> cl.Buffer:
-    """The records of back-face culling by cluster (clusters.cl), once per upload."""
+def cluster_bounds(ctx: StageContext) -> tuple[cl.Buffer, cl.Buffer]:
+    """The records of back-face culling by cluster and their verdicts, a byte each: 1 where the
+    eye sees the whole cluster from behind (clusters.cl), once per upload."""
     n_clusters = -(-ctx.scene.nt // CLUSTER)
-    buf = cl.Buffer(ctx.queue.context, cl.mem_flags.READ_WRITE, 4 * ClusterRecord.STRIDE * max(n_clusters, 1))
+    records = cl.Buffer(ctx.queue.context, cl.mem_flags.READ_WRITE, 4 * ClusterRecord.STRIDE * max(n_clusters, 1))
+    away = cl.Buffer(ctx.queue.context, cl.mem_flags.READ_WRITE, max(n_clusters, 1))
     if n_clusters:
         ctx.run("clusters", "cluster_bounds", (_round_up(n_clusters, LOCAL_1D),), (LOCAL_1D,),
-                clusters=buf, n_clusters=np.int32(n_clusters))
-    return buf
+                clusters=records, cluster_away=away, n_clusters=np.int32(n_clusters))
+    return records, away
 
 
 def setup_triangles(ctx: StageContext, clip: cl.Buffer, record_size: int, vis: cl.Buffer, cap: int,

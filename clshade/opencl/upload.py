@@ -25,7 +25,7 @@ MF = cl.mem_flags
 # is bound to a small dummy buffer (its kernel reads it only in code that the build leaves out).
 SCENE_BUFFERS = ("pos", "tris", "nrm", "colors", "vertex_material", "tri_material", "tri_shading",
                  "tri_double_sided", "tri_translucent", "sample_offsets", "materials", "lights", "mat_ranges", "light_bounds", "params", "fog",
-                 "uv", "texels", "levels", "bindings", "mat_slots", "lut", "clusters", "tri_prim")
+                 "uv", "texels", "levels", "bindings", "mat_slots", "lut", "clusters", "cluster_away", "tri_prim")
 
 
 def raster_lanes(lanes: int, double: bool) -> int:
@@ -97,7 +97,7 @@ class DeviceScene:
         return self.args[name]
 
     def with_buffer(self, name: str, buf: cl.Buffer) -> "DeviceScene":
-        """The same scene with one more buffer (the clusters' records, made on the device)."""
+        """The same scene with one more buffer (the clusters' records and verdicts, made on the device)."""
         return dataclasses.replace(self, args={**self.args, name: buf})
 
 

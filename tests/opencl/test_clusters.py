@@ -17,12 +17,14 @@ KERNELS = Path(__file__).resolve().parents[2] / "clshade/opencl/cl"
 SUN = Light(LightType.DIRECTIONAL, direction=(-0.3, -0.5, -1))
 
 
-def kernel_records(renderer, scene) -> np.ndarray:
+def kernel_records(renderer, scene, verdicts=False) -> np.ndarray:
+    """The kernels' cluster records, or (verdicts) their bytes: 1 = faces away."""
+    import pyopencl as cl
     fs = features_of(scene)
     ds = renderer._upload(scene, fs, renderer.lanes(False))
-    out = np.empty((-(-scene.num_triangles // clusters.CLUSTER), ClusterRecord.STRIDE), np.float32)
-    import pyopencl as cl
-    cl.enqueue_copy(renderer.queue, out, ds.buffer("clusters"))
+    n_clusters = -(-scene.num_triangles // clusters.CLUSTER)
+    out = np.empty(n_clusters, np.uint8) if verdicts else np.empty((n_clusters, ClusterRecord.STRIDE), np.float32)
+    cl.enqueue_copy(renderer.queue, out, ds.buffer("cluster_away" if verdicts else "clusters"))
     return out
 
 
@@ -48,9 +50,9 @@ def test_the_constants_agree_with_the_kernels():
     assert margin == clusters.MARGIN
 
 
-def test_a_culled_cluster_holds_only_triangles_facing_away_by_the_margin(renderer):
-    scene = bumpy_spheres()
-    culled = clusters.faces_away(kernel_records(renderer, scene))
+def assert_only_faces_away(scene, culled):
+    """Some clusters but not most are culled, and every triangle of those faces away from the
+    eye by the margin (nearly: float32) at each corner's view ray."""
     assert 0.05 < culled.mean() < 0.8
     tri = np.flatnonzero(np.repeat(culled, clusters.CLUSTER)[:scene.num_triangles])
     p = scene.positions[scene.triangles[tri]] - scene.camera.eye             # (n, 3 corners, 3)
@@ -58,6 +60,20 @@ def test_a_culled_cluster_holds_only_triangles_facing_away_by_the_margin(rendere
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     cos_away = np.einsum("ikj,ij->ik", p, n) / np.linalg.norm(p, axis=2)     # each corner's view ray
     assert cos_away.min() >= 0.9 * clusters.MARGIN
+
+
+def test_a_culled_cluster_holds_only_triangles_facing_away_by_the_margin(renderer):
+    scene = bumpy_spheres()
+    assert_only_faces_away(scene, clusters.faces_away(kernel_records(renderer, scene)))
+
+
+def test_the_kernels_verdicts_are_the_test_of_their_records(renderer):
+    """Setup reads a verdict byte per cluster, made with the records (clusters.cl): it culls
+    only triangles facing away by the margin, and agrees with the test of the records."""
+    scene = bumpy_spheres()
+    away = kernel_records(renderer, scene, verdicts=True).astype(bool)
+    assert_only_faces_away(scene, away)
+    assert (away == clusters.faces_away(kernel_records(renderer, scene))).mean() > 0.99
 
 
 def test_the_kernels_records_match_the_float64_reference(renderer):

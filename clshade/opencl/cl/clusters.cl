@@ -1,5 +1,5 @@
 /* clusters.cl: the records of back-face culling by cluster, once per upload (the test and its
- * derivation: clshade/opencl/clusters.py; setup.cl applies it per frame, raster.h cluster_faces_away).
+ * derivation: clshade/opencl/clusters.py; the verdict per cluster here too, raster.h cluster_faces_away, which setup.cl reads).
  *
  * kernel cluster_bounds (one work-item per cluster of CLUSTER consecutive triangles; the last
  *                        cluster repeats its last triangle)
@@ -9,6 +9,9 @@
  *   clusters      (C*CLUSTER_STRIDE)   float  out  the corners' bounding sphere and the cone of
  *                                                  the normals, its half-angle widened by the
  *                                                  margin (sin MARGIN); CLUSTER_SIN = 2: never
+ *   cluster_away  (C)                  uchar  out  1 where the eye (the origin) sees the whole
+ *                                                  cluster from behind (raster.h
+ *                                                  cluster_faces_away of the record, in float32)
  *   nt, n_clusters                     int    in
  *
  * A cluster is never culled where a triangle is double-sided, degenerate or so thin that the
@@ -23,7 +26,7 @@
 #define MARGIN 0.05f          /* sin of the angle past edge-on (opencl/clusters.py MARGIN) */
 
 kernel void cluster_bounds(global const int *tris, global const real *pos, global const uchar *tri_double_sided,
-                           global float *clusters, const int nt, const int n_clusters)
+                           global float *clusters, global uchar *cluster_away, const int nt, const int n_clusters)
 {
     int c = get_global_id(0);
     if (c >= n_clusters) return;
@@ -76,4 +79,7 @@ kernel void cluster_bounds(global const int *tris, global const real *pos, globa
     r[CLUSTER_AXIS + 1] = good ? (float)axis.y : 0.0f;
     r[CLUSTER_AXIS + 2] = good ? (float)axis.z : 0.0f;
     r[CLUSTER_SIN] = good ? (float)s : 2.0f;
+    /* the positions are eye-relative for the upload's camera, so the verdict holds as long as
+       the records do: setup reads one byte a cluster instead of testing the record per frame */
+    cluster_away[c] = cluster_faces_away(r);
 }

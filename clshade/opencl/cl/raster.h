@@ -49,12 +49,13 @@ INLINE bool cluster_faces_away(global const float *r)
     return along >= s * q + c * radius && c * q > s * radius;
 }
 
-/* Whether every cluster holding the triangles first .. first + LANES - 1 (below nt) faces away */
-INLINE bool lanes_face_away(global const float *clusters, int first, int nt)
+/* Whether every cluster holding the triangles first .. first + LANES - 1 (below nt) faces away,
+ * by the clusters' verdicts (clusters.cl) */
+INLINE bool lanes_face_away(global const uchar *cluster_away, int first, int nt)
 {
     int last = MIN_(first + LANES, nt) - 1;
     for (int c = first / CLUSTER; c <= last / CLUSTER; ++c)
-        if (!cluster_faces_away(clusters + c * CLUSTER_STRIDE)) return false;
+        if (!cluster_away[c]) return false;
     return true;
 }
 

@@ -6,9 +6,9 @@
  *
  * kernel setup_triangles (one work-item per LANES consecutive input triangles)
  *   tris          (T*4)   int       in      vertex indices, counter-clockwise = front (rows of 4)
- *   clusters      (T/CLUSTER*CLUSTER_STRIDE)  float  in  with CLUSTER_CULL: spheres and normal
- *                                           cones (opencl/clusters.py); a work-item whose clusters
- *                                           all face away from the eye returns at once
+ *   cluster_away  (T/CLUSTER) uchar     in      with CLUSTER_CULL: 1 where the cluster faces away
+ *                                           from the eye (clusters.cl, opencl/clusters.py); a
+ *                                           work-item whose clusters all do returns at once
  *   clip          (V)     float4    in      clip-space vertex positions
  *   tri_double_sided  (T)     uchar     in      1 = keep back faces (read only with TWO_SIDED)
  *   large         (cap)   SetupTri  out     the pieces too large to rasterize here, in any order
@@ -246,7 +246,7 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
 
 #include "setup_lanes.h"
 
-kernel void setup_triangles(global const int *tris, global const float *clusters, global const float4 *clip,
+kernel void setup_triangles(global const int *tris, global const uchar *cluster_away, global const float4 *clip,
                             global const uchar *tri_double_sided, global SetupTri *large,
                             global int *n_large, volatile global ulong *vis,
                             global const ulong *peel_floor, global uchar *vertex_used,
@@ -259,7 +259,7 @@ kernel void setup_triangles(global const int *tris, global const float *clusters
     int first = get_global_id(0) * LANES;
     if (first >= nt) return;
 #if CLUSTER_CULL
-    if (lanes_face_away(clusters, first, nt)) return;         /* seen from behind: no work at all */
+    if (lanes_face_away(cluster_away, first, nt)) return;         /* seen from behind: no work at all */
 #endif
     intv tri = lane_index(first, nt);
 #if BLEND
