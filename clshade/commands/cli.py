@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from .options import Options, _resolution, add_device_option, add_scene_options, load_scene
+from .signals import SIGNAL_LINES, Terminated, _on_signal
 from ..errors import SceneError
 from ..output import check_output, save_image, write_atomic
 from ..scene import SceneBuffers
@@ -301,39 +302,6 @@ def _values_that_start_with_a_dash(parser: argparse.ArgumentParser, argv: list) 
         out.append(tok)
         i += 1
     return out
-
-
-class Terminated(BaseException):
-    """SIGTERM or SIGHUP, raised where the process is, so that files being written are removed
-    whole (write_atomic) and the frames finished so far are kept."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
-
-
-SIGNAL_LINES = {"SIGINT": "interrupted", "SIGTERM": "terminated", "SIGHUP": "hung up"}
-
-
-def _on_signal(signum, frame):
-    """The first SIGINT, SIGTERM or SIGHUP: the probe's children are stopped (their answers are
-    not kept), further signals are ignored while the clean-up runs (a second Ctrl-C would
-    otherwise interrupt it with a traceback), and the exception unwinds the command."""
-    import signal
-    for name in SIGNAL_LINES:
-        if hasattr(signal, name):
-            signal.signal(getattr(signal, name), signal.SIG_IGN)
-    probe, caches = sys.modules.get("clshade.opencl.probe"), sys.modules.get("clshade.opencl.caches")
-    if probe is not None:
-        probe.stop_children()
-    if caches is not None:
-        caches.interrupted()           # a build cut short is not recorded as good
-    if signum == signal.SIGINT:
-        raise KeyboardInterrupt
-    raise Terminated(signum)
-
-
-_on_signal.clshade_command = True      # usd/reader.py: a long call into USD may end the process
 
 
 def main(argv=None) -> int:

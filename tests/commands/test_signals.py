@@ -123,3 +123,29 @@ def test_a_library_caller_keeps_its_own_signal_handlers():
     before = signal.getsignal(signal.SIGINT)
     with signals_end_the_process():
         assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_a_signal_in_a_finalizer_is_raised_again_after_it(monkeypatch):
+    """A signal that lands while the collector runs an object's __del__ (pytools' caches have
+    one) would be printed as 'Exception ignored' and dropped: it is raised again instead."""
+    import gc
+    from clshade.commands import signals as command_signals
+
+    again, raised = [], []
+    monkeypatch.setattr(command_signals, "_again", again.append)
+
+    class Cached:
+        def __del__(self):
+            try:
+                command_signals._on_signal(signal.SIGTERM, sys._getframe())
+            except BaseException as e:  # noqa: BLE001  what the finalizer would have swallowed
+                raised.append(e)
+
+    Cached()
+    gc.collect()
+    assert again == [signal.SIGTERM] and raised == []
+    from clshade.opencl import caches, probe
+    for module, name in ((signal, "signal"), (caches, "interrupted"), (probe, "stop_children")):
+        monkeypatch.setattr(module, name, lambda *a: None)      # this process's handlers and caches kept
+    with pytest.raises(command_signals.Terminated):      # out of the finalizer: the usual unwinding
+        command_signals._on_signal(signal.SIGTERM, sys._getframe())
