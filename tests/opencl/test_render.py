@@ -61,7 +61,8 @@ DEMOS = Path(__file__).resolve().parents[2] / "scenes_usd"
 @pytest.mark.parametrize("demo", ["three_shadings.usda", "textured.usda"])
 def test_the_prefetches_change_no_pixel(renderer, monkeypatch, demo):
     """On a CPU the shading stage prefetches the rows of the work-items ahead (cl/surface.h
-    prefetch_surfaces): hints, so the image is the same bytes with them and without."""
+    prefetch_surfaces) and the tiles' pass the next tile's words (cl/raster.cl): hints, so the
+    image is the same bytes with them and without."""
     from clshade import usd
     from clshade.opencl import programs
 

@@ -1,5 +1,6 @@
 /* clusters.cl: the records of back-face culling by cluster, once per upload (the test and its
- * derivation: clshade/opencl/clusters.py; the verdict per cluster here too, raster.h cluster_faces_away, which setup.cl reads).
+ * derivation: clshade/opencl/clusters.py), and each one's verdict, raster.h cluster_faces_away, that
+ * setup.cl reads per frame.
  *
  * kernel cluster_bounds (one work-item per cluster of CLUSTER consecutive triangles; the last
  *                        cluster repeats its last triangle)

@@ -208,6 +208,17 @@ typedef intv maskv;
  * work-group loop then gives every work-item its own copy of them on the stack (setup.cl's
  * triangles: 148 -> 83 KB of stack a work-group, setup 18 -> 16 ms on the 1080p benchmark). */
 #define UNROLL _Pragma("unroll")
+/* PREFETCH(p): ask for the line at p before it is read, where the host sets CLS_PREFETCH (CPU
+ * devices: opencl/programs.py device_options) and the compiler has clang's builtin; undefined
+ * elsewhere. A hint: no result depends on it. */
+#ifndef CLS_PREFETCH
+#define CLS_PREFETCH 0
+#endif
+#if CLS_PREFETCH && defined(__has_builtin)
+#if __has_builtin(__builtin_prefetch)
+#define PREFETCH(p) __builtin_prefetch(p, 0, 3)
+#endif
+#endif
 #if CLS_BUILTINS
 #ifdef CLS_DOUBLE
 #define r_rint(x) __builtin_rint(x)

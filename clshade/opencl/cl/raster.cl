@@ -140,18 +140,16 @@ kernel void raster_tiles(global const SetupTri *large, global const int *tile_st
     if (tile >= n_tiles || tile_start[n_tiles] > cap || tile_start[tile] == tile_start[tile + 1]) return;
     int tx = (tile % tiles_x) * TILE, ty = (tile / tiles_x) * TILE;
     int nx = MIN_(TILE, width - tx), ny = MIN_(TILE, height - ty);    /* its pixels in the image */
-#if CLS_PREFETCH && defined(__has_builtin)
-#if __has_builtin(__builtin_prefetch)
+#ifdef PREFETCH
     /* the next tile's words into the cache while this one is drawn, where it has pieces too
        (its rows are lines that setup's small triangles left in memory) */
     if (tile + 1 < n_tiles && tile_start[tile + 1] != tile_start[tile + 2] && tx + TILE < width)
         for (int s = 0; s < SAMPLES; ++s)
             for (int y = 0; y < ny; ++y) {
                 global const ulong *row = vis_planes + s * plane + (ty + y) * width + tx + TILE;
-                __builtin_prefetch(row, 0, 3);
-                __builtin_prefetch(row + TILE - 1, 0, 3);
+                PREFETCH(row);
+                PREFETCH(row + TILE - 1);
             }
-#endif
 #endif
     Samples sm = frame_samples(sample_offsets, plane);
     for (int s = 0; s < SAMPLES; ++s)

@@ -154,7 +154,7 @@ typedef struct {
     int fog_table_size, tiles_x, npix, width, height;
 } SurfaceRefs;
 
-/* ---- prefetching (CPU devices: the host sets CLS_PREFETCH, a distance in work-items) -------
+/* ---- prefetching (CPU devices: CLS_PREFETCH, a distance in work-items; lanes.h PREFETCH) ----
  * A pixel's surface is a chain of dependent loads (its visibility word, its triangle's row,
  * the corners' rows), and on a CPU one work-item's chain stalls on every cache miss: a
  * work-item's out-of-order window does not reach the next one's loads. So each work-item
@@ -163,15 +163,6 @@ typedef struct {
  * for before). The prefetches are hints: the pixels are the same with them or without
  * (measured on the 1080p benchmark at width 8: Gouraud's shading 11.8 -> 7.2 ms, Phong's
  * 16.8 -> 14.2). */
-#ifndef CLS_PREFETCH
-#define CLS_PREFETCH 0
-#endif
-#if CLS_PREFETCH && defined(__has_builtin)
-#if __has_builtin(__builtin_prefetch)
-#define PREFETCH(p) __builtin_prefetch(p, 0, 3)
-#endif
-#endif
-
 #ifdef PREFETCH
 /* The surfaces of the pixels CLS_PREFETCH and 2 CLS_PREFETCH work-items after first into the cache. */
 INLINE void prefetch_surfaces(SurfaceRefs r, global const ulong *vis, int first)
