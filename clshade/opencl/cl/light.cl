@@ -1,6 +1,7 @@
 /* light.cl: the lighting equation at vertices (Gouraud) and at face centroids (flat).
  *
- * kernel light_vertices (one work-item per LANES vertices; launched only when a mesh is Gouraud)
+ * kernel light_vertices (one work-item per LANES vertices; built and launched only when a mesh is
+ *                        Gouraud: HAS_GOURAUD)
  *   pos              (V*4)  real   in   eye-relative positions (rows of 4, the 4th unused)
  *   nrm              (V*4)  real   in   normals (any length; zero allowed; rows of 4)
  *   colors           (V*4)  real   in   per-vertex colours (read only with VERTEX_COLOR; rows of 4)
@@ -18,7 +19,8 @@
  *   masked, nv       int
  *   rt               int16         in   runtime modes of the generic build
  *
- * kernel light_faces (one work-item per LANES triangles; launched only when a mesh is flat)
+ * kernel light_faces (one work-item per LANES triangles; built and launched only when a mesh is flat:
+ *                     HAS_FLAT)
  *   tris (T*4) int in (rows of 4); pos, colors, materials, lights, params, mat_slots, mat_ranges as above
  *   tri_material     (T)    int    in
  *   tri_used         (T)    uchar  in   read where `masked`: 1 = drawn (setup.cl)
@@ -81,6 +83,7 @@ INLINE void store_parts(global real *out, vec3v p, vec3v n, vec3v v, Material m,
 #endif
 }
 
+#if HAS_GOURAUD
 kernel void light_vertices(global const real *pos, global const real *nrm,
                            global const real *colors, global const int *vertex_material,
                            global const real *materials, global const real *lights,
@@ -109,7 +112,9 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
     store_parts(vcolor, p, n_back, v, m, textured, lights, params, rt, first, nv, VC_STRIDE, 4 * VC_PARTS);
 #endif
 }
+#endif
 
+#if HAS_FLAT
 kernel void light_faces(global const int *tris, global const real *pos, global const real *colors,
                         global const int *tri_material, global const real *materials,
                         global const real *lights, global const real *params,
@@ -136,3 +141,4 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
     maskv textured = diffuse_textured(mat_slots, mat);
     store_parts(fcolor, centroid, n, v, m, textured, lights, params, rt, first, nt, FC_STRIDE, 0);
 }
+#endif
