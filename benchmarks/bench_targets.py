@@ -74,7 +74,7 @@ def frame_targets(repeat: int):
     for (label, mode), f in best.items():
         verdict(f"1080p {mode.name.lower()}, {label}", f.frame_s * 1e3, targets[mode], "ms", note=stages(f))
     for (label, mode), f in best.items():
-        if label == "width 8" or (w == 8 and "width 8" not in renderers):
+        if label == "width 8" or w == 8:           # the width-8 renderer, or the probe's when it is 8
             verdict(f"1080p {mode.name.lower()} at width 8 (issue 32)", f.frame_s * 1e3, at_8[mode], "ms",
                     note=stages(f))
     scene4k = benchmark_scene(DEFAULT, (3840, 2160)).with_shading(ShadingMode.PHONG)

@@ -14,7 +14,7 @@ c = cos(theta + delta) and q = sqrt(|m|^2 - R^2) the test is
     m . a >= s q + c R   and   c q > s R     (cos(phi) >= sin(theta + delta + alpha) < 1)
 
 cl/clusters.cl builds the records once per upload and evaluates the test on each in float32
-(cl/raster.h cluster_faces_away), a verdict byte per cluster that setup reads; `pack_clusters`
+(cluster_faces_away there), a verdict byte per cluster that setup reads; `pack_clusters`
 and `faces_away` below are the same in float64, the reference the tests compare them with.
 """
 

@@ -69,7 +69,9 @@ def test_the_prefetches_change_no_pixel(renderer, monkeypatch, demo):
     scene = usd.load(str(DEMOS / demo), resolution=(160, 120))
     if renderer.device.type & cl.device_type.CPU:
         assert f"-DCLS_PREFETCH={programs.PREFETCH_WORK_ITEMS}" in programs.device_options(renderer.device)
-    with_them = renderer.render(scene).image
+    frame = renderer.render(scene)
+    assert frame.stats["large_pieces"] > 0                  # the tiles' pass draws some of it
+    with_them = frame.image
     monkeypatch.setattr(programs, "PREFETCH_WORK_ITEMS", 0)
     assert not any(o.startswith("-DCLS_PREFETCH=") and o != "-DCLS_PREFETCH=0"
                    for o in programs.device_options(renderer.device))

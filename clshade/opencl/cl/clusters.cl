@@ -1,6 +1,6 @@
 /* clusters.cl: the records of back-face culling by cluster, once per upload (the test and its
- * derivation: clshade/opencl/clusters.py), and each one's verdict, raster.h cluster_faces_away, that
- * setup.cl reads per frame.
+ * derivation: clshade/opencl/clusters.py), and each one's verdict (cluster_faces_away below), which
+ * setup.cl reads per frame (raster.h lanes_face_away).
  *
  * kernel cluster_bounds (one work-item per cluster of CLUSTER consecutive triangles; the last
  *                        cluster repeats its last triangle)
@@ -11,8 +11,8 @@
  *                                                  the normals, its half-angle widened by the
  *                                                  margin (sin MARGIN); CLUSTER_SIN = 2: never
  *   cluster_away  (C)                  uchar  out  1 where the eye (the origin) sees the whole
- *                                                  cluster from behind (raster.h
- *                                                  cluster_faces_away of the record, in float32)
+ *                                                  cluster from behind (cluster_faces_away of the
+ *                                                  record, in float32)
  *   nt, n_clusters                     int    in
  *
  * A cluster is never culled where a triangle is double-sided, degenerate or so thin that the
@@ -25,6 +25,21 @@
 #define TWO_SIDED 0
 #endif
 #define MARGIN 0.05f          /* sin of the angle past edge-on (opencl/clusters.py MARGIN) */
+
+/* Whether the eye (the origin) sees every triangle of a cluster record from behind, by the
+ * margin: the corners' sphere (m, R) seen under alpha, the normals' cone (axis a, sin s and
+ * cos c of its half-angle plus the margin), cos(m, a) >= sin(half-angle + margin + alpha). */
+INLINE bool cluster_faces_away(global const float *r)
+{
+#pragma OPENCL FP_CONTRACT OFF   /* no a * b + c in one rounding: the same verdict on every device */
+    float s = r[CLUSTER_SIN], radius = r[CLUSTER_RADIUS];
+    float mx = r[CLUSTER_CENTER], my = r[CLUSTER_CENTER + 1], mz = r[CLUSTER_CENTER + 2];
+    float d2 = mx * mx + my * my + mz * mz;
+    if (!(s < 1.0f) || !(d2 > radius * radius)) return false;     /* never, or the eye inside */
+    float c = f_sqrt(1.0f - s * s), q = f_sqrt(d2 - radius * radius);
+    float along = mx * r[CLUSTER_AXIS] + my * r[CLUSTER_AXIS + 1] + mz * r[CLUSTER_AXIS + 2];
+    return along >= s * q + c * radius && c * q > s * radius;
+}
 
 kernel void cluster_bounds(global const int *tris, global const real *pos, global const uchar *tri_double_sided,
                            global float *clusters, global uchar *cluster_away, const int nt, const int n_clusters)

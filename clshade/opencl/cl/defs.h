@@ -120,7 +120,7 @@
 #define BOUND_ROWS 8
 
 /* cluster c of CLUSTER consecutive triangles, at clusters + c * CLUSTER_STRIDE (floats, eye-
- * relative; clshade/opencl/clusters.py): back-face culling before setup (raster.h cluster_faces_away) */
+ * relative; clshade/opencl/clusters.py): back-face culling before setup (clusters.cl cluster_faces_away) */
 #define CLUSTER 8
 #define CLUSTER_CENTER 0          /* 3: the corners' bounding sphere */
 #define CLUSTER_RADIUS 3

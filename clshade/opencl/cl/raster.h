@@ -33,21 +33,7 @@ typedef struct {
     float key[3];            /* depth key per vertex (larger = nearer): 1/w, or (1 - z_ndc)/2 */
 } SetupTri;
 
-/* ---- back-face culling by cluster (clshade/opencl/clusters.py derives the test) -------------------- */
-
-/* Whether the eye (the origin) sees every triangle of a cluster record from behind, by the
- * margin: the corners' sphere (m, R) seen under alpha, the normals' cone (axis a, sin s and
- * cos c of its half-angle plus the margin), cos(m, a) >= sin(half-angle + margin + alpha). */
-INLINE bool cluster_faces_away(global const float *r)
-{
-    float s = r[CLUSTER_SIN], radius = r[CLUSTER_RADIUS];
-    float mx = r[CLUSTER_CENTER], my = r[CLUSTER_CENTER + 1], mz = r[CLUSTER_CENTER + 2];
-    float d2 = mx * mx + my * my + mz * mz;
-    if (!(s < 1.0f) || !(d2 > radius * radius)) return false;     /* never, or the eye inside */
-    float c = f_sqrt(1.0f - s * s), q = f_sqrt(d2 - radius * radius);
-    float along = mx * r[CLUSTER_AXIS] + my * r[CLUSTER_AXIS + 1] + mz * r[CLUSTER_AXIS + 2];
-    return along >= s * q + c * radius && c * q > s * radius;
-}
+/* ---- back-face culling by cluster (clusters.cl makes the verdicts, clusters.py derives the test) -- */
 
 /* Whether every cluster holding the triangles first .. first + LANES - 1 (below nt) faces away,
  * by the clusters' verdicts (clusters.cl) */

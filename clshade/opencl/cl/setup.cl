@@ -319,8 +319,8 @@ kernel void setup_triangles(global const int *tris, global const uchar *cluster_
         drawn = dl.v;
     }
     /* what the lighting stages need: the corners (Gouraud) or faces (flat) drawn, lane by lane
-       in straight code (a loop over the lanes would keep the vectors in memory, one copy per
-       work-item: cl/lanes.h UNROLL) */
+       in straight code from the corner vectors (kept as an array of lane unions for a loop, they
+       were in memory for the whole kernel, a copy per work-item: cl/lanes.h UNROLL) */
     if (HAS_GOURAUD && (marks & 1)) {
 #define MARK_CORNERS(k) \
         if (LANE(drawn, k)) vertex_used[LANE(corner[0], k)] = vertex_used[LANE(corner[1], k)] = vertex_used[LANE(corner[2], k)] = 1;
