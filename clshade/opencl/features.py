@@ -113,6 +113,12 @@ class FeatureSet:
         return bool(self.shading_modes & {ShadingMode.GOURAUD, ShadingMode.PHONG})
 
     @property
+    def needs_clip_positions(self) -> bool:
+        """The vertices' clip-space positions are kept (transform.cl KEEP_CLIP): the texture
+        lookups' st derivatives read them."""
+        return self.textures or self.cutouts
+
+    @property
     def needs_vertex_fog(self) -> bool:
         return self.fog_mode != FogMode.NONE and self.fog_evaluation == FogEvaluation.VERTEX
 
@@ -313,7 +319,7 @@ def defines(fs: FeatureSet) -> dict:
 # Which defines each stage reads: a stage is rebuilt only when one of its own changes.
 GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED", "CUTOUT")
 STAGE_DEFINES = {
-    "transform": ("CLS_DOUBLE",),
+    "transform": ("CLS_DOUBLE", "PROJECTION", "HAS_TEXTURES", "CUTOUT"),   # the last two: KEEP_CLIP
     "clear": (),
     "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT",      # which used-marks it writes
                                  "CLUSTER_CULL", "BLEND", "SAMPLES"),

@@ -272,7 +272,7 @@ class Renderer:
             markers.append((name, cl.enqueue_marker(self.queue)))
             return out
 
-        clip = stage("transform", stages.transform)
+        clip, window = stage("transform", stages.transform)
         vis = stage("clear", planes.planes, "vis_packed", 0)          # a plane per coverage sample
         # the peeling floor (the cut-outs'; with blending, the build reads one in every pass)
         floor = planes.planes(ctx, "floor", ALL_ONES) if fs.cutouts or fs.blend else None
@@ -284,7 +284,7 @@ class Renderer:
         def rasterize(into, below, layer_pass=0):
             # every sample's plane at once; setup rasterizes the small triangles too, the tiles
             # take the larger pieces
-            large, n_large = stage("setup", stages.setup_triangles, clip, self._setup_size[fs.double], into.buffer,
+            large, n_large = stage("setup", stages.setup_triangles, window, self._setup_size[fs.double], into.buffer,
                                    state.large_cap, below.buffer if below else None, used, into.plane, layer_pass)
             gate.open()
             passes.append(stage("raster", stages.bin_and_rasterize, large, n_large, state.large_cap, into.buffer,

@@ -101,10 +101,15 @@ def _or_dummy(ctx: StageContext, buf):
 # Stages
 # ------------------------------------------------------------------------------------------------
 
-def transform(ctx: StageContext) -> cl.Buffer:
-    clip = ctx.buffers.get("clip", 16 * ctx.scene.nv)
-    ctx.run("transform", "transform", (_round_up(ctx.scene.nv, LOCAL_1D),), (LOCAL_1D,), clip=clip)
-    return clip
+def transform(ctx: StageContext) -> tuple:
+    """(clip, window): the vertices in clip space (None where no stage reads them: features.py
+    needs_clip_positions), and as setup reads them (snapped window positions, depth keys and
+    outcodes: cl/raster.h window_vertices)."""
+    ds = ctx.scene
+    clip = ctx.buffers.get("clip", 16 * ds.nv) if ds.fs.needs_clip_positions else None
+    window = ctx.buffers.get("window", 16 * ds.nv)
+    ctx.run("transform", "transform", _lanes(ds.nv, ds.lanes), (LOCAL_1D,), clip=_or_dummy(ctx, clip), window=window)
+    return clip, window
 
 
 def setup_size(programs: Programs, q, options: tuple) -> int:
@@ -144,10 +149,10 @@ def cluster_bounds(ctx: StageContext) -> tuple[cl.Buffer, cl.Buffer]:
     return records, away
 
 
-def setup_triangles(ctx: StageContext, clip: cl.Buffer, record_size: int, vis: cl.Buffer, cap: int,
+def setup_triangles(ctx: StageContext, window: cl.Buffer, record_size: int, vis: cl.Buffer, cap: int,
                     floor=None, used=(None, None), plane: int = 0, layer_pass: int = 0) -> tuple[cl.Buffer, Count]:
-    """Clip, cull and set up every triangle; the small ones are rasterized into ``vis`` at
-    once (every sample's plane of ``plane`` words: planes.py), and the drawn ones marked in
+    """Clip, cull and set up every triangle from its corners' ``window`` records (transform);
+    the small ones are rasterized into ``vis`` at once (every sample's plane of ``plane`` words: planes.py), and the drawn ones marked in
     ``used`` (used_marks). ``layer_pass`` with blending: 0 the opaque triangles, 1 the
     translucent ones. Returns (the buffer of the larger pieces, room for ``cap``; their
     number, which may exceed cap: the frame then runs again with more room, and the small
@@ -156,7 +161,7 @@ def setup_triangles(ctx: StageContext, clip: cl.Buffer, record_size: int, vis: c
     n_large = ctx.buffers.get("n_large", 4)
     cl.enqueue_fill_buffer(ctx.queue, n_large, np.int32(0), 0, 4)
     ctx.run("setup", "setup_triangles", _lanes(ctx.scene.nt, ctx.scene.lanes), (LOCAL_1D,),
-            clip=clip, large=large, n_large=n_large, vis=vis, peel_floor=_or_dummy(ctx, floor),
+            window=window, large=large, n_large=n_large, vis=vis, peel_floor=_or_dummy(ctx, floor),
             vertex_used=_or_dummy(ctx, used[0]), tri_used=_or_dummy(ctx, used[1]),
             marks=np.int32((used[0] is not None) | (used[1] is not None) << 1), cap=np.int32(cap),
             layer_pass=np.int32(layer_pass), plane=np.int32(plane))

@@ -87,10 +87,11 @@ def test_kernel_arguments_are_bound_by_name(renderer):
     ds = renderer._upload(scene, fs, renderer.lanes())
     ctx = stages.StageContext(renderer.programs, renderer.queue, ds, renderer.frame_buffers)
     kern = ctx.kernel("transform", "transform")
-    assert kern.arg_names == ("pos", "clip", "view_proj", "nv")
+    assert kern.arg_names == ("pos", "clip", "window", "view_proj", "nv", "width", "height", "rt")
     with pytest.raises(KernelArgumentError, match=r"kernel 'transform' \(transform.cl\) takes no argument 'clp'"):
         ctx.run("transform", "transform", (64,), (64,), clp=ds.args["dummy"])
     with pytest.raises(KernelArgumentError, match=r"nothing binds its argument 'clip'"):
         ctx.run("transform", "transform", (64,), (64,))
-    stages.transform(ctx)                     # bound in full, it runs
+    clip, window = stages.transform(ctx)      # bound in full, it runs
     renderer.queue.finish()
+    assert clip is None and window is not None   # no texture reads the clip-space positions

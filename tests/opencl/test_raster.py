@@ -196,3 +196,33 @@ def test_degenerate_triangles_draw_nothing(renderer):
     pos = [(-1, -1, 0), (1, 1, 0), (0, 0, 0), (2, 2, 0)]
     k_tri, _ = vis(renderer, scene_of(pos, [(0, 1, 2), (0, 0, 3), (1, 1, 1)]))
     assert np.all(k_tri < 0)
+
+
+def test_the_transform_snaps_each_vertex_as_the_reference_does(renderer):
+    """The window records setup reads (cl/raster.h window_vertices): every vertex's outcode
+    bits, and where it lies inside the near plane and the guard band the reference's snapped
+    position and depth key (0 elsewhere: its triangles are clipped from clip space)."""
+    import pyopencl as cl
+    from clshade.opencl.features import features_of
+    from clshade.reference import raster as ref
+    rng = np.random.default_rng(5)
+    pos = rng.uniform(-40, 40, (600, 3))
+    pos[:4] = [(0, 0, 4), (0.5, 0.2, 9), (3e38, 0, 0), (0, -3e38, 3e38)]     # the eye, behind it, overflowing
+    s = scene_of(pos, np.arange(600).reshape(-1, 3))
+    ds = renderer._upload(s, features_of(s), renderer.lanes())
+    clip, window = ops.transform(ops.StageContext(renderer.programs, renderer.queue, ds, renderer.frame_buffers))
+    got = np.empty((len(pos), 4), np.int32)
+    cl.enqueue_copy(renderer.queue, got, window)
+    with np.errstate(over="ignore", invalid="ignore"):
+        q = ref.clip_space(s)
+        x, y, z, w = q.T
+        g = ref.GUARD * w
+        clipped = (z + w < 0) | (g - x < 0) | (g + x < 0) | (g - y < 0) | (g + y < 0)
+        bad = ~np.isfinite(((x + y) + z) + w)
+    out = sum(b << k for k, b in enumerate([x > w, x < -w, y > w, y < -w, z > w, z < -w, clipped, bad]))
+    assert np.array_equal(got[:, 3], out)
+    assert out[1] & 64 and out[2] & 128 and out[3] & 128 and (out & 192 == 0).sum() > 100
+    for i in np.flatnonzero(out & 192 == 0):
+        X, Y, key = ref._snap(q[i], W, H, perspective=True)
+        assert (got[i, 0], got[i, 1], got[i, 2:3].view(np.float32)[0]) == (X, Y, key), i
+    assert not got[out & 192 != 0, :3].any()

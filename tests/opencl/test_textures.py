@@ -174,6 +174,14 @@ def test_a_scene_without_textures_compiles_none_of_it():
     assert defines(fs)["CUTOUT"] == "0"
 
 
+def test_the_clip_space_positions_are_kept_for_the_texture_lookups_only():
+    """The transform writes clip-space positions only where the st derivatives read them."""
+    plain, textured = floor_scene([SUN], None), floor_scene([SUN], single_texture(checkerboard()))
+    assert not features_of(plain).needs_clip_positions
+    assert features_of(textured).needs_clip_positions
+    assert features_of(plain, specialize=False).needs_clip_positions      # the generic build reads them
+
+
 def test_one_filter_and_the_used_slots_only():
     scene = floor_scene([SUN], single_texture(checkerboard())).with_settings(texture_filter=TextureFilter.NEAREST)
     d = defines(features_of(scene))

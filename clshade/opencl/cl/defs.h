@@ -39,6 +39,9 @@
 
 #define PROJECTION_PERSPECTIVE 0
 #define PROJECTION_ORTHOGRAPHIC 1
+#ifndef PROJECTION                  /* a build's projection (features.py); perspective if none */
+#define PROJECTION PROJECTION_PERSPECTIVE
+#endif
 
 #define DISPLAY_NONE 0
 #define DISPLAY_SRGB 1

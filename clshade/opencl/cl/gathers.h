@@ -62,7 +62,7 @@ INLINE vec3v gather3_rows(global const real *p, intv idx, int stride, int offset
 #endif
 }
 
-/* lane k's p[idx_k] as components (the clip-space corners of setup.cl) */
+/* lane k's p[idx_k] as components (the clip-space corners of texture.h st_frame) */
 INLINE void gather_float4(global const float4 *p, intv idx, floatv *x, floatv *y, floatv *z, floatv *w)
 {
 #if LANES >= 4
@@ -71,6 +71,20 @@ INLINE void gather_float4(global const float4 *p, intv idx, floatv *x, floatv *y
 #undef ROW
 #else
 #define ROW_LANE(k) { float4 q = p[LANE(idx, k)]; LANE(*x, k) = q.x; LANE(*y, k) = q.y; LANE(*z, k) = q.z; \
+                      LANE(*w, k) = q.w; }
+    EACH_LANE(ROW_LANE)
+#undef ROW_LANE
+#endif
+}
+/* lane k's p[idx_k] as components (the window records of setup.cl: raster.h window_vertices) */
+INLINE void gather_int4(global const int4 *p, intv idx, intv *x, intv *y, intv *z, intv *w)
+{
+#if LANES >= 4
+#define ROW(k) p[LANE(idx, k)]
+    TRANSPOSE_ROWS(int8, int16, intv, ROW, *x, *y, *z, *w)
+#undef ROW
+#else
+#define ROW_LANE(k) { int4 q = p[LANE(idx, k)]; LANE(*x, k) = q.x; LANE(*y, k) = q.y; LANE(*z, k) = q.z; \
                       LANE(*w, k) = q.w; }
     EACH_LANE(ROW_LANE)
 #undef ROW_LANE

@@ -40,9 +40,6 @@
  * here (clshade/reference/raster.py repeats this arithmetic and gets the same pixels). */
 #pragma OPENCL FP_CONTRACT OFF
 
-#ifndef PROJECTION
-#define PROJECTION PROJECTION_PERSPECTIVE
-#endif
 #ifndef CUTOUT
 #define CUTOUT 0
 #endif

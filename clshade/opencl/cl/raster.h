@@ -81,24 +81,79 @@ INLINE Samples frame_samples(global const int *offsets, int plane)
     return sm;
 }
 
-/* Window position of clip-space point q in fixed point (1/SUBPIXEL pixel), y down, pixel
- * centres at .5: the vertex snapping that coverage is exact for. */
-INLINE void snap(float4 q, int width, int height, const int projection, long *X, long *Y)
+/* Row (a, b, c, d) of view_proj m (row-major 4x4: eye-relative world -> clip) applied to (x, y, z, 1):
+ * one formula for a point and for lanes, its operations in one order (the transform's lanes and
+ * setup's clipped triangles get the same bits) */
+#define VIEW_PROJ_ROW(m, a, b, c, d, x, y, z) ((m).a * (x) + (m).b * (y) + (m).c * (z) + (m).d)
+
+/* Vertex v's clip-space position from its eye-relative position (rows of 4 reals) */
+INLINE float4 clip_position(global const real *pos, const float16 m, int v)
 {
-    float iw = 1.0f / (projection == PROJECTION_PERSPECTIVE ? q.w : 1.0f);
-    float sx = (q.x * iw * 0.5f + 0.5f) * (float)width;
-    float sy = (0.5f - q.y * iw * 0.5f) * (float)height;
-    *X = (long)f_rint(sx * (float)SUBPIXEL);
-    *Y = (long)f_rint(sy * (float)SUBPIXEL);
+#pragma OPENCL FP_CONTRACT OFF
+    float x = (float)pos[4 * v], y = (float)pos[4 * v + 1], z = (float)pos[4 * v + 2];
+    return (float4)(VIEW_PROJ_ROW(m, s0, s1, s2, s3, x, y, z), VIEW_PROJ_ROW(m, s4, s5, s6, s7, x, y, z),
+                    VIEW_PROJ_ROW(m, s8, s9, sa, sb, x, y, z), VIEW_PROJ_ROW(m, sc, sd, se, sf, x, y, z));
 }
 
-/* snap for lanes of corners inside the guard band (so the result fits 32 bits), with the same
- * operations in the same order (so the same bits) */
-INLINE void snapv(floatv qx, floatv qy, floatv qw, int width, int height, intv *X, intv *Y)
+/* Window position of clip-space point (x, y, w) in fixed point (1/SUBPIXEL pixel), y down,
+ * pixel centres at .5, as whole floats sx, sy: the vertex snapping that coverage is exact for.
+ * One formula for a point (RINT f_rint) and for lanes (rint_lanes), its operations in one
+ * order: w = 1 for an orthographic projection. */
+#define SNAP_FLOATS(x, y, w, width, height, RINT, sx, sy) {                             \
+    __typeof__(x) iw_ = 1.0f / (w);                                                      \
+    sx = RINT(((x) * iw_ * 0.5f + 0.5f) * (float)(width) * (float)SUBPIXEL);             \
+    sy = RINT((0.5f - (y) * iw_ * 0.5f) * (float)(height) * (float)SUBPIXEL); }
+
+/* snap of one point, as integers */
+INLINE void snap(float4 q, int width, int height, const int projection, long *X, long *Y)
 {
-    floatv iw = 1.0f / qw;                         /* qw = 1 for orthographic projection */
-    *X = CONVERT(int, rint_lanes((qx * iw * 0.5f + 0.5f) * (float)width * (float)SUBPIXEL));
-    *Y = CONVERT(int, rint_lanes((0.5f - qy * iw * 0.5f) * (float)height * (float)SUBPIXEL));
+#pragma OPENCL FP_CONTRACT OFF
+    float sx, sy;
+    SNAP_FLOATS(q.x, q.y, projection == PROJECTION_PERSPECTIVE ? q.w : 1.0f, width, height, f_rint, sx, sy);
+    *X = (long)sx;
+    *Y = (long)sy;
+}
+
+/* ---- the rasterizer's view of a vertex (transform.cl writes it, setup.cl reads it) --------- */
+/* Outcode bits: outside one plane of the view volume (a triangle with its three corners outside
+ * the same one is rejected), outside the near plane or the guard band (a triangle with a corner
+ * there is clipped), and a NaN or Inf coordinate (a triangle with one draws nothing). */
+#define OUT_X_POS 1
+#define OUT_X_NEG 2
+#define OUT_Y_POS 4
+#define OUT_Y_NEG 8
+#define OUT_Z_POS 16
+#define OUT_Z_NEG 32
+#define OUT_VOLUME 63
+#define OUT_CLIP 64
+#define OUT_NONFINITE 128
+
+/* The lanes' vertices as setup reads them, once a vertex rather than once a corner: their
+ * outcodes, and (X, Y, key) where a vertex is inside the near plane and the guard band (so X
+ * and Y fit 32 bits: |X| < 2.5 W SUBPIXEL): snap's window position and the depth key (1/w, or
+ * (1 - z_ndc)/2). Elsewhere they are 0, and setup clips the triangle from its clip-space corners. */
+INLINE void window_vertices(floatv qx, floatv qy, floatv qz, floatv qw, int width, int height,
+                            const int projection, intv *X, intv *Y, intv *key_bits, intv *outcode)
+{
+#pragma OPENCL FP_CONTRACT OFF
+#define OUT_IF(bit, c) SELECT((intv)(0), (intv)(bit), c)
+    floatv g = GUARD * qw, sum = qx + qy + qz + qw;     /* sum: NaN or Inf in any coordinate, or too large */
+    intv out = OUT_IF(OUT_X_POS, qx > qw) | OUT_IF(OUT_X_NEG, qx < -qw) | OUT_IF(OUT_Y_POS, qy > qw)
+               | OUT_IF(OUT_Y_NEG, qy < -qw) | OUT_IF(OUT_Z_POS, qz > qw) | OUT_IF(OUT_Z_NEG, qz < -qw)
+               | OUT_IF(OUT_CLIP, qz + qw < 0 || g - qx < 0 || g + qx < 0 || g - qy < 0 || g + qy < 0)
+               | OUT_IF(OUT_NONFINITE, (AS(int, sum) & 0x7fffffff) >= 0x7f800000);
+#undef OUT_IF
+    intv ok = (out & (OUT_CLIP | OUT_NONFINITE)) == 0;
+    /* a harmless vertex where nothing is read (no conversion out of range) */
+    floatv x = SELECT((floatv)(0), qx, ok), y = SELECT((floatv)(0), qy, ok), z = SELECT((floatv)(0), qz, ok);
+    floatv w = projection == PROJECTION_PERSPECTIVE ? SELECT((floatv)(1), qw, ok) : (floatv)(1);
+    floatv sx, sy;
+    SNAP_FLOATS(x, y, w, width, height, rint_lanes, sx, sy);
+    floatv key = projection == PROJECTION_PERSPECTIVE ? 1.0f / w : 0.5f * (1.0f - z);
+    *X = SELECT((intv)(0), CONVERT(int, sx), ok);
+    *Y = SELECT((intv)(0), CONVERT(int, sy), ok);
+    *key_bits = SELECT((intv)(0), AS(int, key), ok);
+    *outcode = out;
 }
 
 /* Visibility words: the depth key's bits (a non-negative float orders as its bits) over the

@@ -9,7 +9,11 @@
  *   cluster_away  (T/CLUSTER) uchar     in      with CLUSTER_CULL: 1 where the cluster faces away
  *                                           from the eye (clusters.cl, opencl/clusters.py); a
  *                                           work-item whose clusters all do returns at once
- *   clip          (V)     float4    in      clip-space vertex positions
+ *   window        (V)     int4      in      the vertices' window positions, depth keys and outcodes
+ *                                           (transform.cl, raster.h window_vertices)
+ *   pos           (V*4)   real      in      eye-relative vertex positions (rows of 4), and
+ *   view_proj     float16           in      the transform's matrix: the clip-space corners of a
+ *                                           triangle that is clipped (raster.h clip_position)
  *   tri_double_sided  (T)     uchar     in      1 = keep back faces (read only with TWO_SIDED)
  *   large         (cap)   SetupTri  out     the pieces too large to rasterize here, in any order
  *   n_large       (1)     int       in/out  how many (may exceed cap: the host then grows the
@@ -80,10 +84,6 @@
 #define ATOM_MAX(p, w) __atomic_fetch_max(p, w, __ATOMIC_RELAXED)
 #else
 #define ATOM_MAX(p, w) atom_max(p, w)
-#endif
-
-#ifndef PROJECTION
-#define PROJECTION PROJECTION_PERSPECTIVE
 #endif
 
 kernel void setup_size(global int *out) { out[0] = (int)sizeof(SetupTri); }
@@ -246,7 +246,8 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
 
 #include "setup_lanes.h"
 
-kernel void setup_triangles(global const int *tris, global const uchar *cluster_away, global const float4 *clip,
+kernel void setup_triangles(global const int *tris, global const uchar *cluster_away, global const int4 *window,
+                            global const real *pos, const float16 view_proj,
                             global const uchar *tri_double_sided, global SetupTri *large,
                             global int *n_large, volatile global ulong *vis,
                             global const ulong *peel_floor, global uchar *vertex_used,
@@ -268,10 +269,11 @@ kernel void setup_triangles(global const int *tris, global const uchar *cluster_
     intv this_pass = blended.v == layer_pass;  /* this pass's triangles only */
     if (!ANY(this_pass)) return;               /* none: no work at all */
 #endif
-    floatv qx[3], qy[3], qz[3], qw[3];
-    intv corner[3];
+    /* the corners as the transform left them: window positions, keys and outcodes */
+    intv corner[3], X[3], Y[3], key_bits[3], out[3];
     triangle_corners(tris, tri, &corner[0], &corner[1], &corner[2]);
-    UNROLL for (int i = 0; i < 3; ++i) gather_float4(clip, corner[i], &qx[i], &qy[i], &qz[i], &qw[i]);
+    UNROLL for (int i = 0; i < 3; ++i) gather_int4(window, corner[i], &X[i], &Y[i], &key_bits[i], &out[i]);
+    floatv key[3] = {AS(float, key_bits[0]), AS(float, key_bits[1]), AS(float, key_bits[2])};
     intv two_sided = 0;
 #if TWO_SIDED
     intv_lanes ds, tl = {tri};
@@ -279,21 +281,11 @@ kernel void setup_triangles(global const int *tris, global const uchar *cluster_
     two_sided = ds.v;
 #endif
 
-    /* Outcodes: trivially rejected when all three corners are outside one frustum plane;
-       clipped when a corner is outside the near plane or the guard band. */
-    intv out_xp = -1, out_xn = -1, out_yp = -1, out_yn = -1, out_zp = -1, out_zn = -1;
-    intv clipped = 0, finite = -1;
-    UNROLL for (int i = 0; i < 3; ++i) {
-        out_xp &= qx[i] > qw[i];  out_xn &= qx[i] < -qw[i];
-        out_yp &= qy[i] > qw[i];  out_yn &= qy[i] < -qw[i];
-        out_zp &= qz[i] > qw[i];  out_zn &= qz[i] < -qw[i];
-        clipped |= qz[i] + qw[i] < 0 || GUARD * qw[i] - qx[i] < 0 || GUARD * qw[i] + qx[i] < 0
-                   || GUARD * qw[i] - qy[i] < 0 || GUARD * qw[i] + qy[i] < 0;
-        floatv sum = qx[i] + qy[i] + qz[i] + qw[i];      /* NaN or Inf coordinates: nothing to draw */
-        finite &= (AS(int, sum) & 0x7fffffff) < 0x7f800000;
-    }
-    intv live = (intv)LANE_IOTA + first < nt && finite
-                && !(out_xp || out_xn || out_yp || out_yn || out_zp || out_zn);
+    /* Trivially rejected when all three corners are outside one plane of the view volume;
+       clipped when a corner is outside the near plane or the guard band (raster.h OUT_*). */
+    intv out_all = out[0] & out[1] & out[2], out_any = out[0] | out[1] | out[2];
+    intv clipped = (out_any & OUT_CLIP) != 0;
+    intv live = (intv)LANE_IOTA + first < nt && (out_any & OUT_NONFINITE) == 0 && (out_all & OUT_VOLUME) == 0;
 #if BLEND
     live &= this_pass;
 #endif
@@ -303,8 +295,8 @@ kernel void setup_triangles(global const int *tris, global const uchar *cluster_
     /* most triangles: not clipped, small, in lanes */
     scalar = live & clipped;
     if (ANY(live & !clipped))
-        scalar |= setup_lanes(&drawn, live & !clipped, tri, qx, qy, qz, qw, two_sided, vis, peel_floor, width, height,
-                              key_min, PROJECTION, sample);
+        scalar |= setup_lanes(&drawn, live & !clipped, tri, X, Y, key, two_sided, vis, peel_floor, width, height,
+                              key_min, sample);
 #endif
     if (!ANY(drawn | scalar)) return;
     if (ANY(scalar)) {                          /* the rest one at a time: clipped, or too large for the lanes */
@@ -312,7 +304,9 @@ kernel void setup_triangles(global const int *tris, global const uchar *cluster_
         for (int k = 0; k < LANES; ++k) {
             int t = tl.s[k];
             if (sl.s[k])
-                dl.s[k] = setup_scalar(t, clip[tris[4 * t]], clip[tris[4 * t + 1]], clip[tris[4 * t + 2]], tw.s[k],
+                dl.s[k] = setup_scalar(t, clip_position(pos, view_proj, tris[4 * t]),
+                                       clip_position(pos, view_proj, tris[4 * t + 1]),
+                                       clip_position(pos, view_proj, tris[4 * t + 2]), tw.s[k],
                                        large, n_large, cap, vis, peel_floor, width, height, key_min, PROJECTION,
                                        sample);
         }

@@ -1,6 +1,6 @@
-/* setup_lanes.h: setup.cl's path for small triangles, LANES of them at once (snapped, culled,
- * set up and rasterized together with the same arithmetic as setup_one and emit). Included by
- * setup.cl only, after its defines (SMALL_AREA, PEEL, ATOM_MAX).
+/* setup_lanes.h: setup.cl's path for small triangles, LANES of them at once (culled, set up
+ * and rasterized together from their corners' window positions, with the same arithmetic as
+ * setup_one and emit). Included by setup.cl only, after its defines (SMALL_AREA, PEEL, ATOM_MAX).
  */
 #ifndef CLSHADE_SETUP_LANES_H
 #define CLSHADE_SETUP_LANES_H
@@ -9,20 +9,6 @@
 #define FLOOR_SUB(a) ((a) >> SUBPIXEL_BITS)
 #define VMIN(a, b) SELECT(a, b, (b) < (a))
 #define VMAX(a, b) SELECT(a, b, (b) > (a))
-
-/* The lanes' corners snapped (raster.h snapv) with their depth keys, as setup_one computes
- * them; the lanes not in `take` get a harmless corner (no conversion out of range). */
-INLINE void snap_corners(intv take, floatv *qx, floatv *qy, floatv *qz, floatv *qw, int width, int height,
-                         const int projection, intv *X, intv *Y, floatv *key)
-{
-    UNROLL for (int i = 0; i < 3; ++i) {
-        floatv x = SELECT((floatv)(0), qx[i], take), y = SELECT((floatv)(0), qy[i], take);
-        floatv w = projection == PROJECTION_PERSPECTIVE ? SELECT((floatv)(1), qw[i], take) : (floatv)(1);
-        snapv(x, y, w, width, height, X + i, Y + i);
-        floatv iw = 1.0f / w;
-        key[i] = projection == PROJECTION_PERSPECTIVE ? iw : 0.5f * (1.0f - SELECT((floatv)(0), qz[i], take) * iw);
-    }
-}
 
 /* The lanes' boxes of pixel centres inside their corners' bounds moved by minus (dx, dy). */
 #define LANE_BOX(minx, maxx, miny, maxy, dx0, dx1, dy0, dy1, x0, x1, y0, y1)        \
@@ -54,17 +40,18 @@ INLINE void max_words(uint lanes_hit, intv pix, floatv key, intv tri, volatile g
     }
 }
 
-/* Small triangles in lanes: snap, cull, set up and rasterize LANES of them at once, with the
+/* Small triangles in lanes: cull, set up and rasterize LANES of them at once, with the
  * same arithmetic as setup_one and emit (the same words, bit for bit). Lanes whose triangle
  * does not fit the 32-bit edge functions (extent of 128 pixels or more) or whose box holds
  * more than SMALL_AREA pixels are returned in the mask for the scalar path. */
-INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, floatv *qx, floatv *qy, floatv *qz, floatv *qw, intv two_sided,
-                        volatile global ulong *vis, global const ulong *peel_floor, const int width,
-                        const int height, const float key_min, const int projection, Samples sm)
+INLINE intv setup_lanes(intv *drawn, intv fast, intv tri, const intv *corner_x, const intv *corner_y,
+                        const floatv *corner_key, intv two_sided, volatile global ulong *vis,
+                        global const ulong *peel_floor, const int width, const int height, const float key_min,
+                        Samples sm)
 {
-    intv X[3], Y[3];
-    floatv key[3];
-    snap_corners(fast, qx, qy, qz, qw, width, height, projection, X, Y, key);
+    /* the corners' window positions and keys (transform.cl), which the lanes below reorder */
+    intv X[3] = {corner_x[0], corner_x[1], corner_x[2]}, Y[3] = {corner_y[0], corner_y[1], corner_y[2]};
+    floatv key[3] = {corner_key[0], corner_key[1], corner_key[2]};
     intv minx = VMIN(X[0], VMIN(X[1], X[2])), maxx = VMAX(X[0], VMAX(X[1], X[2]));
     intv miny = VMIN(Y[0], VMIN(Y[1], Y[2])), maxy = VMAX(Y[0], VMAX(Y[1], Y[2]));
     /* the union of the samples' boxes */
