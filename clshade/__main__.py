@@ -35,8 +35,21 @@ def run() -> None:
     if too_small:
         print(too_small, file=sys.stderr)
         sys.exit(2)
+    from .commands import signals
     from .commands.cli import main
-    code = main()
+    try:
+        code = main()
+    except (KeyboardInterrupt, signals.Terminated) as e:     # one that came as the command returned
+        signum = e.signum if isinstance(e, signals.Terminated) else signal.SIGINT
+        print(signals.line(signum), file=sys.stderr)
+        code = 128 + signum
+    finally:
+        # the command is over: a signal from here on waits, so that the exit handlers finish
+        # what they write (and the files are whole already)
+        signals.after_command()
+    if code == 0 and signals.raised():          # its exception dropped after the last frame began
+        print(signals.line(signals.raised()), file=sys.stderr)
+        code = 128 + signals.raised()
     if code in (128 + signal.SIGINT, 128 + signal.SIGTERM, 128 + getattr(signal, "SIGHUP", 1)):
         # ended by a signal: the exit handlers run (frames being written are finished, temporary
         # folders removed), then the process ends without C++'s static destructors, which abort

@@ -33,6 +33,7 @@ from ..errors import SceneError
 from ..output import PNG_COMPRESSION, check_output, write_atomic
 from . import frames as names
 from .options import Options, apply_overrides
+from .signals import raise_again
 from .threads import Background, done_now
 from .outputs import aov_paths, check_bits, needs_float, write_frame
 
@@ -199,6 +200,7 @@ class Loop:
         pending_load = done_now(self.load, *frames[0]) if frames else None
         pending_write, ahead = None, True
         for k, (t, out) in enumerate(frames):
+            raise_again()                        # a signal whose exception something dropped
             try:
                 scene, load_s, load_cpu_s, claimed = pending_load.result()
             except (SceneError, OSError) as e:

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 from .options import Options, _resolution, add_device_option, add_scene_options, load_scene
-from .signals import SIGNAL_LINES, Terminated, _on_signal
+from .signals import SIGNAL_LINES, Terminated, _on_signal, command_starts, line as signal_line
 from ..errors import SceneError
 from ..output import check_output, save_image, write_atomic
 from ..scene import SceneBuffers
@@ -317,14 +317,14 @@ def main(argv=None) -> int:
         os.environ["PYOPENCL_COMPILER_OUTPUT"] = "1"
     if args.quiet:
         os.environ["CLSHADE_QUIET"] = "1"             # the probe's first-use line too
+    command_starts()
     signals = [getattr(signal, n) for n in SIGNAL_LINES if hasattr(signal, n)]
     previous = {sig: signal.signal(sig, _on_signal) for sig in signals}
     try:
         return args.func(args)
     except (KeyboardInterrupt, Terminated) as e:
         signum = e.signum if isinstance(e, Terminated) else signal.SIGINT
-        print(f"clshade: {SIGNAL_LINES[signal.Signals(signum).name]} (the files finished so far are kept whole; "
-              "nothing partial is left)", file=sys.stderr)
+        print(signal_line(signum), file=sys.stderr)
         return 128 + signum
     except MemoryError:
         print("clshade: out of memory: the scene needs more than this machine has (see CLSHADE_MEMORY_GB "

@@ -55,9 +55,54 @@ def _on_signal(signum, frame):
         probe.stop_children()
     if caches is not None:
         caches.interrupted()           # a build cut short is not recorded as good
-    if signum == signal.SIGINT:
+    _RAISED.append(signum)
+    raise_again()
+
+
+_RAISED: list = []
+
+
+def raise_again() -> None:
+    """The signal that ended the command, raised (again) if one came: a library that caught and
+    dropped its exception (one run in the middle of its code can) does not keep the command
+    going. The frame loop calls it between frames (commands/animate.py)."""
+    import signal
+    if not _RAISED:
+        return
+    if _RAISED[0] == signal.SIGINT:
         raise KeyboardInterrupt
-    raise Terminated(signum)
+    raise Terminated(_RAISED[0])
+
+
+def command_starts() -> None:
+    """A command begins (commands/cli.py main): no signal has come to it yet."""
+    _RAISED.clear()
+
+
+def raised() -> int:
+    """The signal that was to end the command, or 0."""
+    return _RAISED[0] if _RAISED else 0
 
 
 _on_signal.clshade_command = True      # usd/reader.py: a long call into USD may end the process
+
+
+def _ignore_now(signum, frame):
+    """After the command: its files are whole and the exit handlers finish what they write."""
+
+
+def after_command() -> None:
+    """The command has returned (the process's entry, __main__.py): a SIGINT, SIGTERM or SIGHUP
+    from here on is let pass, so that no exception is raised inside an exit handler (which
+    would print a traceback and leave what it writes, the PoCL manifest, unfinished)."""
+    import signal
+    for name in SIGNAL_LINES:
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _ignore_now)
+
+
+def line(signum: int) -> str:
+    """The one line a command ends with on a signal."""
+    import signal
+    return (f"clshade: {SIGNAL_LINES[signal.Signals(signum).name]} (the files finished so far are kept whole; "
+            "nothing partial is left)")

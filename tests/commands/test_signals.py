@@ -38,13 +38,14 @@ def ended(proc, timeout=60):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_a_range_of_frames_ends_on_a_signal_with_its_finished_frames_whole(tmp_path, sig):
-    proc = start(["render", CAROUSEL, "--frames", "1:48", "-o", tmp_path / "f_####.png", "--resolution", "320x180"])
+    # more frames than a loaded machine renders between the test's look and its signal
+    proc = start(["render", CAROUSEL, "--frames", "1:480", "-o", tmp_path / "f_####.png", "--resolution", "320x180"])
     wait_for(lambda: len(list(tmp_path.glob("f_*.png"))) >= 2)
     proc.send_signal(sig)
     rc, lines = ended(proc)
     assert rc == 128 + sig and len(lines) == 1 and "Traceback" not in lines[0], lines
     frames = sorted(tmp_path.glob("f_*.png"))
-    assert 2 <= len(frames) < 48
+    assert 2 <= len(frames) < 480
     for f in frames:
         assert Image.open(f).size == (320, 180) and Image.open(f).load()      # whole
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]      # no temporary left
@@ -133,6 +134,7 @@ def test_a_signal_in_a_finalizer_is_raised_again_after_it(monkeypatch):
 
     again, raised = [], []
     monkeypatch.setattr(command_signals, "_again", again.append)
+    monkeypatch.setattr(command_signals, "_RAISED", [])          # this process's next commands unaffected
 
     class Cached:
         def __del__(self):
@@ -149,3 +151,24 @@ def test_a_signal_in_a_finalizer_is_raised_again_after_it(monkeypatch):
         monkeypatch.setattr(module, name, lambda *a: None)      # this process's handlers and caches kept
     with pytest.raises(command_signals.Terminated):      # out of the finalizer: the usual unwinding
         command_signals._on_signal(signal.SIGTERM, sys._getframe())
+
+
+def test_a_signal_whose_exception_a_library_drops_still_ends_the_command(monkeypatch):
+    """Something that catches and drops the command's exception does not keep it going: the
+    frame loop raises it again between frames (raise_again), and a command that finished anyway
+    ends with the signal's status (__main__.py); the next command starts clean."""
+    from clshade.commands import signals as command_signals
+    from clshade.opencl import caches, probe
+    monkeypatch.setattr(command_signals, "_RAISED", [])
+    for module, name in ((signal, "signal"), (caches, "interrupted"), (probe, "stop_children")):
+        monkeypatch.setattr(module, name, lambda *a: None)
+    try:
+        command_signals._on_signal(signal.SIGTERM, sys._getframe())
+    except BaseException:  # noqa: BLE001  what such a library does
+        pass
+    assert command_signals.raised() == signal.SIGTERM
+    with pytest.raises(command_signals.Terminated):
+        command_signals.raise_again()
+    command_signals.command_starts()
+    command_signals.raise_again()                               # nothing: a new command
+    assert command_signals.raised() == 0
