@@ -330,9 +330,10 @@ STAGE_DEFINES = {
     "aov": ("CLS_DOUBLE", "PROJECTION"),
 }
 
-# Defines of the frame rather than the scene, read by these stages only (the light and fog
-# stages, which take every other define, are not rebuilt for another sample count).
-FRAME_DEFINES = {"SAMPLES": ("setup", "raster", "shade"), "BLEND": ("setup", "raster", "shade")}
+# Defines of the frame rather than the scene, read by these stages only (the fog stage, which
+# takes every other define, is not rebuilt for another sample count). The lighting stage takes
+# them with the shading stage, with which it is built as one program (programs.py PROGRAMS).
+FRAME_DEFINES = {"SAMPLES": ("setup", "raster", "light", "shade"), "BLEND": ("setup", "raster", "light", "shade")}
 
 
 # The stages that compute colours flush denormal floats to zero (docs/NOTES.md): a term

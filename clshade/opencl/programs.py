@@ -11,6 +11,7 @@ that cache), and clshade keeps none either: asking PoCL for a program's binary
 (clGetProgramInfo) compiles every kernel's generic work-group function into it, 4 s more for
 the fog demo's first build (2.3 s from source, 6.2 s with the binaries kept), to save what
 PoCL's own cache already saves. ``Kernels.compile_s`` adds up the time spent building. A stage
+is one program, but for the lighting and the shading, which are one (``PROGRAMS``). A program
 goes to the compiler with its headers inlined (``#line`` keeps the messages' files and lines), so no
 build option names where cl/ sits: a checkout or install elsewhere reuses those caches.
 
@@ -72,11 +73,29 @@ def kernel_digest() -> str:
     return h.hexdigest()[:16]
 
 
+# Stages built as one program, each still its own .cl file: every build on PoCL costs about
+# 0.2 s whatever it holds (a one-line kernel takes 0.19 s), and the vertex and face lighting
+# are built exactly when the shading stage is (their options are the same: features.py
+# FRAME_DEFINES). Measured on the fog corridor's Gouraud build: light 0.53 s and shade 0.45 s
+# apart, 0.66 s together. light.cl's kernels are built only for the modes present, so a Phong
+# scene's program has the shading stage's kernels alone.
+PROGRAMS = {"light": ("light", "shade"), "shade": ("light", "shade")}
+
+
+def program_files(stage: str) -> tuple:
+    """The stages whose .cl files make up ``stage``'s program."""
+    return PROGRAMS.get(stage, (stage,))
+
+
 def source(stage: str) -> tuple[str, str]:
-    """(source text with its headers, digest of the kernel sources), the program cache's key."""
-    if stage not in _SOURCES:
-        _SOURCES[stage] = (_with_headers(f"{stage}.cl", set()) + "\n", kernel_digest())
-    return _SOURCES[stage]
+    """(source text of ``stage``'s program with its headers, digest of the kernel sources), the
+    program cache's key."""
+    files = program_files(stage)
+    if files not in _SOURCES:
+        seen: set = set()                          # a header shared by the files goes in once
+        text = "\n".join(f'#line 1 "{f}.cl"\n' + _with_headers(f"{f}.cl", seen) for f in files)
+        _SOURCES[files] = (text + "\n", kernel_digest())
+    return _SOURCES[files]
 
 
 def device_label(device: cl.Device) -> str:
@@ -130,7 +149,7 @@ class Programs:
     def program(self, stage: str, options: tuple) -> cl.Program:
         text, digest = source(stage)
         options = tuple(options) + device_options(self.device)
-        key = (stage, digest, options, self.device.int_ptr, self.context.int_ptr)
+        key = (program_files(stage), digest, options, self.device.int_ptr, self.context.int_ptr)
         prog = Programs._built.get(key)
         if prog is None:
             t0 = time.perf_counter()

@@ -101,7 +101,9 @@ def test_one_sample_compiles_no_sample_loop(renderer):
                    for o in stage_options(one, stage))
     for stage in ("setup", "raster", "shade"):                # the stages that loop over the samples
         assert "-DSAMPLES=4" in stage_options(four, stage)
-    for stage in ("light", "fog", "cutout", "bin", "transform"):   # the others build as for one sample
+    # and the lighting, built in one program with the shading (programs.py PROGRAMS)
+    assert stage_options(four, "light") == stage_options(four, "shade")
+    for stage in ("fog", "cutout", "bin", "transform"):       # the others build as for one sample
         assert stage_options(four, stage) == stage_options(one, stage)
 
 

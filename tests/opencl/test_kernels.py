@@ -34,6 +34,26 @@ def test_a_stage_source_is_the_same_wherever_the_kernels_are(kernels_at):
     assert a[0].count("#define CLSHADE_LANES_H") == 1        # each header once
 
 
+def test_the_stages_of_one_program_share_their_build(renderer):
+    """The lighting and shading stages are one program (programs.PROGRAMS): the same options
+    in every build, generic, several samples and blending included, so one build serves both."""
+    from clshade.opencl.features import features_of, stage_options
+    from clshade.scene import ShadingMode
+    from clshade.scene.generate import sphere_scene
+    from clshade.scene import Light, LightType
+    scene = sphere_scene([Light(LightType.DIRECTIONAL)], size=(32, 24), rings=6).with_shading(ShadingMode.GOURAUD)
+    for fs in (features_of(scene), features_of(scene, specialize=False),
+               features_of(scene.with_settings(samples=4))):
+        for stage, files in kernels.PROGRAMS.items():
+            assert {stage_options(fs, f) for f in files} == {stage_options(fs, stage)}
+    ds = renderer._upload(scene, features_of(scene), renderer.lanes())
+    options = ds.options["shade"]
+    assert ds.options["light"] == options
+    ps = kernels.Programs(renderer.context, renderer.device)
+    assert ps.program("light", options) is ps.program("shade", options)
+    assert {"light_vertices", "shade"} <= set(ps.program("shade", options).kernel_names.split(";"))
+
+
 def test_a_build_names_no_path(renderer, kernels_at, monkeypatch):
     d = kernels_at("c")
     seen = []
