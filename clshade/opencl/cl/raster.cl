@@ -110,9 +110,9 @@ INLINE void draw_tile(global const SetupTri *large, global const int *tile_start
                 uintv kh = AS(uint, key) & 0x7fffffffu;               /* the word's high half */
                 int at = (y - ty) * (TILE / LANES) + c;
                 uintv h = hi.v[at], l = lo.v[at];
-                intv wins = in & (key >= key_min) & (kh > h | (kh == h & id > l));   /* the larger word */
+                intv wins = in & (key >= key_min) & ((kh > h) | ((kh == h) & (id > l)));   /* the larger word */
 #if PEEL
-                wins &= kh < below_hi.v[at] | (kh == below_hi.v[at] & id < below_lo.v[at]);
+                wins &= (kh < below_hi.v[at]) | ((kh == below_hi.v[at]) & (id < below_lo.v[at]));
 #endif
                 hi.v[at] = SELECT(h, kh, wins);
                 lo.v[at] = SELECT(l, (uintv)(id), wins);
