@@ -225,8 +225,14 @@ def _histogram(path: str, rgba: np.ndarray) -> np.ndarray:
                 return hist
         except (OSError, ValueError):
             pass
-    flat = rgba.reshape(-1, 4)
-    hist = np.stack([np.bincount(flat[:, ch], minlength=256) for ch in range(4)]).astype(np.int64)
+    # two channels a count: the texels' (R, G) and (B, A) byte pairs as little-endian 16-bit
+    # codes (low byte first), one bincount of 65536 each, summed over the other channel (a
+    # bincount casts its input to 64-bit integers: two such casts of the image, not four)
+    pairs = np.ascontiguousarray(rgba).view(np.dtype("<u2")).reshape(-1, 2)
+    hist = np.empty((4, 256), np.int64)
+    for k in range(2):
+        joint = np.bincount(pairs[:, k], minlength=65536).reshape(256, 256)    # [high byte, low byte]
+        hist[2 * k], hist[2 * k + 1] = joint.sum(axis=0), joint.sum(axis=1)
     if digest is not None:
         _keep(file, hist)
     return hist

@@ -262,3 +262,14 @@ def test_mip_chains_built_side_by_side_are_the_ones_built_alone(tmp_path, monkey
         kept = images.mip_levels(path, rgba, decode)
         alone = [rgba[::-1]] + mip_chain(rgba[::-1], decode)[1:]
         assert len(kept) == len(alone) and all(np.array_equal(a, b) for a, b in zip(kept, alone))
+
+
+def test_the_histograms_of_the_mean_colours_count_each_channel():
+    """images._histogram counts the channels two at a time (their byte pairs as 16-bit codes):
+    the counts of one bincount per channel, on an odd-sized image."""
+    from clshade.usd import images
+    rgba = np.random.default_rng(3).integers(0, 256, (37, 51, 4), dtype=np.uint8)
+    rgba[0, :, 2] = 255                                   # a code only one channel has much of
+    want = np.stack([np.bincount(rgba[..., ch].ravel(), minlength=256) for ch in range(4)])
+    got = images._histogram("<no file>", rgba)
+    assert got.dtype == np.int64 and np.array_equal(got, want)
