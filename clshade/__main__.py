@@ -40,12 +40,10 @@ def run() -> None:
     try:
         code = main()
     except (KeyboardInterrupt, signals.Terminated) as e:     # one that came as the command returned
-        signum = e.signum if isinstance(e, signals.Terminated) else signal.SIGINT
-        print(signals.line(signum), file=sys.stderr)
-        code = 128 + signum
+        code = signals.ended(e)
     finally:
-        # the command is over: a signal from here on waits, so that the exit handlers finish
-        # what they write (and the files are whole already)
+        # the command is over (its files whole): a signal from here on is let pass, so that no
+        # exit handler is cut short
         signals.after_command()
     if code == 0 and signals.raised():          # its exception dropped after the last frame began
         print(signals.line(signals.raised()), file=sys.stderr)

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 from .options import Options, _resolution, add_device_option, add_scene_options, load_scene
-from .signals import SIGNAL_LINES, Terminated, _on_signal, command_starts, line as signal_line
+from .signals import SIGNAL_LINES, Terminated, _on_signal, command_starts, ended as signal_ended
 from ..errors import SceneError
 from ..output import check_output, save_image, write_atomic
 from ..scene import SceneBuffers
@@ -323,9 +323,7 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except (KeyboardInterrupt, Terminated) as e:
-        signum = e.signum if isinstance(e, Terminated) else signal.SIGINT
-        print(signal_line(signum), file=sys.stderr)
-        return 128 + signum
+        return signal_ended(e)
     except MemoryError:
         print("clshade: out of memory: the scene needs more than this machine has (see CLSHADE_MEMORY_GB "
               "in docs/cli.md)", file=sys.stderr)

@@ -106,3 +106,12 @@ def line(signum: int) -> str:
     import signal
     return (f"clshade: {SIGNAL_LINES[signal.Signals(signum).name]} (the files finished so far are kept whole; "
             "nothing partial is left)")
+
+
+def ended(e: BaseException) -> int:
+    """A command ended by a signal's exception (KeyboardInterrupt or Terminated): its one line
+    said, and its exit status (128 + the signal's number)."""
+    import signal
+    signum = e.signum if isinstance(e, Terminated) else signal.SIGINT
+    print(line(signum), file=sys.stderr)
+    return 128 + signum

@@ -79,7 +79,8 @@ def kernel_digest() -> str:
 # FRAME_DEFINES). Measured on the fog corridor's Gouraud build: light 0.53 s and shade 0.45 s
 # apart, 0.66 s together. light.cl's kernels are built only for the modes present, so a Phong
 # scene's program has the shading stage's kernels alone.
-PROGRAMS = {"light": ("light", "shade"), "shade": ("light", "shade")}
+LIGHT_AND_SHADE = ("light", "shade")
+PROGRAMS = dict.fromkeys(LIGHT_AND_SHADE, LIGHT_AND_SHADE)     # stage -> its program's files
 
 
 def program_files(stage: str) -> tuple:

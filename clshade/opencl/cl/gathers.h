@@ -62,34 +62,29 @@ INLINE vec3v gather3_rows(global const real *p, intv idx, int stride, int offset
 #endif
 }
 
-/* lane k's p[idx_k] as components (the clip-space corners of texture.h st_frame) */
-INLINE void gather_float4(global const float4 *p, intv idx, floatv *x, floatv *y, floatv *z, floatv *w)
-{
+/* lane k's p[idx_k] as components: gather_float4 (the clip-space corners of texture.h
+ * st_frame) and gather_int4 (the window records of setup.cl: raster.h window_vertices) */
 #if LANES >= 4
-#define ROW(k) p[LANE(idx, k)]
-    TRANSPOSE_ROWS(float8, float16, floatv, ROW, *x, *y, *z, *w)
-#undef ROW
-#else
-#define ROW_LANE(k) { float4 q = p[LANE(idx, k)]; LANE(*x, k) = q.x; LANE(*y, k) = q.y; LANE(*z, k) = q.z; \
-                      LANE(*w, k) = q.w; }
-    EACH_LANE(ROW_LANE)
-#undef ROW_LANE
-#endif
+#define DEF_GATHER4(T)                                                                            \
+INLINE void gather_##T##4(global const T##4 *p, intv idx, T##v *x, T##v *y, T##v *z, T##v *w)      \
+{                                                                                                 \
+    TRANSPOSE_ROWS(T##8, T##16, T##v, ROW, *x, *y, *z, *w)                                        \
 }
-/* lane k's p[idx_k] as components (the window records of setup.cl: raster.h window_vertices) */
-INLINE void gather_int4(global const int4 *p, intv idx, intv *x, intv *y, intv *z, intv *w)
-{
-#if LANES >= 4
 #define ROW(k) p[LANE(idx, k)]
-    TRANSPOSE_ROWS(int8, int16, intv, ROW, *x, *y, *z, *w)
-#undef ROW
 #else
-#define ROW_LANE(k) { int4 q = p[LANE(idx, k)]; LANE(*x, k) = q.x; LANE(*y, k) = q.y; LANE(*z, k) = q.z; \
-                      LANE(*w, k) = q.w; }
-    EACH_LANE(ROW_LANE)
-#undef ROW_LANE
-#endif
+#define DEF_GATHER4(T)                                                                            \
+INLINE void gather_##T##4(global const T##4 *p, intv idx, T##v *x, T##v *y, T##v *z, T##v *w)      \
+{                                                                                                 \
+    EACH_LANE(ROW_LANE)                                                                           \
 }
+#define ROW_LANE(k) { LANE(*x, k) = p[LANE(idx, k)].x; LANE(*y, k) = p[LANE(idx, k)].y; \
+                      LANE(*z, k) = p[LANE(idx, k)].z; LANE(*w, k) = p[LANE(idx, k)].w; }
+#endif
+DEF_GATHER4(float)
+DEF_GATHER4(int)
+#undef DEF_GATHER4
+#undef ROW
+#undef ROW_LANE
 INLINE intv gather_int(global const int *p, intv idx, int stride, int offset)
 {
     intv out;

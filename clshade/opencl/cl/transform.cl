@@ -37,17 +37,10 @@ kernel void transform(global const real *pos, global float4 *clip, global int4 *
     intv X, Y, key_bits, outcode;
     window_vertices(cx, cy, cz, cw, width, height, PROJECTION, &X, &Y, &key_bits, &outcode);
 #define STORE_LANE(k)                                                                                \
-    window[first + 0x##k] = (int4)(LANE(X, k), LANE(Y, k), LANE(key_bits, k), LANE(outcode, k));     \
-    if (KEEP_CLIP) clip[first + 0x##k] = (float4)(LANE(cx, k), LANE(cy, k), LANE(cz, k), LANE(cw, k));
-    if (first + LANES <= nv) {                  /* every lane: straight stores */
-        EACH_LANE(STORE_LANE)
-    } else {
-        intv_lanes xl = {X}, yl = {Y}, kl = {key_bits}, ol = {outcode};
-        union { floatv v; float s[LANES]; } al = {cx}, bl = {cy}, cl = {cz}, dl = {cw};
-        for (int k = 0; first + k < nv; ++k) {
-            window[first + k] = (int4)(xl.s[k], yl.s[k], kl.s[k], ol.s[k]);
-            if (KEEP_CLIP) clip[first + k] = (float4)(al.s[k], bl.s[k], cl.s[k], dl.s[k]);
-        }
+    if (first + 0x##k < nv) {                                                                        \
+        window[first + 0x##k] = (int4)(LANE(X, k), LANE(Y, k), LANE(key_bits, k), LANE(outcode, k)); \
+        if (KEEP_CLIP) clip[first + 0x##k] = (float4)(LANE(cx, k), LANE(cy, k), LANE(cz, k), LANE(cw, k)); \
     }
+    EACH_LANE(STORE_LANE)
 #undef STORE_LANE
 }
