@@ -22,6 +22,15 @@ def saturate(a: np.ndarray, real) -> np.ndarray:
     return np.clip(a, -big, big).astype(real)
 
 
+def normal_exponent(e: np.ndarray, real) -> np.ndarray:
+    """Exponents (shininess, spot exponents) with a positive value under the smallest normal
+    number raised to it: the colour stages flush denormals to zero (docs/NOTES.md), and an
+    exponent is not a term that adds nothing when flushed, it turns 0^e = 0 into 0^0 = 1. Every
+    power of a positive base is 1 at either exponent, as it is at the value given."""
+    tiny = float(np.finfo(real).tiny)
+    return np.where((e > 0) & (e < tiny), tiny, e)
+
+
 def pack_materials(scene: SceneBuffers, real) -> np.ndarray:
     """Materials as MaterialRecord rows."""
     R = MaterialRecord
@@ -30,7 +39,7 @@ def pack_materials(scene: SceneBuffers, real) -> np.ndarray:
     m[:, R.DIFFUSE:R.DIFFUSE + 3] = scene.mat_diffuse
     m[:, R.SPECULAR:R.SPECULAR + 3] = scene.mat_specular
     m[:, R.EMISSIVE:R.EMISSIVE + 3] = scene.mat_emissive
-    m[:, R.SHININESS] = scene.mat_shininess
+    m[:, R.SHININESS] = normal_exponent(scene.mat_shininess, real)
     m[:, R.VERTEX_COLOR] = scene.mat_vertex_color
     m[:, R.OPACITY] = scene.opacity()
     return saturate(m, real)
@@ -52,7 +61,7 @@ def pack_lights(scene: SceneBuffers, real) -> np.ndarray:
         L[:n, R.ATTENUATION:R.ATTENUATION + 3] = scene.light_attenuation
         half = np.radians(scene.light_spot_cutoff.astype(np.float64)) / 2
         L[:n, R.SPOT_TMAX] = 2 * np.sin(half) ** 2          # 1 - cos(cutoff), without cancellation
-        L[:n, R.SPOT_EXPONENT] = scene.light_spot_exponent
+        L[:n, R.SPOT_EXPONENT] = normal_exponent(scene.light_spot_exponent, real)
         L[:n, R.RANGE2] = light_ranges(scene) ** 2
     return saturate(L, real)
 

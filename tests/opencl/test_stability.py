@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from clshade.scene import Light, LightType, Material, Settings
+from clshade.scene import Light, LightType, Material, Settings, ShadingMode
 
 from conftest import kernel_vs_reference, quad_scene, sphere_scene
 
@@ -82,3 +82,16 @@ def test_near_1e_minus_4_far_1e7(renderer):
 def test_grazing_light(renderer):
     light = Light(LightType.DIRECTIONAL, direction=(1, 0, -1e-6), specular=(1, 1, 1))
     check(renderer, quad_scene([light], Material(specular=(1, 1, 1), shininess=50)))
+
+
+@pytest.mark.parametrize("shading", list(ShadingMode))
+@pytest.mark.parametrize("specialize", [True, False])
+def test_a_shininess_below_the_smallest_normal_float_is_not_zero(renderer, shading, specialize):
+    """A shininess of 1.4e-40 (a denormal float) is a positive exponent: where n . h <= 0 the
+    highlight is 0 (0^s), not the 1 of a shininess of 0, although the colour stages flush
+    denormals (opencl/pack.py normal_exponent). Found by the random scenes' property test."""
+    light = Light(LightType.DIRECTIONAL, direction=(0, 0, 1), diffuse=(0, 0, 0), specular=(1, 0, 0))
+    mat = Material(ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(1, 0, 0), shininess=1.35567e-40)
+    scene = quad_scene([light], mat, size=(48, 36), settings=Settings(48, 36), shading=shading)
+    k, r, _ = kernel_vs_reference(renderer, scene, specialize=specialize)
+    assert r.max() == 0 and np.abs(k - r).max() <= STEP
