@@ -1,13 +1,16 @@
 """Time to the first image (issue 32): the README's first render, `clshade render
-scenes_usd/three_shadings.usda -o three_shadings.png`, on a fresh machine and again warm.
+scenes_usd/three_shadings.usda -o three_shadings.png`, on a fresh machine and again warm; then
+each of NEW_SCENES, whose feature sets are new to the caches (the probe answered, their
+programs never built): what a user waits for on a scene unlike those rendered before.
 
     python benchmarks/bench_first_image.py [--runs 2]
 
 "Fresh" is a new process with CLSHADE_CACHE_DIR, POCL_CACHE_DIR and HOME set to empty
 temporary folders: no probe answer, no PoCL build. The wall time of the command is split into
 the probe (the children's seconds, from the probe's record), compile, load, frame and write (the
-render's --timings), and the rest (Python's imports, the device's start, the upload). Prints a
-table; asserts nothing.
+render's --timings; compile includes the code PoCL generates at each kernel's first launch),
+and the rest (Python's imports, the device's start, the upload). Prints a table; asserts
+nothing.
 """
 
 from __future__ import annotations
@@ -23,12 +26,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "scenes_usd" / "three_shadings.usda"
+NEW_SCENES = ("fog_corridor.usda", "spotlight.usda", "textured.usda")
 
 
-def one(env: dict, folder: Path, name: str) -> dict:
+def one(env: dict, folder: Path, name: str, scene: Path = SCENE) -> dict:
     out, timings = folder / f"{name}.png", folder / f"{name}.json"
     t = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "clshade", "render", str(SCENE), "-o", str(out), "--timings",
+    done = subprocess.run([sys.executable, "-m", "clshade", "render", str(scene), "-o", str(out), "--timings",
                            str(timings), "-q"], env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t
     if done.returncode:
@@ -60,8 +64,9 @@ def main():
             env = dict(os.environ, CLSHADE_CACHE_DIR=str(tmp / "clshade"), POCL_CACHE_DIR=str(tmp / "pocl"),
                        HOME=str(tmp / "home"), PYTHONPATH=str(ROOT))
             env.pop("XDG_CACHE_HOME", None)
-            for name in ("cold", "warm"):
-                r = one(env, tmp, name)
+            runs = [("cold", SCENE), ("warm", SCENE)] + [(n, ROOT / "scenes_usd" / n) for n in NEW_SCENES]
+            for name, scene in runs:
+                r = one(env, tmp, name.split(".")[0], scene)
                 print(f"| {name} {k + 1} | {r['wall']:.2f} | {r['probe']:.2f} | {r['compile']:.2f} | {r['load']:.3f} "
                       f"| {r['frame'] * 1e3:.1f} ms | {r['write']:.3f} | {r['rest']:.2f} |")
 

@@ -321,8 +321,7 @@ GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED", "CUTOUT")
 STAGE_DEFINES = {
     "transform": ("CLS_DOUBLE", "PROJECTION", "HAS_TEXTURES", "CUTOUT"),   # the last two: KEEP_CLIP
     "clear": (),
-    "setup": GEOMETRY_DEFINES + ("HAS_GOURAUD", "HAS_FLAT",      # which used-marks it writes
-                                 "CLUSTER_CULL", "BLEND", "SAMPLES"),
+    "setup": GEOMETRY_DEFINES + ("CLUSTER_CULL", "BLEND", "SAMPLES"),
     "bin": ("TILE",),
     "raster": ("TILE", "CLS_DOUBLE", "PROJECTION", "CUTOUT", "BLEND", "SAMPLES"),
     "light_tiles": ("TILE", "CLS_DOUBLE", "MASK_WORDS"),

@@ -37,7 +37,8 @@ class Frame:
     frame_s: float                          # best of the repeated frames
     frame_median_s: float
     frame_times: list
-    compile_s: float
+    compile_s: float                        # building the programs, and their code generated at the first
+                                            # launch (the warm-up frame's excess over a timed frame)
     upload_s: float
     stages: dict                            # stage -> seconds, from one frame waited on per stage
     features: FeatureSet
@@ -146,13 +147,15 @@ class Renderer:
         # frames needed carries over (a frame that needs more runs again, _frame)
         key = (fs, lanes, ds.width, ds.height, ds.nt)
         state = self._states.get(key)
+        warm_s = 0.0
         if state is None:
             state = FrameState()
+            t, built = time.perf_counter(), self.programs.compile_s
             self._warm(fs, ds, state)              # builds every program before timing
+            warm_s = time.perf_counter() - t - (self.programs.compile_s - built)
             while len(self._states) >= STATES_KEPT:
                 self._states.pop(next(iter(self._states)))     # the oldest
             self._states[key] = state
-        compile_s = self.programs.compile_s - compile0
 
         # timed frames run the stages back to back and wait once, for the image; the stage
         # times come from markers between the stages (OpenCL profiling), read afterwards
@@ -166,6 +169,9 @@ class Renderer:
                 best = (total, out)
         image, markers, stats, vis, color = best[1]
         image = image.copy()            # every frame renders the same image into one host array
+        # PoCL generates a kernel's code at its first launch (its work-group function, 0.1-1 s a
+        # kernel), in the warm-up frame: what that frame took beyond a timed one is compiling
+        compile_s = self.programs.compile_s - compile0 + max(0.0, warm_s - best[0])
         frame = Frame(image=image, frame_s=best[0], frame_median_s=statistics.median(times),
                       frame_times=times, compile_s=compile_s, upload_s=upload_s,
                       stages=stage_times(markers), features=fs, stats=stats)

@@ -155,9 +155,9 @@ def mip_chain(rgba8: np.ndarray, decode: bool) -> list:
     before down to 1 x 1, averaged in linear light where ``decode``; uint8 each."""
     levels = [np.ascontiguousarray(rgba8, np.uint8)]
     lut = decode_lut().astype(np.float32)                  # each code's value (float32 suffices
-    lin = np.empty(rgba8.shape, np.float32)                # for 8-bit levels)
-    lin[..., :3] = lut[256:][rgba8[..., :3]] if decode else lut[:256][rgba8[..., :3]]   # uint8 codes index it
-    lin[..., 3] = lut[rgba8[..., 3]]
+    raw = lut[:256]                                        # for 8-bit levels)
+    lin = np.take(lut[256:] if decode else raw, levels[0])   # uint8 codes index it, the whole image
+    lin[..., 3] = np.take(raw, levels[0][..., 3])            # in one pass (half the time of [..., :3])
     while lin.shape[0] > 1 or lin.shape[1] > 1:
         lin = _halve(_halve(lin, 0), 1)
         enc = lin.copy()
@@ -225,8 +225,11 @@ class TextureBuilder:
             raise ValueError("textures of more than 2^31 texels in all")
         levels = np.array([[f, lv.shape[1], lv.shape[0], 0] for f, lv in zip(first, self.level_arrays)],
                           np.int32).reshape(-1, 4)
-        texels = (np.concatenate([lv.reshape(-1, 4) for lv in self.level_arrays]) if self.level_arrays
-                  else np.zeros((0, 4), np.uint8))
+        # each level copied once, into its place (a level 0 with its rows reversed is a view:
+        # reshaped for a concatenate it was copied twice; 512 MiB of texels took 0.45 s)
+        texels = np.empty((sum(sizes), 4), np.uint8)
+        for f, n, lv in zip(first, sizes, self.level_arrays):
+            texels[f:f + n].reshape(lv.shape)[...] = lv
         texels.flags.writeable = False          # the frames of a range share them on the device (upload.py)
         bindings = np.array(self.rows, np.float64).reshape(-1, BindingRecord.STRIDE)
         return Textures(texels, levels, bindings, np.asarray(mat_slots, np.int32).reshape(-1, NUM_SLOTS),

@@ -29,7 +29,7 @@ CACHE_BYTES = 2 << 30                             # decoded images and mip chain
 _cache: OrderedDict = OrderedDict()               # key -> (value, bytes), least recently used first
 
 
-_LOCK = threading.Lock()                          # the cache's bookkeeping, from build_levels' threads
+_LOCK = threading.Lock()                          # the cache's bookkeeping, from LevelBuilder's threads
 
 
 def _cached(key, make, nbytes):
@@ -132,22 +132,47 @@ def _levels_key(path: str, decode: bool) -> tuple:
     return ("levels", path, _stamp(path), decode)
 
 
-def build_levels(images: list) -> None:
-    """The mip chains of several images, (path, rgba8, decode) each, built side by side, a thread
-    per core (numpy's array work releases the GIL: the OpenChessSet's 24 chains, cold, 3.7 s in
-    one thread), into the cache that mip_levels then reads. Nothing is said here: a chain that
-    fails is built again, and fails, where mip_levels asks for it."""
-    todo = [item for (p, d), item in {(p, d): (p, rgba, d) for p, rgba, d in images}.items()
-            if _levels_key(p, d) not in _cache]          # (a range's later frames: every chain kept)
-    workers = min(len(todo), os.cpu_count() or 1, 8)
-    if workers < 2:
-        return
+class LevelBuilder:
+    """The mip chains of a load's textures, built side by side in the background, a thread per
+    core (numpy's array work releases the GIL), from when each textured material is met
+    (``start``, materials.py) until the textures are assembled (``finish``, texture_slots.py):
+    the chains of the first materials build while the later ones and the meshes are read. The
+    OpenChessSet's 24 chains, cold, take 3.7 s in one thread. Nothing is said here: a chain that
+    fails is built again, and fails, where mip_levels asks for it. As a context manager (the
+    load), leaving cancels the chains not begun."""
 
-    def build(item):
-        with contextlib.suppress(Exception):
-            mip_levels(*item)
-    with ThreadPoolExecutor(workers, thread_name_prefix="clshade-mips") as pool:
-        list(pool.map(build, todo))
+    def __init__(self):
+        self._pool: ThreadPoolExecutor | None = None
+        self._started: set = set()
+
+    def start(self, path: str, rgba8: np.ndarray, decode: bool) -> None:
+        key = _levels_key(path, decode)
+        if key in self._started or key in _cache:           # (a range's later frames: every chain kept)
+            return
+        self._started.add(key)
+        if self._pool is None:
+            workers = min(os.cpu_count() or 1, 8)
+            if workers < 2:
+                return                                      # one core: each built where it is asked for
+            self._pool = ThreadPoolExecutor(workers, thread_name_prefix="clshade-mips")
+        self._pool.submit(_quietly_built, path, rgba8, decode)
+
+    def finish(self, cancel: bool = False) -> None:
+        """Wait for the chains started (``cancel``: only for those begun)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=cancel)
+            self._pool = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.finish(cancel=True)
+
+
+def _quietly_built(path: str, rgba8: np.ndarray, decode: bool) -> None:
+    with contextlib.suppress(Exception):
+        mip_levels(path, rgba8, decode)
 
 
 _DIGESTS: dict = {}                                  # resolved path -> digest of the file's bytes

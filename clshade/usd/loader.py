@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import os
@@ -18,6 +19,7 @@ from .camera import RECORD_APERTURE, aperture_aspect, clip_planes, default_camer
 from .lights import read_lights
 from .materials import Materials
 from .texture_slots import build_textures
+from .images import LevelBuilder
 from .instancer import instances
 from .mesh import flatten, read_polys
 from .world import MeshOut
@@ -61,44 +63,45 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
         rd.summary(f"USD composition warnings: {len(composition)}, the first: {first[:200]}")
     rs = render_settings_prim(stage, render_settings, path)
     settings = read_settings(rd, rs, resolution)
-    mats = Materials(rd, fallback_material, cache)
-    out = MeshOut(path)
-    cameras = []
-    walk = Walk(rd, mats, settings.shading, out, set(purposes), cache)
-    walk.subtree(stage.GetPseudoRoot(), None, None, cameras)
-    walk.progress.close()
-    clock.lap("read meshes and materials")
-    geometry = out.finish()
-    clock.lap("place in world space")
-    positions = geometry["positions"]
-    cam_prim = _camera_prim(rd, stage, rs, cameras, camera)
-    settings, camera = _view(rd, stage, settings, cam_prim, positions, image_width, framing, framed, conform)
-    if cam_prim is not None:
-        geometry = clip_geometry(geometry, clip_planes(rd, cam_prim))   # the camera's clippingPlanes
-        if not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
-            settings = dataclasses.replace(settings, exposure=float(rd.value(cam_prim, "exposure", 0.0)))
+    with _level_builder(cache) as levels:
+        mats = Materials(rd, fallback_material, cache, levels)
+        out = MeshOut(path)
+        cameras = []
+        walk = Walk(rd, mats, settings.shading, out, set(purposes), cache)
+        walk.subtree(stage.GetPseudoRoot(), None, None, cameras)
+        walk.progress.close()
+        clock.lap("read meshes and materials")
+        geometry = out.finish()
+        clock.lap("place in world space")
+        positions = geometry["positions"]
+        cam_prim = _camera_prim(rd, stage, rs, cameras, camera)
+        settings, camera = _view(rd, stage, settings, cam_prim, positions, image_width, framing, framed, conform)
+        if cam_prim is not None:
+            geometry = clip_geometry(geometry, clip_planes(rd, cam_prim))   # the camera's clippingPlanes
+            if not (rs is not None and rs.GetAttribute("clshade:exposure").HasAuthoredValue()):
+                settings = dataclasses.replace(settings, exposure=float(rd.value(cam_prim, "exposure", 0.0)))
 
-    lights, global_ambient, domes = read_lights(rd, stage, settings.global_ambient, cache)
-    clock.lap("camera and lights")
-    if camera_light == "on" or (camera_light == "auto" and not lights and not _has_dome(stage, rd)):
-        lights.append(camera_light_at(camera, RECORD_AMBIENT if camera_light == "on" else 0.0))
-        if camera_light == "on":
-            global_ambient = tuple(float(x) + RECORD_AMBIENT for x in global_ambient)
-    lights.sort(key=lambda light: int(light.type))
-    settings = dataclasses.replace(settings, global_ambient=global_ambient)
-    materials = mats.materials or [mats.fallback]
+        lights, global_ambient, domes = read_lights(rd, stage, settings.global_ambient, cache)
+        clock.lap("camera and lights")
+        if camera_light == "on" or (camera_light == "auto" and not lights and not _has_dome(stage, rd)):
+            lights.append(camera_light_at(camera, RECORD_AMBIENT if camera_light == "on" else 0.0))
+            if camera_light == "on":
+                global_ambient = tuple(float(x) + RECORD_AMBIENT for x in global_ambient)
+        lights.sort(key=lambda light: int(light.type))
+        settings = dataclasses.replace(settings, global_ambient=global_ambient)
+        materials = mats.materials or [mats.fallback]
 
-    diagnostics = [" ".join(d.commentary.split()) for d in collector.TakeUncoalescedDiagnostics()]
-    del collector
-    diagnostics = _without_mtlx_notes(diagnostics)
-    if diagnostics:
-        rd.summary(f"USD warnings while reading: {len(diagnostics)}, the first: {diagnostics[0][:200]}")
-    if not any(m.vertex_color for m in materials):
-        geometry["colors"] = np.zeros((0, 3), np.float32)
-    if mats.cut:
-        geometry = _without_materials(geometry, mats.cut)
-    textures = kept_textures(cache, rd, mats.slots, len(materials),
-                             lambda: build_textures(rd, mats.slots, len(materials), mats.prims))
+        diagnostics = [" ".join(d.commentary.split()) for d in collector.TakeUncoalescedDiagnostics()]
+        del collector
+        diagnostics = _without_mtlx_notes(diagnostics)
+        if diagnostics:
+            rd.summary(f"USD warnings while reading: {len(diagnostics)}, the first: {diagnostics[0][:200]}")
+        if not any(m.vertex_color for m in materials):
+            geometry["colors"] = np.zeros((0, 3), np.float32)
+        if mats.cut:
+            geometry = _without_materials(geometry, mats.cut)
+        textures = kept_textures(cache, rd, mats.slots, len(materials),
+                                 lambda: build_textures(rd, mats.slots, len(materials), mats.prims, levels))
     clock.lap("textures: decode, mip chains, texels")
     for m, (prim, name) in mats.missing_st.items():
         if textures is not None and textures.mat_slots[m].max() >= 0:
@@ -113,6 +116,13 @@ def load(path: str, *, time=None, camera: str | None = None, resolution=None, im
         warnings=tuple(rd.warnings), textures=textures, domes=domes, inputs=_inputs(stage, rd),
         load_seconds=clock.laps,
     )
+
+
+def _level_builder(cache):
+    """What builds the load's mip chains in the background (images.LevelBuilder); nothing for a
+    range's later frame, which reuses the textures its first frame built."""
+    reuses = cache is not None and cache.keep_meshes and cache.textures
+    return contextlib.nullcontext() if reuses else LevelBuilder()
 
 
 def _inputs(stage, rd: Reader) -> tuple:

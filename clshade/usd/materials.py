@@ -20,7 +20,7 @@ from .images import image_mean
 from .mtlx import NODE_DEFS, SHADERS, MtlxMaterials, mx_surface
 from .reader import Reader, kind_of
 from .sources import Constant, OtherNode, PrimvarSource, TextureSource, resolve
-from .texture_slots import preview_slots
+from .texture_slots import preview_slots, start_chains
 
 DEFAULT_MATERIAL = Material(name="default")       # OpenGL's
 PREVIEW_DIFFUSE = (0.18, 0.18, 0.18)              # UsdPreviewSurface's fallback diffuseColor
@@ -189,8 +189,9 @@ class Materials:
     """Deduplicated Materials; index 0.. in order of first use. ``primvar[i]`` says where a
     material whose colours come from a primvar finds them."""
 
-    def __init__(self, rd, fallback: Material | None = None, cache=None):
+    def __init__(self, rd, fallback: Material | None = None, cache=None, levels=None):
         self.rd, self.materials, self.index, self.keys = rd, [], {}, []
+        self.levels = levels             # an images.LevelBuilder: textured materials start their mip chains
         self.cache = cache               # a range's usd/cache.py RangeCache, or None
         self.varying: set = set()        # material indices whose network may vary over time
         self.trails: list = []           # open trails(): the indices handed out, in order
@@ -225,6 +226,8 @@ class Materials:
                 self.sources[i] = dict(sources)
             if slots:
                 self.slots[i] = dict(slots)
+                if self.levels is not None and not cut:
+                    start_chains(self.rd, slots, prim, self.levels)
             if cut:
                 self.cut.add(i)
             self.prims[i] = prim

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..scene.materials import textured_slots
 from ..scene.textures import Channel, TextureBuilder, TextureSlot, Textures, Wrap, no_textures
-from .images import build_levels, decodes, mip_levels, read_image
+from .images import LevelBuilder, decodes, mip_levels, read_image
 from .sources import TextureSource
 
 WRAP = {"repeat": Wrap.REPEAT, "mirror": Wrap.MIRROR, "clamp": Wrap.CLAMP, "black": Wrap.BLACK,
@@ -73,24 +73,42 @@ def _transform(src: TextureSource):
     return ((0.0, 0.0), 0.0, tuple(src.st_constant))
 
 
-def build_textures(rd, slots_by_material: dict, n_materials: int, prims: dict) -> Textures | None:
+def slot_image(rd, prim, spec: SlotSpec):
+    """(RGBA uint8, whether it is decoded from sRGB) of the slot's image, or None (read_image
+    said why)."""
+    img = read_image(rd, prim, spec.src.resolved, spec.src.asset)
+    return None if img is None else (img[0], decodes(spec.src.color_space, img[1]))
+
+
+def start_chains(rd, slots: dict, prim, levels: LevelBuilder) -> None:
+    """Begin building the mip chains of one material's textured ``slots`` in the background."""
+    for spec in slots.values():
+        img = slot_image(rd, prim, spec)
+        if img is not None:
+            levels.start(spec.src.resolved, *img)
+
+
+def build_textures(rd, slots_by_material: dict, n_materials: int, prims: dict,
+                   levels: LevelBuilder | None = None) -> Textures | None:
     """Textures for ``{material index: {slot: SlotSpec}}``; each image read and uploaded once,
-    whatever the number of bindings. A texture that cannot be read leaves that slot its
-    constant (the fallback), with one warning."""
+    whatever the number of bindings, its mip chain from ``levels`` where the load began it. A
+    texture that cannot be read leaves that slot its constant (the fallback), with one warning."""
     if not slots_by_material:
         return None
     tb = TextureBuilder()
     mat_slots = no_textures(n_materials).mat_slots.copy()
-    reads = [(m, slot, spec, read_image(rd, prims.get(m), spec.src.resolved, spec.src.asset))
+    reads = [(m, slot, spec, slot_image(rd, prims.get(m), spec))
              for m, slots in slots_by_material.items() for slot, spec in slots.items()]
-    build_levels([(spec.src.resolved, img[0], decodes(spec.src.color_space, img[1]))
-                  for _, _, spec, img in reads if img is not None])
+    with LevelBuilder() if levels is None else levels as builder:
+        for _, _, spec, img in reads:
+            if img is not None:
+                builder.start(spec.src.resolved, *img)
+        builder.finish()
     for m, slot, spec, img in reads:
         src = spec.src
         if img is None:
             continue
-        rgba, eight = img
-        decode = decodes(src.color_space, eight)
+        rgba, decode = img
         image = tb.image(src.resolved, rgba, decode, mip_levels(src.resolved, rgba, decode))
         ch = CHANNEL.get(src.channel, Channel.RGB)
         scale, bias = np.asarray(src.scale, np.float64), np.asarray(src.bias, np.float64)

@@ -45,6 +45,15 @@ def test_geometry_stages_do_not_depend_on_lighting():
     assert stage_options(a, "shade") != stage_options(b, "shade")
 
 
+def test_geometry_stages_do_not_depend_on_the_shading_modes():
+    """A scene that changes only its shading rebuilds only the lighting and shading program: setup
+    picks the used-marks it writes by an argument (a rebuilt setup cost 1-1.5 s on PoCL)."""
+    modes = [features_of(sphere_scene([DIR], shading=m)) for m in ShadingMode]
+    for stage in ("transform", "setup", "raster", "clear", "bin"):
+        assert len({stage_options(fs, stage) for fs in modes}) == 1, stage
+    assert len({stage_options(fs, "shade") for fs in modes}) == len(modes)
+
+
 def test_second_render_compiles_nothing(renderer):
     s = sphere_scene([DIR, Light(LightType.POINT, position=(1, 1, 2), attenuation=(1, 0, 0.3))])
     renderer.render(s)

@@ -246,7 +246,7 @@ def test_a_textured_opacity_without_threshold_blends_with_the_texture(checker, r
 
 
 def test_mip_chains_built_side_by_side_are_the_ones_built_alone(tmp_path, monkeypatch):
-    """usd/images.py build_levels: several images' chains on threads, into the cache that
+    """usd/images.py LevelBuilder: several images' chains on threads, into the cache that
     mip_levels reads; each equal to its chain built alone, in one thread."""
     from clshade.scene.textures import mip_chain
     from clshade.usd import images
@@ -256,12 +256,54 @@ def test_mip_chains_built_side_by_side_are_the_ones_built_alone(tmp_path, monkey
     rng = np.random.default_rng(3)
     pictures = [rng.integers(0, 256, (64 + 8 * k, 32, 4), dtype=np.uint8) for k in range(5)]
     items = [(str(tmp_path / f"t{k}.png"), p, k % 2 == 0) for k, p in enumerate(pictures)]
-    images.build_levels(items)
+    with images.LevelBuilder() as levels:
+        for item in items:
+            levels.start(*item)
+        levels.finish()
     assert sum(1 for key in images._cache if key[0] == "levels") == len(items)
     for path, rgba, decode in items:
         kept = images.mip_levels(path, rgba, decode)
         alone = [rgba[::-1]] + mip_chain(rgba[::-1], decode)[1:]
         assert len(kept) == len(alone) and all(np.array_equal(a, b) for a, b in zip(kept, alone))
+
+
+def test_a_load_that_fails_cancels_the_mip_chains_not_begun(tmp_path, monkeypatch):
+    """Leaving a LevelBuilder (the load's context) on an error waits only for the chains begun."""
+    import threading
+    import time
+    from clshade.usd import images
+    monkeypatch.setattr(images.os, "cpu_count", lambda: 2)
+    built, gate = [], threading.Event()
+
+    def slow(path, rgba, decode):
+        gate.wait(5)
+        built.append(path)
+    monkeypatch.setattr(images, "mip_levels", slow)
+    rgba = np.zeros((4, 4, 4), np.uint8)
+    with pytest.raises(RuntimeError):
+        with images.LevelBuilder() as levels:
+            for k in range(20):
+                levels.start(str(tmp_path / f"t{k}.png"), rgba, False)
+            time.sleep(0.05)                       # the two threads have each begun one
+            gate.set()
+            raise RuntimeError("a bad mesh")
+    assert 2 <= len(built) < 20
+
+
+def test_textured_materials_start_their_mip_chains_as_they_are_met(monkeypatch):
+    """Each textured binding's chain is begun by the material that binds it, while the meshes are
+    still being read (before the textures are assembled)."""
+    from pathlib import Path
+    from clshade import usd
+    from clshade.usd import images, loader
+    order = []
+    monkeypatch.setattr(images.LevelBuilder, "start",
+                        lambda self, path, rgba, decode: order.append(Path(path).name))
+    real = loader.build_textures
+    monkeypatch.setattr(loader, "build_textures", lambda *a: (order.append(None), real(*a))[1])
+    scene = usd.load(Path(__file__).resolve().parents[2] / "scenes_usd" / "textured.usda")
+    begun = order[:order.index(None)]
+    assert begun and set(begun) == {Path(n.rsplit("(", 1)[1].rstrip(")")).name for n in scene.textures.names}
 
 
 def test_the_histograms_of_the_mean_colours_count_each_channel():

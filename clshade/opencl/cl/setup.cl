@@ -23,11 +23,14 @@
  *                                           small pieces are rasterized here with an atomic max
  *   peel_floor    (H*W)   ulong     in      with CUTOUT: only words below it are taken (the
  *                                           peeling of cut-out pixels, cutout.cl)
- *   vertex_used   (V)     uchar     out     with HAS_GOURAUD: 1 at the corners of every triangle
+ *   vertex_used   (V)     uchar     out     with marks & 1: 1 at the corners of every triangle
  *                                           that may cover a pixel (zeroed before; the vertex
  *                                           lighting skips the rest)
- *   tri_used      (T)     uchar     out     with HAS_FLAT: 1 at those triangles (face lighting)
+ *   tri_used      (T)     uchar     out     with marks & 2: 1 at those triangles (face lighting)
  *   marks         int               in      which of the two to write: 1 vertex_used, 2 tri_used
+ *                                           (an argument, not a define: a few stores, and a define
+ *                                           rebuilt this stage, 1-1.5 s on PoCL, whenever a scene's
+ *                                           shading modes changed)
  *   tri_translucent (T)   uchar     in      with BLEND: 1 = the triangle is blended (its material's
  *                                           opacity below 1)
  *   layer_pass    int               in      with BLEND: 0 draws the opaque triangles only, 1 the
@@ -63,12 +66,6 @@
 #define BLEND 0
 #endif
 #define PEEL (CUTOUT || BLEND)      /* the visibility is peeled: a floor per pixel */
-#ifndef HAS_GOURAUD
-#define HAS_GOURAUD 0
-#endif
-#ifndef HAS_FLAT
-#define HAS_FLAT 0
-#endif
 #ifndef CLUSTER_CULL
 #define CLUSTER_CULL 0
 #endif
@@ -314,14 +311,17 @@ kernel void setup_triangles(global const int *tris, global const uchar *cluster_
     }
     /* what the lighting stages need: the corners (Gouraud) or faces (flat) drawn, lane by lane
        in straight code from the corner vectors (kept as an array of lane unions for a loop, they
-       were in memory for the whole kernel, a copy per work-item: cl/lanes.h UNROLL) */
-    if (HAS_GOURAUD && (marks & 1)) {
+       were in memory for the whole kernel, a copy per work-item: cl/lanes.h UNROLL). The corners
+       are read again, from cache, rather than kept in registers through the walk above. */
+    if (marks & 1) {
+        intv c[3];
+        triangle_corners(tris, tri, &c[0], &c[1], &c[2]);
 #define MARK_CORNERS(k) \
-        if (LANE(drawn, k)) vertex_used[LANE(corner[0], k)] = vertex_used[LANE(corner[1], k)] = vertex_used[LANE(corner[2], k)] = 1;
+        if (LANE(drawn, k)) vertex_used[LANE(c[0], k)] = vertex_used[LANE(c[1], k)] = vertex_used[LANE(c[2], k)] = 1;
         EACH_LANE(MARK_CORNERS)
 #undef MARK_CORNERS
     }
-    if (HAS_FLAT && (marks & 2)) {
+    if (marks & 2) {
 #define MARK_FACE(k) if (LANE(drawn, k)) tri_used[LANE(tri, k)] = 1;
         EACH_LANE(MARK_FACE)
 #undef MARK_FACE
