@@ -63,7 +63,9 @@ def test_ctrl_c_twice_is_still_one_line(tmp_path):
 
 
 def test_report_ends_on_sigterm_and_leaves_no_partial_file(tmp_path):
-    """SIGTERM once the report measures its configurations (its progress on standard error)."""
+    """SIGTERM once the report measures its configurations (its progress on standard error): one
+    line and status 143, or, where the signal lands while a stage is being opened (one long call
+    into USD, reader.signals_end_the_process), the process ended by the signal itself."""
     out, err = tmp_path / "report", tmp_path / "stderr.txt"
     with open(err, "w") as f:
         proc = subprocess.Popen(CONSOLE + ["report", str(ROOT / "scenes_usd" / "three_shadings.usda"), "-o", str(out),
@@ -73,7 +75,7 @@ def test_report_ends_on_sigterm_and_leaves_no_partial_file(tmp_path):
         proc.send_signal(signal.SIGTERM)
         proc.communicate(timeout=60)
     lines = [line for line in err.read_text().splitlines() if line.strip() and "%|" not in line]
-    assert proc.returncode == 143 and len(lines) == 1, lines
+    assert (proc.returncode, len(lines)) in ((143, 1), (-signal.SIGTERM, 0)), (proc.returncode, lines)
     assert not out.exists() or not [p for p in out.iterdir() if p.name.startswith(".")]
 
 
