@@ -147,6 +147,11 @@ class Programs:
         self.rebuilds = 0
         self._kernels: dict = {}
 
+    @property
+    def kernels_made(self) -> int:
+        """How many kernels this context has made: each one's first launch compiles its code."""
+        return len(self._kernels)
+
     def program(self, stage: str, options: tuple) -> cl.Program:
         text, digest = source(stage)
         options = tuple(options) + device_options(self.device)

@@ -150,9 +150,10 @@ class Renderer:
         warm_s = 0.0
         if state is None:
             state = FrameState()
-            t, built = time.perf_counter(), self.programs.compile_s
+            t, built, kernels = time.perf_counter(), self.programs.compile_s, self.programs.kernels_made
             self._warm(fs, ds, state)              # builds every program before timing
-            warm_s = time.perf_counter() - t - (self.programs.compile_s - built)
+            if self.programs.kernels_made > kernels:          # some kernel's first launch: its code made
+                warm_s = time.perf_counter() - t - (self.programs.compile_s - built)
             while len(self._states) >= STATES_KEPT:
                 self._states.pop(next(iter(self._states)))     # the oldest
             self._states[key] = state
@@ -171,6 +172,7 @@ class Renderer:
         image = image.copy()            # every frame renders the same image into one host array
         # PoCL generates a kernel's code at its first launch (its work-group function, 0.1-1 s a
         # kernel), in the warm-up frame: what that frame took beyond a timed one is compiling
+        # (where the warm-up launched a kernel for the first time)
         compile_s = self.programs.compile_s - compile0 + max(0.0, warm_s - best[0])
         frame = Frame(image=image, frame_s=best[0], frame_median_s=statistics.median(times),
                       frame_times=times, compile_s=compile_s, upload_s=upload_s,
