@@ -12,6 +12,7 @@ import threading
 import warnings
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
+from typing import NamedTuple
 
 import numpy as np
 from pxr import Ar
@@ -59,12 +60,27 @@ def _stamp(path: str):
 def read_image(rd: Reader, prim, path: str, name: str):
     """(RGBA uint8 (H, W, 4) with the first row at the top, whether `auto` decodes it: an
     8-bit RGB(A) image) of the image at a resolved path, or None with a warning."""
+    head = image_header(rd, prim, path, name)
+    if head is None:
+        return None
+    return _read(rd, prim, path, name, lambda: (_decoded(path), head.eight_bit_rgb))
+
+
+class ImageHeader(NamedTuple):
+    width: int
+    height: int
+    eight_bit_rgb: bool              # 8-bit RGB(A): what `auto` decodes from sRGB
+
+
+def image_header(rd: Reader, prim, path: str, name: str) -> ImageHeader | None:
+    """The image's size and kind from its header (the pixels are not decoded: a mean whose
+    histogram is kept needs no more), its texels charged to the load's memory budget; None with
+    a warning where it cannot be read or would pass the budget."""
     failed = rd.__dict__.setdefault("failed_images", set())       # each said once per load
     if path:
         rd.__dict__.setdefault("images", set()).add(path.split("[")[0])   # a package member: the package
     if (path, name) in failed:
         return None
-    img = None
     is_member = path.endswith("]")                                   # a .usdz package member
     if not path:
         rd.warn("textures not found (their fallback used)", prim, name)
@@ -72,29 +88,41 @@ def read_image(rd: Reader, prim, path: str, name: str):
         rd.warn("textures that are not regular files of at most 512 MB (their fallback used)", prim, path)
     else:
         budget = rd.__dict__.setdefault("texture_bytes", [0])          # what this load's images will take
-        try:
-            img = _cached(("image", path, _stamp(path)), lambda: _decode(path, budget), lambda v: v[0].nbytes)
-        except OverBudget as e:
-            rd.warn("textures beyond the memory budget (their fallback used; CLSHADE_MEMORY_GB)", prim, f"{name}: {e}")
-        except Exception as e:  # noqa: BLE001  any unreadable image falls back, with a warning
-            rd.warn("textures that cannot be read (their fallback used)", prim, f"{name}: {str(e)[:80]}")
-    if img is None:
-        failed.add((path, name))
-    return img
+        return _read(rd, prim, path, name, lambda: _cached(("header", path, _stamp(path)),
+                                                           lambda: _header(path, budget), lambda v: 0))
+    failed.add((path, name))
+    return None
+
+
+def _read(rd: Reader, prim, path: str, name: str, read):
+    """read(), or None with the warning that says why it failed (once: the image is then failed)."""
+    try:
+        return read()
+    except OverBudget as e:
+        rd.warn("textures beyond the memory budget (their fallback used; CLSHADE_MEMORY_GB)", prim, f"{name}: {e}")
+    except Exception as e:  # noqa: BLE001  any unreadable image falls back, with a warning
+        rd.warn("textures that cannot be read (their fallback used)", prim, f"{name}: {str(e)[:80]}")
+    rd.__dict__.setdefault("failed_images", set()).add((path, name))
+    return None
 
 
 class OverBudget(OSError):
     """An image whose texels would pass the memory budget (scene/limits.py) with those before it."""
 
 
-def _decode(path: str, budget: list):
-    """The image, decoded once its header's size fits the budget with the load's images before it."""
-    from PIL import Image
+def _file_bytes(path: str) -> bytes:
     data = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(path))
     if data is None or data.GetSize() > MAX_TEXTURE_BYTES:
         raise OSError("cannot be opened")
-    blob = bytes(memoryview(data.GetBuffer())[:data.GetSize()])
-    _DIGESTS[path] = hashlib.blake2b(blob, digest_size=16).hexdigest()       # the disk cache's key
+    return bytes(memoryview(data.GetBuffer())[:data.GetSize()])
+
+
+def _header(path: str, budget: list) -> ImageHeader:
+    """The image's header, once its size fits the budget with the load's images before it; the
+    digest of its bytes is noted (the disk cache's key)."""
+    from PIL import Image
+    blob = _file_bytes(path)
+    _DIGESTS[path] = hashlib.blake2b(blob, digest_size=16).hexdigest()
     with warnings.catch_warnings():
         warnings.simplefilter("error", Image.DecompressionBombWarning)
         with Image.open(io.BytesIO(blob)) as im:
@@ -105,14 +133,27 @@ def _decode(path: str, budget: list):
                 raise OverBudget(f"{im.width}x{im.height}: {need / limits.GIB:.3g} GiB with the images before it, "
                                  f"more than the {room / limits.GIB:.3g} GiB budget")
             budget[0] = need
-            eight_bit_rgb = im.mode in ("RGB", "RGBA", "P", "PA", "CMYK", "YCbCr")
+            return ImageHeader(im.width, im.height, im.mode in ("RGB", "RGBA", "P", "PA", "CMYK", "YCbCr"))
+
+
+def _decoded(path: str) -> np.ndarray:
+    """The image's pixels, decoded once per process (while the cache holds them)."""
+    return _cached(("pixels", path, _stamp(path)), lambda: _pixels(path), lambda v: v.nbytes)
+
+
+def _pixels(path: str) -> np.ndarray:
+    """The image decoded to RGBA uint8 (16-bit and integer grey scaled to 8 bits)."""
+    from PIL import Image
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", Image.DecompressionBombWarning)
+        with Image.open(io.BytesIO(_file_bytes(path))) as im:
             if im.mode.startswith("I;16") or im.mode == "I":
                 a = np.asarray(im, np.float64)
                 a = np.rint(np.clip(a / (65535.0 if a.max(initial=0) > 255 else 255.0), 0, 1) * 255).astype(np.uint8)
                 rgba = np.dstack([a, a, a, np.full_like(a, 255)])
             else:
                 rgba = np.asarray(im.convert("RGBA"), np.uint8)
-    return np.ascontiguousarray(rgba), eight_bit_rgb
+    return np.ascontiguousarray(rgba)
 
 
 def decodes(color_space: str, eight_bit_rgb: bool) -> bool:
@@ -133,8 +174,9 @@ def _levels_key(path: str, decode: bool) -> tuple:
 
 
 class LevelBuilder:
-    """The mip chains of a load's textures, built side by side in the background, a thread per
-    core (numpy's array work releases the GIL), from when each textured material is met
+    """The images of a load's textures decoded and their mip chains built side by side in the
+    background, a thread per core (Pillow's decoding and numpy's array work release the GIL),
+    from when each textured material is met
     (``start``, materials.py) until the textures are assembled (``finish``, texture_slots.py):
     the chains of the first materials build while the later ones and the meshes are read. The
     OpenChessSet's 24 chains, cold, take 3.7 s in one thread. Nothing is said here: a chain that
@@ -145,7 +187,8 @@ class LevelBuilder:
         self._pool: ThreadPoolExecutor | None = None
         self._started: set = set()
 
-    def start(self, path: str, rgba8: np.ndarray, decode: bool) -> None:
+    def start(self, path: str, decode: bool) -> None:
+        """Decode the image (read_image keeps it) and build its chain, on a thread."""
         key = _levels_key(path, decode)
         if key in self._started or key in _cache:           # (a range's later frames: every chain kept)
             return
@@ -155,7 +198,7 @@ class LevelBuilder:
             if workers < 2:
                 return                                      # one core: each built where it is asked for
             self._pool = ThreadPoolExecutor(workers, thread_name_prefix="clshade-mips")
-        self._pool.submit(_quietly_built, path, rgba8, decode)
+        self._pool.submit(_quietly_built, path, decode)
 
     def finish(self, cancel: bool = False) -> None:
         """Wait for the chains started (``cancel``: only for those begun)."""
@@ -170,9 +213,9 @@ class LevelBuilder:
         self.finish(cancel=True)
 
 
-def _quietly_built(path: str, rgba8: np.ndarray, decode: bool) -> None:
-    with contextlib.suppress(Exception):
-        mip_levels(path, rgba8, decode)
+def _quietly_built(path: str, decode: bool) -> None:
+    with contextlib.suppress(Exception):            # said where the image is read (read_image)
+        mip_levels(path, _decoded(path), decode)
 
 
 _DIGESTS: dict = {}                                  # resolved path -> digest of the file's bytes
@@ -227,29 +270,38 @@ def _keep(file, array: np.ndarray) -> None:
 
 def image_mean(rd: Reader, prim, path: str, name: str, color_space: str = "raw") -> np.ndarray | None:
     """Mean RGBA of the image, decoded as ``color_space`` says (alpha never), or None."""
-    img = read_image(rd, prim, path, name)
-    if img is None:
+    head = image_header(rd, prim, path, name)
+    if head is None:
         return None
-    rgba, eight = img
-    hist = _cached(("histogram", path, _stamp(path)), lambda: _histogram(path, rgba), lambda h: h.nbytes)
+    eight = head.eight_bit_rgb
+    hist = _read(rd, prim, path, name, lambda: _cached(("histogram", path, _stamp(path)),
+                                                       lambda: _histogram(path, head),
+                                                       lambda h: h.nbytes))
+    if hist is None:
+        return None
     codes = np.arange(256) / 255.0
     value = [srgb_decode(codes) if decodes(color_space, eight) and ch < 3 else codes for ch in range(4)]
     # the mean through each channel's histogram: one pass over the texels, no float copy
     return np.array([hist[ch] @ value[ch] for ch in range(4)]) / hist[0].sum()
 
 
-def _histogram(path: str, rgba: np.ndarray) -> np.ndarray:
+def _histogram(path: str, head: ImageHeader) -> np.ndarray:
     """(4, 256) int64: how many texels have each code in each channel; kept on disk beside the
-    mip chains (mips/DIGEST.hist.npy), keyed by the file's bytes."""
+    mip chains (mips/DIGEST.hist.npy), keyed by the file's bytes: a kept one needs no decoding."""
     digest = _DIGESTS.get(path)
     file = cachedir.clshade_dir() / "mips" / f"{digest}.hist.npy"
     if digest is not None and file.is_file():
         try:
             hist = np.load(file, allow_pickle=False)
-            if hist.shape == (4, 256) and hist.dtype == np.int64 and hist[0].sum() == rgba.shape[0] * rgba.shape[1]:
+            if hist.shape == (4, 256) and hist.dtype == np.int64 and hist[0].sum() == head.width * head.height:
                 return hist
         except (OSError, ValueError):
             pass
+    return count_codes(_decoded(path), file if digest is not None else None)
+
+
+def count_codes(rgba: np.ndarray, file=None) -> np.ndarray:
+    """The (4, 256) histogram of an RGBA uint8 image, kept as ``file`` where one is named."""
     # two channels a count: the texels' (R, G) and (B, A) byte pairs as little-endian 16-bit
     # codes (low byte first), one bincount of 65536 each, summed over the other channel (a
     # bincount casts its input to 64-bit integers: two such casts of the image, not four)
@@ -258,7 +310,7 @@ def _histogram(path: str, rgba: np.ndarray) -> np.ndarray:
     for k in range(2):
         joint = np.bincount(pairs[:, k], minlength=65536).reshape(256, 256)    # [high byte, low byte]
         hist[2 * k], hist[2 * k + 1] = joint.sum(axis=0), joint.sum(axis=1)
-    if digest is not None:
+    if file is not None:
         _keep(file, hist)
     return hist
 

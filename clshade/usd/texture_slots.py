@@ -15,7 +15,7 @@ import numpy as np
 
 from ..scene.materials import textured_slots
 from ..scene.textures import Channel, TextureBuilder, TextureSlot, Textures, Wrap, no_textures
-from .images import LevelBuilder, decodes, mip_levels, read_image
+from .images import LevelBuilder, decodes, image_header, mip_levels, read_image
 from .sources import TextureSource
 
 WRAP = {"repeat": Wrap.REPEAT, "mirror": Wrap.MIRROR, "clamp": Wrap.CLAMP, "black": Wrap.BLACK,
@@ -81,11 +81,12 @@ def slot_image(rd, prim, spec: SlotSpec):
 
 
 def start_chains(rd, slots: dict, prim, levels: LevelBuilder) -> None:
-    """Begin building the mip chains of one material's textured ``slots`` in the background."""
+    """Begin decoding the images of one material's textured ``slots`` and building their mip
+    chains, in the background (their headers read here: the load's budget in its order)."""
     for spec in slots.values():
-        img = slot_image(rd, prim, spec)
-        if img is not None:
-            levels.start(spec.src.resolved, *img)
+        head = image_header(rd, prim, spec.src.resolved, spec.src.asset)
+        if head is not None:
+            levels.start(spec.src.resolved, decodes(spec.src.color_space, head.eight_bit_rgb))
 
 
 def build_textures(rd, slots_by_material: dict, n_materials: int, prims: dict,
@@ -97,13 +98,12 @@ def build_textures(rd, slots_by_material: dict, n_materials: int, prims: dict,
         return None
     tb = TextureBuilder()
     mat_slots = no_textures(n_materials).mat_slots.copy()
+    with LevelBuilder() if levels is None else levels as builder:
+        for m, slots in slots_by_material.items():       # (those the load began are not begun again)
+            start_chains(rd, slots, prims.get(m), builder)
+        builder.finish()
     reads = [(m, slot, spec, slot_image(rd, prims.get(m), spec))
              for m, slots in slots_by_material.items() for slot, spec in slots.items()]
-    with LevelBuilder() if levels is None else levels as builder:
-        for _, _, spec, img in reads:
-            if img is not None:
-                builder.start(spec.src.resolved, *img)
-        builder.finish()
     for m, slot, spec, img in reads:
         src = spec.src
         if img is None:

@@ -194,9 +194,9 @@ def test_images_are_decoded_once_across_loads(checker, monkeypatch):
     """--frames loads the stage once a frame: its images (and mip chains) are decoded once."""
     from clshade.usd import images
     calls = []
-    decode = images._decode
+    decode = images._pixels
     monkeypatch.setattr(images, "_cache", type(images._cache)())
-    monkeypatch.setattr(images, "_decode", lambda path, budget: calls.append(path) or decode(path, budget))
+    monkeypatch.setattr(images, "_pixels", lambda path: calls.append(path) or decode(path))
     for _ in range(3):
         s = _write(checker, textured() + quad_with(ST))
         assert s.textures.num_bindings == 1
@@ -224,6 +224,25 @@ def test_mip_chains_are_kept_on_disk_by_the_images_bytes(checker, monkeypatch):
     chain = next(p for p in kept if "x64" in p.name)
     chain.write_bytes(chain.read_bytes()[:50])                              # damaged
     assert np.array_equal(fresh_load().texels, built.texels)
+
+
+def test_a_mean_kept_on_disk_needs_no_decoding(checker, monkeypatch):
+    """A new process takes an image's mean from its histogram in clshade's cache folder and its
+    header: the pixels are not decoded (the OpenChessSet's metallic textures are read for their
+    means only)."""
+    from pxr import Usd
+    from clshade.usd import images
+    from clshade.usd.reader import Reader
+    monkeypatch.setenv("CLSHADE_CACHE_DIR", str(checker / "cache"))
+    path = str(checker / "checker.png")
+
+    def mean():
+        monkeypatch.setattr(images, "_cache", type(images._cache)())      # as a new process starts
+        return images.image_mean(Reader(path, Usd.TimeCode.Default()), None, path, "checker.png", "sRGB")
+    first = mean()
+    assert np.allclose(first[:3], [0.5, 0, 0.5])                         # half red, half blue
+    monkeypatch.setattr(images, "_pixels", lambda p: pytest.fail("decoded"))
+    assert np.array_equal(mean(), first)
 
 
 def test_a_textured_opacity_without_threshold_blends_with_the_texture(checker, renderer):
@@ -256,9 +275,11 @@ def test_mip_chains_built_side_by_side_are_the_ones_built_alone(tmp_path, monkey
     rng = np.random.default_rng(3)
     pictures = [rng.integers(0, 256, (64 + 8 * k, 32, 4), dtype=np.uint8) for k in range(5)]
     items = [(str(tmp_path / f"t{k}.png"), p, k % 2 == 0) for k, p in enumerate(pictures)]
+    for path, rgba, _ in items:
+        Image.fromarray(rgba).save(path)
     with images.LevelBuilder() as levels:
-        for item in items:
-            levels.start(*item)
+        for path, _, decode in items:
+            levels.start(path, decode)
         levels.finish()
     assert sum(1 for key in images._cache if key[0] == "levels") == len(items)
     for path, rgba, decode in items:
@@ -279,11 +300,11 @@ def test_a_load_that_fails_cancels_the_mip_chains_not_begun(tmp_path, monkeypatc
         gate.wait(5)
         built.append(path)
     monkeypatch.setattr(images, "mip_levels", slow)
-    rgba = np.zeros((4, 4, 4), np.uint8)
+    monkeypatch.setattr(images, "_pixels", lambda path: np.zeros((4, 4, 4), np.uint8))
     with pytest.raises(RuntimeError):
         with images.LevelBuilder() as levels:
             for k in range(20):
-                levels.start(str(tmp_path / f"t{k}.png"), rgba, False)
+                levels.start(str(tmp_path / f"t{k}.png"), False)
             time.sleep(0.05)                       # the two threads have each begun one
             gate.set()
             raise RuntimeError("a bad mesh")
@@ -297,8 +318,7 @@ def test_textured_materials_start_their_mip_chains_as_they_are_met(monkeypatch):
     from clshade import usd
     from clshade.usd import images, loader
     order = []
-    monkeypatch.setattr(images.LevelBuilder, "start",
-                        lambda self, path, rgba, decode: order.append(Path(path).name))
+    monkeypatch.setattr(images.LevelBuilder, "start", lambda self, path, decode: order.append(Path(path).name))
     real = loader.build_textures
     monkeypatch.setattr(loader, "build_textures", lambda *a: (order.append(None), real(*a))[1])
     scene = usd.load(Path(__file__).resolve().parents[2] / "scenes_usd" / "textured.usda")
@@ -307,11 +327,11 @@ def test_textured_materials_start_their_mip_chains_as_they_are_met(monkeypatch):
 
 
 def test_the_histograms_of_the_mean_colours_count_each_channel():
-    """images._histogram counts the channels two at a time (their byte pairs as 16-bit codes):
+    """images.count_codes counts the channels two at a time (their byte pairs as 16-bit codes):
     the counts of one bincount per channel, on an odd-sized image."""
     from clshade.usd import images
     rgba = np.random.default_rng(3).integers(0, 256, (37, 51, 4), dtype=np.uint8)
     rgba[0, :, 2] = 255                                   # a code only one channel has much of
     want = np.stack([np.bincount(rgba[..., ch].ravel(), minlength=256) for ch in range(4)])
-    got = images._histogram("<no file>", rgba)
+    got = images.count_codes(rgba)
     assert got.dtype == np.int64 and np.array_equal(got, want)
