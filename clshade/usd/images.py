@@ -88,8 +88,7 @@ def image_header(rd: Reader, prim, path: str, name: str) -> ImageHeader | None:
         rd.warn("textures that are not regular files of at most 512 MB (their fallback used)", prim, path)
     else:
         budget = rd.__dict__.setdefault("texture_bytes", [0])          # what this load's images will take
-        return _read(rd, prim, path, name, lambda: _cached(("header", path, _stamp(path)),
-                                                           lambda: _header(path, budget), lambda v: 0))
+        return _read(rd, prim, path, name, lambda: _kept_header(path, budget))
     failed.add((path, name))
     return None
 
@@ -115,6 +114,19 @@ def _file_bytes(path: str) -> bytes:
     if data is None or data.GetSize() > MAX_TEXTURE_BYTES:
         raise OSError("cannot be opened")
     return bytes(memoryview(data.GetBuffer())[:data.GetSize()])
+
+
+_HEADERS: dict = {}                               # (path, stamp) -> ImageHeader: small, never evicted
+
+
+def _kept_header(path: str, budget: list) -> ImageHeader:
+    """The header, read (and its texels charged to ``budget``) once per process and file."""
+    key = (path, _stamp(path))
+    with _LOCK:
+        head = _HEADERS.get(key)
+    if head is None:
+        head = _HEADERS[key] = _header(path, budget)
+    return head
 
 
 def _header(path: str, budget: list) -> ImageHeader:

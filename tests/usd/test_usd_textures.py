@@ -245,6 +245,26 @@ def test_a_mean_kept_on_disk_needs_no_decoding(checker, monkeypatch):
     assert np.array_equal(mean(), first)
 
 
+def test_the_memory_budget_refuses_the_image_that_would_pass_it(tmp_path, monkeypatch):
+    """Images are charged to the budget from their headers, in the order the load meets them:
+    the first fits, the second (which would pass the budget with it) falls back, with a warning."""
+    from pxr import Usd
+    from clshade.scene import limits
+    from clshade.usd import images
+    from clshade.usd.reader import Reader
+    paths = []
+    for k in range(2):
+        paths.append(str(tmp_path / f"t{k}.png"))
+        Image.fromarray(np.full((256, 256, 3), 40 * k, np.uint8)).save(paths[-1])
+    one = 256 * 256 * limits.BYTES_PER_TEXEL
+    monkeypatch.setenv("CLSHADE_MEMORY_GB", str(1.5 * one / limits.GIB))
+    rd = Reader(paths[0], Usd.TimeCode.Default())
+    assert images.image_header(rd, None, paths[0], "t0.png") == (256, 256, True)
+    assert images.image_mean(rd, None, paths[1], "t1.png") is None
+    assert images.read_image(rd, None, paths[0], "t0.png")[0].shape == (256, 256, 4)
+    assert [k for k in rd.kinds if "budget" in k] and rd.kinds[next(k for k in rd.kinds if "budget" in k)][2].startswith("t1")
+
+
 def test_a_textured_opacity_without_threshold_blends_with_the_texture(checker, renderer):
     """Half the texture opaque, half at alpha 0.25: the quad shows its colour where opaque and a
     quarter of it over the black background elsewhere (docs/spec.md §8), against the exact image."""
