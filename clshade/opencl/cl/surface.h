@@ -28,32 +28,48 @@ INLINE vec3v vertex_colors(global const real *vcolor, intv i, maskv back, const 
 }
 
 #if HAS_TEXTURES
-/* The textured inputs of the lanes' materials replace their constants (docs/spec.md §7). */
+#define MATERIAL_SLOTS (TEX_DIFFUSE + TEX_EMISSIVE + TEX_SPECULAR + TEX_SHININESS)
+/* The textured inputs of the lanes' materials replace their constants (docs/spec.md §7), slot by
+ * slot in a loop that is not unrolled: one copy of the sampler serves every slot the build has
+ * (a trilinear sampler is most of the shading stage's code; PoCL compiled the OpenChessSet's
+ * three copies, diffuse, specular and roughness, for 5 s). */
 INLINE Material textured(Material m, TexRefs tex, intv mat, StFrame f, const int filter)
 {
-    intv b;
-    maskv has;
-#define SLOT_VALUE(slot) (b = slot_binding(tex, mat, slot), has = convert_maskv(b >= 0), \
-                          ANY(has) ? sample_binding(tex, max(b, 0), f, filter) : m.diffuse)
+#if MATERIAL_SLOTS > 0
+    const int slots[MATERIAL_SLOTS] = {
 #if TEX_DIFFUSE
-    vec3v d = SLOT_VALUE(SLOT_DIFFUSE);
-    m.diffuse = select3(m.diffuse, d, has);
-    m.ambient = select3(m.ambient, d, has);
+        SLOT_DIFFUSE,
 #endif
 #if TEX_EMISSIVE
-    vec3v e = SLOT_VALUE(SLOT_EMISSIVE);
-    m.emissive = select3(m.emissive, e, has);
+        SLOT_EMISSIVE,
 #endif
 #if TEX_SPECULAR
-    vec3v sp = SLOT_VALUE(SLOT_SPECULAR);
-    m.specular = select3(m.specular, sp, has);
+        SLOT_SPECULAR,
 #endif
 #if TEX_SHININESS
-    vec3v sh = SLOT_VALUE(SLOT_SHININESS);
-    m.shininess = SELECT(m.shininess, fmax_lanes(sh.x, (realv)(0)), has);
-    if (ANY(has)) m.int_shininess = 0;
+        SLOT_SHININESS,
 #endif
-#undef SLOT_VALUE
+    };
+    __attribute__((opencl_unroll_hint(1)))
+    for (int i = 0; i < MATERIAL_SLOTS; ++i) {
+        const int slot = slots[i];
+        intv b = slot_binding(tex, mat, slot);
+        maskv has = convert_maskv(b >= 0);
+        if (!ANY(has)) continue;
+        vec3v v = sample_binding(tex, max(b, 0), f, filter);
+        if (slot == SLOT_DIFFUSE) {
+            m.diffuse = select3(m.diffuse, v, has);
+            m.ambient = select3(m.ambient, v, has);
+        } else if (slot == SLOT_EMISSIVE) {
+            m.emissive = select3(m.emissive, v, has);
+        } else if (slot == SLOT_SPECULAR) {
+            m.specular = select3(m.specular, v, has);
+        } else {
+            m.shininess = SELECT(m.shininess, fmax_lanes(v.x, (realv)(0)), has);
+            m.int_shininess = 0;
+        }
+    }
+#endif
     return m;
 }
 #endif
