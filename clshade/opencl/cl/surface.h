@@ -28,31 +28,18 @@ INLINE vec3v vertex_colors(global const real *vcolor, intv i, maskv back, const 
 }
 
 #if HAS_TEXTURES
-#define MATERIAL_SLOTS (TEX_DIFFUSE + TEX_EMISSIVE + TEX_SPECULAR + TEX_SHININESS)
+/* the material slots the build samples, a bit each (SLOT_* of defs.h) */
+#define MATERIAL_SLOT_BITS ((TEX_DIFFUSE << SLOT_DIFFUSE) | (TEX_EMISSIVE << SLOT_EMISSIVE) | \
+                            (TEX_SPECULAR << SLOT_SPECULAR) | (TEX_SHININESS << SLOT_SHININESS))
 /* The textured inputs of the lanes' materials replace their constants (docs/spec.md §7), slot by
  * slot in a loop that is not unrolled: one copy of the sampler serves every slot the build has
  * (a trilinear sampler is most of the shading stage's code; PoCL compiled the OpenChessSet's
  * three copies, diffuse, specular and roughness, for 5 s). */
 INLINE Material textured(Material m, TexRefs tex, intv mat, StFrame f, const int filter)
 {
-#if MATERIAL_SLOTS > 0
-    const int slots[MATERIAL_SLOTS] = {
-#if TEX_DIFFUSE
-        SLOT_DIFFUSE,
-#endif
-#if TEX_EMISSIVE
-        SLOT_EMISSIVE,
-#endif
-#if TEX_SPECULAR
-        SLOT_SPECULAR,
-#endif
-#if TEX_SHININESS
-        SLOT_SHININESS,
-#endif
-    };
-    __attribute__((opencl_unroll_hint(1)))
-    for (int i = 0; i < MATERIAL_SLOTS; ++i) {
-        const int slot = slots[i];
+    _Pragma("unroll 1")
+    for (uint bits = MATERIAL_SLOT_BITS; bits != 0; bits &= bits - 1) {
+        const int slot = CTZ(bits);
         intv b = slot_binding(tex, mat, slot);
         maskv has = convert_maskv(b >= 0);
         if (!ANY(has)) continue;
@@ -69,7 +56,6 @@ INLINE Material textured(Material m, TexRefs tex, intv mat, StFrame f, const int
             m.int_shininess = 0;
         }
     }
-#endif
     return m;
 }
 #endif
