@@ -46,8 +46,7 @@ def run() -> None:
         # exit handler is cut short
         signals.after_command()
     if code == 0 and signals.raised():          # its exception dropped after the last frame began
-        print(signals.line(signals.raised()), file=sys.stderr)
-        code = 128 + signals.raised()
+        code = signals.ended_by(signals.raised())
     if code in (128 + signal.SIGINT, 128 + signal.SIGTERM, 128 + getattr(signal, "SIGHUP", 1)):
         # ended by a signal: the exit handlers run (frames being written are finished, temporary
         # folders removed), then the process ends without C++'s static destructors, which abort

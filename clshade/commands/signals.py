@@ -110,8 +110,13 @@ def line(signum: int) -> str:
 
 def ended(e: BaseException) -> int:
     """A command ended by a signal's exception (KeyboardInterrupt or Terminated): its one line
-    said, and its exit status (128 + the signal's number)."""
+    said, and its exit status."""
     import signal
-    signum = e.signum if isinstance(e, Terminated) else signal.SIGINT
+    return ended_by(e.signum if isinstance(e, Terminated) else signal.SIGINT)
+
+
+def ended_by(signum: int) -> int:
+    """A command ended by signal ``signum``: its one line said, and its exit status (128 + the
+    signal's number)."""
     print(line(signum), file=sys.stderr)
     return 128 + signum

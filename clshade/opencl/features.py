@@ -114,8 +114,8 @@ class FeatureSet:
 
     @property
     def needs_clip_positions(self) -> bool:
-        """The vertices' clip-space positions are kept (transform.cl KEEP_CLIP): the texture
-        lookups' st derivatives read them."""
+        """The vertices' clip-space positions are kept (the define KEEP_CLIP of transform.cl,
+        and the buffer stages.transform allocates): the texture lookups' st derivatives read them."""
         return self.textures or self.cutouts
 
     @property
@@ -313,13 +313,14 @@ def defines(fs: FeatureSet) -> dict:
                   "FOG_EVALUATION": "rt.RT_FOG_EVALUATION", "FOG_TABLE": "rt.RT_FOG_TABLE",
                   "PROJECTION": "rt.RT_PROJECTION", "DISPLAY": "rt.RT_DISPLAY",
                   "TEX_FILTER": "rt.RT_TEXTURE_FILTER"})
+    d["KEEP_CLIP"] = b(fs.needs_clip_positions)
     return d
 
 
 # Which defines each stage reads: a stage is rebuilt only when one of its own changes.
 GEOMETRY_DEFINES = ("TILE", "CLS_DOUBLE", "PROJECTION", "TWO_SIDED", "CUTOUT")
 STAGE_DEFINES = {
-    "transform": ("CLS_DOUBLE", "PROJECTION", "HAS_TEXTURES", "CUTOUT"),   # the last two: KEEP_CLIP
+    "transform": ("CLS_DOUBLE", "PROJECTION", "KEEP_CLIP"),
     "clear": (),
     "setup": GEOMETRY_DEFINES + ("CLUSTER_CULL", "BLEND", "SAMPLES"),
     "bin": ("TILE",),

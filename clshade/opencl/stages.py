@@ -153,8 +153,8 @@ def setup_triangles(ctx: StageContext, window: cl.Buffer, record_size: int, vis:
                     floor=None, used=(None, None), plane: int = 0, layer_pass: int = 0) -> tuple[cl.Buffer, Count]:
     """Clip, cull and set up every triangle from its corners' ``window`` records (transform);
     the small ones are rasterized into ``vis`` at once (every sample's plane of ``plane``
-    words: planes.py), and the drawn ones marked in ``used`` (used_marks). ``layer_pass`` with blending: 0 the opaque triangles, 1 the
-    translucent ones. Returns (the buffer of the larger pieces, room for ``cap``; their
+    words: planes.py), and the drawn ones marked in ``used`` (used_marks). ``layer_pass``
+    with blending: 0 the opaque triangles, 1 the translucent ones. Returns (the buffer of the larger pieces, room for ``cap``; their
     number, which may exceed cap: the frame then runs again with more room, and the small
     triangles' max is idempotent)."""
     large = ctx.buffers.get("large", record_size * cap)

@@ -76,7 +76,7 @@ def image_header(rd: Reader, prim, path: str, name: str) -> ImageHeader | None:
     """The image's size and kind from its header (the pixels are not decoded: a mean whose
     histogram is kept needs no more), its texels charged to the load's memory budget; None with
     a warning where it cannot be read or would pass the budget."""
-    failed = rd.__dict__.setdefault("failed_images", set())       # each said once per load
+    failed = _failed(rd)
     if path:
         rd.__dict__.setdefault("images", set()).add(path.split("[")[0])   # a package member: the package
     if (path, name) in failed:
@@ -101,8 +101,13 @@ def _read(rd: Reader, prim, path: str, name: str, read):
         rd.warn("textures beyond the memory budget (their fallback used; CLSHADE_MEMORY_GB)", prim, f"{name}: {e}")
     except Exception as e:  # noqa: BLE001  any unreadable image falls back, with a warning
         rd.warn("textures that cannot be read (their fallback used)", prim, f"{name}: {str(e)[:80]}")
-    rd.__dict__.setdefault("failed_images", set()).add((path, name))
+    _failed(rd).add((path, name))
     return None
+
+
+def _failed(rd: Reader) -> set:
+    """The load's images that failed, (path, name) each: each is said once per load."""
+    return rd.__dict__.setdefault("failed_images", set())
 
 
 class OverBudget(OSError):
@@ -122,11 +127,9 @@ _HEADERS: dict = {}                               # (path, stamp) -> ImageHeader
 def _kept_header(path: str, budget: list) -> ImageHeader:
     """The header, read (and its texels charged to ``budget``) once per process and file."""
     key = (path, _stamp(path))
-    with _LOCK:
-        head = _HEADERS.get(key)
-    if head is None:
-        head = _HEADERS[key] = _header(path, budget)
-    return head
+    if key not in _HEADERS:
+        _HEADERS[key] = _header(path, budget)
+    return _HEADERS[key]
 
 
 def _header(path: str, budget: list) -> ImageHeader:

@@ -262,7 +262,8 @@ def test_the_memory_budget_refuses_the_image_that_would_pass_it(tmp_path, monkey
     assert images.image_header(rd, None, paths[0], "t0.png") == (256, 256, True)
     assert images.image_mean(rd, None, paths[1], "t1.png") is None
     assert images.read_image(rd, None, paths[0], "t0.png")[0].shape == (256, 256, 4)
-    assert [k for k in rd.kinds if "budget" in k] and rd.kinds[next(k for k in rd.kinds if "budget" in k)][2].startswith("t1")
+    budget = [entry for kind, entry in rd.kinds.items() if "budget" in kind]    # [count, prim, detail]
+    assert len(budget) == 1 and budget[0][2].startswith("t1.png")
 
 
 def test_a_textured_opacity_without_threshold_blends_with_the_texture(checker, renderer):

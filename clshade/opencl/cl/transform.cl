@@ -16,13 +16,13 @@
  * here (clshade/reference/raster.py repeats this arithmetic and gets the same pixels). */
 #pragma OPENCL FP_CONTRACT OFF
 
-#ifndef CUTOUT
-#define CUTOUT 0
-#endif
 /* The clip-space positions are written only where a stage reads them: the texture lookups' st
- * derivatives (shade.cl, cutout.cl; opencl/features.py needs_clip_positions). Setup reads the
- * window records, and computes a clipped triangle's corners anew (raster.h clip_position). */
-#define KEEP_CLIP (HAS_TEXTURES || CUTOUT)
+ * derivatives (shade.cl, cutout.cl; the host decides: opencl/features.py needs_clip_positions).
+ * Setup reads the window records, and computes a clipped triangle's corners anew (raster.h
+ * clip_position). */
+#ifndef KEEP_CLIP
+#define KEEP_CLIP 0
+#endif
 
 kernel void transform(global const real *pos, global float4 *clip, global int4 *window, const float16 view_proj,
                       const int nv, const int width, const int height, const int16 rt)
