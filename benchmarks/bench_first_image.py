@@ -1,7 +1,8 @@
 """Time to the first image (issue 32): the README's first render, `clshade render
 scenes_usd/three_shadings.usda -o three_shadings.png`, on a fresh machine and again warm; then
 each of NEW_SCENES, whose feature sets are new to the caches (the probe answered, their
-programs never built): what a user waits for on a scene unlike those rendered before.
+programs never built): what a user waits for on a scene unlike those rendered before; and the
+demo again at 1920x1080 ("demo 1080p"): a feature set met before, at a size not rendered yet.
 
     python benchmarks/bench_first_image.py [--runs 2]
 
@@ -29,11 +30,11 @@ SCENE = ROOT / "scenes_usd" / "three_shadings.usda"
 NEW_SCENES = ("fog_corridor.usda", "spotlight.usda", "textured.usda")
 
 
-def one(env: dict, folder: Path, name: str, scene: Path = SCENE) -> dict:
+def one(env: dict, folder: Path, name: str, scene: Path = SCENE, *options: str) -> dict:
     out, timings = folder / f"{name}.png", folder / f"{name}.json"
     t = time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "clshade", "render", str(scene), "-o", str(out), "--timings",
-                           str(timings), "-q"], env=env, capture_output=True, text=True)
+                           str(timings), "-q", *options], env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t
     if done.returncode:
         raise SystemExit(f"the render failed: {done.stderr.strip()}")
@@ -65,8 +66,9 @@ def main():
                        HOME=str(tmp / "home"), PYTHONPATH=str(ROOT))
             env.pop("XDG_CACHE_HOME", None)
             runs = [("cold", SCENE), ("warm", SCENE)] + [(n, ROOT / "scenes_usd" / n) for n in NEW_SCENES]
-            for name, scene in runs:
-                r = one(env, tmp, name.split(".")[0], scene)
+            runs.append(("demo 1080p", SCENE, "--resolution", "1920x1080"))
+            for name, scene, *options in runs:
+                r = one(env, tmp, name.split(".")[0].replace(" ", "_"), scene, *options)
                 print(f"| {name} {k + 1} | {r['wall']:.2f} | {r['probe']:.2f} | {r['compile']:.2f} | {r['load']:.3f} "
                       f"| {r['frame'] * 1e3:.1f} ms | {r['write']:.3f} | {r['rest']:.2f} |")
 

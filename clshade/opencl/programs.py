@@ -31,6 +31,7 @@ import time
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pyopencl as cl
 
 from ..errors import DeviceError
@@ -200,7 +201,7 @@ class Programs:
         if k is None:
             prog = self.program(stage, options)
             try:
-                k = Kernel(cl.Kernel(prog, name), stage)
+                k = Kernel(cl.Kernel(prog, name), stage, min_grid(self.device))
             except cl.Error as e:
                 raise DeviceError(f"{device_label(self.device)}: kernel "
                                   f"'{name}' of the '{stage}' stage cannot be created ({_first_line(e)})") from None
@@ -212,15 +213,36 @@ class KernelArgumentError(TypeError):
     """A kernel argument that nothing binds, or a bound name that the kernel does not take."""
 
 
+POCL_SMALL_GRID = 65535     # PoCL compiles a kernel's work-group function apart for grids
+                            # narrower than this (its "smallgrid" specialisation)
+
+
+def min_grid(device: cl.Device) -> int:
+    """The fewest work-items a launch over a grid takes on ``device`` (0: any number).
+    PoCL compiles each kernel's work-group function at its first launch, and again for the first
+    launch on the other side of POCL_SMALL_GRID: a large mesh or image after a small one
+    compiled every kernel again (0.1-1.4 s each). Every grid is therefore at least that wide on
+    PoCL, and one build serves every size."""
+    return POCL_SMALL_GRID if is_pocl(device) else 0
+
+
 class Kernel:
     """A cl.Kernel whose arguments are bound by name: ``k(queue, global_size, local_size,
     scene_args, **args)`` takes each of the kernel's arguments from ``args``, else from
-    ``scene_args`` (the uploaded scene's buffers and values, upload.py)."""
+    ``scene_args`` (the uploaded scene's buffers and values, upload.py).
 
-    def __init__(self, kernel: cl.Kernel, stage: str):
+    A kernel over a grid takes ``grid_stride``, which this class binds (cl/common.h
+    GLOBAL_ID): a grid narrower than ``min_grid`` work-items is widened to it, its work-groups
+    every grid_stride-th one of the wider grid and the rest returning at once. Spread so, each
+    of PoCL's threads still gets its share of the real work (the runs of work-groups it deals
+    out would otherwise give one thread all of a small grid); unless the call says
+    ``widen=False``."""
+
+    def __init__(self, kernel: cl.Kernel, stage: str, min_grid: int = 0):
         self.kernel, self.stage = kernel, stage
         self.name = kernel.function_name
         self.arg_names = tuple(kernel.get_arg_info(i, cl.kernel_arg_info.NAME) for i in range(kernel.num_args))
+        self.min_grid = min_grid if "grid_stride" in self.arg_names else 0
 
     def values(self, scene_args: dict, args: dict) -> list:
         """The kernel's arguments in its order, by name."""
@@ -238,8 +260,14 @@ class Kernel:
                 raise KernelArgumentError(f"kernel '{self.name}' ({self.stage}.cl): nothing binds its argument '{n}'")
         return out
 
-    def __call__(self, queue, global_size, local_size, scene_args: dict, **args):
-        return self.kernel(queue, global_size, local_size, *self.values(scene_args, args))
+    def __call__(self, queue, global_size, local_size, scene_args: dict, *, widen: bool = True, **args):
+        (n,), (local,) = global_size, local_size
+        groups, stride = -(-n // local), 1
+        if widen and n < self.min_grid:
+            stride = -(-(-(-self.min_grid // local)) // groups)    # ceil(ceil(min_grid / local) / groups)
+        if "grid_stride" in self.arg_names:
+            args = {**args, "grid_stride": np.int32(stride)}
+        self.kernel(queue, (groups * stride * local,), local_size, *self.values(scene_args, args))
 
 
 def _first_line(e: Exception) -> str:

@@ -41,9 +41,10 @@ class StageContext:
     def kernel(self, stage: str, name: str):
         return self.programs.kernel(stage, name, self.scene.options[stage])
 
-    def run(self, stage: str, name: str, global_size, local_size, **args):
-        """Enqueue one kernel, its arguments bound by name (the scene's from its args)."""
-        return self.kernel(stage, name)(self.queue, global_size, local_size, self.scene.args, **args)
+    def run(self, stage: str, name: str, global_size, local_size, *, widen: bool = True, **args):
+        """Enqueue one kernel, its arguments bound by name (the scene's from its args); ``widen``:
+        the grid may be widened to the device's least (programs.min_grid)."""
+        self.kernel(stage, name)(self.queue, global_size, local_size, self.scene.args, widen=widen, **args)
 
 
 @dataclass(frozen=True)
@@ -213,7 +214,9 @@ def bin_and_rasterize(ctx: StageContext, large: cl.Buffer, n_large: Count, large
     the image; the frame runs again where they exceed the room. With pair_cap 0 the host
     reads the counts between the passes and splits the pieces into chunks, rasterized one
     after the other into the same words, wherever the pairs would exceed MAX_PAIRS (memory
-    stays bounded).
+    stays bounded). Its grids, over pieces and tiles, are not widened (programs.Kernel): they
+    pass PoCL's small-grid limit only past 65 535 pieces or 16 Mpx, and a large frame would
+    pay for the widening every frame.
     """
     tiles_x, tiles_y = ctx.scene.tiles
     n_tiles = tiles_x * tiles_y
@@ -224,18 +227,18 @@ def bin_and_rasterize(ctx: StageContext, large: cl.Buffer, n_large: Count, large
 
     def count(first, n):                 # tile_count: the pairs of pieces first .. first + n - 1
         cl.enqueue_fill_buffer(ctx.queue, tile_count, np.int32(0), 0, 4 * n_tiles)
-        ctx.run("bin", "bin_count", (_round_up(max(n, 1), LOCAL_1D),), (LOCAL_1D,), **pieces,
+        ctx.run("bin", "bin_count", (_round_up(max(n, 1), LOCAL_1D),), (LOCAL_1D,), widen=False, **pieces,
                 tile_count=tile_count, first=np.int32(first), n=np.int32(n))
 
     def draw(first, n, cap):             # scan, fill the lists, rasterize the tiles
         tile_list = ctx.buffers.get("tile_list", 4 * max(cap, 1))
         ctx.run("bin", "tile_scan", (1,), (1,), tile_count=tile_count, tile_start=tile_start, tile_fill=tile_fill)
-        ctx.run("bin", "bin_fill", (_round_up(max(n, 1), LOCAL_1D),), (LOCAL_1D,), **pieces,
+        ctx.run("bin", "bin_fill", (_round_up(max(n, 1), LOCAL_1D),), (LOCAL_1D,), widen=False, **pieces,
                 tile_start=tile_start, tile_fill=tile_fill, tile_list=tile_list, first=np.int32(first),
                 n=np.int32(n), cap=np.int32(cap))
-        ctx.run("raster", "raster_tiles", (_round_up(n_tiles, TILE_GROUP),), (TILE_GROUP,), large=large,
-                tile_start=tile_start, tile_list=tile_list, vis_planes=vis, floor_planes=_or_dummy(ctx, floor),
-                cap=np.int32(cap), plane=np.int32(plane))
+        ctx.run("raster", "raster_tiles", (_round_up(n_tiles, TILE_GROUP),), (TILE_GROUP,), widen=False,
+                large=large, tile_start=tile_start, tile_list=tile_list, vis_planes=vis,
+                floor_planes=_or_dummy(ctx, floor), cap=np.int32(cap), plane=np.int32(plane))
 
     if pair_cap:
         count(0, large_cap)
@@ -313,11 +316,12 @@ def vertex_fog(ctx: StageContext, table) -> cl.Buffer:
 def light_tiles(ctx: StageContext, vis: cl.Buffer) -> cl.Buffer:
     """Each screen tile's list of the positional lights that may reach one of its pixels
     (light_tiles.cl: from the tile's depth range in ``vis``), for Phong's light culling:
-    (tiles, mask_words) uint32 bit masks."""
+    (tiles, mask_words) uint32 bit masks. A grid over tiles: not widened (bin_and_rasterize)."""
     tiles_x, tiles_y = ctx.scene.tiles
     n = tiles_x * tiles_y
     masks = ctx.buffers.get("tile_lights", 4 * ctx.scene.fs.mask_words * n)
-    ctx.run("light_tiles", "light_tiles", (_round_up(n, LOCAL_1D),), (LOCAL_1D,), vis=vis, tile_lights=masks)
+    ctx.run("light_tiles", "light_tiles", (_round_up(n, LOCAL_1D),), (LOCAL_1D,), widen=False, vis=vis,
+            tile_lights=masks)
     return masks
 
 

@@ -2,6 +2,7 @@
 on where the kernels' folder sits, and the compiler's messages still name the header and line."""
 import shutil
 
+import numpy as np
 import pyopencl as cl
 import pytest
 
@@ -107,7 +108,7 @@ def test_kernel_arguments_are_bound_by_name(renderer):
     ds = renderer._upload(scene, fs, renderer.lanes())
     ctx = stages.StageContext(renderer.programs, renderer.queue, ds, renderer.frame_buffers)
     kern = ctx.kernel("transform", "transform")
-    assert kern.arg_names == ("pos", "clip", "window", "view_proj", "nv", "width", "height", "rt")
+    assert kern.arg_names == ("pos", "clip", "window", "view_proj", "nv", "width", "height", "rt", "grid_stride")
     with pytest.raises(KernelArgumentError, match=r"kernel 'transform' \(transform.cl\) takes no argument 'clp'"):
         ctx.run("transform", "transform", (64,), (64,), clp=ds.args["dummy"])
     with pytest.raises(KernelArgumentError, match=r"nothing binds its argument 'clip'"):
@@ -115,3 +116,57 @@ def test_kernel_arguments_are_bound_by_name(renderer):
     clip, window = stages.transform(ctx)      # bound in full, it runs
     renderer.queue.finish()
     assert clip is None and window is not None   # no texture reads the clip-space positions
+
+
+def test_a_grid_is_widened_to_the_devices_least_its_groups_spread_and_a_task_is_not():
+    """Kernel launches a grid of at least min_grid work-items, the real work-groups every
+    grid_stride-th one (cl/common.h GLOBAL_ID); a wider grid, a kernel that takes no grid_stride
+    (a task) and a call that says widen=False as asked."""
+    launched = []
+
+    class Fake:
+        function_name = "k"
+
+        def __init__(self, *names):
+            self.names = names
+            self.num_args = len(names)
+
+        def get_arg_info(self, i, what):
+            return self.names[i]
+
+        def __call__(self, queue, global_size, local_size, *values):
+            launched.append((global_size, values))
+
+    k = kernels.Kernel(Fake("n", "grid_stride"), "stage", min_grid=kernels.POCL_SMALL_GRID)
+    for size, local in (((64,), (64,)), ((640,), (64,)), ((8,), (8,)), ((70016,), (64,))):
+        k(None, size, local, {}, n=5)
+    k(None, (640,), (64,), {}, n=5, widen=False)
+    assert launched == [((65536,), (5, 1024)), ((65920,), (5, 103)), ((65536,), (5, 8192)), ((70016,), (5, 1)),
+                        ((640,), (5, 1))]
+    launched.clear()
+    kernels.Kernel(Fake("n"), "stage", min_grid=kernels.POCL_SMALL_GRID)(None, (1,), (1,), {}, n=5)
+    kernels.Kernel(Fake("n", "grid_stride"), "stage")(None, (64,), (64,), {}, n=5)      # no least: as asked
+    assert launched == [((1,), (5,)), ((64,), (5, 1))]
+
+
+def test_a_small_grid_compiles_the_code_every_size_shares(renderer):
+    """On PoCL a grid under its small-grid limit is widened past it: the work-group code that PoCL
+    makes at a kernel's first launch is then the one every image size and mesh uses (no second
+    build at a larger size), and the work-groups between the real ones write nothing."""
+    import time
+    from clshade.opencl import caches
+    if not kernels.is_pocl(renderer.device):
+        pytest.skip("PoCL's small-grid specialisation only")
+    ps = kernels.Programs(renderer.context, renderer.device)
+    lanes = renderer.lanes()
+    options = (f"-DLANES={lanes}", f"-DCLS_TEST_NONCE={time.time_ns()}")   # a build of its own
+    n = 3 * 64 * lanes + 5                         # four work-groups, the last one part full
+    words = np.full(n + 64, 7, np.uint64)
+    buf = cl.Buffer(renderer.context, cl.mem_flags.READ_WRITE | cl.mem_flags.COPY_HOST_PTR, hostbuf=words)
+    started = time.time() - 1
+    ps.kernel("clear", "clear_words", options)(renderer.queue, (4 * 64,), (64,), {}, words=buf, n=np.int32(n),
+                                                lo=np.uint32(1), hi=np.uint32(0))
+    cl.enqueue_copy(renderer.queue, words, buf)
+    assert (words[:n] == 1).all() and (words[n:] == 7).all()
+    made = [d.name for d in caches.choose().pocl.glob("*/*/clear_words/*") if d.stat().st_mtime >= started]
+    assert made and not any("smallgrid" in name for name in made), made

@@ -21,9 +21,10 @@
 kernel void aovs(global const ulong *vis, global const int *tris, global const real *pos, global const real *nrm,
                  global const real *params, global const int *tri_prim, global float *depth,
                  global float4 *normal, global int *prim_id, const int npix, const int width, const int height,
-                 const int16 rt)
+                 const int16 rt, const int grid_stride)
 {
-    int first = get_global_id(0) * LANES;
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int first = GLOBAL_ID * LANES;
     if (first >= npix) return;
     intv tri = pixel_triangles(vis, first, npix);
     intv covered = tri >= 0;

@@ -29,9 +29,10 @@
 #include "common.h"
 
 kernel void bin_count(global const SetupTri *setup, global const int *count, global int *tile_count,
-                      const int first, const int n, const int tiles_x)
+                      const int first, const int n, const int tiles_x, const int grid_stride)
 {
-    int i = get_global_id(0);
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int i = GLOBAL_ID;
     if (i >= MIN_(n, count[0] - first)) return;
     global const SetupTri *t = setup + first + i;
     for (int ty = t->y0 / TILE; ty <= t->y1 / TILE; ++ty)
@@ -53,9 +54,10 @@ kernel void tile_scan(global const int *tile_count, global int *tile_start, glob
 
 kernel void bin_fill(global const SetupTri *setup, global const int *count, global const int *tile_start,
                      global int *tile_fill, global int *tile_list,
-                     const int first, const int n, const int tiles_x, const int cap)
+                     const int first, const int n, const int tiles_x, const int cap, const int grid_stride)
 {
-    int i = get_global_id(0);
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int i = GLOBAL_ID;
     if (i >= MIN_(n, count[0] - first)) return;
     global const SetupTri *t = setup + first + i;
     for (int ty = t->y0 / TILE; ty <= t->y1 / TILE; ++ty)

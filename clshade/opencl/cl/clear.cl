@@ -10,9 +10,10 @@
  */
 #include "common.h"
 
-kernel void clear_words(global ulong *words, const int n, const uint lo, const uint hi)
+kernel void clear_words(global ulong *words, const int n, const uint lo, const uint hi, const int grid_stride)
 {
-    int first = get_global_id(0) * LANES;
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int first = GLOBAL_ID * LANES;
     if (first >= n) return;
 #if LANES > 1
     if (first + LANES <= n) {

@@ -42,9 +42,11 @@ INLINE bool cluster_faces_away(global const float *r)
 }
 
 kernel void cluster_bounds(global const int *tris, global const real *pos, global const uchar *tri_double_sided,
-                           global float *clusters, global uchar *cluster_away, const int nt, const int n_clusters)
+                           global float *clusters, global uchar *cluster_away, const int nt, const int n_clusters,
+                           const int grid_stride)
 {
-    int c = get_global_id(0);
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int c = GLOBAL_ID;
     if (c >= n_clusters) return;
     real3 normal[CLUSTER], corner[3 * CLUSTER], lo = (real3)(INFINITY), hi = (real3)(-INFINITY), axis = (real3)(0);
     bool good = true;

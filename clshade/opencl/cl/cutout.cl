@@ -28,9 +28,10 @@ kernel void cutout(global const int *tris, global const real *pos, global const 
                    global const uchar4 *texels, global const int *levels, global const real *bindings,
                    global const int *mat_slots, global const real *lut, global ulong *vis,
                    global ulong *peel_floor, global int *n_cut, const int npix, const int width,
-                   const int height, const int16 rt)
+                   const int height, const int16 rt, const int grid_stride)
 {
-    int first = get_global_id(0) * LANES;
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int first = GLOBAL_ID * LANES;
     if (first >= npix) return;
     intv_lanes tri = {pixel_triangles(vis, first, npix)};
     intv covered = tri.v >= 0;

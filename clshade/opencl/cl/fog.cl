@@ -21,10 +21,12 @@ INLINE void store_lanes(global real *out, realv f, int first, int n)
     for (int k = 0; k < LANES && first + k < n; ++k) out[first + k] = u.s[k];
 }
 
-kernel void fog_table(global real *fog_table, const int fog_table_size, global const real *fog, const int16 rt)
+kernel void fog_table(global real *fog_table, const int fog_table_size, global const real *fog, const int16 rt,
+                      const int grid_stride)
 {
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
     const int n = fog_table_size;
-    int first = get_global_id(0) * LANES;
+    int first = GLOBAL_ID * LANES;
     if (first >= n) return;
     real z0 = fog[FOG_TABLE_Z0], z1 = fog[FOG_TABLE_Z1];
     realv i = convert_realv(lane_index(first, n));
@@ -34,9 +36,10 @@ kernel void fog_table(global real *fog_table, const int fog_table_size, global c
 
 kernel void vertex_fog(global const real *pos, global const real *params, global const real *fog,
                        global const real *fog_table, const int fog_table_size, global real *vfog,
-                       const int nv, const int16 rt)
+                       const int nv, const int16 rt, const int grid_stride)
 {
-    int first = get_global_id(0) * LANES;
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int first = GLOBAL_ID * LANES;
     if (first >= nv) return;
     realv z = fog_distance(FOG_DISTANCE, gather3(pos, lane_index(first, nv)), READ3(params, PARAM_FORWARD));
     store_lanes(vfog, fog_at(FOG_MODE, FOG_TABLE, z, fog, fog_table, fog_table_size), first, nv);

@@ -89,9 +89,11 @@ kernel void light_vertices(global const real *pos, global const real *nrm,
                            global const real *materials, global const real *lights,
                            global const real *params, global const int *mat_slots,
                            global const real *mat_ranges, global real *vcolor,
-                           global const uchar *vertex_used, const int masked, const int nv, const int16 rt)
+                           global const uchar *vertex_used, const int masked, const int nv, const int16 rt,
+                           const int grid_stride)
 {
-    int first = get_global_id(0) * LANES;
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int first = GLOBAL_ID * LANES;
     if (first >= nv || (masked && !any_used(vertex_used, first, nv))) return;
     real3 forward = READ3(params, PARAM_FORWARD);
     intv i = lane_index(first, nv);
@@ -119,9 +121,11 @@ kernel void light_faces(global const int *tris, global const real *pos, global c
                         global const int *tri_material, global const real *materials,
                         global const real *lights, global const real *params,
                         global const int *mat_slots, global const real *mat_ranges, global real *fcolor,
-                        global const uchar *tri_used, const int masked, const int nt, const int16 rt)
+                        global const uchar *tri_used, const int masked, const int nt, const int16 rt,
+                        const int grid_stride)
 {
-    int first = get_global_id(0) * LANES;
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int first = GLOBAL_ID * LANES;
     if (first >= nt || (masked && !any_used(tri_used, first, nt))) return;
     real3 forward = READ3(params, PARAM_FORWARD);
     intv t = lane_index(first, nt);

@@ -80,9 +80,10 @@ INLINE void key_range(global const ulong *vis, int width, int x0, int y0, int x1
 
 kernel void light_tiles(global const ulong *vis, global const real *light_bounds, global const real *params,
                         global uint *tile_lights, const int width, const int height, const int tiles_x,
-                        const int n_tiles, const int n_bounds)
+                        const int n_tiles, const int n_bounds, const int grid_stride)
 {
-    int tile = get_global_id(0);
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int tile = GLOBAL_ID;
     if (tile >= n_tiles) return;
     int x0 = (tile % tiles_x) * TILE, y0 = (tile / tiles_x) * TILE;
     int x1 = MIN_(x0 + TILE, width) - 1, y1 = MIN_(y0 + TILE, height) - 1;

@@ -131,9 +131,11 @@ INLINE void draw_tile(global const SetupTri *large, global const int *tile_start
 kernel void raster_tiles(global const SetupTri *large, global const int *tile_start,
                          global const int *tile_list, global ulong *vis_planes, global const ulong *floor_planes,
                          global const int *sample_offsets, const int plane, const int n_tiles, const int cap,
-                         const int width, const int height, const int tiles_x, const float key_min)
+                         const int width, const int height, const int tiles_x, const float key_min,
+                         const int grid_stride)
 {
-    int tile = get_global_id(0);
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int tile = GLOBAL_ID;
     if (tile >= n_tiles || tile_start[n_tiles] > cap || tile_start[tile] == tile_start[tile + 1]) return;
     int tx = (tile % tiles_x) * TILE, ty = (tile / tiles_x) * TILE;
     int nx = MIN_(TILE, width - tx), ny = MIN_(TILE, height - ty);    /* its pixels in the image */

@@ -251,10 +251,11 @@ kernel void setup_triangles(global const int *tris, global const uchar *cluster_
                             global uchar *tri_used, const int marks, global const uchar *tri_translucent,
                             const int layer_pass, global const int *sample_offsets, const int plane, const int cap,
                             const int nt, const int width, const int height, const float key_min,
-                            const int16 rt)
+                            const int16 rt, const int grid_stride)
 {
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
     /* LANES consecutive triangles per work-item */
-    int first = get_global_id(0) * LANES;
+    int first = GLOBAL_ID * LANES;
     if (first >= nt) return;
 #if CLUSTER_CULL
     if (lanes_face_away(cluster_away, first, nt)) return;         /* seen from behind: no work at all */

@@ -140,9 +140,10 @@ INLINE void store_colors(global uchar4 *rgba, global real4 *color, const int sto
 
 kernel void shade(global const ulong *vis, SURFACE_ARGS, global const real4 *accum, global uchar4 *rgba,
                   global real4 *color, const int store_float, const int plane, const int npix, const int width,
-                  const int height, const int16 rt)
+                  const int height, const int16 rt, const int grid_stride)
 {
-    int first = get_global_id(0) * LANES;
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int first = GLOBAL_ID * LANES;
     if (first >= npix) return;
     real3 background = READ3(params, PARAM_BACKGROUND);
     SurfaceRefs r = SURFACE_REFS;
@@ -208,9 +209,10 @@ kernel void shade(global const ulong *vis, SURFACE_ARGS, global const real4 *acc
 #if BLEND
 kernel void blend_layer(global const ulong *vis, global const ulong *layer, global real4 *accum,
                         global int *n_layer, SURFACE_ARGS, const int plane, const int npix, const int width,
-                        const int height, const int16 rt)
+                        const int height, const int16 rt, const int grid_stride)
 {
-    int first = get_global_id(0) * LANES;
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int first = GLOBAL_ID * LANES;
     if (first >= npix) return;
     SurfaceRefs r = SURFACE_REFS;
     int found = 0;
@@ -238,9 +240,10 @@ kernel void blend_layer(global const ulong *vis, global const ulong *layer, glob
 
 kernel void resolve_visibility(global const ulong *vis, global const int *tris, global const real *pos,
                                global const real *params, global int *vis_tri, global real2 *vis_bary,
-                               const int npix, const int width, const int height, const int16 rt)
+                               const int npix, const int width, const int height, const int16 rt, const int grid_stride)
 {
-    int first = get_global_id(0) * LANES;
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
+    int first = GLOBAL_ID * LANES;
     if (first >= npix) return;
     intv tri = pixel_triangles(vis, first, npix);
     intv t, i0, i1, i2;

@@ -25,10 +25,11 @@
 #endif
 
 kernel void transform(global const real *pos, global float4 *clip, global int4 *window, const float16 view_proj,
-                      const int nv, const int width, const int height, const int16 rt)
+                      const int nv, const int width, const int height, const int16 rt, const int grid_stride)
 {
+    if (GRID_SKIPPED) return;              /* filling between a widened grid's groups (common.h) */
     const float16 m = view_proj;
-    int first = get_global_id(0) * LANES;
+    int first = GLOBAL_ID * LANES;
     if (first >= nv) return;
     vec3v p = gather3_rows(pos, lane_index(first, nv), 4, 0);
     floatv x = CONVERT(float, p.x), y = CONVERT(float, p.y), z = CONVERT(float, p.z);
