@@ -164,6 +164,12 @@ INLINE ulong pack_visibility(float key, int tri)
     return ((ulong)(as_uint(key) & 0x7fffffffu) << 32) | (ulong)(0xffffffffu - (uint)tri);
 }
 
+/* pack_visibility of LANES keys and triangles at once */
+INLINE ulongv pack_visibility_lanes(floatv key, intv tri)
+{
+    return (CONVERT(ulong, AS(uint, key) & 0x7fffffffu) << 32) | CONVERT(ulong, (uintv)(0xffffffffu) - AS(uint, tri));
+}
+
 /* ---- reading the visibility: triangle and barycentrics per pixel -------------------------- */
 
 /* The pixel coordinates (x, y) of pixels first .. first + LANES - 1 of an image `width` wide

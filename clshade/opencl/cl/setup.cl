@@ -75,12 +75,20 @@
 #pragma OPENCL EXTENSION cl_khr_int64_extended_atomics : enable
 #endif
 
-/* The 64-bit atomic max of the small triangles' words: PoCL's atom_max is a call (which spills
- * every live vector around it), clang's builtin the same compare-and-swap loop inline. */
-#if CLS_BUILTINS && __has_builtin(__atomic_fetch_max)
-#define ATOM_MAX(p, w) __atomic_fetch_max(p, w, __ATOMIC_RELAXED)
+#if SMALL_AREA > 0
+/* *v = max(*v, word), atomically, where now is a value of *v read just before (most words
+ * lose against it, or win at once): a compare-and-swap from it, inline with clang's builtin
+ * (no atomic at all where the word loses, and no second read where it wins); else OpenCL's
+ * atom_max (PoCL's is a call, which spills every live vector around it). */
+INLINE void max_word(volatile global ulong *v, ulong word, ulong now)
+{
+#if CLS_BUILTINS && __has_builtin(__atomic_compare_exchange_n)
+    while (word > now && !__atomic_compare_exchange_n(v, &now, word, 1, __ATOMIC_RELAXED, __ATOMIC_RELAXED))
+        ;                                       /* another work-item wrote first: now is its word */
 #else
-#define ATOM_MAX(p, w) atom_max(p, w)
+    if (word > now) atom_max(v, word);
+#endif
+}
 #endif
 
 kernel void setup_size(global int *out) { out[0] = (int)sizeof(SetupTri); }
@@ -168,7 +176,7 @@ INLINE void draw_small(SetupTri piece, volatile global ulong *vis, global const 
 #if PEEL
                     if (word >= peel_floor[y * width + x]) word = 0;         /* peeled: behind the cut only */
 #endif
-                    if (word > *v) ATOM_MAX(v, word);   /* a plain read first: most lose */
+                    max_word(v, word, *v);
                 }
             }
             e0 += step_x[0]; e1 += step_x[1]; e2 += step_x[2];
@@ -241,7 +249,9 @@ INLINE int setup_scalar(int tri, float4 q0, float4 q1, float4 q2, int two_sided,
     return drawn;
 }
 
-#include "setup_lanes.h"
+#if SMALL_AREA > 0
+#include "setup_lanes.h"        /* the small triangles in lanes */
+#endif
 
 kernel void setup_triangles(global const int *tris, global const uchar *cluster_away, global const int4 *window,
                             global const real *pos, const float16 view_proj,

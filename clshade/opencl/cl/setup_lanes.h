@@ -1,6 +1,6 @@
 /* setup_lanes.h: setup.cl's path for small triangles, LANES of them at once (culled, set up
  * and rasterized together from their corners' window positions, with the same arithmetic as
- * setup_one and emit). Included by setup.cl only, after its defines (SMALL_AREA, PEEL, ATOM_MAX).
+ * setup_one and emit). Included by setup.cl only, after its defines (SMALL_AREA, PEEL) and max_word.
  */
 #ifndef CLSHADE_SETUP_LANES_H
 #define CLSHADE_SETUP_LANES_H
@@ -17,26 +17,22 @@
     intv y0 = VMAX(-FLOOR_SUB(-((miny) - (dy1) - SUBPIXEL / 2)), (intv)(0));         \
     intv y1 = VMIN(FLOOR_SUB((maxy) - (dy0) - SUBPIXEL / 2), (intv)(height - 1))
 
-/* The lanes in `lanes_hit` (a bit each) take the max of their word and pixel pix's. */
+/* The lanes in `lanes_hit` (a bit each) take the max of their word and pixel pix's: the words
+ * packed in lanes, then lane by lane a read and, where the word is larger, max_word's swap
+ * (one loop: 5-7 % less setup than all the reads first and the atomics after, and the swap from
+ * the word read another 3-5 %, 1080p benchmark at widths 8 and 16). */
 INLINE void max_words(uint lanes_hit, intv pix, floatv key, intv tri, volatile global ulong *vis,
                       global const ulong *peel_floor)
 {
-    intv_lanes pl = {pix}, tl = {tri};
-    union { floatv v; float s[LANES]; } ks = {key};
-    /* the words now first, all loads in flight together (each atomic below waits for the
-       memory operations before it), then the atomics, only where they may win */
-    ulong now[LANES];
-    for (uint b = lanes_hit; b; b &= b - 1) {
-        int k = CTZ(b);
-        now[k] = vis[pl.s[k]];
-    }
+    intv_lanes pl = {pix};
+    union { ulongv v; ulong s[LANES]; } words = {pack_visibility_lanes(key, tri)};
     for (uint b = lanes_hit; b; b &= b - 1) {
         int k = CTZ(b), p = pl.s[k];
-        ulong word = pack_visibility(ks.s[k], tl.s[k]);
+        ulong word = words.s[k];
 #if PEEL
         if (word >= peel_floor[p]) word = 0;                       /* peeled: behind the cut only */
 #endif
-        if (word > now[k]) ATOM_MAX(vis + p, word);           /* most that lose skip it */
+        max_word(vis + p, word, vis[p]);
     }
 }
 
