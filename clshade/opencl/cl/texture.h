@@ -155,19 +155,26 @@ INLINE rgbav rgba_add(rgbav x, rgbav y)
 }
 
 /* lane k's texel (x_k, y_k) of the level at texel offset base_k, width w_k: decoded (RGB through
- * the code table at decode_k = 0 or 256; alpha raw), zero where `keep` is false (black wrap) */
+ * the code table at decode_k = 0 or 256; alpha raw), zero where `keep` is false (black wrap).
+ * The lanes are a loop, not unrolled: written lane by lane (EACH_LANE), the eight fetches of a
+ * trilinear sample were some 600 loads of straight code, and PoCL took 6.3-6.6 s to compile a
+ * textured scene's shading kernel (now 3.5 s), which also ran slower (the textured demo's
+ * shading at 1080p 57.5 -> 52.0 ms at width 16, the OpenChessSet's 36.9 -> 31.4 ms). */
 INLINE rgbav fetch(TexRefs tex, intv base, intv w, intv x, intv y, intv decode, intv keep, const int need)
 {
-    intv i = base + y * w + x;
-    realv r = 0, g = 0, b = 0, a = 0;
-#define TEXEL_LANE(k) { uchar4 t = tex.texels[LANE(i, k)]; real on = LANE(keep, k) ? (real)1 : (real)0; \
-                        if (need & NEED_RGB) { LANE(r, k) = tex.lut[LANE(decode, k) + t.x] * on; \
-                                               LANE(g, k) = tex.lut[LANE(decode, k) + t.y] * on; \
-                                               LANE(b, k) = tex.lut[LANE(decode, k) + t.z] * on; } \
-                        if (need & NEED_A) LANE(a, k) = tex.lut[t.w] * on; }
-    EACH_LANE(TEXEL_LANE)
-#undef TEXEL_LANE
-    rgbav o = {r, g, b, a};
+    intv_lanes at = {base + y * w + x}, kept = {keep}, table = {decode};
+    realv_lanes r, g, b, a;
+    _Pragma("unroll 1")
+    for (int k = 0; k < LANES; ++k) {
+        uchar4 t = tex.texels[at.s[k]];
+        real on = kept.s[k] ? (real)1 : (real)0;
+        int d = table.s[k];
+        r.s[k] = need & NEED_RGB ? tex.lut[d + t.x] * on : (real)0;
+        g.s[k] = need & NEED_RGB ? tex.lut[d + t.y] * on : (real)0;
+        b.s[k] = need & NEED_RGB ? tex.lut[d + t.z] * on : (real)0;
+        a.s[k] = need & NEED_A ? tex.lut[t.w] * on : (real)0;
+    }
+    rgbav o = {r.v, g.v, b.v, a.v};
     return o;
 }
 
