@@ -22,9 +22,9 @@
  * grid of fewer than 65536 work-items (opencl/programs.py Kernel and min_grid): PoCL compiles
  * a kernel's code apart for narrower grids, so one build then serves every image and mesh. The
  * real work-groups are every grid_stride-th one of the wider grid, so that each thread's run of
- * work-groups (PoCL deals them out 32 a thread at a time) holds its share of them; the groups
- * between return at once (GRID_SKIPPED). Every kernel over a grid takes the int grid_stride
- * (1: the grid as asked). */
+ * work-groups (PoCL hands a thread 32 per thread of the device at a time, or more) holds its
+ * share of them; the groups between return at once (GRID_SKIPPED). Every kernel over a grid
+ * takes the int grid_stride (1: the grid as asked). */
 #define GRID_SKIPPED (get_group_id(0) % grid_stride != 0)
 #define GLOBAL_ID ((int)(get_group_id(0) / grid_stride * get_local_size(0) + get_local_id(0)))
 
