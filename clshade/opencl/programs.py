@@ -242,7 +242,8 @@ class Kernel:
         self.kernel, self.stage = kernel, stage
         self.name = kernel.function_name
         self.arg_names = tuple(kernel.get_arg_info(i, cl.kernel_arg_info.NAME) for i in range(kernel.num_args))
-        self.min_grid = min_grid if "grid_stride" in self.arg_names else 0
+        self.over_grid = "grid_stride" in self.arg_names      # else a task, launched as asked
+        self.min_grid = min_grid if self.over_grid else 0
 
     def values(self, scene_args: dict, args: dict) -> list:
         """The kernel's arguments in its order, by name."""
@@ -265,7 +266,7 @@ class Kernel:
         groups, stride = -(-n // local), 1
         if widen and n < self.min_grid:
             stride = -(-(-(-self.min_grid // local)) // groups)    # ceil(ceil(min_grid / local) / groups)
-        if "grid_stride" in self.arg_names:
+        if self.over_grid:
             args = {**args, "grid_stride": np.int32(stride)}
         self.kernel(queue, (groups * stride * local,), local_size, *self.values(scene_args, args))
 

@@ -155,9 +155,9 @@ def setup_triangles(ctx: StageContext, window: cl.Buffer, record_size: int, vis:
     """Clip, cull and set up every triangle from its corners' ``window`` records (transform);
     the small ones are rasterized into ``vis`` at once (every sample's plane of ``plane``
     words: planes.py), and the drawn ones marked in ``used`` (used_marks). ``layer_pass``
-    with blending: 0 the opaque triangles, 1 the translucent ones. Returns (the buffer of the larger pieces, room for ``cap``; their
-    number, which may exceed cap: the frame then runs again with more room, and the small
-    triangles' max is idempotent)."""
+    with blending: 0 the opaque triangles, 1 the translucent ones. Returns (the buffer of the
+    larger pieces, room for ``cap``; their number, which may exceed cap: the frame then runs
+    again with more room, and the small triangles' max is idempotent)."""
     large = ctx.buffers.get("large", record_size * cap)
     n_large = ctx.buffers.get("n_large", 4)
     cl.enqueue_fill_buffer(ctx.queue, n_large, np.int32(0), 0, 4)
